@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.22)
+project(MotionTrack VERSION 0.1.0 LANGUAGES CXX)
+
+# --- Options (all prefixed MOTIONTRACK_, documented in README.md) ------------
+option(MOTIONTRACK_BUILD_TESTS "Build the GoogleTest suite (ctest)" ON)
+option(MOTIONTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MOTIONTRACK_TSAN "Build with ThreadSanitizer (exclusive with MOTIONTRACK_SANITIZE)" OFF)
+option(MOTIONTRACK_WERROR "Treat compiler warnings as errors" OFF)
+
+if(MOTIONTRACK_SANITIZE AND MOTIONTRACK_TSAN)
+  message(FATAL_ERROR "MOTIONTRACK_SANITIZE and MOTIONTRACK_TSAN cannot be combined")
+endif()
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(OpenCV 4.5 REQUIRED COMPONENTS core imgproc imgcodecs video features2d calib3d dnn tracking)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(Threads REQUIRED)
+
+# Common compile settings, applied per target (never as global flags).
+add_library(motiontrack_settings INTERFACE)
+target_compile_features(motiontrack_settings INTERFACE cxx_std_20)
+target_compile_options(motiontrack_settings INTERFACE -Wall -Wextra -Wpedantic
+  $<$<BOOL:${MOTIONTRACK_WERROR}>:-Werror>)
+target_include_directories(motiontrack_settings INTERFACE ${PROJECT_SOURCE_DIR})
+if(MOTIONTRACK_SANITIZE)
+  target_compile_options(motiontrack_settings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(motiontrack_settings INTERFACE -fsanitize=address,undefined)
+endif()
+if(MOTIONTRACK_TSAN)
+  target_compile_options(motiontrack_settings INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(motiontrack_settings INTERFACE -fsanitize=thread)
+endif()
+
+add_subdirectory(pipeline)
+add_subdirectory(server)
+
+if(MOTIONTRACK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,57 @@
+#include "pipeline/geometry.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace motiontrack {
+
+double iou(const Box& a, const Box& b) {
+  if (!a.valid() || !b.valid()) return 0.0;
+  const double ix = std::max(0.0, std::min(a.x + a.w, b.x + b.w) - std::max(a.x, b.x));
+  const double iy = std::max(0.0, std::min(a.y + a.h, b.y + b.h) - std::max(a.y, b.y));
+  const double inter = ix * iy;
+  const double uni = a.area() + b.area() - inter;
+  return uni > 0 ? inter / uni : 0.0;
+}
+
+double fraction_inside(const Box& b, int image_w, int image_h) {
+  if (!b.valid()) return 0.0;
+  const double ix = std::max(0.0, std::min(b.x + b.w, double(image_w)) - std::max(b.x, 0.0));
+  const double iy = std::max(0.0, std::min(b.y + b.h, double(image_h)) - std::max(b.y, 0.0));
+  return ix * iy / b.area();
+}
+
+cv::Point2d map_point(const cv::Matx33d& H, cv::Point2d p) {
+  const double u = H(0, 0) * p.x + H(0, 1) * p.y + H(0, 2);
+  const double v = H(1, 0) * p.x + H(1, 1) * p.y + H(1, 2);
+  const double w = H(2, 0) * p.x + H(2, 1) * p.y + H(2, 2);
+  return {u / w, v / w};
+}
+
+std::array<cv::Point2d, 4> corners(const Box& b) {
+  return {cv::Point2d{b.x, b.y}, cv::Point2d{b.x + b.w, b.y}, cv::Point2d{b.x + b.w, b.y + b.h},
+          cv::Point2d{b.x, b.y + b.h}};
+}
+
+Box map_box(const cv::Matx33d& H, const Box& b) {
+  const auto c = corners(b);
+  std::array<cv::Point2d, 4> m;
+  for (int i = 0; i < 4; ++i) m[i] = map_point(H, c[i]);
+  // Width: mean length of the top and bottom edges; height: of the left and right.
+  const double w = (cv::norm(m[1] - m[0]) + cv::norm(m[2] - m[3])) / 2;
+  const double h = (cv::norm(m[3] - m[0]) + cv::norm(m[2] - m[1])) / 2;
+  const cv::Point2d centre = map_point(H, b.centre());
+  return Box::from_centre(centre.x, centre.y, w, h);
+}
+
+cv::Matx22d jacobian_at(const cv::Matx33d& H, cv::Point2d p) {
+  const double u = H(0, 0) * p.x + H(0, 1) * p.y + H(0, 2);
+  const double v = H(1, 0) * p.x + H(1, 1) * p.y + H(1, 2);
+  const double w = H(2, 0) * p.x + H(2, 1) * p.y + H(2, 2);
+  // d(u/w)/dx = (H00 w - u H20) / w², and likewise for the other entries.
+  const double w2 = w * w;
+  return {(H(0, 0) * w - u * H(2, 0)) / w2, (H(0, 1) * w - u * H(2, 1)) / w2,
+          (H(1, 0) * w - v * H(2, 0)) / w2, (H(1, 1) * w - v * H(2, 1)) / w2};
+}
+
+}  // namespace motiontrack

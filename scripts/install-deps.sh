@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Installs every Debian package that MotionTrack's build and tests need.
+# Idempotent: packages already present are left alone, and apt-get update
+# runs only when something is missing. Needs root (or sudo).
+set -euo pipefail
+
+packages=(
+  build-essential cmake ninja-build pkg-config
+  libopencv-dev libopencv-contrib-dev   # OpenCV 4.6 core, DNN, video, tracking (CSRT/KCF), SIFT
+  libeigen3-dev                         # Kalman filter state and covariance
+  nlohmann-json3-dev                    # evaluator JSON output
+  libcli11-dev                          # command-line parsing
+  libspdlog-dev                         # logging
+  libyaml-cpp-dev                       # configuration files
+  libgtest-dev libgmock-dev             # unit tests through ctest
+  libbenchmark-dev                      # micro-benchmarks
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if ((${#missing[@]} == 0)); then
+  echo "install-deps: all ${#packages[@]} packages already installed"
+  exit 0
+fi
+
+sudo_cmd=()
+if [[ $(id -u) -ne 0 ]]; then sudo_cmd=(sudo); fi
+
+echo "install-deps: installing ${missing[*]}"
+"${sudo_cmd[@]}" apt-get update -qq
+DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
