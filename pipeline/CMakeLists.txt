@@ -1,0 +1,26 @@
+# motiontrack_pipeline: the tracking core (pure math, camera motion,
+# detectors, the per-stream tracker). Knows nothing of DDS or HTTP.
+add_library(motiontrack_pipeline
+  camera_motion.cpp
+  crop.cpp
+  data_paths.cpp
+  detector.cpp
+  geometry.cpp
+  kalman_filter.cpp
+  nanotrack_detector.cpp
+  ncc_detector.cpp
+  score_window.cpp
+  stream_tracker.cpp
+  synthetic_scene.cpp)
+target_link_libraries(motiontrack_pipeline
+  PUBLIC motiontrack_settings ${OpenCV_LIBS} Eigen3::Eigen)
+target_compile_definitions(motiontrack_pipeline
+  PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# motiontrack_eval: sequences, the VOT protocol, metrics and plots.
+add_library(motiontrack_eval
+  eval/eval_tracker.cpp
+  eval/plot.cpp
+  eval/protocol.cpp
+  eval/sequence.cpp)
+target_link_libraries(motiontrack_eval PUBLIC motiontrack_pipeline nlohmann_json::nlohmann_json)

@@ -1,0 +1,159 @@
+#include "pipeline/camera_motion.h"
+
+#include <algorithm>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+namespace motiontrack {
+
+namespace {
+constexpr int kFlowWindow = 15;
+}
+
+CameraMotion::CameraMotion(const CameraMotionParams& params)
+    : params_(params),
+      // Two pyramid levels cover the scale change between frames a few
+      // apart at a fraction of the cost of ORB's default eight.
+      orb_(cv::ORB::create(params.orb_features, 1.2f, params.orb_levels, 15, 0, 2,
+                           cv::ORB::FAST_SCORE, 15)) {}
+
+cv::Mat CameraMotion::background_mask(cv::Size size, const std::vector<Box>& exclude) const {
+  cv::Mat mask(size, CV_8U, cv::Scalar(255));
+  for (const Box& b : exclude) {
+    const double mx = b.w * params_.box_margin, my = b.h * params_.box_margin;
+    const cv::Rect r(cv::Point(int((b.x - mx) * scale_), int((b.y - my) * scale_)),
+                     cv::Point(int((b.x + b.w + mx) * scale_) + 1,
+                               int((b.y + b.h + my) * scale_) + 1));
+    mask(r & cv::Rect(cv::Point(), size)).setTo(0);
+  }
+  return mask;
+}
+
+void CameraMotion::prepare(const cv::Mat& bgr, const std::vector<Box>& exclude) {
+  scale_ = std::min(1.0, double(params_.work_width) / bgr.cols);
+  cv::Mat grey;
+  cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+  if (scale_ < 1.0)
+    cv::resize(grey, cur_grey_, cv::Size(), scale_, scale_, cv::INTER_AREA);
+  else
+    cur_grey_ = grey;
+  cur_mask_ = background_mask(cur_grey_.size(), exclude);
+  cur_keys_.clear();
+  cur_desc_.release();
+  if (params_.use_features) orb_->detectAndCompute(cur_grey_, cur_mask_, cur_keys_, cur_desc_);
+}
+
+void CameraMotion::set_reference(const cv::Mat& bgr, const std::vector<Box>& exclude) {
+  prepare(bgr, exclude);
+  adopt_current_as_reference();
+}
+
+void CameraMotion::promote_current(const std::vector<Box>& exclude) {
+  if (cur_grey_.empty()) return;
+  cur_mask_ = background_mask(cur_grey_.size(), exclude);
+  std::vector<cv::KeyPoint> keys;
+  cv::Mat desc;
+  for (size_t i = 0; i < cur_keys_.size(); ++i) {
+    if (cur_mask_.at<uchar>(cv::Point(cur_keys_[i].pt)) == 0) continue;
+    keys.push_back(cur_keys_[i]);
+    desc.push_back(cur_desc_.row(int(i)));
+  }
+  cur_keys_ = std::move(keys);
+  cur_desc_ = desc;
+  adopt_current_as_reference();
+}
+
+void CameraMotion::adopt_current_as_reference() {
+  ref_grey_ = cur_grey_.clone();
+  ref_keys_ = cur_keys_;
+  ref_desc_ = cur_desc_.clone();
+  ref_corners_.clear();
+  ref_pyramid_.clear();
+  if (params_.use_flow) {
+    cv::goodFeaturesToTrack(ref_grey_, ref_corners_, params_.flow_corners, 0.01, 8, cur_mask_);
+    cv::buildOpticalFlowPyramid(ref_grey_, ref_pyramid_, cv::Size(kFlowWindow, kFlowWindow),
+                                params_.flow_levels - 1);
+  }
+  H_work_ = cv::Matx33d::eye();
+}
+
+MotionEstimate CameraMotion::estimate(const cv::Mat& bgr, const std::vector<Box>& exclude) {
+  MotionEstimate est;
+  if (!has_reference()) {
+    set_reference(bgr, exclude);
+    est.applied = true;  // the frame is its own reference: H = I exactly
+    return est;
+  }
+  prepare(bgr, exclude);
+  std::vector<cv::Point2f> src, dst;
+
+  // 1. Sparse feature matches: reference descriptors against this frame's.
+  if (params_.use_features && !ref_desc_.empty() && !cur_desc_.empty()) {
+    std::vector<std::vector<cv::DMatch>> knn;
+    matcher_.knnMatch(ref_desc_, cur_desc_, knn, 2);
+    for (const auto& m : knn) {
+      if (m.size() < 2 || m[0].distance >= params_.match_ratio * m[1].distance) continue;
+      src.push_back(ref_keys_[m[0].queryIdx].pt);
+      dst.push_back(cur_keys_[m[0].trainIdx].pt);
+    }
+    est.feature_matches = int(src.size());
+  }
+
+  // 2. Flow vectors: LK from the reference's corners, started where the last
+  // accepted H puts them, so that motion accumulated over the slice does not
+  // have to be found from scratch.
+  if (params_.use_flow && !ref_corners_.empty()) {
+    std::vector<cv::Point2f> guess;
+    cv::perspectiveTransform(ref_corners_, guess, cv::Mat(H_work_));
+    std::vector<uchar> ok;
+    std::vector<float> err;
+    cv::calcOpticalFlowPyrLK(ref_pyramid_, cur_grey_, ref_corners_, guess, ok, err,
+                             cv::Size(kFlowWindow, kFlowWindow), params_.flow_levels - 1,
+                             cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.05),
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    const cv::Rect inside(cv::Point(), cur_grey_.size());
+    for (size_t i = 0; i < ok.size(); ++i) {
+      if (!ok[i] || !inside.contains(cv::Point(guess[i]))) continue;
+      if (cur_mask_.at<uchar>(cv::Point(guess[i])) == 0) continue;  // landed on a target
+      src.push_back(ref_corners_[i]);
+      dst.push_back(guess[i]);
+      ++est.flow_vectors;
+    }
+  }
+
+  // 3. RANSAC over both sets together (PROSAC-based RHO: the same robust
+  // fit as RANSAC at a tenth of its time when half the vectors are outliers);
+  // a poor fit is not applied.
+  const int n = int(src.size());
+  if (n >= params_.min_correspondences && n >= 4) {
+    std::vector<uchar> inlier;
+    cv::Mat Hm = cv::findHomography(src, dst, cv::RHO, params_.ransac_threshold, inlier, 2000, 0.995);
+    est.inliers = cv::countNonZero(inlier);
+    const double outliers = 1.0 - double(est.inliers) / n;
+    if (!Hm.empty() && outliers <= params_.max_outlier_ratio &&
+        est.inliers >= params_.min_correspondences) {
+      // Final least-squares fit on the inlying flow vectors alone when there
+      // are enough: LK is sub-pixel, while ORB keypoints sit on the integer
+      // grid of a downscaled pyramid level. ORB's part is robustness (large
+      // jumps, where LK's start is far off), not precision.
+      std::vector<cv::Point2f> fs, fd;
+      for (int i = est.feature_matches; i < n; ++i)
+        if (inlier[i]) fs.push_back(src[i]), fd.push_back(dst[i]);
+      if (int(fs.size()) >= std::max(8, params_.min_correspondences / 2)) {
+        const cv::Mat refined = cv::findHomography(fs, fd, 0);
+        if (!refined.empty()) Hm = refined;
+      }
+      H_work_ = cv::Matx33d(Hm);
+      est.applied = true;
+    }
+  }
+  // H_full = S⁻¹ H_work S, S = diag(s, s, 1) taking frame to work pixels.
+  const cv::Matx33d S(scale_, 0, 0, 0, scale_, 0, 0, 0, 1);
+  const cv::Matx33d Si(1 / scale_, 0, 0, 0, 1 / scale_, 0, 0, 0, 1);
+  est.H = Si * H_work_ * S;
+  return est;
+}
+
+}  // namespace motiontrack

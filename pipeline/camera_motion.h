@@ -1,0 +1,85 @@
+// Camera-motion decoupling: the homography H from the current reference
+// frame to the current frame, estimated from two kinds of background
+// correspondences combined, as the paper does: ORB feature matches
+// (reference descriptors against the current frame's) and pyramidal
+// Lucas-Kanade flow vectors of the reference's corners; the final fit is
+// refined on the sub-pixel flow inliers. Target boxes, grown
+// by a margin, are excluded from both; RANSAC fits H on a downscaled grey
+// image and H is rescaled to full resolution. When correspondences are too
+// few or RANSAC rejects too many of them, decoupling is not applied to the
+// frame and the last accepted H stands.
+//
+// One instance per stream; called by one thread at a time. Not thread-safe
+// (it keeps the reference's features and the current frame's scratch).
+#pragma once
+
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+
+#include "pipeline/geometry.h"
+
+namespace motiontrack {
+
+struct CameraMotionParams {
+  int work_width = 256;           // frames are downscaled to this width (never up)
+  bool use_features = true;       // ORB matches
+  bool use_flow = true;           // LK flow vectors
+  int orb_features = 100;         // ORB keypoints per frame
+  int orb_levels = 2;             // ORB pyramid levels
+  double match_ratio = 0.8;       // Lowe ratio test on Hamming distances
+  int flow_corners = 100;         // Shi-Tomasi corners of the reference for LK
+  int flow_levels = 3;            // LK pyramid levels
+  double ransac_threshold = 1.5;  // reprojection error, work-image pixels
+  int min_correspondences = 16;   // fewer: decoupling not applied
+  double max_outlier_ratio = 0.6; // more rejected by RANSAC: not applied
+  double box_margin = 0.3;        // target boxes grow by this fraction per side
+};
+
+struct MotionEstimate {
+  cv::Matx33d H = cv::Matx33d::eye();  // reference → current frame, full resolution
+  bool applied = false;   // this frame's own fit was accepted
+  int feature_matches = 0;
+  int flow_vectors = 0;
+  int inliers = 0;
+};
+
+class CameraMotion {
+ public:
+  explicit CameraMotion(const CameraMotionParams& params);
+
+  bool has_reference() const { return !ref_grey_.empty(); }
+  // Makes `bgr` the reference.
+  void set_reference(const cv::Mat& bgr, const std::vector<Box>& exclude);
+  // Makes the frame last passed to estimate() the reference, reusing its ORB
+  // features (minus those on the targets' new boxes): the slice hand-over.
+  void promote_current(const std::vector<Box>& exclude);
+  // H from the reference to `bgr`; `exclude` are the targets' boxes in `bgr`.
+  MotionEstimate estimate(const cv::Mat& bgr, const std::vector<Box>& exclude);
+
+ private:
+  void prepare(const cv::Mat& bgr, const std::vector<Box>& exclude);
+  void adopt_current_as_reference();
+  cv::Mat background_mask(cv::Size size, const std::vector<Box>& exclude) const;
+
+  CameraMotionParams params_;
+  double scale_ = 1.0;  // work pixels per frame pixel
+  cv::Ptr<cv::ORB> orb_;
+  cv::BFMatcher matcher_{cv::NORM_HAMMING};
+
+  // The reference (work resolution).
+  cv::Mat ref_grey_;
+  std::vector<cv::Mat> ref_pyramid_;
+  std::vector<cv::KeyPoint> ref_keys_;
+  cv::Mat ref_desc_;
+  std::vector<cv::Point2f> ref_corners_;
+  cv::Matx33d H_work_ = cv::Matx33d::eye();  // last accepted, work resolution
+
+  // The frame last passed to estimate() (or set_reference()).
+  cv::Mat cur_grey_, cur_mask_;
+  std::vector<cv::KeyPoint> cur_keys_;
+  cv::Mat cur_desc_;
+};
+
+}  // namespace motiontrack

@@ -1,0 +1,33 @@
+#include "pipeline/data_paths.h"
+
+#include <cstdlib>
+#include <filesystem>
+
+#ifndef MOTIONTRACK_SOURCE_DIR
+#define MOTIONTRACK_SOURCE_DIR "."
+#endif
+
+namespace motiontrack {
+namespace {
+
+std::string resolve(const std::string& option, const char* env, const char* shared_sub) {
+  namespace fs = std::filesystem;
+  if (!option.empty()) return option;  // an explicit choice is kept even if wrong: callers report it
+  if (const char* v = std::getenv(env); v && *v) return v;
+  const fs::path shared = fs::path(MOTIONTRACK_SOURCE_DIR) / ".." / "shared" / shared_sub;
+  std::error_code ec;
+  if (fs::is_directory(shared, ec)) return fs::weakly_canonical(shared, ec).string();
+  return {};
+}
+
+}  // namespace
+
+std::string resolve_models_dir(const std::string& option) {
+  return resolve(option, "MOTIONTRACK_MODELS", "models");
+}
+
+std::string resolve_data_dir(const std::string& option) {
+  return resolve(option, "MOTIONTRACK_DATA", "data");
+}
+
+}  // namespace motiontrack

@@ -1,0 +1,45 @@
+#include "pipeline/eval/plot.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace motiontrack::eval {
+
+void write_error_plot(const std::string& file, const std::string& title,
+                      const std::vector<TracePoint>& trace) {
+  const int W = 900, H = 420, left = 60, right = 20, top = 40, bottom = 50;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+  double ymax = 1, fmin = 0, fmax = 1;
+  if (!trace.empty()) {
+    fmin = trace.front().frame, fmax = std::max(fmin + 1, double(trace.back().frame));
+    for (const auto& p : trace) ymax = std::max({ymax, p.pos_err, p.pos_err_zero_velocity});
+  }
+  ymax = std::ceil(ymax / 10) * 10;
+  const auto X = [&](double f) { return left + (f - fmin) / (fmax - fmin) * (W - left - right); };
+  const auto Y = [&](double e) { return H - bottom - e / ymax * (H - top - bottom); };
+  const cv::Scalar axis(60, 60, 60), grid(225, 225, 225);
+  for (int i = 0; i <= 5; ++i) {
+    const double e = ymax * i / 5;
+    cv::line(img, {left, int(Y(e))}, {W - right, int(Y(e))}, grid);
+    cv::putText(img, std::to_string(int(e)), {8, int(Y(e)) + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, axis);
+  }
+  cv::rectangle(img, {left, top}, {W - right, H - bottom}, axis);
+  const auto series = [&](auto get, cv::Scalar colour) {
+    for (size_t i = 1; i < trace.size(); ++i)
+      cv::line(img, {int(X(trace[i - 1].frame)), int(Y(get(trace[i - 1])))},
+               {int(X(trace[i].frame)), int(Y(get(trace[i])))}, colour, 2, cv::LINE_AA);
+  };
+  series([](const TracePoint& p) { return p.pos_err_zero_velocity; }, cv::Scalar(40, 40, 220));
+  series([](const TracePoint& p) { return p.pos_err; }, cv::Scalar(200, 110, 20));
+  cv::putText(img, title, {left, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.55, axis, 1, cv::LINE_AA);
+  cv::putText(img, "frame", {W / 2, H - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45, axis);
+  cv::putText(img, "predicted-centre error (px):  blue = motion model,  red = zero velocity",
+              {left, H - 30}, cv::FONT_HERSHEY_SIMPLEX, 0.45, axis, 1, cv::LINE_AA);
+  if (!cv::imwrite(file, img)) throw std::runtime_error("cannot write plot " + file);
+}
+
+}  // namespace motiontrack::eval

@@ -1,0 +1,202 @@
+#include "pipeline/eval/protocol.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace motiontrack::eval {
+
+void Metrics::merge(const Metrics& o) {
+  frames += o.frames;
+  failures += o.failures;
+  accuracy.merge(o.accuracy);
+  pos_err.merge(o.pos_err);
+  out_err.merge(o.out_err);
+  pos_err_zero_velocity.merge(o.pos_err_zero_velocity);
+  vel_err.merge(o.vel_err);
+  vel_cos.merge(o.vel_cos);
+  vel_mag.merge(o.vel_mag);
+  seconds += o.seconds;
+  target_frames += o.target_frames;
+  segments.insert(segments.end(), o.segments.begin(), o.segments.end());
+}
+
+nlohmann::json Metrics::to_json() const {
+  std::pair<int, int> range;
+  const double eao = expected_average_overlap(segments, 100, 356, &range);
+  return {{"frames", frames},
+          {"failures", failures},
+          {"failures_per_100", frames ? 100.0 * failures / frames : 0.0},
+          {"accuracy", accuracy.value()},
+          {"eao", eao},
+          {"eao_range", {range.first, range.second}},
+          {"pos_err", pos_err.value()},
+          {"out_err", out_err.value()},
+          {"pos_err_zero_velocity", pos_err_zero_velocity.value()},
+          {"vel_err", vel_err.value()},
+          {"vel_cos", vel_cos.value()},
+          {"vel_mag", vel_mag.value()},
+          {"fps", seconds > 0 ? target_frames / seconds : 0.0},
+          {"ms_per_target_frame", target_frames ? 1000.0 * seconds / target_frames : 0.0}};
+}
+
+namespace {
+
+struct TargetRun {
+  bool active = false;
+  int tracker_id = 0;
+  int since_init = 0;
+  int wait = 0;  // processed frames left before re-initialisation
+  std::optional<cv::Point2d> prev_out, prev_truth;
+  Segment segment;
+};
+
+double dist(cv::Point2d a, cv::Point2d b) { return std::hypot(a.x - b.x, a.y - b.y); }
+
+}  // namespace
+
+SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const ProtocolOptions& opts,
+                            const ProgressFn& progress) {
+  SequenceResult res;
+  res.name = seq.name;
+  std::map<int, TargetRun> runs;
+  std::map<int, std::pair<size_t, size_t>> life;  // first and last annotated frame per id
+  for (const auto& [id, boxes] : seq.truth) {
+    size_t first = boxes.size(), last = 0;
+    for (size_t f = 0; f < boxes.size(); ++f)
+      if (boxes[f]) first = std::min(first, f), last = f;
+    life[id] = {first, last};
+    runs[id];
+    res.per_target[id];
+  }
+  const int trace_id = seq.truth.begin()->first;
+  const size_t stride = size_t(std::max(1, opts.stride));
+  const size_t n = seq.frames.size();
+
+  for (size_t f = 0; f < n; f += stride) {
+    const cv::Mat img = seq.load_frame(f);
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto outs = tracker.step(img, double(f));
+    const auto t1 = std::chrono::steady_clock::now();
+    res.total.seconds += std::chrono::duration<double>(t1 - t0).count();
+    res.total.target_frames += long(outs.size());
+
+    for (auto& [id, run] : runs) {
+      Metrics& m = res.per_target[id];
+      const auto [first, last] = life[id];
+      if (f < first) continue;
+      if (f > last) {
+        if (run.active) {
+          tracker.remove(run.tracker_id);
+          m.segments.push_back(std::move(run.segment));
+          run = TargetRun{};
+          run.wait = -1;  // done for good
+        }
+        continue;
+      }
+      if (run.wait < 0) continue;
+      const auto& truth = seq.truth.at(id)[f];
+      if (truth) ++m.frames;
+
+      if (!run.active) {
+        if (run.wait > 0) {
+          --run.wait;
+          continue;
+        }
+        if (!truth) continue;
+        // Initialisation after the step: the target starts on this frame.
+        run.active = true;
+        run.tracker_id = tracker.add(img, *truth, double(f));
+        run.since_init = 0;
+        run.segment = Segment{};
+        run.prev_out = run.prev_truth = truth->centre();
+        continue;
+      }
+
+      const auto it = outs.find(run.tracker_id);
+      if (it == outs.end()) continue;
+      const StepOutput& out = it->second;
+      ++run.since_init;
+      if (!truth) {  // unannotated frame (MOT): tracked, not scored
+        run.prev_out = out.box.centre();
+        run.prev_truth.reset();
+        continue;
+      }
+      const double overlap = iou(out.box, *truth);
+      const cv::Point2d tc = truth->centre();
+      if (run.prev_out) {
+        const cv::Point2d pred = out.predicted.value_or(*run.prev_out);
+        m.pos_err.add(dist(pred, tc));
+        m.pos_err_zero_velocity.add(dist(*run.prev_out, tc));
+        m.out_err.add(dist(out.box.centre(), tc));
+        if (id == trace_id)
+          res.trace.push_back({int(f), dist(pred, tc), dist(*run.prev_out, tc)});
+        if (run.prev_truth) {
+          const cv::Point2d vp = pred - *run.prev_out, vt = tc - *run.prev_truth;
+          m.vel_err.add(dist(vp, vt));
+          m.vel_mag.add(std::abs(std::hypot(vp.x, vp.y) - std::hypot(vt.x, vt.y)));
+          const double np = std::hypot(vp.x, vp.y), nt = std::hypot(vt.x, vt.y);
+          if (np > 1e-9 && nt > 1e-9) m.vel_cos.add(vp.dot(vt) / (np * nt));
+        }
+      }
+      if (overlap <= 0) {
+        ++m.failures;
+        run.segment.overlaps.push_back(0);
+        run.segment.failed = true;
+        m.segments.push_back(std::move(run.segment));
+        tracker.remove(run.tracker_id);
+        run = TargetRun{};
+        run.wait = opts.reinit_gap;
+        continue;
+      }
+      run.segment.overlaps.push_back(overlap);
+      if (run.since_init > opts.burn_in) m.accuracy.add(overlap);
+      run.prev_out = out.box.centre();
+      run.prev_truth = tc;
+    }
+    if (progress) progress(f + 1, n);
+  }
+  for (auto& [id, run] : runs)
+    if (run.active) res.per_target[id].segments.push_back(std::move(run.segment));
+
+  const double secs = res.total.seconds;
+  const long tf = res.total.target_frames;
+  Metrics total;
+  for (const auto& [id, m] : res.per_target) total.merge(m);
+  total.seconds = secs;
+  total.target_frames = tf;
+  res.total = std::move(total);
+  return res;
+}
+
+double expected_average_overlap(const std::vector<Segment>& segments, int lo, int hi,
+                                std::pair<int, int>* used) {
+  size_t longest = 0;
+  for (const Segment& s : segments) longest = std::max(longest, s.overlaps.size());
+  if (longest == 0) {
+    if (used) *used = {0, 0};
+    return 0.0;
+  }
+  // A failed segment counts at every length (zero-padded), so the longest
+  // length with data is the longest segment of either kind.
+  int h = std::min<int>(hi, int(longest));
+  int l = std::min(lo, h);
+  if (l > h) l = h;
+  if (h < hi && l == h) l = 1;  // nothing reaches the VOT range: use every length
+  if (used) *used = {l, h};
+  double acc = 0;
+  int count = 0;
+  for (int ns = l; ns <= h; ++ns) {
+    Mean phi;
+    for (const Segment& s : segments) {
+      if (!s.failed && int(s.overlaps.size()) < ns) continue;
+      double sum = 0;
+      for (int i = 0; i < ns; ++i) sum += i < int(s.overlaps.size()) ? s.overlaps[i] : 0.0;
+      phi.add(sum / ns);
+    }
+    if (phi.n) acc += phi.value(), ++count;
+  }
+  return count ? acc / count : 0.0;
+}
+
+}  // namespace motiontrack::eval

@@ -1,0 +1,89 @@
+// The VOT supervised protocol and the paper's motion metrics.
+//
+// Each target is initialised on its first annotated frame; a frame where the
+// output's IoU with the ground truth is 0 is a failure, and the target is
+// re-initialised 5 processed frames later. Accuracy is the mean IoU over
+// frames, leaving out the 10 frames after each (re)initialisation. With
+// --stride N only every Nth frame is processed and every count above is in
+// processed frames.
+//
+// Motion metrics, on frames whose previous processed frame was tracked:
+// pos_err = |predicted centre (before detection) − true centre|, out_err =
+// |output centre − true centre|, pos_err_zero_velocity = |previous output
+// centre − true centre|; velocity error compares the predicted displacement
+// (predicted − previous output) with the true one (Euclidean, cosine,
+// magnitude difference).
+#pragma once
+
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "pipeline/eval/eval_tracker.h"
+#include "pipeline/eval/sequence.h"
+
+namespace motiontrack::eval {
+
+struct Segment {
+  std::vector<double> overlaps;  // per processed frame after the (re)initialisation
+  bool failed = false;           // ended by a failure (padded with zeros for EAO)
+};
+
+struct Mean {
+  double sum = 0;
+  long n = 0;
+  void add(double v) { sum += v, ++n; }
+  void merge(const Mean& o) { sum += o.sum, n += o.n; }
+  double value() const { return n ? sum / n : 0.0; }
+};
+
+struct Metrics {
+  long frames = 0;  // annotated processed frames within each target's life
+  long failures = 0;
+  Mean accuracy, pos_err, out_err, pos_err_zero_velocity, vel_err, vel_cos, vel_mag;
+  double seconds = 0;       // time inside the tracker
+  long target_frames = 0;   // target updates inside that time
+  std::vector<Segment> segments;
+
+  void merge(const Metrics& o);
+  nlohmann::json to_json() const;
+};
+
+// One point of the per-frame trace that --plot draws.
+struct TracePoint {
+  int frame;
+  double pos_err, pos_err_zero_velocity;
+};
+
+struct SequenceResult {
+  std::string name;
+  Metrics total;
+  std::map<int, Metrics> per_target;  // by ground-truth id
+  std::vector<TracePoint> trace;      // the first target's
+};
+
+struct ProtocolOptions {
+  int stride = 1;
+  int reinit_gap = 5;
+  int burn_in = 10;
+};
+
+using ProgressFn = std::function<void(size_t done, size_t total)>;
+
+SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker,
+                            const ProtocolOptions& opts, const ProgressFn& progress = {});
+
+// VOT-2018 expected average overlap. Φ(Ns) is the mean, over segments, of
+// the average overlap of a segment's first Ns frames, a failed segment
+// padded with zeros and a segment that reached the end of its sequence
+// counted only for Ns up to its length. EAO is the mean of Φ over Ns in
+// [lo, hi]; VOT-2018 uses [100, 356]. Where no segment is that long (short
+// sequences, large strides) the range is clipped to the longest segment, so
+// the result stays defined; the range used is returned in `used`.
+double expected_average_overlap(const std::vector<Segment>& segments, int lo, int hi,
+                                std::pair<int, int>* used = nullptr);
+
+}  // namespace motiontrack::eval

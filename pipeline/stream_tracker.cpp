@@ -1,0 +1,210 @@
+#include "pipeline/stream_tracker.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace motiontrack {
+
+TrackerParams TrackerParams::variant(const std::string& name, const TrackerParams& base) {
+  TrackerParams p = base;
+  const auto set = [&](bool md, bool mp, bool asr) {
+    p.decouple = md, p.predict = mp, p.adaptive_region = asr;
+  };
+  if (name == "baseline") set(false, false, false);
+  else if (name == "asr") set(false, false, true);
+  else if (name == "md") set(true, false, false);
+  else if (name == "md+asr") set(true, false, true);
+  else if (name == "mp") set(false, true, false);
+  else if (name == "md+mp") set(true, true, false);
+  else if (name == "mp+asr") set(false, true, true);
+  else if (name == "full") set(true, true, true);
+  else
+    throw std::invalid_argument("unknown variant '" + name +
+                                "' (expected baseline, asr, md, md+asr, mp, md+mp, mp+asr, full)");
+  return p;
+}
+
+TrackerParams TrackerParams::variant(const std::string& name) {
+  return variant(name, TrackerParams{});
+}
+
+const char* to_string(TrackState s) {
+  switch (s) {
+    case TrackState::Tracking: return "tracking";
+    case TrackState::Coasting: return "coasting";
+    case TrackState::Lost: return "lost";
+    case TrackState::Removed: return "removed";
+  }
+  return "?";
+}
+
+StreamTracker::StreamTracker(const TrackerParams& params, std::shared_ptr<Detector> detector)
+    : params_(params), detector_(std::move(detector)), motion_(params.motion) {
+  if (!detector_) throw std::invalid_argument("StreamTracker needs a detector");
+  if (params_.reference_interval < 1)
+    throw std::invalid_argument("reference_interval must be >= 1");
+}
+
+int StreamTracker::add_target(const cv::Mat& bgr, const Box& box, double time) {
+  if (!box.valid()) throw std::invalid_argument("target box must have w > 0 and h > 0");
+  if (frame_.bgr.data != bgr.data) {
+    // Not the frame last processed (e.g. the first frame of a stream): it
+    // becomes the reference as is.
+    frame_ = DetectorFrame::from(bgr);
+    time_ = time;
+  }
+  if (params_.decouple && !motion_.has_reference()) {
+    std::vector<Box> boxes{box};
+    for (const auto& [id, t] : targets_) boxes.push_back(to_frame(t.last_ref));
+    motion_.set_reference(bgr, boxes);
+    H_ = H_inv_ = cv::Matx33d::eye();
+    frames_in_slice_ = 0;
+  }
+  Target t;
+  t.tmpl = detector_->make_template(frame_, box);
+  t.last_ref = to_reference(box);
+  t.kf = KalmanFilter(params_.kalman, t.last_ref);
+  t.last_time = time;
+  const int id = next_id_++;
+  targets_.emplace(id, std::move(t));
+  return id;
+}
+
+bool StreamTracker::remove_target(int id) { return targets_.erase(id) > 0; }
+
+std::vector<int> StreamTracker::target_ids() const {
+  std::vector<int> ids;
+  for (const auto& [id, t] : targets_) ids.push_back(id);
+  return ids;
+}
+
+const TargetTemplate& StreamTracker::target_template(int id) const {
+  return *targets_.at(id).tmpl;
+}
+
+MotionEstimate StreamTracker::begin_frame(const cv::Mat& bgr, double time) {
+  frame_ = DetectorFrame::from(bgr);
+  time_ = time;
+  MotionEstimate est;
+  if (params_.decouple) {
+    std::vector<Box> boxes;
+    for (const auto& [id, t] : targets_) boxes.push_back(to_frame(t.last_ref));
+    est = motion_.estimate(bgr, boxes);
+    H_ = est.H;
+    H_inv_ = H_.inv();
+  }
+  ++frames_in_slice_;
+  return est;
+}
+
+SearchRequest StreamTracker::plan(int id) {
+  Target& t = targets_.at(id);
+  const double dt = std::max(1e-3, time_ - t.last_time);
+  t.kf.predict(dt);  // always run: ASR needs the velocity even without MP
+  TargetResult& r = t.pending;
+  r = TargetResult{};
+  r.id = id;
+
+  // Where to look: the prediction (MP) or the last output, in this frame.
+  const Box prior_ref = params_.predict ? t.kf.box() : t.last_ref;
+  const Box prior = to_frame(prior_ref);
+  r.predicted = prior;
+  const cv::Matx22d J = jacobian_at(H_, t.kf.box().centre());
+  const cv::Vec2d v = J * cv::Vec2d(t.kf.velocity().x, t.kf.velocity().y);
+  r.velocity = {v[0], v[1]};
+
+  SearchRequest& q = r.search;
+  q.centre = q.window_centre = prior.centre();
+  q.prior = {prior.w, prior.h};
+  const double standard = detector_->standard_crop_side(q.prior);
+  q.crop_side = standard;
+  if (params_.adaptive_region) {
+    // S = k·sqrt((w+p)(h+p)), k from the displacement expected this step.
+    const double speed = std::hypot(v[0], v[1]) * dt;
+    r.search_side = search_region_side(prior.w, prior.h, speed, params_.region.theta_v);
+    // The region's half-width also covers region_sigmas standard deviations
+    // of the predicted centre (covariance carried into the frame by J).
+    const auto& V = t.kf.covariance();
+    const cv::Matx22d P(V(0, 0), V(0, 1), V(1, 0), V(1, 1));
+    const cv::Matx22d Pf = J * P * J.t();
+    const double sigma = std::sqrt(std::max(Pf(0, 0), Pf(1, 1)));
+    const double half = std::max(r.search_side / 2, params_.region_sigmas * sigma);
+    // The detector's own window spans about half a standard crop each way
+    // at scale 1; NanoTrack's, (n−1)/2 cells of 16 px in a 255 crop.
+    const double standard_half = standard * 0.47;
+    const double growth = std::clamp(half / standard_half, 1.0, params_.max_crop_growth);
+    q.crop_side = standard * growth;
+    q.window_scale = half / (standard_half * growth);
+  } else {
+    r.search_side = standard;
+  }
+  return q;
+}
+
+TargetResult StreamTracker::finish(int id, const Detection& det) {
+  Target& t = targets_.at(id);
+  TargetResult& r = t.pending;
+  r.confidence = det.confidence;
+  t.last_time = time_;
+  const bool confident = det.confidence > params_.theta_d;
+  if (!params_.predict || confident) {
+    // Without MP the detector's answer is always taken (upstream behaviour).
+    t.kf.update(to_reference(det.box));
+    r.updated = true;
+    r.box = params_.output_posterior && params_.predict ? to_frame(t.kf.box()) : det.box;
+    r.state = TrackState::Tracking;
+    t.coast_since = -1;
+  } else {
+    // Coasting: the filter's prediction carries the target through.
+    r.box = to_frame(t.kf.box());
+    if (t.coast_since < 0) t.coast_since = time_;
+    r.state = time_ - t.coast_since >= params_.lost_after ? TrackState::Lost : TrackState::Coasting;
+  }
+  t.state = r.state;
+  t.last_ref = to_reference(r.box);
+  return r;
+}
+
+void StreamTracker::end_frame() {
+  if (params_.decouple && frames_in_slice_ >= params_.reference_interval) hand_over();
+}
+
+void StreamTracker::hand_over() {
+  // The current frame becomes the reference; every state is mapped into it:
+  // centre by H, size from the mapped corners, velocity and covariance by
+  // the Jacobian of H at the target.
+  std::vector<Box> boxes;
+  for (auto& [id, t] : targets_) {
+    const State s = t.kf.state();
+    const Box ref_box = t.kf.box();
+    const Box fb = to_frame(ref_box);
+    const cv::Matx22d J = jacobian_at(H_, ref_box.centre());
+    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+    for (int r = 0; r < 2; ++r)
+      for (int c = 0; c < 2; ++c) A(r, c) = A(r + 4, c + 4) = J(r, c);
+    A(2, 2) = ref_box.w > 0 ? fb.w / ref_box.w : 1;
+    A(3, 3) = ref_box.h > 0 ? fb.h / ref_box.h : 1;
+    State s2;
+    s2 << fb.cx(), fb.cy(), fb.w, fb.h, J(0, 0) * s(4) + J(0, 1) * s(5),
+        J(1, 0) * s(4) + J(1, 1) * s(5);
+    t.kf.reset(s2, A * t.kf.covariance() * A.transpose());
+    t.last_ref = to_frame(t.last_ref);
+    boxes.push_back(t.last_ref);
+  }
+  motion_.promote_current(boxes);
+  H_ = H_inv_ = cv::Matx33d::eye();
+  frames_in_slice_ = 0;
+}
+
+FrameResult StreamTracker::process(const cv::Mat& bgr, double time) {
+  FrameResult out;
+  out.motion = begin_frame(bgr, time);
+  for (const int id : target_ids()) {
+    const SearchRequest q = plan(id);
+    out.targets.push_back(finish(id, detector_->detect(frame_, *targets_.at(id).tmpl, q)));
+  }
+  end_frame();
+  return out;
+}
+
+}  // namespace motiontrack

@@ -1,0 +1,135 @@
+// The paper's per-target tracker, run for every target of one stream.
+//
+// Per frame: (1) camera motion, once for the stream: H from the slice's
+// reference frame to this frame, all targets' boxes excluded from the
+// background; (2) per target, the Kalman prediction in reference
+// coordinates, projected into the frame by H, and the adaptive search
+// region around it; (3) the detector on that region; (4) a Kalman update
+// when the detector's confidence exceeds θd, otherwise coasting on the
+// prediction; (5) every n frames the reference is handed over to the
+// current frame and each target's state is mapped into it.
+//
+// MD (decoupling), MP (motion prediction) and ASR (adaptive region) switch
+// off one by one; with all three off this is the plain detector searching
+// around the last position (upstream NanoTrack): the baseline.
+//
+// The steps are public (begin_frame / plan / finish / end_frame) so that a
+// stage pipeline can run detection for many targets on a worker pool;
+// process() runs them in order for callers that do not need that.
+//
+// Threading: one thread at a time per StreamTracker (the stream's stage
+// threads hand it along); plan() and finish() of different targets may not
+// run concurrently either, but detect() on the requests plan() returns may.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pipeline/camera_motion.h"
+#include "pipeline/detector.h"
+#include "pipeline/kalman_filter.h"
+#include "pipeline/search_region.h"
+
+namespace motiontrack {
+
+struct TrackerParams {
+  bool decouple = true;         // MD
+  bool predict = true;          // MP
+  bool adaptive_region = true;  // ASR
+  int reference_interval = 10;  // n: frames per slice
+  double theta_d = 0.35;        // θd: update only above this confidence
+  // ASR's window half-width is at least this many standard deviations of
+  // the predicted centre, so the region follows the prediction's uncertainty.
+  double region_sigmas = 3.0;
+  // ASR may widen the crop itself (up to this factor of the standard crop)
+  // when the region outgrows the detector's standard crop; 1 = never.
+  double max_crop_growth = 1.0;
+  // Output the Kalman posterior (true) or the detection itself (false).
+  bool output_posterior = false;
+  // Frames (nominal intervals) of coasting after which a track is lost.
+  double lost_after = 50;
+  SearchRegionParams region;
+  KalmanParams kalman;
+  CameraMotionParams motion;
+
+  // The ablation rows of the paper, by name: baseline, asr, md+asr, mp,
+  // md+mp, full (also md). Throws std::invalid_argument on an unknown name.
+  static TrackerParams variant(const std::string& name, const TrackerParams& base);
+  static TrackerParams variant(const std::string& name);
+};
+
+enum class TrackState { Tracking, Coasting, Lost, Removed };
+const char* to_string(TrackState s);
+
+// One target's result for one frame, all in the frame's pixel coordinates.
+struct TargetResult {
+  int id = 0;
+  Box box;                        // the output
+  double confidence = 0;
+  TrackState state = TrackState::Tracking;
+  bool updated = false;           // the Kalman filter took this frame's detection
+  Box predicted;                  // where the motion model put the target before detection
+  cv::Point2d velocity;           // Kalman velocity, frame px per nominal frame interval
+  SearchRequest search;           // what the detector was asked
+  double search_side = 0;         // the ASR side S (frame px)
+};
+
+struct FrameResult {
+  MotionEstimate motion;
+  std::vector<TargetResult> targets;
+};
+
+class StreamTracker {
+ public:
+  StreamTracker(const TrackerParams& params, std::shared_ptr<Detector> detector);
+
+  // Adds a target on the frame last processed (or the first frame, before
+  // any process() call) and returns its id. Ids are never reused.
+  int add_target(const cv::Mat& bgr, const Box& box, double time);
+  bool remove_target(int id);
+  std::vector<int> target_ids() const;
+
+  // All steps for one frame; `time` in nominal frame intervals.
+  FrameResult process(const cv::Mat& bgr, double time);
+
+  // The same, step by step.
+  MotionEstimate begin_frame(const cv::Mat& bgr, double time);
+  SearchRequest plan(int id);
+  TargetResult finish(int id, const Detection& detection);
+  void end_frame();
+
+  const TargetTemplate& target_template(int id) const;
+  const DetectorFrame& detector_frame() const { return frame_; }
+  Detector& detector() { return *detector_; }
+
+ private:
+  struct Target {
+    std::unique_ptr<TargetTemplate> tmpl;
+    KalmanFilter kf;
+    Box last_ref;          // last output, reference coordinates
+    double last_time = 0;
+    double coast_since = -1;
+    TrackState state = TrackState::Tracking;
+    TargetResult pending;  // filled by plan(), completed by finish()
+  };
+
+  void hand_over();
+  Box to_frame(const Box& ref_box) const { return map_box(H_, ref_box); }
+  Box to_reference(const Box& frame_box) const { return map_box(H_inv_, frame_box); }
+
+  TrackerParams params_;
+  std::shared_ptr<Detector> detector_;
+  CameraMotion motion_;
+  std::map<int, Target> targets_;
+  int next_id_ = 1;
+
+  DetectorFrame frame_;
+  double time_ = 0;
+  int frames_in_slice_ = 0;
+  cv::Matx33d H_ = cv::Matx33d::eye(), H_inv_ = cv::Matx33d::eye();
+};
+
+}  // namespace motiontrack

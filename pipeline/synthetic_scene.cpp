@@ -1,0 +1,104 @@
+#include "pipeline/synthetic_scene.h"
+
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+namespace motiontrack {
+namespace {
+
+// Multi-scale blurred noise plus random shapes: enough corners and texture
+// for features, flow and the detector to have something real to work with.
+cv::Mat make_texture(cv::RNG& rng, cv::Size size, int shapes) {
+  cv::Mat acc(size, CV_32FC3, cv::Scalar::all(0));
+  for (int octave = 0; octave < 4; ++octave) {
+    const int cell = 4 << octave;
+    cv::Mat small(std::max(2, size.height / cell), std::max(2, size.width / cell), CV_32FC3);
+    rng.fill(small, cv::RNG::UNIFORM, cv::Scalar::all(0), cv::Scalar::all(255));
+    cv::Mat up;
+    cv::resize(small, up, size, 0, 0, cv::INTER_CUBIC);
+    acc += up * (0.25);
+  }
+  cv::Mat out;
+  acc.convertTo(out, CV_8UC3);
+  for (int i = 0; i < shapes; ++i) {
+    const cv::Point p(rng.uniform(0, size.width), rng.uniform(0, size.height));
+    const cv::Scalar colour(rng.uniform(0, 255), rng.uniform(0, 255), rng.uniform(0, 255));
+    const int r = rng.uniform(3, std::max(4, std::min(size.width, size.height) / 12));
+    if (i % 2) cv::circle(out, p, r, colour, cv::FILLED, cv::LINE_AA);
+    else cv::rectangle(out, cv::Rect(p.x, p.y, r * 2, r), colour, cv::FILLED);
+  }
+  return out;
+}
+
+}  // namespace
+
+SyntheticScene::SyntheticScene(const SyntheticSceneParams& params) : params_(params) {
+  cv::RNG rng(params_.seed);
+  const int margin = int(params_.shake_px * 4 + params_.pan_px * params_.frames) + 64;
+  world_ = make_texture(rng, {params_.width + 2 * margin, params_.height + 2 * margin}, 400);
+  for (int i = 0; i < params_.targets; ++i) {
+    Mover m;
+    m.size = {rng.uniform(36, 70), rng.uniform(36, 90)};
+    m.start = {rng.uniform(0.2, 0.8) * params_.width, rng.uniform(0.2, 0.8) * params_.height};
+    const double angle = rng.uniform(0.0, 2 * CV_PI);
+    m.velocity = {params_.target_speed * std::cos(angle), params_.target_speed * std::sin(angle)};
+    m.texture = make_texture(rng, m.size, 6);
+    cv::rectangle(m.texture, cv::Rect({0, 0}, m.size), cv::Scalar(20 + 70 * i, 230, 255 - 60 * i), 3);
+    movers_.push_back(m);
+  }
+  // Shake: a smoothed random walk, so neighbouring frames are correlated.
+  cv::Point2d s(0, 0);
+  for (int i = 0; i < params_.frames + 1; ++i) {
+    s = s * 0.6 + cv::Point2d(rng.gaussian(params_.shake_px), rng.gaussian(params_.shake_px));
+    shake_.push_back(s);
+  }
+}
+
+cv::Point2d SyntheticScene::camera_offset(int index) const {
+  const cv::Point2d shake = shake_[std::clamp(index, 0, int(shake_.size()) - 1)];
+  return {params_.pan_px * index + shake.x, 0.5 * params_.pan_px * index + shake.y};
+}
+
+cv::Point2d SyntheticScene::world_position(const Mover& m, int index) const {
+  // Targets bounce inside the view's extent (in the world, around the pan).
+  auto bounce = [](double x, double lo, double hi) {
+    const double span = hi - lo;
+    double t = std::fmod(x - lo, 2 * span);
+    if (t < 0) t += 2 * span;
+    return lo + (t < span ? t : 2 * span - t);
+  };
+  const cv::Point2d cam = camera_offset(index) - shake_[std::clamp(index, 0, int(shake_.size()) - 1)];
+  const double x = bounce(m.start.x + m.velocity.x * index, m.size.width, params_.width - 2.0 * m.size.width);
+  const double y = bounce(m.start.y + m.velocity.y * index, m.size.height, params_.height - 2.0 * m.size.height);
+  return cv::Point2d(x, y) + cam;  // targets drift with the pan, not with the shake
+}
+
+cv::Mat SyntheticScene::frame(int index) const {
+  const int margin = (world_.cols - params_.width) / 2;
+  const cv::Point2d cam = camera_offset(index) + cv::Point2d(margin, margin);
+  cv::Mat world = world_.clone();
+  for (const Mover& m : movers_) {
+    const cv::Point2d p = world_position(m, index) + cv::Point2d(margin, margin);
+    const cv::Rect r(cv::Point(int(std::lround(p.x)), int(std::lround(p.y))), m.size);
+    if ((r & cv::Rect({}, world.size())) == r) m.texture.copyTo(world(r));
+  }
+  cv::Mat out;
+  const cv::Matx23d A(1, 0, -cam.x, 0, 1, -cam.y);
+  cv::warpAffine(world, out, A, {params_.width, params_.height}, cv::INTER_LINEAR,
+                 cv::BORDER_REFLECT);
+  return out;
+}
+
+std::vector<Box> SyntheticScene::truth(int index) const {
+  std::vector<Box> boxes;
+  const cv::Point2d cam = camera_offset(index);
+  for (const Mover& m : movers_) {
+    const cv::Point2d p = world_position(m, index);
+    boxes.push_back({std::lround(p.x) - cam.x, std::lround(p.y) - cam.y, double(m.size.width),
+                     double(m.size.height)});
+  }
+  return boxes;
+}
+
+}  // namespace motiontrack

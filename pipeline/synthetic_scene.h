@@ -1,0 +1,50 @@
+// A built-in synthetic scene: several textured targets moving over a
+// textured background under a shaking, panning camera, seeded, with exact
+// ground truth. It lets the main job, the server's default config and the
+// tests run on any machine with no files. Pure: frames are computed from
+// (seed, index) with no I/O.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "pipeline/geometry.h"
+
+namespace motiontrack {
+
+struct SyntheticSceneParams {
+  int width = 640, height = 480;
+  int targets = 3;
+  int frames = 150;
+  uint32_t seed = 7;
+  double shake_px = 6.0;   // camera shake amplitude (px, per frame jitter)
+  double pan_px = 2.0;     // steady pan (px per frame)
+  double target_speed = 5.0;  // px per frame, in the world
+};
+
+class SyntheticScene {
+ public:
+  explicit SyntheticScene(const SyntheticSceneParams& params);
+  const SyntheticSceneParams& params() const { return params_; }
+  // Frame `index` (BGR) and the targets' true boxes in it.
+  cv::Mat frame(int index) const;
+  std::vector<Box> truth(int index) const;
+
+ private:
+  struct Mover {
+    cv::Point2d start, velocity;
+    cv::Size size;
+    cv::Mat texture;  // the target's appearance
+  };
+  cv::Point2d camera_offset(int index) const;
+  cv::Point2d world_position(const Mover& m, int index) const;
+
+  SyntheticSceneParams params_;
+  cv::Mat world_;  // background, larger than the view
+  std::vector<Mover> movers_;
+  std::vector<cv::Point2d> shake_;
+};
+
+}  // namespace motiontrack

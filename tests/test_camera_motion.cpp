@@ -1,0 +1,107 @@
+#include "pipeline/camera_motion.h"
+
+#include <chrono>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "tests/test_support.h"
+
+namespace motiontrack {
+namespace {
+
+// Largest (or mean) displacement between where two homographies send the
+// points of a grid over the image.
+double max_grid_error(const cv::Matx33d& A, const cv::Matx33d& B, cv::Size size, bool mean = false) {
+  double worst = 0, sum = 0;
+  int n = 0;
+  for (int y = 20; y < size.height - 20; y += 40)
+    for (int x = 20; x < size.width - 20; x += 40) {
+      const cv::Point2d a = map_point(A, {double(x), double(y)});
+      const cv::Point2d b = map_point(B, {double(x), double(y)});
+      worst = std::max(worst, cv::norm(a - b));
+      sum += cv::norm(a - b), ++n;
+    }
+  return mean ? sum / n : worst;
+}
+
+cv::Mat warp(const cv::Mat& img, const cv::Matx33d& H) {
+  cv::Mat out;
+  cv::warpPerspective(img, out, H, img.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  return out;
+}
+
+TEST(CameraMotion, RecoversKnownWarpOfRealFrame) {
+  MT_REQUIRE_DATA(dir, "vot_book");
+  const cv::Mat ref = cv::imread(dir + "/00000001.jpg");
+  ASSERT_FALSE(ref.empty());
+  // Small rotation, zoom, shift and a little perspective: a hand-held camera.
+  const double a = 0.01;
+  const cv::Matx33d H(1.01 * std::cos(a), -std::sin(a), 9.0, std::sin(a), 1.01 * std::cos(a), -6.0,
+                      1e-5, -5e-6, 1.0);
+  const cv::Mat cur = warp(ref, H);
+
+  for (const auto& [features, flow] : {std::pair{true, true}, {true, false}, {false, true}}) {
+    CameraMotionParams p;
+    p.use_features = features;
+    p.use_flow = flow;
+    CameraMotion cm(p);
+    cm.set_reference(ref, {});
+    const MotionEstimate est = cm.estimate(cur, {});
+    EXPECT_TRUE(est.applied) << "features " << features << " flow " << flow;
+    // Flow vectors are sub-pixel: every grid point within 0.5 px. ORB
+    // keypoints sit on the integer grid of a downscaled pyramid level, so
+    // features alone are held to 2 px on average (they bring robustness).
+    if (flow)
+      EXPECT_LT(max_grid_error(est.H, H, ref.size()), 0.5) << "features " << features;
+    else
+      EXPECT_LT(max_grid_error(est.H, H, ref.size(), true), 2.0) << "features only";
+    if (features) {
+      EXPECT_GT(est.feature_matches, 20);
+    }
+    if (flow) {
+      EXPECT_GT(est.flow_vectors, 20);
+    }
+  }
+}
+
+TEST(CameraMotion, IgnoresAMovingTargetInsideItsBox) {
+  MT_REQUIRE_DATA(dir, "vot_book");
+  const cv::Mat ref = cv::imread(dir + "/00000001.jpg");
+  const cv::Matx33d H(1, 0, 5, 0, 1, 3, 0, 0, 1);
+  cv::Mat cur = warp(ref, H);
+  // A large patch that moves on its own, against the camera.
+  const Box target{200, 150, 160, 140};
+  ref(cv::Rect(200, 150, 160, 140)).copyTo(cur(cv::Rect(170, 170, 160, 140)));
+  CameraMotion cm(CameraMotionParams{});
+  cm.set_reference(ref, {target});
+  const Box in_cur{170, 170, 160, 140};
+  const MotionEstimate est = cm.estimate(cur, {in_cur});
+  ASSERT_TRUE(est.applied);
+  EXPECT_LT(max_grid_error(est.H, H, ref.size()), 0.5);
+}
+
+TEST(CameraMotion, FallsBackOnFeaturelessFrame) {
+  const cv::Mat ref(480, 640, CV_8UC3, cv::Scalar(90, 90, 90));
+  CameraMotion cm(CameraMotionParams{});
+  cm.set_reference(ref, {});
+  const MotionEstimate est = cm.estimate(ref.clone(), {});
+  EXPECT_FALSE(est.applied);
+  EXPECT_EQ(est.H, cv::Matx33d::eye());  // the last accepted H (none yet: identity) stands
+}
+
+TEST(CameraMotion, KeepsLastAcceptedHomographyWhenFitIsPoor) {
+  MT_REQUIRE_DATA(dir, "vot_book");
+  const cv::Mat ref = cv::imread(dir + "/00000001.jpg");
+  const cv::Matx33d H(1, 0, 4, 0, 1, -2, 0, 0, 1);
+  CameraMotion cm(CameraMotionParams{});
+  cm.set_reference(ref, {});
+  ASSERT_TRUE(cm.estimate(warp(ref, H), {}).applied);
+  const MotionEstimate blank = cm.estimate(cv::Mat(ref.size(), CV_8UC3, cv::Scalar(0, 0, 0)), {});
+  EXPECT_FALSE(blank.applied);
+  EXPECT_LT(max_grid_error(blank.H, H, ref.size()), 0.5);
+}
+
+}  // namespace
+}  // namespace motiontrack
