@@ -20,7 +20,11 @@ double KalmanFilter::scale() const { return std::sqrt(std::max(1.0, s_(2) * s_(3
 
 void KalmanFilter::predict(double dt) {
   Eigen::Matrix<double, 6, 6> F = Eigen::Matrix<double, 6, 6>::Identity();
-  F(0, 4) = F(1, 5) = dt;  // x += vx·dt, y += vy·dt
+  const double rho = params_.velocity_damping;
+  // Σ ρ^i for i < dt (= dt for constant velocity), continuous in dt.
+  const double reach = rho >= 1.0 ? dt : (1.0 - std::pow(rho, dt)) / (1.0 - rho);
+  F(0, 4) = F(1, 5) = reach;                    // x += vx·dt, y += vy·dt
+  F(4, 4) = F(5, 5) = rho >= 1.0 ? 1.0 : std::pow(rho, dt);  // v ← ρ^dt v
 
   // Q: piecewise white acceleration for (x, vx) and (y, vy); random walk for w, h.
   const double qa = std::pow(params_.q_accel * scale(), 2);

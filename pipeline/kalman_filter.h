@@ -20,11 +20,16 @@ using Measurement = Eigen::Matrix<double, 4, 1>;
 // nominal frame intervals (dt = 1 for consecutive frames, 3 at stride 3, or
 // the true gap when a live source drops frames).
 struct KalmanParams {
-  double q_accel = 0.03;     // process: white acceleration, std per frame² (× scale)
+  double q_accel = 0.10;     // process: white acceleration, std per frame² (× scale)
   double q_size = 0.02;      // process: random walk of w and h, std per frame (× side)
-  double r_pos = 0.05;       // measurement: centre std (× scale)
-  double r_size = 0.05;      // measurement: size std (× side)
+  double r_pos = 0.02;       // measurement: centre std (× scale)
+  double r_size = 0.01;      // measurement: size std (× side)
   double init_vel = 0.10;    // initial velocity std per frame (× scale); velocity starts at 0
+  // Velocity kept per frame interval (1 = the paper's constant velocity). A
+  // value under 1 makes velocity decay between measurements (v ← ρ^dt v,
+  // x += v·(1 + ρ + … + ρ^(dt−1))), which predicts better when velocity is
+  // estimated from noisy detections of erratic targets.
+  double velocity_damping = 0.75;
 };
 
 class KalmanFilter {

@@ -65,6 +65,7 @@ int StreamTracker::add_target(const cv::Mat& bgr, const Box& box, double time) {
   t.last_ref = to_reference(box);
   t.kf = KalmanFilter(params_.kalman, t.last_ref);
   t.last_time = time;
+  t.last_frame_box = box;
   const int id = next_id_++;
   targets_.emplace(id, std::move(t));
   return id;
@@ -107,7 +108,14 @@ SearchRequest StreamTracker::plan(int id) {
 
   // Where to look: the prediction (MP) or the last output, in this frame.
   const Box prior_ref = params_.predict ? t.kf.box() : t.last_ref;
-  const Box prior = to_frame(prior_ref);
+  Box prior = to_frame(prior_ref);
+  if (params_.predict && params_.mix_static) {
+    t.pred_motion = prior.centre();
+    t.pred_static = t.last_frame_box.centre();
+    const double w_static = t.err_motion / (t.err_motion + t.err_static);  // ∝ 1/err_static
+    const cv::Point2d c = t.pred_static * w_static + t.pred_motion * (1 - w_static);
+    prior = Box::from_centre(c.x, c.y, prior.w, prior.h);
+  }
   r.predicted = prior;
   const cv::Matx22d J = jacobian_at(H_, t.kf.box().centre());
   const cv::Vec2d v = J * cv::Vec2d(t.kf.velocity().x, t.kf.velocity().y);
@@ -149,6 +157,13 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
   const bool confident = det.confidence > params_.theta_d;
   if (!params_.predict || confident) {
     // Without MP the detector's answer is always taken (upstream behaviour).
+    if (params_.predict && params_.mix_static) {
+      const double s2 = std::max(1.0, det.box.area());
+      const auto sq = [](cv::Point2d d) { return d.dot(d); };
+      const double b = params_.mix_memory;
+      t.err_motion = (1 - b) * t.err_motion + b * (sq(t.pred_motion - det.box.centre()) / s2 + 1e-6);
+      t.err_static = (1 - b) * t.err_static + b * (sq(t.pred_static - det.box.centre()) / s2 + 1e-6);
+    }
     t.kf.update(to_reference(det.box));
     r.updated = true;
     r.box = params_.output_posterior && params_.predict ? to_frame(t.kf.box()) : det.box;
@@ -162,6 +177,7 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
   }
   t.state = r.state;
   t.last_ref = to_reference(r.box);
+  t.last_frame_box = r.box;
   return r;
 }
 

@@ -47,6 +47,13 @@ struct TrackerParams {
   // ASR may widen the crop itself (up to this factor of the standard crop)
   // when the region outgrows the detector's standard crop; 1 = never.
   double max_crop_growth = 1.0;
+  // Mix the motion model's prediction with the hypothesis "the target stays
+  // where it was in the image" (a camera that follows its target), each
+  // weighted by the inverse of its recent squared error against the
+  // detections, so each target leans on whichever has been predicting it
+  // better (a two-model, IMM-like choice). false: the motion model alone.
+  bool mix_static = true;
+  double mix_memory = 0.3;  // weight of the newest error in the running mean
   // Output the Kalman posterior (true) or the detection itself (false).
   bool output_posterior = false;
   // Frames (nominal intervals) of coasting after which a track is lost.
@@ -114,6 +121,9 @@ class StreamTracker {
     double coast_since = -1;
     TrackState state = TrackState::Tracking;
     TargetResult pending;  // filled by plan(), completed by finish()
+    Box last_frame_box;    // last output, in the coordinates of the frame it came from
+    double err_motion = 1, err_static = 1;  // running mean squared errors (÷ scale²)
+    cv::Point2d pred_motion, pred_static;   // this frame's two hypotheses
   };
 
   void hand_over();

@@ -39,7 +39,7 @@ struct Options {
   int stride = 1;
   std::string detector;  // empty: nanotrack-v2 when models are found, else ncc
   std::string models, backend = "cpu";
-  std::string json_file, plot_file, plot_sequence, plot_variant = "full";
+  std::string json_file, trace_file, plot_file, plot_sequence, plot_variant = "full";
   int threads = 1;
   bool quiet = false, per_sequence = false;
   int synthetic_targets = 3, synthetic_frames = 150;
@@ -58,6 +58,8 @@ void add_method_options(CLI::App& app, mt::TrackerParams& p) {
       ->check(CLI::NonNegativeNumber)->group(g)->capture_default_str();
   app.add_option("--max-crop-growth", p.max_crop_growth, "ASR may widen the crop up to this factor")
       ->check(CLI::Range(1.0, 4.0))->group(g)->capture_default_str();
+  app.add_flag("--mix-static,!--no-mix-static", p.mix_static,
+               "mix the prediction with 'stays put in the image', by recent error")->group(g);
   app.add_flag("--output-posterior,!--output-detection", p.output_posterior,
                "output the Kalman posterior instead of the detection")->group(g);
   app.add_option("--q-accel", p.kalman.q_accel, "Kalman Q: acceleration std (× target scale)")
@@ -70,6 +72,9 @@ void add_method_options(CLI::App& app, mt::TrackerParams& p) {
       ->check(CLI::PositiveNumber)->group(g)->capture_default_str();
   app.add_option("--init-vel", p.kalman.init_vel, "Kalman: initial velocity std (× target scale)")
       ->check(CLI::NonNegativeNumber)->group(g)->capture_default_str();
+  app.add_option("--velocity-damping", p.kalman.velocity_damping,
+                 "Kalman: velocity kept per frame interval (1 = constant velocity)")
+      ->check(CLI::Range(0.0, 1.0))->group(g)->capture_default_str();
   app.add_option("--motion-width", p.motion.work_width, "camera motion: working image width")
       ->check(CLI::Range(64, 4096))->group(g)->capture_default_str();
   app.add_flag("--motion-features,!--no-motion-features", p.motion.use_features,
@@ -145,6 +150,12 @@ int run(const Options& o) {
   std::vector<ev::TracePoint> plot_trace;
   std::string plot_seq = o.plot_sequence.empty() ? seqs.front().name : o.plot_sequence;
   const bool tty = isatty(STDERR_FILENO);
+  std::ofstream trace;
+  if (!o.trace_file.empty()) {
+    trace.open(o.trace_file);
+    if (!trace) throw std::runtime_error("cannot write " + o.trace_file);
+    trace << "sequence,variant,frame,target,gt_x,gt_y,gt_w,gt_h,x,y,w,h,pred_cx,pred_cy,confidence\n";
+  }
   ev::ProtocolOptions po;
   po.stride = o.stride;
 
@@ -169,6 +180,12 @@ int run(const Options& o) {
           vj["sequences"][seq.name + "/id" + std::to_string(id)] = mm.to_json();
         }
       totals[v].merge(r.total);
+      if (trace)
+        for (const auto& rec : r.records)
+          trace << seq.name << ',' << v << ',' << rec.frame << ',' << rec.target << ','
+                << rec.truth.x << ',' << rec.truth.y << ',' << rec.truth.w << ',' << rec.truth.h << ','
+                << rec.output.x << ',' << rec.output.y << ',' << rec.output.w << ',' << rec.output.h
+                << ',' << rec.predicted.x << ',' << rec.predicted.y << ',' << rec.confidence << '\n';
       if (seq.name == plot_seq && v == o.plot_variant) plot_trace = r.trace;
       if (!o.quiet)
         spdlog::info("{:<20} {:<9} failures {:>3}  accuracy {:.3f}  pos_err {:.2f}  zero-vel {:.2f}  {:.1f} fps",
@@ -222,6 +239,8 @@ int main(int argc, char** argv) {
   app.add_option("--threads", o.threads, "OpenCV threads (1 for the single-thread figures)")
       ->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--json", o.json_file, "write the results as JSON");
+  app.add_option("--trace", o.trace_file, "write every scored frame as CSV (sequence, variant, "
+                                          "frame, target, truth, output, predicted centre)");
   app.add_option("--plot", o.plot_file, "write a PNG of the per-frame predicted-centre error");
   app.add_option("--plot-sequence", o.plot_sequence, "sequence to plot (default: the first)");
   app.add_option("--plot-variant", o.plot_variant, "variant to plot")->capture_default_str();

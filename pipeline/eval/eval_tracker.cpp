@@ -19,7 +19,7 @@ class MotionTrackAdapter final : public EvalTracker {
   std::map<int, StepOutput> step(const cv::Mat& frame, double time) override {
     std::map<int, StepOutput> out;
     for (const TargetResult& r : tracker_.process(frame, time).targets) {
-      StepOutput s{r.box, std::nullopt};
+      StepOutput s{r.box, std::nullopt, r.confidence};
       // Without MP, the "prediction" is the last output (moved by the camera
       // motion when MD is on): still a prediction worth scoring.
       s.predicted = r.predicted.centre();
@@ -53,7 +53,7 @@ class OpenCvTrackers final : public EvalTracker {
     for (auto& [id, e] : trackers_) {
       cv::Rect r;
       if (e.tracker->update(frame, r)) e.last = {double(r.x), double(r.y), double(r.width), double(r.height)};
-      out[id] = {e.last, std::nullopt};  // a lost peer keeps reporting its last box
+      out[id] = {e.last, std::nullopt, 1.0};  // a lost peer keeps reporting its last box
     }
     return out;
   }

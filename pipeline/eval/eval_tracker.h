@@ -21,6 +21,7 @@ struct StepOutput {
   // The centre predicted before detection; nullopt for trackers that have
   // no motion model (their prediction is the last output).
   std::optional<cv::Point2d> predicted;
+  double confidence = 1.0;  // the detector's score (1 for peers that report none)
 };
 
 class EvalTracker {

@@ -123,6 +123,9 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
         continue;
       }
       const double overlap = iou(out.box, *truth);
+      res.records.push_back({int(f), id, *truth, out.box,
+                             out.predicted.value_or(run.prev_out.value_or(out.box.centre())),
+                             out.confidence});
       const cv::Point2d tc = truth->centre();
       if (run.prev_out) {
         const cv::Point2d pred = out.predicted.value_or(*run.prev_out);

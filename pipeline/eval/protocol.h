@@ -58,11 +58,20 @@ struct TracePoint {
   double pos_err, pos_err_zero_velocity;
 };
 
+// One scored frame of one target, for --trace.
+struct FrameRecord {
+  int frame, target;
+  Box truth, output;
+  cv::Point2d predicted;
+  double confidence;
+};
+
 struct SequenceResult {
   std::string name;
   Metrics total;
   std::map<int, Metrics> per_target;  // by ground-truth id
   std::vector<TracePoint> trace;      // the first target's
+  std::vector<FrameRecord> records;   // every scored frame of every target
 };
 
 struct ProtocolOptions {

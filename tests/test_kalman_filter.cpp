@@ -1,0 +1,67 @@
+#include "pipeline/kalman_filter.h"
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace motiontrack {
+namespace {
+
+TEST(KalmanFilter, ConvergesOnConstantVelocityTrack) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 1.5);
+  const cv::Point2d v(4.0, -2.5);
+  KalmanParams p;  // noise levels that match this track: smooth motion, 1.5 px jitter
+  p.q_accel = 0.002;
+  p.r_pos = 0.03;
+  KalmanFilter kf(p, Box::from_centre(100, 200, 40, 60));
+  EXPECT_EQ(kf.velocity(), cv::Point2d(0, 0));  // velocity starts at 0
+  for (int t = 1; t <= 60; ++t) {
+    kf.predict(1.0);
+    kf.update(Box::from_centre(100 + v.x * t + noise(rng), 200 + v.y * t + noise(rng), 40, 60));
+  }
+  EXPECT_NEAR(kf.velocity().x, v.x, 0.3);
+  EXPECT_NEAR(kf.velocity().y, v.y, 0.3);
+  kf.predict(1.0);
+  EXPECT_NEAR(kf.box().cx(), 100 + v.x * 61, 2.0);
+  EXPECT_NEAR(kf.box().cy(), 200 + v.y * 61, 2.0);
+  EXPECT_NEAR(kf.box().w, 40, 1.0);
+}
+
+TEST(KalmanFilter, PredictionScalesWithTimeGap) {
+  KalmanFilter kf(KalmanParams{}, Box::from_centre(0, 0, 50, 50));
+  for (int t = 1; t <= 30; ++t) {
+    kf.predict(1.0);
+    kf.update(Box::from_centre(3.0 * t, 0, 50, 50));
+  }
+  const double x0 = kf.box().cx();
+  const double var0 = kf.covariance()(0, 0);
+  kf.predict(3.0);  // three frame intervals, e.g. two frames dropped
+  EXPECT_NEAR(kf.box().cx() - x0, 3.0 * kf.velocity().x, 1e-9);
+  EXPECT_NEAR(kf.velocity().x, 3.0, 0.2);
+  EXPECT_GT(kf.covariance()(0, 0), var0);  // V = F V Fᵀ + Q grows with dt
+}
+
+TEST(KalmanFilter, CoastingGrowsUncertaintyWithoutMovingOffTrack) {
+  KalmanFilter kf(KalmanParams{}, Box::from_centre(10, 10, 30, 30));
+  for (int t = 1; t <= 20; ++t) {
+    kf.predict(1.0);
+    kf.update(Box::from_centre(10 + 2.0 * t, 10, 30, 30));
+  }
+  double last = kf.covariance()(0, 0);
+  for (int t = 21; t <= 25; ++t) {  // occlusion: predict only
+    kf.predict(1.0);
+    EXPECT_GT(kf.covariance()(0, 0), last);
+    last = kf.covariance()(0, 0);
+  }
+  EXPECT_NEAR(kf.box().cx(), 10 + 2.0 * 25, 2.0);
+}
+
+TEST(KalmanFilter, GateDistanceGrowsWithOffset) {
+  KalmanFilter kf(KalmanParams{}, Box::from_centre(100, 100, 40, 40));
+  kf.predict(1.0);
+  EXPECT_LT(kf.centre_distance2({101, 100}), kf.centre_distance2({120, 100}));
+}
+
+}  // namespace
+}  // namespace motiontrack
