@@ -33,7 +33,7 @@ struct CameraMotionParams {
   int flow_levels = 3;            // LK pyramid levels
   double ransac_threshold = 1.5;  // reprojection error, work-image pixels
   int min_correspondences = 16;   // fewer: decoupling not applied
-  double max_outlier_ratio = 0.3; // more rejected by RANSAC: not applied
+  double max_outlier_ratio = 0.8; // more rejected by RANSAC: not applied
   double box_margin = 0.3;        // target boxes grow by this fraction per side
 };
 

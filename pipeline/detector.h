@@ -9,6 +9,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -35,6 +36,11 @@ struct SearchRequest {
   cv::Size2d prior;
   cv::Point2d window_centre;
   double window_scale = 1.0;
+  // Other tracked targets of the stream (frame pixels): a candidate lying
+  // mostly inside one of them is most likely that target, a look-alike
+  // distractor or an occluder in front; its score is scaled by the fraction
+  // of it left outside them, and so is the reported confidence.
+  std::vector<Box> avoid;
 };
 
 struct Detection {

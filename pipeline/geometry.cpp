@@ -14,6 +14,19 @@ double iou(const Box& a, const Box& b) {
   return uni > 0 ? inter / uni : 0.0;
 }
 
+double fraction_covered(const Box& a, const Box& b) {
+  if (!a.valid() || !b.valid()) return 0.0;
+  const double ix = std::max(0.0, std::min(a.x + a.w, b.x + b.w) - std::max(a.x, b.x));
+  const double iy = std::max(0.0, std::min(a.y + a.h, b.y + b.h) - std::max(a.y, b.y));
+  return ix * iy / a.area();
+}
+
+double max_fraction_covered(const Box& a, const std::vector<Box>& others) {
+  double m = 0;
+  for (const Box& o : others) m = std::max(m, fraction_covered(a, o));
+  return m;
+}
+
 double fraction_inside(const Box& b, int image_w, int image_h) {
   if (!b.valid()) return 0.0;
   const double ix = std::max(0.0, std::min(b.x + b.w, double(image_w)) - std::max(b.x, 0.0));

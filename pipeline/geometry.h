@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <vector>
 #include <opencv2/core.hpp>
 
 namespace motiontrack {
@@ -26,6 +27,12 @@ struct Box {
 
 // Intersection over union; 0 when either box is empty.
 double iou(const Box& a, const Box& b);
+
+// Fraction of a's area that lies inside b (0 when a is empty).
+double fraction_covered(const Box& a, const Box& b);
+
+// The largest fraction of `a` covered by any one of `others`.
+double max_fraction_covered(const Box& a, const std::vector<Box>& others);
 
 // Fraction of the box's area that lies inside a w x h image.
 double fraction_inside(const Box& b, int image_w, int image_h);

@@ -115,10 +115,16 @@ class NanoTrackDetector final : public Detector {
       const double s_c = change(context_side(w, h) / prior_sz);
       const double r_c = change(prior_ratio / (w / h));
       const double penalty = std::exp(-(r_c * s_c - 1) * tuning_.penalty_k);
-      const double pscore = penalty * score * (1 - tuning_.window_influence) +
+      double free = 1.0;  // the part of the candidate not inside another target
+      if (!req.avoid.empty())
+        free = 1.0 - max_fraction_covered(
+                         Box::from_centre(req.centre.x + (x1 + x2) / 2 / scale,
+                                          req.centre.y + (y1 + y2) / 2 / scale, w / scale, h / scale),
+                         req.avoid);
+      const double pscore = penalty * score * free * (1 - tuning_.window_influence) +
                             window.at<float>(i / n, i % n) * tuning_.window_influence;
       if (pscore > best_pscore) {
-        best_pscore = pscore, best = i, best_score = score, best_penalty = penalty;
+        best_pscore = pscore, best = i, best_score = score * free, best_penalty = penalty;
         bx = (x1 + x2) / 2, by = (y1 + y2) / 2, bw = w, bh = h;
       }
     }

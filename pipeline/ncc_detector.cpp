@@ -79,16 +79,18 @@ class NccDetector final : public Detector {
       const double sp = s == 1.0 ? 1.0 : kScalePenalty;
       for (int r = 0; r < resp.rows; ++r) {
         for (int k = 0; k < resp.cols; ++k) {
-          const double score = std::max(0.f, resp.at<float>(r, k));
-          const double p = sp * score * (1 - kWindowInfluence) + win.at<float>(r, k) * kWindowInfluence;
-          if (p <= best) continue;
-          best = p;
+          double score = std::max(0.f, resp.at<float>(r, k));
           const double px = k + (t.cols - 1) / 2.0, py = r + (t.rows - 1) / 2.0;
           const double cx = req.centre.x + (px - crop_centre.x) / c;
           const double cy = req.centre.y + (py - crop_centre.y) / c;
           const double rw = t.cols / c * req.prior.width / (patch.cols / c);
           const double rh = t.rows / c * req.prior.height / (patch.rows / c);
-          d.raw = Box::from_centre(cx, cy, rw, rh);
+          const Box cand = Box::from_centre(cx, cy, rw, rh);
+          if (!req.avoid.empty()) score *= 1.0 - max_fraction_covered(cand, req.avoid);
+          const double p = sp * score * (1 - kWindowInfluence) + win.at<float>(r, k) * kWindowInfluence;
+          if (p <= best) continue;
+          best = p;
+          d.raw = cand;
           d.confidence = score;
         }
       }

@@ -110,12 +110,20 @@ SearchRequest StreamTracker::plan(int id) {
   const Box prior_ref = params_.predict ? t.kf.box() : t.last_ref;
   Box prior = to_frame(prior_ref);
   if (params_.predict && params_.mix_static) {
-    t.pred_motion = prior.centre();
-    t.pred_static = t.last_frame_box.centre();
-    const double w_static = t.err_motion / (t.err_motion + t.err_static);  // ∝ 1/err_static
-    const cv::Point2d c = t.pred_static * w_static + t.pred_motion * (1 - w_static);
+    t.hypotheses[0] = prior.centre();
+    t.hypotheses[1] = t.last_frame_box.centre();
+    t.hypotheses[2] = to_frame(t.last_ref).centre();
+    t.hypothesis_count = params_.decouple ? 3 : 2;
+    cv::Point2d c(0, 0);
+    double total = 0;
+    for (int i = 0; i < t.hypothesis_count; ++i) {
+      c += t.hypotheses[i] * (1 / t.errors[i]);
+      total += 1 / t.errors[i];
+    }
+    c *= 1 / total;
     prior = Box::from_centre(c.x, c.y, prior.w, prior.h);
   }
+  if (!params_.predict_size) prior = Box::from_centre(prior.cx(), prior.cy(), t.last_frame_box.w, t.last_frame_box.h);
   r.predicted = prior;
   const cv::Matx22d J = jacobian_at(H_, t.kf.box().centre());
   const cv::Vec2d v = J * cv::Vec2d(t.kf.velocity().x, t.kf.velocity().y);
@@ -159,10 +167,11 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
     // Without MP the detector's answer is always taken (upstream behaviour).
     if (params_.predict && params_.mix_static) {
       const double s2 = std::max(1.0, det.box.area());
-      const auto sq = [](cv::Point2d d) { return d.dot(d); };
       const double b = params_.mix_memory;
-      t.err_motion = (1 - b) * t.err_motion + b * (sq(t.pred_motion - det.box.centre()) / s2 + 1e-6);
-      t.err_static = (1 - b) * t.err_static + b * (sq(t.pred_static - det.box.centre()) / s2 + 1e-6);
+      for (int i = 0; i < t.hypothesis_count; ++i) {
+        const cv::Point2d d = t.hypotheses[i] - det.box.centre();
+        t.errors[i] = (1 - b) * t.errors[i] + b * (d.dot(d) / s2 + 1e-6);
+      }
     }
     t.kf.update(to_reference(det.box));
     r.updated = true;
@@ -212,13 +221,27 @@ void StreamTracker::hand_over() {
   frames_in_slice_ = 0;
 }
 
+void StreamTracker::share_predictions(std::map<int, SearchRequest>& requests) const {
+  if (!params_.predict || !params_.avoid_other_targets || requests.size() < 2) return;
+  for (auto& [id, q] : requests) {
+    q.avoid.clear();
+    for (const auto& [other, t] : targets_)
+      if (other != id) q.avoid.push_back(t.pending.predicted);
+  }
+}
+
 FrameResult StreamTracker::process(const cv::Mat& bgr, double time) {
   FrameResult out;
   out.motion = begin_frame(bgr, time);
-  for (const int id : target_ids()) {
-    const SearchRequest q = plan(id);
-    out.targets.push_back(finish(id, detector_->detect(frame_, *targets_.at(id).tmpl, q)));
+  std::map<int, SearchRequest> requests;
+  for (const int id : target_ids()) requests[id] = plan(id);
+  share_predictions(requests);
+  std::map<int, Detection> detections;
+  for (const auto& [id, q] : requests) {
+    targets_.at(id).pending.search = q;
+    detections[id] = detector_->detect(frame_, *targets_.at(id).tmpl, q);
   }
+  for (const auto& [id, d] : detections) out.targets.push_back(finish(id, d));
   end_frame();
   return out;
 }

@@ -22,6 +22,7 @@
 // run concurrently either, but detect() on the requests plan() returns may.
 #pragma once
 
+#include <array>
 #include <map>
 #include <memory>
 #include <optional>
@@ -39,7 +40,7 @@ struct TrackerParams {
   bool decouple = true;         // MD
   bool predict = true;          // MP
   bool adaptive_region = true;  // ASR
-  int reference_interval = 10;  // n: frames per slice
+  int reference_interval = 3;   // n: frames per slice
   double theta_d = 0.35;        // θd: update only above this confidence
   // ASR's window half-width is at least this many standard deviations of
   // the predicted centre, so the region follows the prediction's uncertainty.
@@ -47,13 +48,24 @@ struct TrackerParams {
   // ASR may widen the crop itself (up to this factor of the standard crop)
   // when the region outgrows the detector's standard crop; 1 = never.
   double max_crop_growth = 1.0;
-  // Mix the motion model's prediction with the hypothesis "the target stays
-  // where it was in the image" (a camera that follows its target), each
-  // weighted by the inverse of its recent squared error against the
-  // detections, so each target leans on whichever has been predicting it
-  // better (a two-model, IMM-like choice). false: the motion model alone.
+  // Mix the Kalman prediction with two simpler hypotheses: "the target
+  // stays where it was in the image" (a camera that follows its target) and,
+  // with MD, "it stays where it was in the world" (the last output moved by
+  // the camera motion alone). Each is weighted by the inverse of its recent
+  // squared error against the detections, so each target leans on whichever
+  // has been predicting it best (an IMM-like model choice). false: the
+  // Kalman prediction alone.
   bool mix_static = true;
   double mix_memory = 0.3;  // weight of the newest error in the running mean
+  // Where the detector's size prior comes from: the Kalman state carried
+  // through H (true), or the last output's size in the image (false), so
+  // that the size is smoothed once, by the detector, and a homography that
+  // fits the background's depth rather than the target's cannot rescale it.
+  bool predict_size = false;
+  // With MP: tell the detector where the stream's other targets are
+  // predicted, so that it does not take one of them (a look-alike, or an
+  // occluder passing in front) for this one; the target coasts instead.
+  bool avoid_other_targets = true;
   // Output the Kalman posterior (true) or the detection itself (false).
   bool output_posterior = false;
   // Frames (nominal intervals) of coasting after which a track is lost.
@@ -99,12 +111,17 @@ class StreamTracker {
   bool remove_target(int id);
   std::vector<int> target_ids() const;
 
-  // All steps for one frame; `time` in nominal frame intervals.
+  // All steps for one frame; `time` in nominal frame intervals. Every
+  // target is planned before any is detected, so that each search knows
+  // where the others are predicted.
   FrameResult process(const cv::Mat& bgr, double time);
 
   // The same, step by step.
   MotionEstimate begin_frame(const cv::Mat& bgr, double time);
   SearchRequest plan(int id);
+  // Adds the other targets' predictions (from plan()) to each request, when
+  // avoid_other_targets is on; call after plan() for every target.
+  void share_predictions(std::map<int, SearchRequest>& requests) const;
   TargetResult finish(int id, const Detection& detection);
   void end_frame();
 
@@ -122,8 +139,11 @@ class StreamTracker {
     TrackState state = TrackState::Tracking;
     TargetResult pending;  // filled by plan(), completed by finish()
     Box last_frame_box;    // last output, in the coordinates of the frame it came from
-    double err_motion = 1, err_static = 1;  // running mean squared errors (÷ scale²)
-    cv::Point2d pred_motion, pred_static;   // this frame's two hypotheses
+    // The hypotheses of this frame (Kalman, still in the image, still in the
+    // world) and their running mean squared errors (÷ target area).
+    std::array<cv::Point2d, 3> hypotheses;
+    std::array<double, 3> errors{1, 1, 1};
+    int hypothesis_count = 0;
   };
 
   void hand_over();

@@ -60,6 +60,10 @@ void add_method_options(CLI::App& app, mt::TrackerParams& p) {
       ->check(CLI::Range(1.0, 4.0))->group(g)->capture_default_str();
   app.add_flag("--mix-static,!--no-mix-static", p.mix_static,
                "mix the prediction with 'stays put in the image', by recent error")->group(g);
+  app.add_flag("--predict-size,!--no-predict-size", p.predict_size,
+               "size prior from the Kalman state through H (default: the last output's size)")->group(g);
+  app.add_flag("--avoid-others,!--no-avoid-others", p.avoid_other_targets,
+               "with MP, a candidate inside another target's prediction is discounted")->group(g);
   app.add_flag("--output-posterior,!--output-detection", p.output_posterior,
                "output the Kalman posterior instead of the detection")->group(g);
   app.add_option("--q-accel", p.kalman.q_accel, "Kalman Q: acceleration std (× target scale)")

@@ -5,10 +5,24 @@ include(GoogleTest)
 # sequences) skip with a message when it is absent.
 set(MOTIONTRACK_TESTS
   test_camera_motion
-  test_kalman_filter)
+  test_detector
+  test_geometry
+  test_kalman_filter
+  test_protocol
+  test_search_region
+  test_sequence
+  test_stream_tracker)
 
 foreach(name IN LISTS MOTIONTRACK_TESTS)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE motiontrack_eval GTest::gtest GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# End to end through the real binary.
+add_executable(test_eval_cli test_eval_cli.cpp)
+target_link_libraries(test_eval_cli PRIVATE motiontrack_pipeline nlohmann_json::nlohmann_json
+  GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_eval_cli PRIVATE MOTIONTRACK_EVAL_BIN="$<TARGET_FILE:motiontrack-eval>")
+add_dependencies(test_eval_cli motiontrack-eval)
+gtest_discover_tests(test_eval_cli DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli")

@@ -19,6 +19,7 @@ void Metrics::merge(const Metrics& o) {
   seconds += o.seconds;
   target_frames += o.target_frames;
   segments.insert(segments.end(), o.segments.begin(), o.segments.end());
+  sequence_accuracy.merge(o.sequence_accuracy);
 }
 
 nlohmann::json Metrics::to_json() const {
@@ -27,7 +28,8 @@ nlohmann::json Metrics::to_json() const {
   return {{"frames", frames},
           {"failures", failures},
           {"failures_per_100", frames ? 100.0 * failures / frames : 0.0},
-          {"accuracy", accuracy.value()},
+          {"accuracy", sequence_accuracy.n ? sequence_accuracy.value() : accuracy.value()},
+          {"accuracy_pooled", accuracy.value()},
           {"eao", eao},
           {"eao_range", {range.first, range.second}},
           {"pos_err", pos_err.value()},
@@ -165,7 +167,12 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
   const double secs = res.total.seconds;
   const long tf = res.total.target_frames;
   Metrics total;
-  for (const auto& [id, m] : res.per_target) total.merge(m);
+  for (auto& [id, m] : res.per_target) {
+    m.sequence_accuracy = Mean{};
+    m.sequence_accuracy.add(m.accuracy.value());
+    total.merge(m);
+  }
+  // A single-target sequence counts once; a many-target clip once per target.
   total.seconds = secs;
   total.target_frames = tf;
   res.total = std::move(total);

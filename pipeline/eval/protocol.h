@@ -47,6 +47,9 @@ struct Metrics {
   double seconds = 0;       // time inside the tracker
   long target_frames = 0;   // target updates inside that time
   std::vector<Segment> segments;
+  // Per-sequence (or per-target) accuracies, averaged for a summary as VOT
+  // does; a sequence with no frame left to score counts 0.
+  Mean sequence_accuracy;
 
   void merge(const Metrics& o);
   nlohmann::json to_json() const;

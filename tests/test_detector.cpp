@@ -1,0 +1,112 @@
+#include "pipeline/detector.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "pipeline/eval/sequence.h"
+#include "pipeline/synthetic_scene.h"
+#include "tests/test_support.h"
+
+namespace motiontrack {
+namespace {
+
+// Tracks the first target of `frames` for 30 frames by searching around the
+// last output, and expects IoU > 0.5 with the truth on every frame.
+void expect_refinds_target(Detector& det, const std::function<cv::Mat(int)>& frame,
+                           const std::function<Box(int)>& truth) {
+  DetectorFrame f0 = DetectorFrame::from(frame(0));
+  const auto tmpl = det.make_template(f0, truth(0));
+  Box last = truth(0);
+  for (int i = 1; i <= 30; ++i) {
+    const DetectorFrame f = DetectorFrame::from(frame(i));
+    SearchRequest q;
+    q.centre = q.window_centre = last.centre();
+    q.prior = {last.w, last.h};
+    const Detection d = det.detect(f, *tmpl, q);
+    EXPECT_GT(iou(d.box, truth(i)), 0.5) << "frame " << i;
+    EXPECT_GE(d.confidence, 0.0);
+    EXPECT_LE(d.confidence, 1.0);
+    last = d.box;
+  }
+}
+
+TEST(Detector, NanoTrackV2RefindsTargetOnRealSequence) {
+  MT_REQUIRE_MODEL(models, "nanotrack-v2");
+  MT_REQUIRE_DATA(dir, "vot_car1");
+  const eval::Sequence seq = eval::load_sequence(dir);
+  DetectorParams p;
+  p.model_dir = models;
+  auto det = Detector::create(p);
+  EXPECT_EQ(det->name(), "nanotrack-v2");
+  expect_refinds_target(*det, [&](int i) { return seq.load_frame(i); },
+                        [&](int i) { return *seq.truth.at(1)[i]; });
+}
+
+TEST(Detector, NanoTrackV3RefindsTargetOnRealSequence) {
+  MT_REQUIRE_MODEL(models, "nanotrack-v3");
+  MT_REQUIRE_DATA(dir, "otb_crossing");
+  const eval::Sequence seq = eval::load_sequence(dir);
+  DetectorParams p;
+  p.kind = DetectorKind::NanoTrackV3;
+  p.model_dir = models;
+  auto det = Detector::create(p);
+  expect_refinds_target(*det, [&](int i) { return seq.load_frame(i); },
+                        [&](int i) { return *seq.truth.at(1)[i]; });
+}
+
+TEST(Detector, NccRefindsTargetInSyntheticScene) {
+  SyntheticSceneParams sp;
+  sp.targets = 2;
+  const SyntheticScene scene(sp);
+  DetectorParams p;
+  p.kind = DetectorKind::Ncc;
+  auto det = Detector::create(p);
+  expect_refinds_target(*det, [&](int i) { return scene.frame(i); },
+                        [&](int i) { return scene.truth(i)[0]; });
+}
+
+TEST(Detector, MissingModelFileIsNamed) {
+  const auto dir = std::filesystem::temp_directory_path() / "motiontrack-test-nomodel";
+  std::filesystem::create_directories(dir);
+  DetectorParams p;
+  p.model_dir = dir.string();
+  try {
+    Detector::create(p);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("backbone.onnx"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("not found"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Detector, CorruptModelFileIsNamed) {
+  const auto dir = std::filesystem::temp_directory_path() / "motiontrack-test-corrupt";
+  std::filesystem::create_directories(dir);
+  for (const char* name : {"backbone.onnx", "head.onnx"}) {
+    std::ofstream(dir / name) << "this is not an ONNX file";
+  }
+  DetectorParams p;
+  p.model_dir = dir.string();
+  try {
+    Detector::create(p);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot load model"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("backbone.onnx"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Detector, UnknownKindAndBackendAreRefused) {
+  EXPECT_THROW(parse_detector_kind("siamrpn"), std::invalid_argument);
+  EXPECT_EQ(parse_detector_kind("nanotrack-v3"), DetectorKind::NanoTrackV3);
+  MT_REQUIRE_MODEL(models, "nanotrack-v2");
+  DetectorParams p;
+  p.model_dir = models;
+  p.backend = "tpu";
+  EXPECT_THROW(Detector::create(p), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace motiontrack

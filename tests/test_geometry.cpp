@@ -1,0 +1,84 @@
+#include "pipeline/geometry.h"
+
+#include <gtest/gtest.h>
+
+#include "pipeline/score_window.h"
+
+namespace motiontrack {
+namespace {
+
+TEST(Geometry, IouOfKnownBoxes) {
+  EXPECT_DOUBLE_EQ(iou({0, 0, 10, 10}, {0, 0, 10, 10}), 1.0);
+  EXPECT_DOUBLE_EQ(iou({0, 0, 10, 10}, {5, 0, 10, 10}), 50.0 / 150.0);
+  EXPECT_DOUBLE_EQ(iou({0, 0, 10, 10}, {20, 20, 5, 5}), 0.0);
+  EXPECT_DOUBLE_EQ(iou({0, 0, 0, 10}, {0, 0, 10, 10}), 0.0);
+  EXPECT_DOUBLE_EQ(fraction_covered({0, 0, 10, 10}, {5, 0, 100, 100}), 0.5);
+}
+
+TEST(Geometry, CornersProjectThroughHomography) {
+  // Scale by 2 about the origin, then shift by (10, -5).
+  const cv::Matx33d H(2, 0, 10, 0, 2, -5, 0, 0, 1);
+  const Box b{10, 20, 30, 40};
+  const auto c = corners(b);
+  EXPECT_EQ(c[0], cv::Point2d(10, 20));
+  EXPECT_EQ(c[2], cv::Point2d(40, 60));
+  const cv::Point2d p = map_point(H, c[2]);
+  EXPECT_DOUBLE_EQ(p.x, 90);
+  EXPECT_DOUBLE_EQ(p.y, 115);
+  const Box m = map_box(H, b);
+  EXPECT_DOUBLE_EQ(m.cx(), 2 * b.cx() + 10);
+  EXPECT_DOUBLE_EQ(m.cy(), 2 * b.cy() - 5);
+  EXPECT_DOUBLE_EQ(m.w, 60);
+  EXPECT_DOUBLE_EQ(m.h, 80);
+}
+
+TEST(Geometry, RotationKeepsBoxSizeFromCorners) {
+  const double a = 0.3;
+  const cv::Matx33d R(std::cos(a), -std::sin(a), 0, std::sin(a), std::cos(a), 0, 0, 0, 1);
+  const Box m = map_box(R, {100, 100, 40, 20});
+  EXPECT_NEAR(m.w, 40, 1e-9);  // edge lengths survive; an axis-aligned hull would grow
+  EXPECT_NEAR(m.h, 20, 1e-9);
+}
+
+TEST(Geometry, PerspectiveMapsCentreExactly) {
+  const cv::Matx33d H(1.1, 0.05, 3, -0.02, 0.95, 7, 1e-4, -2e-4, 1);
+  const Box b{200, 150, 60, 80};
+  const Box m = map_box(H, b);
+  const cv::Point2d c = map_point(H, b.centre());
+  EXPECT_NEAR(m.cx(), c.x, 1e-9);
+  EXPECT_NEAR(m.cy(), c.y, 1e-9);
+}
+
+TEST(Geometry, JacobianMatchesFiniteDifferences) {
+  const cv::Matx33d H(1.1, 0.05, 3, -0.02, 0.95, 7, 1e-4, -2e-4, 1);
+  const cv::Point2d p(320, 240);
+  const cv::Matx22d J = jacobian_at(H, p);
+  const double e = 1e-4;
+  const cv::Point2d dx = (map_point(H, p + cv::Point2d(e, 0)) - map_point(H, p - cv::Point2d(e, 0))) / (2 * e);
+  const cv::Point2d dy = (map_point(H, p + cv::Point2d(0, e)) - map_point(H, p - cv::Point2d(0, e))) / (2 * e);
+  EXPECT_NEAR(J(0, 0), dx.x, 1e-6);
+  EXPECT_NEAR(J(1, 0), dx.y, 1e-6);
+  EXPECT_NEAR(J(0, 1), dy.x, 1e-6);
+  EXPECT_NEAR(J(1, 1), dy.y, 1e-6);
+}
+
+TEST(ScoreWindow, StandardWindowIsNumpyHanningOuter) {
+  const int n = 16;
+  const cv::Mat w = hann_window(n, {(n - 1) / 2.0, (n - 1) / 2.0}, 1.0);
+  for (int i = 0; i < n; ++i) {
+    const double h = 0.5 - 0.5 * std::cos(2 * CV_PI * i / (n - 1));  // numpy.hanning
+    EXPECT_NEAR(w.at<float>(i, 3), h * (0.5 - 0.5 * std::cos(2 * CV_PI * 3 / (n - 1))), 1e-6);
+  }
+  EXPECT_FLOAT_EQ(w.at<float>(0, 0), 0.f);
+}
+
+TEST(ScoreWindow, NarrowerAndShiftedWindow) {
+  const cv::Mat w = hann_window(16, {4.0, 10.0}, 0.5);
+  cv::Point peak;
+  cv::minMaxLoc(w, nullptr, nullptr, nullptr, &peak);
+  EXPECT_EQ(peak, cv::Point(4, 10));
+  EXPECT_FLOAT_EQ(w.at<float>(10, 9), 0.f);  // 5 cells off: outside a half-width of 3.75
+}
+
+}  // namespace
+}  // namespace motiontrack

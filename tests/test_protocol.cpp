@@ -1,0 +1,135 @@
+#include "pipeline/eval/protocol.h"
+
+#include <filesystem>
+#include <set>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "tests/test_support.h"
+
+namespace motiontrack::eval {
+namespace {
+
+// A scripted tracker (a mock, for the protocol's logic only): it reports
+// the truth shifted by a fixed offset, except on frames where it is told to
+// be somewhere else entirely.
+class ScriptedTracker final : public EvalTracker {
+ public:
+  ScriptedTracker(const Sequence& seq, std::set<int> lost) : seq_(seq), lost_(std::move(lost)) {}
+  int add(const cv::Mat&, const Box&, double) override {
+    ++adds;
+    return next_++;
+  }
+  void remove(int id) override { ids_.erase(id), ++removes; }
+  std::map<int, StepOutput> step(const cv::Mat&, double time) override {
+    std::map<int, StepOutput> out;
+    const int f = int(time);
+    for (int id = 1; id < next_; ++id) {
+      if (ids_.count(id)) continue;
+      const Box truth = *seq_.truth.begin()->second[f];
+      Box b = truth;
+      if (lost_.count(f)) b.x += 1000;  // no overlap at all
+      out[id] = {b, truth.centre() + cv::Point2d(3, 4), 1.0};
+    }
+    return out;
+  }
+  int adds = 0, removes = 0;
+
+ private:
+  const Sequence& seq_;
+  std::set<int> lost_;
+  std::set<int> ids_;  // removed ids
+  int next_ = 1;
+};
+
+Sequence straight_line(int frames) {
+  Sequence s;
+  s.name = "line";
+  s.frame_size = {640, 480};
+  s.frames.assign(frames, "unused.png");
+  for (int i = 0; i < frames; ++i) s.truth[1].push_back(Box{10.0 + 2 * i, 50, 20, 20});
+  return s;
+}
+
+TEST(Protocol, CountsFailureAndReinitialisesFiveFramesLater) {
+  Sequence seq = straight_line(40);
+  // load_frame() would read files: give the sequence decoded blanks instead.
+  const auto dir = std::filesystem::temp_directory_path() / "motiontrack-protocol";
+  std::filesystem::create_directories(dir);
+  const std::string blank = (dir / "blank.png").string();
+  cv::imwrite(blank, cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(0)));
+  seq.frames.assign(40, blank);
+  ScriptedTracker tracker(seq, {12});
+  const SequenceResult r = run_sequence(seq, tracker, {});
+  EXPECT_EQ(r.total.frames, 40);
+  EXPECT_EQ(r.total.failures, 1);
+  EXPECT_EQ(tracker.adds, 2);  // frame 0, then frame 12 + 1 + 5 = 18
+  EXPECT_EQ(tracker.removes, 1);
+  // Accuracy: frames 11 (0 + 10 burn-in + 1) and 29..39 are scored, all IoU 1.
+  EXPECT_DOUBLE_EQ(r.total.accuracy.value(), 1.0);
+  EXPECT_EQ(r.total.accuracy.n, 1 + 11);
+  // The scripted prediction is always 5 px off (3, 4).
+  EXPECT_NEAR(r.total.pos_err.value(), 5.0, 1e-9);
+  // Zero velocity: the truth moves 2 px per frame.
+  EXPECT_NEAR(r.total.pos_err_zero_velocity.value(), 2.0, 1e-9);
+  ASSERT_EQ(r.total.segments.size(), 2u);
+  EXPECT_TRUE(r.total.segments[0].failed);
+  EXPECT_FALSE(r.total.segments[1].failed);
+}
+
+TEST(Protocol, StrideCountsProcessedFrames) {
+  Sequence seq = straight_line(30);
+  const auto dir = std::filesystem::temp_directory_path() / "motiontrack-protocol";
+  std::filesystem::create_directories(dir);
+  const std::string blank = (dir / "blank.png").string();
+  cv::imwrite(blank, cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(0)));
+  seq.frames.assign(30, blank);
+  ScriptedTracker tracker(seq, {});
+  ProtocolOptions o;
+  o.stride = 3;
+  const SequenceResult r = run_sequence(seq, tracker, o);
+  EXPECT_EQ(r.total.frames, 10);
+  EXPECT_NEAR(r.total.pos_err_zero_velocity.value(), 6.0, 1e-9);  // 2 px × 3 frames
+}
+
+TEST(Protocol, ExpectedAverageOverlapKnownAnswers) {
+  // One segment that never fails, overlap 0.5 throughout: Φ = 0.5 everywhere.
+  std::vector<Segment> s{{std::vector<double>(400, 0.5), false}};
+  std::pair<int, int> used;
+  EXPECT_NEAR(expected_average_overlap(s, 100, 356, &used), 0.5, 1e-12);
+  EXPECT_EQ(used, std::make_pair(100, 356));
+  // Add a segment that fails after 50 frames of overlap 1: padded with zeros,
+  // its average over Ns frames is 50/Ns.
+  s.push_back({std::vector<double>(50, 1.0), true});
+  double expect = 0;
+  for (int ns = 100; ns <= 356; ++ns) expect += (0.5 + 50.0 / ns) / 2;
+  expect /= 257;
+  EXPECT_NEAR(expected_average_overlap(s, 100, 356), expect, 1e-12);
+  // Short sequences: the range is clipped to what the data covers.
+  std::vector<Segment> shortest{{std::vector<double>(40, 0.8), false}};
+  EXPECT_NEAR(expected_average_overlap(shortest, 100, 356, &used), 0.8, 1e-12);
+  EXPECT_EQ(used, std::make_pair(1, 40));
+}
+
+TEST(Protocol, SmokeRunOnShortRealSequence) {
+  MT_REQUIRE_DATA(dir, "davis_drift-chicane");
+  const Sequence seq = load_sequence(dir);
+  DetectorParams p;
+  p.kind = DetectorKind::Ncc;
+  std::shared_ptr<Detector> det = Detector::create(p);
+  for (const std::string v : {"baseline", "full"}) {
+    auto tracker = make_motiontrack(TrackerParams::variant(v), det);
+    const SequenceResult r = run_sequence(seq, *tracker, {});
+    EXPECT_EQ(r.total.frames, 52) << v;
+    EXPECT_GT(r.total.target_frames, 40) << v;
+    EXPECT_GT(r.total.pos_err.n, 30) << v;
+    const auto j = r.total.to_json();
+    for (const char* key : {"frames", "failures", "failures_per_100", "accuracy", "eao", "pos_err",
+                            "out_err", "pos_err_zero_velocity", "vel_err", "vel_cos", "vel_mag", "fps"})
+      EXPECT_TRUE(j.contains(key)) << key;
+  }
+}
+
+}  // namespace
+}  // namespace motiontrack::eval
