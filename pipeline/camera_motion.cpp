@@ -9,7 +9,7 @@
 namespace motiontrack {
 
 namespace {
-constexpr int kFlowWindow = 15;
+constexpr int kFlowWindow = 11;
 }
 
 CameraMotion::CameraMotion(const CameraMotionParams& params)

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <algorithm>
 #include <map>
 #include <sstream>
 
@@ -41,6 +42,7 @@ struct Options {
   std::string models, backend = "cpu";
   std::string json_file, trace_file, plot_file, plot_sequence, plot_variant = "full";
   int threads = 1;
+  int repeat = 1;
   bool quiet = false, per_sequence = false;
   int synthetic_targets = 3, synthetic_frames = 150;
   mt::TrackerParams tracker;
@@ -151,6 +153,7 @@ int run(const Options& o) {
   std::shared_ptr<mt::Detector> detector = mt::Detector::create(dp);
   nlohmann::json out = {{"stride", o.stride}, {"detector", detector_name}, {"variants", nlohmann::json::object()}};
   std::map<std::string, ev::Metrics> totals;
+  std::map<std::string, std::vector<double>> run_seconds;  // per variant, per repeat
   std::vector<ev::TracePoint> plot_trace;
   std::string plot_seq = o.plot_sequence.empty() ? seqs.front().name : o.plot_sequence;
   const bool tty = isatty(STDERR_FILENO);
@@ -166,41 +169,57 @@ int run(const Options& o) {
   for (size_t si = 0; si < seqs.size(); ++si) {
     ev::Sequence& seq = seqs[si];
     seq.preload();
-    for (const auto& v : variants) {
-      std::unique_ptr<ev::EvalTracker> tracker =
-          (v == "csrt" || v == "kcf") ? ev::make_opencv_tracker(v)
-                                      : ev::make_motiontrack(mt::TrackerParams::variant(v, o.tracker), detector);
-      const auto progress = [&](size_t done, size_t total) {
-        if (!o.quiet && tty)
-          std::fprintf(stderr, "\r[%zu/%zu] %-20s %-9s frame %zu/%zu   ", si + 1, seqs.size(),
-                       seq.name.c_str(), v.c_str(), done, total);
-      };
-      const ev::SequenceResult r = ev::run_sequence(seq, *tracker, po, progress);
-      auto& vj = out["variants"][v];
-      vj["sequences"][seq.name] = r.total.to_json();
-      if (seq.multi_target)
-        for (const auto& [id, m] : r.per_target) {
-          ev::Metrics mm = m;
-          vj["sequences"][seq.name + "/id" + std::to_string(id)] = mm.to_json();
-        }
-      totals[v].merge(r.total);
-      if (trace)
-        for (const auto& rec : r.records)
-          trace << seq.name << ',' << v << ',' << rec.frame << ',' << rec.target << ','
-                << rec.truth.x << ',' << rec.truth.y << ',' << rec.truth.w << ',' << rec.truth.h << ','
-                << rec.output.x << ',' << rec.output.y << ',' << rec.output.w << ',' << rec.output.h
-                << ',' << rec.predicted.x << ',' << rec.predicted.y << ',' << rec.confidence << '\n';
-      if (seq.name == plot_seq && v == o.plot_variant) plot_trace = r.trace;
-      if (!o.quiet)
-        spdlog::info("{:<20} {:<9} failures {:>3}  accuracy {:.3f}  pos_err {:.2f}  zero-vel {:.2f}  {:.1f} fps",
-                     seq.name, v, r.total.failures, r.total.accuracy.value(), r.total.pos_err.value(),
-                     r.total.pos_err_zero_velocity.value(),
-                     r.total.seconds > 0 ? r.total.target_frames / r.total.seconds : 0.0);
+    // Repeats interleave the variants, so that whatever else the machine is
+    // doing slows them alike; the results are deterministic, so only the
+    // first repeat is scored and the others only timed.
+    for (int rep = 0; rep < o.repeat; ++rep) {
+      for (const auto& v : variants) {
+        std::unique_ptr<ev::EvalTracker> tracker =
+            (v == "csrt" || v == "kcf") ? ev::make_opencv_tracker(v)
+                                        : ev::make_motiontrack(mt::TrackerParams::variant(v, o.tracker), detector);
+        const auto progress = [&](size_t done, size_t total) {
+          if (!o.quiet && tty)
+            std::fprintf(stderr, "\r[%zu/%zu] %-20s %-9s frame %zu/%zu   ", si + 1, seqs.size(),
+                         seq.name.c_str(), v.c_str(), done, total);
+        };
+        const ev::SequenceResult r = ev::run_sequence(seq, *tracker, po, progress);
+        auto& seconds = run_seconds[v];
+        seconds.resize(o.repeat, 0.0);
+        seconds[rep] += r.total.seconds;
+        if (rep > 0) continue;
+        auto& vj = out["variants"][v];
+        vj["sequences"][seq.name] = r.total.to_json();
+        if (seq.multi_target)
+          for (const auto& [id, m] : r.per_target) {
+            ev::Metrics mm = m;
+            vj["sequences"][seq.name + "/id" + std::to_string(id)] = mm.to_json();
+          }
+        totals[v].merge(r.total);
+        if (trace)
+          for (const auto& rec : r.records)
+            trace << seq.name << ',' << v << ',' << rec.frame << ',' << rec.target << ','
+                  << rec.truth.x << ',' << rec.truth.y << ',' << rec.truth.w << ',' << rec.truth.h << ','
+                  << rec.output.x << ',' << rec.output.y << ',' << rec.output.w << ',' << rec.output.h
+                  << ',' << rec.predicted.x << ',' << rec.predicted.y << ',' << rec.confidence << '\n';
+        if (seq.name == plot_seq && v == o.plot_variant) plot_trace = r.trace;
+        if (!o.quiet)
+          spdlog::info("{:<20} {:<9} failures {:>3}  accuracy {:.3f}  pos_err {:.2f}  zero-vel {:.2f}  {:.1f} fps",
+                       seq.name, v, r.total.failures, r.total.accuracy.value(), r.total.pos_err.value(),
+                       r.total.pos_err_zero_velocity.value(),
+                       r.total.seconds > 0 ? r.total.target_frames / r.total.seconds : 0.0);
+      }
     }
     seq = ev::Sequence{};  // drop the decoded frames
   }
   if (tty && !o.quiet) std::fprintf(stderr, "\r%80s\r", "");
-  for (const auto& v : variants) out["variants"][v]["summary"] = totals[v].to_json();
+  for (const auto& v : variants) {
+    // Timing: the median over repeats of the whole run's tracker time.
+    std::vector<double> s = run_seconds[v];
+    std::sort(s.begin(), s.end());
+    totals[v].seconds = s.empty() ? 0.0 : s[s.size() / 2];
+    out["variants"][v]["summary"] = totals[v].to_json();
+    out["variants"][v]["summary"]["repeats"] = o.repeat;
+  }
 
   std::printf("stride %d, detector %s, %zu sequence(s)\n", o.stride, detector_name.c_str(), seqs.size());
   print_table(out["variants"], variants);
@@ -242,6 +261,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"cpu", "opencl", "cuda"}))->capture_default_str();
   app.add_option("--threads", o.threads, "OpenCV threads (1 for the single-thread figures)")
       ->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--repeat", o.repeat, "time every run this many times, interleaved (fps = median)")
+      ->check(CLI::Range(1, 50))->capture_default_str();
   app.add_option("--json", o.json_file, "write the results as JSON");
   app.add_option("--trace", o.trace_file, "write every scored frame as CSV (sequence, variant, "
                                           "frame, target, truth, output, predicted centre)");

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# The tracking-core benchmark (issue 2, section 5): every variant and peer
+# side by side in one run per setting, NanoTrack v2, one thread. Writes
+# JSON, tables and plots into benchmarks/ with the machine and date.
+#   scripts/benchmark-tracker.sh [BUILD_DIR]
+# Needs the models and data: MOTIONTRACK_MODELS / MOTIONTRACK_DATA, or
+# ../shared next to the checkout.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build}
+eval_bin="$build/server/motiontrack-eval"
+data=${MOTIONTRACK_DATA:-$(cd .. && pwd)/shared/data}
+out=benchmarks
+mkdir -p "$out"
+[[ -x $eval_bin ]] || { echo "build first: $eval_bin not found" >&2; exit 1; }
+[[ -d $data/sequences ]] || { echo "no sequences at $data/sequences (set MOTIONTRACK_DATA)" >&2; exit 1; }
+
+variants=baseline,asr,md+asr,mp,md+mp,full,csrt,kcf
+seqs=("$data"/sequences/*/)
+{
+  echo "date: $(date -u +%Y-%m-%dT%H:%MZ)"
+  echo "machine: $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores, $(free -g | awk '/Mem:/{print $2}') GiB"
+  echo "opencv: $(pkg-config --modversion opencv4)"
+  echo "commit: $(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
+} > "$out/machine.txt"
+
+run() {  # name, extra args...
+  local name=$1; shift
+  echo "== $name" >&2
+  "$eval_bin" "$@" --detector nanotrack-v2 --threads 1 --variants "$variants" --repeat 3 -q \
+    --json "$out/$name.json" | tee "$out/$name.txt"
+}
+run stride1 "${seqs[@]}" --stride 1 --plot "$out/stride1-vot_car1.png" --plot-sequence vot_car1
+run stride3 "${seqs[@]}" --stride 3 --plot "$out/stride3-vot_car1.png" --plot-sequence vot_car1
+run mot-tud "$data"/multi/tud_stadtmitte_a --stride 1
