@@ -67,18 +67,23 @@ TEST(Detector, NccRefindsTargetInSyntheticScene) {
                         [&](int i) { return scene.truth(i)[0]; });
 }
 
-TEST(Detector, MissingModelFileIsNamed) {
-  const auto dir = std::filesystem::temp_directory_path() / "motiontrack-test-nomodel";
-  std::filesystem::create_directories(dir);
+// Detector::create() on `dir` must throw, naming every part in `expected`.
+void expect_create_error(const std::filesystem::path& dir, const std::vector<std::string>& expected) {
   DetectorParams p;
   p.model_dir = dir.string();
   try {
     Detector::create(p);
     FAIL() << "expected an error";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("backbone.onnx"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("not found"), std::string::npos) << e.what();
+    for (const auto& part : expected)
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
   }
+}
+
+TEST(Detector, MissingModelFileIsNamed) {
+  const auto dir = std::filesystem::temp_directory_path() / "motiontrack-test-nomodel";
+  std::filesystem::create_directories(dir);
+  expect_create_error(dir, {"backbone.onnx", "not found"});
 }
 
 TEST(Detector, CorruptModelFileIsNamed) {
@@ -87,15 +92,7 @@ TEST(Detector, CorruptModelFileIsNamed) {
   for (const char* name : {"backbone.onnx", "head.onnx"}) {
     std::ofstream(dir / name) << "this is not an ONNX file";
   }
-  DetectorParams p;
-  p.model_dir = dir.string();
-  try {
-    Detector::create(p);
-    FAIL() << "expected an error";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("cannot load model"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("backbone.onnx"), std::string::npos) << e.what();
-  }
+  expect_create_error(dir, {"cannot load model", "backbone.onnx"});
 }
 
 TEST(Detector, UnknownKindAndBackendAreRefused) {

@@ -43,23 +43,23 @@ class ScriptedTracker final : public EvalTracker {
   int next_ = 1;
 };
 
+// A target moving 2 px per frame to the right; every frame is one blank
+// image on disk (the scripted tracker never looks at it).
 Sequence straight_line(int frames) {
+  const auto dir = std::filesystem::temp_directory_path() / "motiontrack-protocol";
+  std::filesystem::create_directories(dir);
+  const std::string blank = (dir / "blank.png").string();
+  cv::imwrite(blank, cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(0)));
   Sequence s;
   s.name = "line";
   s.frame_size = {640, 480};
-  s.frames.assign(frames, "unused.png");
+  s.frames.assign(frames, blank);
   for (int i = 0; i < frames; ++i) s.truth[1].push_back(Box{10.0 + 2 * i, 50, 20, 20});
   return s;
 }
 
 TEST(Protocol, CountsFailureAndReinitialisesFiveFramesLater) {
-  Sequence seq = straight_line(40);
-  // load_frame() would read files: give the sequence decoded blanks instead.
-  const auto dir = std::filesystem::temp_directory_path() / "motiontrack-protocol";
-  std::filesystem::create_directories(dir);
-  const std::string blank = (dir / "blank.png").string();
-  cv::imwrite(blank, cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(0)));
-  seq.frames.assign(40, blank);
+  const Sequence seq = straight_line(40);
   ScriptedTracker tracker(seq, {12});
   const SequenceResult r = run_sequence(seq, tracker, {});
   EXPECT_EQ(r.total.frames, 40);
@@ -79,12 +79,7 @@ TEST(Protocol, CountsFailureAndReinitialisesFiveFramesLater) {
 }
 
 TEST(Protocol, StrideCountsProcessedFrames) {
-  Sequence seq = straight_line(30);
-  const auto dir = std::filesystem::temp_directory_path() / "motiontrack-protocol";
-  std::filesystem::create_directories(dir);
-  const std::string blank = (dir / "blank.png").string();
-  cv::imwrite(blank, cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(0)));
-  seq.frames.assign(30, blank);
+  const Sequence seq = straight_line(30);
   ScriptedTracker tracker(seq, {});
   ProtocolOptions o;
   o.stride = 3;

@@ -2,8 +2,10 @@
 //
 // Each target is initialised on its first annotated frame; a frame where the
 // output's IoU with the ground truth is 0 is a failure, and the target is
-// re-initialised 5 processed frames later. Accuracy is the mean IoU over
-// frames, leaving out the 10 frames after each (re)initialisation. With
+// re-initialised 5 processed frames later. Accuracy is the mean IoU over a
+// sequence's frames, leaving out the 10 frames after each
+// (re)initialisation, and a summary averages it over sequences (per target
+// for a MOT clip), as VOT does. With
 // --stride N only every Nth frame is processed and every count above is in
 // processed frames.
 //
