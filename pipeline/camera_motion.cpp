@@ -147,6 +147,15 @@ MotionEstimate CameraMotion::estimate(const cv::Mat& bgr, const std::vector<Box>
       }
       H_work_ = cv::Matx33d(Hm);
       est.applied = true;
+      if (params_.static_ratio > 0) {
+        int still = 0;
+        for (int i = 0; i < n; ++i)
+          still += cv::norm(dst[i] - src[i]) <= params_.ransac_threshold;
+        if (still >= params_.static_ratio * est.inliers) {
+          H_work_ = cv::Matx33d::eye();
+          est.static_camera = true;
+        }
+      }
     }
   }
   // H_full = S⁻¹ H_work S, S = diag(s, s, 1) taking frame to work pixels.

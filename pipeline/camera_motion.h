@@ -35,11 +35,16 @@ struct CameraMotionParams {
   int min_correspondences = 16;   // fewer: decoupling not applied
   double max_outlier_ratio = 0.8; // more rejected by RANSAC: not applied
   double box_margin = 0.3;        // target boxes grow by this fraction per side
+  // Model choice: when the identity (a camera that has not moved since the
+  // reference) explains this fraction of H's inliers, H = I exactly, so a
+  // static camera adds no fitting noise. 0: never.
+  double static_ratio = 0.9;
 };
 
 struct MotionEstimate {
   cv::Matx33d H = cv::Matx33d::eye();  // reference → current frame, full resolution
   bool applied = false;   // this frame's own fit was accepted
+  bool static_camera = false;  // the identity explained the correspondences
   int feature_matches = 0;
   int flow_vectors = 0;
   int inliers = 0;

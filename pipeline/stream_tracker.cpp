@@ -113,7 +113,10 @@ SearchRequest StreamTracker::plan(int id) {
     t.hypotheses[0] = prior.centre();
     t.hypotheses[1] = t.last_frame_box.centre();
     t.hypotheses[2] = to_frame(t.last_ref).centre();
-    t.hypothesis_count = params_.decouple ? 3 : 2;
+    // Without camera motion (MD off, or a still camera) "still in the world"
+    // is "still in the image": count it once, not twice.
+    const cv::Point2d gap = t.hypotheses[2] - t.hypotheses[1];
+    t.hypothesis_count = params_.decouple && gap.dot(gap) > 0.25 ? 3 : 2;
     cv::Point2d c(0, 0);
     double total = 0;
     for (int i = 0; i < t.hypothesis_count; ++i) {

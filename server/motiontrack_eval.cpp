@@ -87,6 +87,9 @@ void add_method_options(CLI::App& app, mt::TrackerParams& p) {
                "camera motion: use ORB matches")->group(g);
   app.add_flag("--motion-flow,!--no-motion-flow", p.motion.use_flow,
                "camera motion: use LK flow vectors")->group(g);
+  app.add_option("--static-ratio", p.motion.static_ratio,
+                 "camera motion: H = I when the identity explains this fraction of H's inliers (0: never)")
+      ->check(CLI::Range(0.0, 1.0))->group(g)->capture_default_str();
   app.add_option("--max-outlier-ratio", p.motion.max_outlier_ratio,
                  "camera motion: RANSAC outlier ratio above which H is not applied")
       ->check(CLI::Range(0.0, 1.0))->group(g)->capture_default_str();

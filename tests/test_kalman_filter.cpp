@@ -7,12 +7,19 @@
 namespace motiontrack {
 namespace {
 
+// The paper's model: no velocity damping.
+KalmanParams constant_velocity() {
+  KalmanParams p;
+  p.velocity_damping = 1.0;
+  return p;
+}
+
 TEST(KalmanFilter, ConvergesOnConstantVelocityTrack) {
   std::mt19937 rng(3);
   std::normal_distribution<double> noise(0.0, 1.5);
   const cv::Point2d v(4.0, -2.5);
-  KalmanParams p;  // noise levels that match this track: smooth motion, 1.5 px jitter
-  p.q_accel = 0.002;
+  KalmanParams p = constant_velocity();  // noise levels that match this track
+  p.q_accel = 0.002;                     // smooth motion, 1.5 px jitter
   p.r_pos = 0.03;
   KalmanFilter kf(p, Box::from_centre(100, 200, 40, 60));
   EXPECT_EQ(kf.velocity(), cv::Point2d(0, 0));  // velocity starts at 0
@@ -29,7 +36,7 @@ TEST(KalmanFilter, ConvergesOnConstantVelocityTrack) {
 }
 
 TEST(KalmanFilter, PredictionScalesWithTimeGap) {
-  KalmanFilter kf(KalmanParams{}, Box::from_centre(0, 0, 50, 50));
+  KalmanFilter kf(constant_velocity(), Box::from_centre(0, 0, 50, 50));
   for (int t = 1; t <= 30; ++t) {
     kf.predict(1.0);
     kf.update(Box::from_centre(3.0 * t, 0, 50, 50));
@@ -43,7 +50,7 @@ TEST(KalmanFilter, PredictionScalesWithTimeGap) {
 }
 
 TEST(KalmanFilter, CoastingGrowsUncertaintyWithoutMovingOffTrack) {
-  KalmanFilter kf(KalmanParams{}, Box::from_centre(10, 10, 30, 30));
+  KalmanFilter kf(constant_velocity(), Box::from_centre(10, 10, 30, 30));
   for (int t = 1; t <= 20; ++t) {
     kf.predict(1.0);
     kf.update(Box::from_centre(10 + 2.0 * t, 10, 30, 30));
@@ -55,6 +62,25 @@ TEST(KalmanFilter, CoastingGrowsUncertaintyWithoutMovingOffTrack) {
     last = kf.covariance()(0, 0);
   }
   EXPECT_NEAR(kf.box().cx(), 10 + 2.0 * 25, 2.0);
+}
+
+TEST(KalmanFilter, DampedVelocityDecaysBetweenMeasurements) {
+  KalmanParams p = constant_velocity();
+  KalmanFilter cv_kf(p, Box::from_centre(0, 0, 40, 40));
+  p.velocity_damping = 0.5;
+  KalmanFilter damped(p, Box::from_centre(0, 0, 40, 40));
+  for (int t = 1; t <= 30; ++t) {
+    for (KalmanFilter* k : {&cv_kf, &damped}) {
+      k->predict(1.0);
+      k->update(Box::from_centre(4.0 * t, 0, 40, 40));
+    }
+  }
+  const double v = damped.velocity().x, x = damped.box().cx();
+  damped.predict(2.0);
+  EXPECT_NEAR(damped.velocity().x, v * 0.25, 1e-9);             // v ← ρ^dt v
+  EXPECT_NEAR(damped.box().cx() - x, v * (1 + 0.5), 1e-9);       // x += v (1 + ρ)
+  cv_kf.predict(2.0);
+  EXPECT_GT(cv_kf.box().cx() - 120.0, damped.box().cx() - 120.0);  // damping predicts shorter
 }
 
 TEST(KalmanFilter, GateDistanceGrowsWithOffset) {

@@ -1,5 +1,7 @@
 #include "pipeline/eval/protocol.h"
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <set>
 
@@ -46,7 +48,9 @@ class ScriptedTracker final : public EvalTracker {
 // A target moving 2 px per frame to the right; every frame is one blank
 // image on disk (the scripted tracker never looks at it).
 Sequence straight_line(int frames) {
-  const auto dir = std::filesystem::temp_directory_path() / "motiontrack-protocol";
+  // Per process: ctest runs the cases of this file side by side.
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("motiontrack-protocol-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string blank = (dir / "blank.png").string();
   cv::imwrite(blank, cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(0)));

@@ -1,5 +1,7 @@
 #include "pipeline/eval/sequence.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -161,8 +163,13 @@ Sequence synthetic_sequence(const std::string& cache_dir, int targets, int frame
     char name[32];
     std::snprintf(name, sizeof name, "%08d.png", i + 1);
     const std::string file = (fs::path(cache_dir) / name).string();
-    if (!fs::exists(file) && !cv::imwrite(file, scene.frame(i)))
-      throw std::runtime_error("cannot write " + file);
+    if (!fs::exists(file)) {
+      // Written under a private name and renamed, so that a concurrent run
+      // sharing the cache never reads a half-written frame.
+      const std::string tmp = file + "." + std::to_string(::getpid()) + ".png";
+      if (!cv::imwrite(tmp, scene.frame(i))) throw std::runtime_error("cannot write " + tmp);
+      fs::rename(tmp, file);
+    }
     seq.frames.push_back(file);
     const auto truth = scene.truth(i);
     for (int t = 0; t < targets; ++t) {
