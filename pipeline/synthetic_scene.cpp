@@ -39,8 +39,14 @@ SyntheticScene::SyntheticScene(const SyntheticSceneParams& params) : params_(par
   world_ = make_texture(rng, {params_.width + 2 * margin, params_.height + 2 * margin}, 400);
   for (int i = 0; i < params_.targets; ++i) {
     Mover m;
-    m.size = {rng.uniform(36, 70), rng.uniform(36, 90)};
-    m.start = {rng.uniform(0.2, 0.8) * params_.width, rng.uniform(0.2, 0.8) * params_.height};
+    // Each target moves in a horizontal lane of its own, so that none is
+    // ever wholly hidden: its ground truth always shows what can be seen.
+    const double lane = double(params_.height) / params_.targets;
+    const int max_h = std::max(12, std::min(90, int(lane * 0.8)));
+    m.size = {rng.uniform(36, 70), rng.uniform(std::min(36, max_h - 1), max_h)};
+    m.lane_top = lane * i;
+    m.lane_bottom = lane * (i + 1);
+    m.start = {rng.uniform(0.2, 0.8) * params_.width, m.lane_top + rng.uniform(0.0, lane)};
     const double angle = rng.uniform(0.0, 2 * CV_PI);
     m.velocity = {params_.target_speed * std::cos(angle), params_.target_speed * std::sin(angle)};
     m.texture = make_texture(rng, m.size, 6);
@@ -70,7 +76,8 @@ cv::Point2d SyntheticScene::world_position(const Mover& m, int index) const {
   };
   const cv::Point2d cam = camera_offset(index) - shake_[std::clamp(index, 0, int(shake_.size()) - 1)];
   const double x = bounce(m.start.x + m.velocity.x * index, m.size.width, params_.width - 2.0 * m.size.width);
-  const double y = bounce(m.start.y + m.velocity.y * index, m.size.height, params_.height - 2.0 * m.size.height);
+  const double y = bounce(m.start.y + m.velocity.y * index, m.lane_top,
+                          std::max(m.lane_top + 1, m.lane_bottom - m.size.height));
   return cv::Point2d(x, y) + cam;  // targets drift with the pan, not with the shake
 }
 

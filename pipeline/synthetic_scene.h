@@ -36,6 +36,7 @@ class SyntheticScene {
   struct Mover {
     cv::Point2d start, velocity;
     cv::Size size;
+    double lane_top = 0, lane_bottom = 0;  // the band of rows the target moves in
     cv::Mat texture;  // the target's appearance
   };
   cv::Point2d camera_offset(int index) const;
