@@ -147,10 +147,11 @@ SearchRequest StreamTracker::plan(int id) {
     const cv::Matx22d P(V(0, 0), V(0, 1), V(1, 0), V(1, 1));
     const cv::Matx22d Pf = J * P * J.t();
     const double sigma = std::sqrt(std::max(Pf(0, 0), Pf(1, 1)));
-    const double half = std::max(r.search_side / 2, params_.region_sigmas * sigma);
     // The detector's own window spans about half a standard crop each way
     // at scale 1; NanoTrack's, (n−1)/2 cells of 16 px in a 255 crop.
     const double standard_half = standard * 0.47;
+    const double half = std::max({r.search_side / 2, params_.region_sigmas * sigma,
+                                  params_.min_window_scale * standard_half});
     const double growth = std::clamp(half / standard_half, 1.0, params_.max_crop_growth);
     q.crop_side = standard * growth;
     q.window_scale = half / (standard_half * growth);

@@ -45,6 +45,9 @@ struct TrackerParams {
   // ASR's window half-width is at least this many standard deviations of
   // the predicted centre, so the region follows the prediction's uncertainty.
   double region_sigmas = 3.0;
+  // ASR's window is never narrower than this fraction of the detector's
+  // standard one (0: the paper's k down to 1, half the standard width).
+  double min_window_scale = 0.0;
   // ASR may widen the crop itself (up to this factor of the standard crop)
   // when the region outgrows the detector's standard crop; 1 = never.
   double max_crop_growth = 1.0;

@@ -58,6 +58,9 @@ void add_method_options(CLI::App& app, mt::TrackerParams& p) {
       ->check(CLI::NonNegativeNumber)->group(g)->capture_default_str();
   app.add_option("--region-sigmas", p.region_sigmas, "ASR half-width in predicted-centre std devs")
       ->check(CLI::NonNegativeNumber)->group(g)->capture_default_str();
+  app.add_option("--min-window-scale", p.min_window_scale,
+                 "ASR window never narrower than this fraction of the standard one")
+      ->check(CLI::Range(0.0, 3.0))->group(g)->capture_default_str();
   app.add_option("--max-crop-growth", p.max_crop_growth, "ASR may widen the crop up to this factor")
       ->check(CLI::Range(1.0, 4.0))->group(g)->capture_default_str();
   app.add_flag("--mix-static,!--no-mix-static", p.mix_static,
