@@ -23,9 +23,9 @@ cv::Mat CameraMotion::background_mask(cv::Size size, const std::vector<Box>& exc
   cv::Mat mask(size, CV_8U, cv::Scalar(255));
   for (const Box& b : exclude) {
     const double mx = b.w * params_.box_margin, my = b.h * params_.box_margin;
-    const cv::Rect r(cv::Point(int((b.x - mx) * scale_), int((b.y - my) * scale_)),
-                     cv::Point(int((b.x + b.w + mx) * scale_) + 1,
-                               int((b.y + b.h + my) * scale_) + 1));
+    const cv::Rect r(
+        cv::Point(int((b.x - mx) * scale_), int((b.y - my) * scale_)),
+        cv::Point(int((b.x + b.w + mx) * scale_) + 1, int((b.y + b.h + my) * scale_) + 1));
     mask(r & cv::Rect(cv::Point(), size)).setTo(0);
   }
   return mask;
@@ -42,7 +42,8 @@ void CameraMotion::prepare(const cv::Mat& bgr, const std::vector<Box>& exclude) 
   cur_mask_ = background_mask(cur_grey_.size(), exclude);
   cur_keys_.clear();
   cur_desc_.release();
-  if (params_.use_features) orb_->detectAndCompute(cur_grey_, cur_mask_, cur_keys_, cur_desc_);
+  if (params_.use_features)
+    orb_->detectAndCompute(cur_grey_, cur_mask_, cur_keys_, cur_desc_);
 }
 
 void CameraMotion::set_reference(const cv::Mat& bgr, const std::vector<Box>& exclude) {
@@ -51,12 +52,14 @@ void CameraMotion::set_reference(const cv::Mat& bgr, const std::vector<Box>& exc
 }
 
 void CameraMotion::promote_current(const std::vector<Box>& exclude) {
-  if (cur_grey_.empty()) return;
+  if (cur_grey_.empty())
+    return;
   cur_mask_ = background_mask(cur_grey_.size(), exclude);
   std::vector<cv::KeyPoint> keys;
   cv::Mat desc;
   for (size_t i = 0; i < cur_keys_.size(); ++i) {
-    if (cur_mask_.at<uchar>(cv::Point(cur_keys_[i].pt)) == 0) continue;
+    if (cur_mask_.at<uchar>(cv::Point(cur_keys_[i].pt)) == 0)
+      continue;
     keys.push_back(cur_keys_[i]);
     desc.push_back(cur_desc_.row(int(i)));
   }
@@ -83,7 +86,7 @@ MotionEstimate CameraMotion::estimate(const cv::Mat& bgr, const std::vector<Box>
   MotionEstimate est;
   if (!has_reference()) {
     set_reference(bgr, exclude);
-    est.applied = true;  // the frame is its own reference: H = I exactly
+    est.applied = true; // the frame is its own reference: H = I exactly
     return est;
   }
   prepare(bgr, exclude);
@@ -94,7 +97,8 @@ MotionEstimate CameraMotion::estimate(const cv::Mat& bgr, const std::vector<Box>
     std::vector<std::vector<cv::DMatch>> knn;
     matcher_.knnMatch(ref_desc_, cur_desc_, knn, 2);
     for (const auto& m : knn) {
-      if (m.size() < 2 || m[0].distance >= params_.match_ratio * m[1].distance) continue;
+      if (m.size() < 2 || m[0].distance >= params_.match_ratio * m[1].distance)
+        continue;
       src.push_back(ref_keys_[m[0].queryIdx].pt);
       dst.push_back(cur_keys_[m[0].trainIdx].pt);
     }
@@ -109,14 +113,17 @@ MotionEstimate CameraMotion::estimate(const cv::Mat& bgr, const std::vector<Box>
     cv::perspectiveTransform(ref_corners_, guess, cv::Mat(H_work_));
     std::vector<uchar> ok;
     std::vector<float> err;
-    cv::calcOpticalFlowPyrLK(ref_pyramid_, cur_grey_, ref_corners_, guess, ok, err,
-                             cv::Size(kFlowWindow, kFlowWindow), params_.flow_levels - 1,
-                             cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.05),
-                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    cv::calcOpticalFlowPyrLK(
+        ref_pyramid_, cur_grey_, ref_corners_, guess, ok, err, cv::Size(kFlowWindow, kFlowWindow),
+        params_.flow_levels - 1,
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.05),
+        cv::OPTFLOW_USE_INITIAL_FLOW);
     const cv::Rect inside(cv::Point(), cur_grey_.size());
     for (size_t i = 0; i < ok.size(); ++i) {
-      if (!ok[i] || !inside.contains(cv::Point(guess[i]))) continue;
-      if (cur_mask_.at<uchar>(cv::Point(guess[i])) == 0) continue;  // landed on a target
+      if (!ok[i] || !inside.contains(cv::Point(guess[i])))
+        continue;
+      if (cur_mask_.at<uchar>(cv::Point(guess[i])) == 0)
+        continue; // landed on a target
       src.push_back(ref_corners_[i]);
       dst.push_back(guess[i]);
       ++est.flow_vectors;
@@ -129,7 +136,8 @@ MotionEstimate CameraMotion::estimate(const cv::Mat& bgr, const std::vector<Box>
   const int n = int(src.size());
   if (n >= params_.min_correspondences && n >= 4) {
     std::vector<uchar> inlier;
-    cv::Mat Hm = cv::findHomography(src, dst, cv::RHO, params_.ransac_threshold, inlier, 2000, 0.995);
+    cv::Mat Hm =
+        cv::findHomography(src, dst, cv::RHO, params_.ransac_threshold, inlier, 2000, 0.995);
     est.inliers = cv::countNonZero(inlier);
     const double outliers = 1.0 - double(est.inliers) / n;
     if (!Hm.empty() && outliers <= params_.max_outlier_ratio &&
@@ -140,10 +148,12 @@ MotionEstimate CameraMotion::estimate(const cv::Mat& bgr, const std::vector<Box>
       // jumps, where LK's start is far off), not precision.
       std::vector<cv::Point2f> fs, fd;
       for (int i = est.feature_matches; i < n; ++i)
-        if (inlier[i]) fs.push_back(src[i]), fd.push_back(dst[i]);
+        if (inlier[i])
+          fs.push_back(src[i]), fd.push_back(dst[i]);
       if (int(fs.size()) >= std::max(8, params_.min_correspondences / 2)) {
         const cv::Mat refined = cv::findHomography(fs, fd, 0);
-        if (!refined.empty()) Hm = refined;
+        if (!refined.empty())
+          Hm = refined;
       }
       H_work_ = cv::Matx33d(Hm);
       est.applied = true;
@@ -165,4 +175,4 @@ MotionEstimate CameraMotion::estimate(const cv::Mat& bgr, const std::vector<Box>
   return est;
 }
 
-}  // namespace motiontrack
+} // namespace motiontrack

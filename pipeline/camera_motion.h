@@ -42,16 +42,16 @@ struct CameraMotionParams {
 };
 
 struct MotionEstimate {
-  cv::Matx33d H = cv::Matx33d::eye();  // reference → current frame, full resolution
-  bool applied = false;   // this frame's own fit was accepted
-  bool static_camera = false;  // the identity explained the correspondences
+  cv::Matx33d H = cv::Matx33d::eye(); // reference → current frame, full resolution
+  bool applied = false;               // this frame's own fit was accepted
+  bool static_camera = false;         // the identity explained the correspondences
   int feature_matches = 0;
   int flow_vectors = 0;
   int inliers = 0;
 };
 
 class CameraMotion {
- public:
+public:
   explicit CameraMotion(const CameraMotionParams& params);
 
   bool has_reference() const { return !ref_grey_.empty(); }
@@ -63,13 +63,13 @@ class CameraMotion {
   // H from the reference to `bgr`; `exclude` are the targets' boxes in `bgr`.
   MotionEstimate estimate(const cv::Mat& bgr, const std::vector<Box>& exclude);
 
- private:
+private:
   void prepare(const cv::Mat& bgr, const std::vector<Box>& exclude);
   void adopt_current_as_reference();
   cv::Mat background_mask(cv::Size size, const std::vector<Box>& exclude) const;
 
   CameraMotionParams params_;
-  double scale_ = 1.0;  // work pixels per frame pixel
+  double scale_ = 1.0; // work pixels per frame pixel
   cv::Ptr<cv::ORB> orb_;
   cv::BFMatcher matcher_{cv::NORM_HAMMING};
 
@@ -79,7 +79,7 @@ class CameraMotion {
   std::vector<cv::KeyPoint> ref_keys_;
   cv::Mat ref_desc_;
   std::vector<cv::Point2f> ref_corners_;
-  cv::Matx33d H_work_ = cv::Matx33d::eye();  // last accepted, work resolution
+  cv::Matx33d H_work_ = cv::Matx33d::eye(); // last accepted, work resolution
 
   // The frame last passed to estimate() (or set_reference()).
   cv::Mat cur_grey_, cur_mask_;
@@ -87,4 +87,4 @@ class CameraMotion {
   cv::Mat cur_desc_;
 };
 
-}  // namespace motiontrack
+} // namespace motiontrack

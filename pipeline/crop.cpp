@@ -11,9 +11,9 @@ cv::Mat crop_square(const cv::Mat& image, cv::Point2d centre, double side, int o
   const double half = (out_size - 1) / 2.0;
   cv::Matx23d A(s, 0, half - s * centre.x, 0, s, half - s * centre.y);
   cv::Mat out;
-  cv::warpAffine(image, out, A, cv::Size(out_size, out_size), cv::INTER_LINEAR,
-                 cv::BORDER_CONSTANT, fill);
+  cv::warpAffine(image, out, A, cv::Size(out_size, out_size), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                 fill);
   return out;
 }
 
-}  // namespace motiontrack
+} // namespace motiontrack

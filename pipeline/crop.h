@@ -12,4 +12,4 @@ namespace motiontrack {
 cv::Mat crop_square(const cv::Mat& image, cv::Point2d centre, double side, int out_size,
                     const cv::Scalar& fill);
 
-}  // namespace motiontrack
+} // namespace motiontrack

@@ -12,15 +12,18 @@ namespace {
 
 std::string resolve(const std::string& option, const char* env, const char* shared_sub) {
   namespace fs = std::filesystem;
-  if (!option.empty()) return option;  // an explicit choice is kept even if wrong: callers report it
-  if (const char* v = std::getenv(env); v && *v) return v;
+  if (!option.empty())
+    return option; // an explicit choice is kept even if wrong: callers report it
+  if (const char* v = std::getenv(env); v && *v)
+    return v;
   const fs::path shared = fs::path(MOTIONTRACK_SOURCE_DIR) / ".." / "shared" / shared_sub;
   std::error_code ec;
-  if (fs::is_directory(shared, ec)) return fs::weakly_canonical(shared, ec).string();
+  if (fs::is_directory(shared, ec))
+    return fs::weakly_canonical(shared, ec).string();
   return {};
 }
 
-}  // namespace
+} // namespace
 
 std::string resolve_models_dir(const std::string& option) {
   return resolve(option, "MOTIONTRACK_MODELS", "models");
@@ -30,4 +33,4 @@ std::string resolve_data_dir(const std::string& option) {
   return resolve(option, "MOTIONTRACK_DATA", "data");
 }
 
-}  // namespace motiontrack
+} // namespace motiontrack

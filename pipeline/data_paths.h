@@ -12,4 +12,4 @@ std::string resolve_models_dir(const std::string& option = {});
 // The folder holding sequences/ and multi/.
 std::string resolve_data_dir(const std::string& option = {});
 
-}  // namespace motiontrack
+} // namespace motiontrack

@@ -32,7 +32,7 @@ struct DetectorFrame {
 // times the standard one (1 = the detector's own window over the whole crop).
 struct SearchRequest {
   cv::Point2d centre;
-  double crop_side = 0;  // 0: the detector's standard crop for `prior`
+  double crop_side = 0; // 0: the detector's standard crop for `prior`
   cv::Size2d prior;
   cv::Point2d window_centre;
   double window_scale = 1.0;
@@ -44,10 +44,10 @@ struct SearchRequest {
 };
 
 struct Detection {
-  Box box;                 // the detector's output, size already smoothed by it
-  Box raw;                 // the best candidate before any size smoothing
-  double confidence = 0;   // the raw classification score of the chosen candidate
-  cv::Mat mask;            // optional: CV_8U within `box`; empty when the detector has none
+  Box box;               // the detector's output, size already smoothed by it
+  Box raw;               // the best candidate before any size smoothing
+  double confidence = 0; // the raw classification score of the chosen candidate
+  cv::Mat mask;          // optional: CV_8U within `box`; empty when the detector has none
 };
 
 // Per-target appearance model, opaque to the tracker.
@@ -59,14 +59,14 @@ enum class DetectorKind { NanoTrackV2, NanoTrackV3, Ncc };
 
 struct DetectorParams {
   DetectorKind kind = DetectorKind::NanoTrackV2;
-  std::string model_dir;        // folder with backbone.onnx and head.onnx (NanoTrack only)
-  std::string backend = "cpu";  // cpu | opencl | cuda (OpenCV DNN backend/target)
+  std::string model_dir;       // folder with backbone.onnx and head.onnx (NanoTrack only)
+  std::string backend = "cpu"; // cpu | opencl | cuda (OpenCV DNN backend/target)
   // NanoTrack post-processing; negative = the model's upstream value.
   double window_influence = -1, penalty_k = -1, lr = -1;
 };
 
 class Detector {
- public:
+public:
   virtual ~Detector() = default;
   virtual std::string name() const = 0;
   // The standard search crop side for a target of this size (frame pixels).
@@ -85,4 +85,4 @@ std::string to_string(DetectorKind kind);
 // Parses "nanotrack-v2", "nanotrack-v3" or "ncc"; throws on anything else.
 DetectorKind parse_detector_kind(const std::string& name);
 
-}  // namespace motiontrack
+} // namespace motiontrack

@@ -6,7 +6,8 @@
 namespace motiontrack {
 
 double iou(const Box& a, const Box& b) {
-  if (!a.valid() || !b.valid()) return 0.0;
+  if (!a.valid() || !b.valid())
+    return 0.0;
   const double ix = std::max(0.0, std::min(a.x + a.w, b.x + b.w) - std::max(a.x, b.x));
   const double iy = std::max(0.0, std::min(a.y + a.h, b.y + b.h) - std::max(a.y, b.y));
   const double inter = ix * iy;
@@ -15,7 +16,8 @@ double iou(const Box& a, const Box& b) {
 }
 
 double fraction_covered(const Box& a, const Box& b) {
-  if (!a.valid() || !b.valid()) return 0.0;
+  if (!a.valid() || !b.valid())
+    return 0.0;
   const double ix = std::max(0.0, std::min(a.x + a.w, b.x + b.w) - std::max(a.x, b.x));
   const double iy = std::max(0.0, std::min(a.y + a.h, b.y + b.h) - std::max(a.y, b.y));
   return ix * iy / a.area();
@@ -23,12 +25,14 @@ double fraction_covered(const Box& a, const Box& b) {
 
 double max_fraction_covered(const Box& a, const std::vector<Box>& others) {
   double m = 0;
-  for (const Box& o : others) m = std::max(m, fraction_covered(a, o));
+  for (const Box& o : others)
+    m = std::max(m, fraction_covered(a, o));
   return m;
 }
 
 double fraction_inside(const Box& b, int image_w, int image_h) {
-  if (!b.valid()) return 0.0;
+  if (!b.valid())
+    return 0.0;
   const double ix = std::max(0.0, std::min(b.x + b.w, double(image_w)) - std::max(b.x, 0.0));
   const double iy = std::max(0.0, std::min(b.y + b.h, double(image_h)) - std::max(b.y, 0.0));
   return ix * iy / b.area();
@@ -49,7 +53,8 @@ std::array<cv::Point2d, 4> corners(const Box& b) {
 Box map_box(const cv::Matx33d& H, const Box& b) {
   const auto c = corners(b);
   std::array<cv::Point2d, 4> m;
-  for (int i = 0; i < 4; ++i) m[i] = map_point(H, c[i]);
+  for (int i = 0; i < 4; ++i)
+    m[i] = map_point(H, c[i]);
   // Width: mean length of the top and bottom edges; height: of the left and right.
   const double w = (cv::norm(m[1] - m[0]) + cv::norm(m[2] - m[3])) / 2;
   const double h = (cv::norm(m[3] - m[0]) + cv::norm(m[2] - m[1])) / 2;
@@ -67,4 +72,4 @@ cv::Matx22d jacobian_at(const cv::Matx33d& H, cv::Point2d p) {
           (H(1, 0) * w - v * H(2, 0)) / w2, (H(1, 1) * w - v * H(2, 1)) / w2};
 }
 
-}  // namespace motiontrack
+} // namespace motiontrack

@@ -3,8 +3,8 @@
 #pragma once
 
 #include <array>
-#include <vector>
 #include <opencv2/core.hpp>
+#include <vector>
 
 namespace motiontrack {
 
@@ -53,4 +53,4 @@ Box map_box(const cv::Matx33d& H, const Box& b);
 // carried into the target frame.
 cv::Matx22d jacobian_at(const cv::Matx33d& H, cv::Point2d p);
 
-}  // namespace motiontrack
+} // namespace motiontrack

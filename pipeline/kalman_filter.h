@@ -20,11 +20,11 @@ using Measurement = Eigen::Matrix<double, 4, 1>;
 // nominal frame intervals (dt = 1 for consecutive frames, 3 at stride 3, or
 // the true gap when a live source drops frames).
 struct KalmanParams {
-  double q_accel = 0.10;     // process: white acceleration, std per frame² (× scale)
-  double q_size = 0.02;      // process: random walk of w and h, std per frame (× side)
-  double r_pos = 0.02;       // measurement: centre std (× scale)
-  double r_size = 0.01;      // measurement: size std (× side)
-  double init_vel = 0.10;    // initial velocity std per frame (× scale); velocity starts at 0
+  double q_accel = 0.10;  // process: white acceleration, std per frame² (× scale)
+  double q_size = 0.02;   // process: random walk of w and h, std per frame (× side)
+  double r_pos = 0.02;    // measurement: centre std (× scale)
+  double r_size = 0.01;   // measurement: size std (× side)
+  double init_vel = 0.10; // initial velocity std per frame (× scale); velocity starts at 0
   // Velocity kept per frame interval (1 = the paper's constant velocity). A
   // value under 1 makes velocity decay between measurements (v ← ρ^dt v,
   // x += v·(1 + ρ + … + ρ^(dt−1))), which predicts better when velocity is
@@ -33,7 +33,7 @@ struct KalmanParams {
 };
 
 class KalmanFilter {
- public:
+public:
   KalmanFilter() = default;
   KalmanFilter(const KalmanParams& params, const Box& box);
 
@@ -52,7 +52,7 @@ class KalmanFilter {
   // Replaces the state wholesale (the reference hand-over maps it into a new frame).
   void reset(const State& s, const StateCov& V) { s_ = s, V_ = V; }
 
- private:
+private:
   double scale() const;
 
   KalmanParams params_;
@@ -60,4 +60,4 @@ class KalmanFilter {
   StateCov V_ = StateCov::Identity();
 };
 
-}  // namespace motiontrack
+} // namespace motiontrack

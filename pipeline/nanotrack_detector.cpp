@@ -25,19 +25,23 @@ constexpr int kSearchSize = 255;
 constexpr int kStride = 16;
 
 struct NanoTemplate final : TargetTemplate {
-  cv::Mat feature;  // [1, C, 8, 8] backbone output for the template crop
+  cv::Mat feature; // [1, C, 8, 8] backbone output for the template crop
 };
 
 struct Tuning {
   double window_influence, penalty_k, lr;
 };
 
-double change(double r) { return std::max(r, 1.0 / r); }
+double change(double r) {
+  return std::max(r, 1.0 / r);
+}
 
-cv::Point2d to_pixel_index(cv::Point2d p) { return {p.x - 0.5, p.y - 0.5}; }
+cv::Point2d to_pixel_index(cv::Point2d p) {
+  return {p.x - 0.5, p.y - 0.5};
+}
 
 class NanoTrackDetector final : public Detector {
- public:
+public:
   explicit NanoTrackDetector(const DetectorParams& params) : kind_(params.kind) {
     namespace fs = std::filesystem;
     const fs::path dir(params.model_dir);
@@ -45,10 +49,11 @@ class NanoTrackDetector final : public Detector {
       throw std::runtime_error("NanoTrack: no model folder given (--models or MOTIONTRACK_MODELS)");
     backbone_ = load(dir / "backbone.onnx");
     head_ = load(dir / "head.onnx");
-    for (cv::dnn::Net* net : {&backbone_, &head_}) set_backend(*net, params.backend);
+    for (cv::dnn::Net* net : {&backbone_, &head_})
+      set_backend(*net, params.backend);
 
     const Tuning upstream = kind_ == DetectorKind::NanoTrackV3 ? Tuning{0.455, 0.138, 0.348}
-                                                                : Tuning{0.490, 0.150, 0.385};
+                                                               : Tuning{0.490, 0.150, 0.385};
     tuning_ = {params.window_influence >= 0 ? params.window_influence : upstream.window_influence,
                params.penalty_k >= 0 ? params.penalty_k : upstream.penalty_k,
                params.lr >= 0 ? params.lr : upstream.lr};
@@ -67,7 +72,7 @@ class NanoTrackDetector final : public Detector {
     const cv::Mat crop =
         crop_square(frame.bgr, to_pixel_index(box.centre()), s_z, kTemplateSize, frame.fill);
     auto t = std::make_unique<NanoTemplate>();
-    t->feature = backbone(crop).clone();  // the net reuses its output buffer
+    t->feature = backbone(crop).clone(); // the net reuses its output buffer
     return t;
   }
 
@@ -76,7 +81,7 @@ class NanoTrackDetector final : public Detector {
     const auto& zf = static_cast<const NanoTemplate&>(tmpl).feature;
     const double pw = req.prior.width, ph = req.prior.height;
     const double s_x = req.crop_side > 0 ? req.crop_side : standard_crop_side(req.prior);
-    const double scale = kSearchSize / s_x;  // crop pixels per frame pixel
+    const double scale = kSearchSize / s_x; // crop pixels per frame pixel
     const cv::Mat crop =
         crop_square(frame.bgr, to_pixel_index(req.centre), s_x, kSearchSize, frame.fill);
     const cv::Mat xf = backbone(crop);
@@ -85,8 +90,8 @@ class NanoTrackDetector final : public Detector {
     head_.setInput(xf, "input2");
     std::vector<cv::Mat> outs;
     head_.forward(outs, std::vector<cv::String>{"output1", "output2"});
-    const cv::Mat& cls = outs[0];  // [1, 2, n, n]
-    const cv::Mat& loc = outs[1];  // [1, 4, n, n]
+    const cv::Mat& cls = outs[0]; // [1, 2, n, n]
+    const cv::Mat& loc = outs[1]; // [1, 4, n, n]
     const int n = cls.size[2];
     const int cells = n * n;
     const float* c0 = cls.ptr<float>();
@@ -106,21 +111,22 @@ class NanoTrackDetector final : public Detector {
     double best_pscore = -1, best_score = 0, best_penalty = 0;
     double bx = 0, by = 0, bw = 0, bh = 0;
     for (int i = 0; i < cells; ++i) {
-      const double score = 1.0 / (1.0 + std::exp(double(c0[i]) - double(c1[i])));  // softmax ch 1
+      const double score = 1.0 / (1.0 + std::exp(double(c0[i]) - double(c1[i]))); // softmax ch 1
       const double px = ori + kStride * (i % n), py = ori + kStride * (i / n);
       const double x1 = px - l[i], y1 = py - l[cells + i];
       const double x2 = px + l[2 * cells + i], y2 = py + l[3 * cells + i];
       const double w = x2 - x1, h = y2 - y1;
-      if (!(w > 0 && h > 0)) continue;
+      if (!(w > 0 && h > 0))
+        continue;
       const double s_c = change(context_side(w, h) / prior_sz);
       const double r_c = change(prior_ratio / (w / h));
       const double penalty = std::exp(-(r_c * s_c - 1) * tuning_.penalty_k);
-      double free = 1.0;  // the part of the candidate not inside another target
+      double free = 1.0; // the part of the candidate not inside another target
       if (!req.avoid.empty())
-        free = 1.0 - max_fraction_covered(
-                         Box::from_centre(req.centre.x + (x1 + x2) / 2 / scale,
-                                          req.centre.y + (y1 + y2) / 2 / scale, w / scale, h / scale),
-                         req.avoid);
+        free = 1.0 - max_fraction_covered(Box::from_centre(req.centre.x + (x1 + x2) / 2 / scale,
+                                                           req.centre.y + (y1 + y2) / 2 / scale,
+                                                           w / scale, h / scale),
+                                          req.avoid);
       const double pscore = penalty * score * free * (1 - tuning_.window_influence) +
                             window.at<float>(i / n, i % n) * tuning_.window_influence;
       if (pscore > best_pscore) {
@@ -129,7 +135,7 @@ class NanoTrackDetector final : public Detector {
       }
     }
     Detection d;
-    if (best < 0) {  // degenerate head output: report nothing found where we looked
+    if (best < 0) { // degenerate head output: report nothing found where we looked
       d.box = d.raw = Box::from_centre(req.centre.x, req.centre.y, pw, ph);
       return d;
     }
@@ -146,13 +152,14 @@ class NanoTrackDetector final : public Detector {
     return d;
   }
 
- private:
+private:
   static cv::dnn::Net load(const std::filesystem::path& file) {
     if (!std::filesystem::is_regular_file(file))
       throw std::runtime_error("NanoTrack: model file not found: " + file.string());
     try {
       cv::dnn::Net net = cv::dnn::readNetFromONNX(file.string());
-      if (net.empty()) throw std::runtime_error("empty network");
+      if (net.empty())
+        throw std::runtime_error("empty network");
       return net;
     } catch (const std::exception& e) {
       throw std::runtime_error("NanoTrack: cannot load model " + file.string() + ": " + e.what());
@@ -176,9 +183,8 @@ class NanoTrackDetector final : public Detector {
   }
 
   cv::Mat backbone(const cv::Mat& crop) {
-    backbone_.setInput(cv::dnn::blobFromImage(crop, 1.0, cv::Size(), cv::Scalar(), false, false,
-                                              CV_32F),
-                       "input");
+    backbone_.setInput(
+        cv::dnn::blobFromImage(crop, 1.0, cv::Size(), cv::Scalar(), false, false, CV_32F), "input");
     return backbone_.forward();
   }
 
@@ -205,10 +211,10 @@ class NanoTrackDetector final : public Detector {
   cv::dnn::Net backbone_, head_;
 };
 
-}  // namespace
+} // namespace
 
 std::unique_ptr<Detector> make_nanotrack_detector(const DetectorParams& params) {
   return std::make_unique<NanoTrackDetector>(params);
 }
 
-}  // namespace motiontrack
+} // namespace motiontrack

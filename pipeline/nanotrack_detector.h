@@ -8,4 +8,4 @@ namespace motiontrack {
 
 std::unique_ptr<Detector> make_nanotrack_detector(const DetectorParams& params);
 
-}  // namespace motiontrack
+} // namespace motiontrack

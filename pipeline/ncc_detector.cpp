@@ -18,15 +18,15 @@ namespace {
 constexpr double kCanonical = 32.0;
 constexpr std::array<double, 3> kScales{1 / 1.04, 1.0, 1.04};
 constexpr double kWindowInfluence = 0.35;
-constexpr double kScalePenalty = 0.97;  // score factor for a scale change
+constexpr double kScalePenalty = 0.97; // score factor for a scale change
 constexpr double kLearningRate = 0.3;
 
 struct NccTemplate final : TargetTemplate {
-  cv::Mat patch;  // CV_8U grey, canonical size
+  cv::Mat patch; // CV_8U grey, canonical size
 };
 
 class NccDetector final : public Detector {
- public:
+public:
   std::string name() const override { return "ncc"; }
 
   double standard_crop_side(cv::Size2d t) const override {
@@ -54,9 +54,9 @@ class NccDetector final : public Detector {
     const double c = kCanonical / std::sqrt(std::max(1.0, req.prior.width * req.prior.height));
     const int out = std::max(patch.cols, patch.rows) + int(std::lround(side * c));
     cv::Mat grey;
-    cv::cvtColor(crop_square(frame.bgr, {req.centre.x - 0.5, req.centre.y - 0.5}, out / c, out,
-                             frame.fill),
-                 grey, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(
+        crop_square(frame.bgr, {req.centre.x - 0.5, req.centre.y - 0.5}, out / c, out, frame.fill),
+        grey, cv::COLOR_BGR2GRAY);
 
     Detection d;
     d.box = d.raw = Box::from_centre(req.centre.x, req.centre.y, req.prior.width, req.prior.height);
@@ -64,18 +64,19 @@ class NccDetector final : public Detector {
     for (const double s : kScales) {
       cv::Mat t;
       cv::resize(patch, t, cv::Size(), s, s, cv::INTER_LINEAR);
-      if (t.cols >= grey.cols || t.rows >= grey.rows || t.cols < 4 || t.rows < 4) continue;
+      if (t.cols >= grey.cols || t.rows >= grey.rows || t.cols < 4 || t.rows < 4)
+        continue;
       cv::Mat resp;
       cv::matchTemplate(grey, t, resp, cv::TM_CCOEFF_NORMED);
       // The window in response cells: cell (0, 0) puts the template's centre
       // at crop pixel ((t.cols − 1)/2, (t.rows − 1)/2).
       const cv::Point2d crop_centre((out - 1) / 2.0, (out - 1) / 2.0);
-      const cv::Point2d wc((req.window_centre.x - req.centre.x) * c + crop_centre.x -
-                               (t.cols - 1) / 2.0,
-                           (req.window_centre.y - req.centre.y) * c + crop_centre.y -
-                               (t.rows - 1) / 2.0);
+      const cv::Point2d wc(
+          (req.window_centre.x - req.centre.x) * c + crop_centre.x - (t.cols - 1) / 2.0,
+          (req.window_centre.y - req.centre.y) * c + crop_centre.y - (t.rows - 1) / 2.0);
       const int n = std::max(resp.cols, resp.rows);
-      const cv::Mat win = hann_window(n, wc, req.window_scale)(cv::Rect(0, 0, resp.cols, resp.rows));
+      const cv::Mat win =
+          hann_window(n, wc, req.window_scale)(cv::Rect(0, 0, resp.cols, resp.rows));
       const double sp = s == 1.0 ? 1.0 : kScalePenalty;
       for (int r = 0; r < resp.rows; ++r) {
         for (int k = 0; k < resp.cols; ++k) {
@@ -86,9 +87,12 @@ class NccDetector final : public Detector {
           const double rw = t.cols / c * req.prior.width / (patch.cols / c);
           const double rh = t.rows / c * req.prior.height / (patch.rows / c);
           const Box cand = Box::from_centre(cx, cy, rw, rh);
-          if (!req.avoid.empty()) score *= 1.0 - max_fraction_covered(cand, req.avoid);
-          const double p = sp * score * (1 - kWindowInfluence) + win.at<float>(r, k) * kWindowInfluence;
-          if (p <= best) continue;
+          if (!req.avoid.empty())
+            score *= 1.0 - max_fraction_covered(cand, req.avoid);
+          const double p =
+              sp * score * (1 - kWindowInfluence) + win.at<float>(r, k) * kWindowInfluence;
+          if (p <= best)
+            continue;
           best = p;
           d.raw = cand;
           d.confidence = score;
@@ -96,17 +100,16 @@ class NccDetector final : public Detector {
       }
     }
     const double lr = kLearningRate * d.confidence;
-    d.box = Box::from_centre(d.raw.cx(), d.raw.cy(),
-                             req.prior.width * (1 - lr) + d.raw.w * lr,
+    d.box = Box::from_centre(d.raw.cx(), d.raw.cy(), req.prior.width * (1 - lr) + d.raw.w * lr,
                              req.prior.height * (1 - lr) + d.raw.h * lr);
     return d;
   }
 };
 
-}  // namespace
+} // namespace
 
 std::unique_ptr<Detector> make_ncc_detector(const DetectorParams&) {
   return std::make_unique<NccDetector>();
 }
 
-}  // namespace motiontrack
+} // namespace motiontrack

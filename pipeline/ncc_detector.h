@@ -9,4 +9,4 @@ namespace motiontrack {
 
 std::unique_ptr<Detector> make_ncc_detector(const DetectorParams& params);
 
-}  // namespace motiontrack
+} // namespace motiontrack

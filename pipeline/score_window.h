@@ -13,4 +13,4 @@ namespace motiontrack {
 // outer(hanning(n), hanning(n)), NanoTrack's own window.
 cv::Mat hann_window(int n, cv::Point2d centre_cells, double scale);
 
-}  // namespace motiontrack
+} // namespace motiontrack

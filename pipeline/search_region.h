@@ -6,7 +6,7 @@
 namespace motiontrack {
 
 struct SearchRegionParams {
-  double theta_v = 4.0;  // θv: speed (px per processed frame) at which k = 2
+  double theta_v = 4.0; // θv: speed (px per processed frame) at which k = 2
 };
 
 // k = 1 + 2·sigmoid(|v| − θv): 1 for a still target, 3 for a fast one.
@@ -26,4 +26,4 @@ inline double search_region_side(double w, double h, double speed, double theta_
   return search_scale_factor(speed, theta_v) * context_side(w, h);
 }
 
-}  // namespace motiontrack
+} // namespace motiontrack

@@ -10,14 +10,22 @@ TrackerParams TrackerParams::variant(const std::string& name, const TrackerParam
   const auto set = [&](bool md, bool mp, bool asr) {
     p.decouple = md, p.predict = mp, p.adaptive_region = asr;
   };
-  if (name == "baseline") set(false, false, false);
-  else if (name == "asr") set(false, false, true);
-  else if (name == "md") set(true, false, false);
-  else if (name == "md+asr") set(true, false, true);
-  else if (name == "mp") set(false, true, false);
-  else if (name == "md+mp") set(true, true, false);
-  else if (name == "mp+asr") set(false, true, true);
-  else if (name == "full") set(true, true, true);
+  if (name == "baseline")
+    set(false, false, false);
+  else if (name == "asr")
+    set(false, false, true);
+  else if (name == "md")
+    set(true, false, false);
+  else if (name == "md+asr")
+    set(true, false, true);
+  else if (name == "mp")
+    set(false, true, false);
+  else if (name == "md+mp")
+    set(true, true, false);
+  else if (name == "mp+asr")
+    set(false, true, true);
+  else if (name == "full")
+    set(true, true, true);
   else
     throw std::invalid_argument("unknown variant '" + name +
                                 "' (expected baseline, asr, md, md+asr, mp, md+mp, mp+asr, full)");
@@ -30,23 +38,29 @@ TrackerParams TrackerParams::variant(const std::string& name) {
 
 const char* to_string(TrackState s) {
   switch (s) {
-    case TrackState::Tracking: return "tracking";
-    case TrackState::Coasting: return "coasting";
-    case TrackState::Lost: return "lost";
-    case TrackState::Removed: return "removed";
+  case TrackState::Tracking:
+    return "tracking";
+  case TrackState::Coasting:
+    return "coasting";
+  case TrackState::Lost:
+    return "lost";
+  case TrackState::Removed:
+    return "removed";
   }
   return "?";
 }
 
 StreamTracker::StreamTracker(const TrackerParams& params, std::shared_ptr<Detector> detector)
     : params_(params), detector_(std::move(detector)), motion_(params.motion) {
-  if (!detector_) throw std::invalid_argument("StreamTracker needs a detector");
+  if (!detector_)
+    throw std::invalid_argument("StreamTracker needs a detector");
   if (params_.reference_interval < 1)
     throw std::invalid_argument("reference_interval must be >= 1");
 }
 
 int StreamTracker::add_target(const cv::Mat& bgr, const Box& box, double time) {
-  if (!box.valid()) throw std::invalid_argument("target box must have w > 0 and h > 0");
+  if (!box.valid())
+    throw std::invalid_argument("target box must have w > 0 and h > 0");
   if (frame_.bgr.data != bgr.data) {
     // Not the frame last processed (e.g. the first frame of a stream): it
     // becomes the reference as is.
@@ -55,7 +69,8 @@ int StreamTracker::add_target(const cv::Mat& bgr, const Box& box, double time) {
   }
   if (params_.decouple && !motion_.has_reference()) {
     std::vector<Box> boxes{box};
-    for (const auto& [id, t] : targets_) boxes.push_back(to_frame(t.last_ref));
+    for (const auto& [id, t] : targets_)
+      boxes.push_back(to_frame(t.last_ref));
     motion_.set_reference(bgr, boxes);
     H_ = H_inv_ = cv::Matx33d::eye();
     frames_in_slice_ = 0;
@@ -71,11 +86,14 @@ int StreamTracker::add_target(const cv::Mat& bgr, const Box& box, double time) {
   return id;
 }
 
-bool StreamTracker::remove_target(int id) { return targets_.erase(id) > 0; }
+bool StreamTracker::remove_target(int id) {
+  return targets_.erase(id) > 0;
+}
 
 std::vector<int> StreamTracker::target_ids() const {
   std::vector<int> ids;
-  for (const auto& [id, t] : targets_) ids.push_back(id);
+  for (const auto& [id, t] : targets_)
+    ids.push_back(id);
   return ids;
 }
 
@@ -89,7 +107,8 @@ MotionEstimate StreamTracker::begin_frame(const cv::Mat& bgr, double time) {
   MotionEstimate est;
   if (params_.decouple) {
     std::vector<Box> boxes;
-    for (const auto& [id, t] : targets_) boxes.push_back(to_frame(t.last_ref));
+    for (const auto& [id, t] : targets_)
+      boxes.push_back(to_frame(t.last_ref));
     est = motion_.estimate(bgr, boxes);
     H_ = est.H;
     H_inv_ = H_.inv();
@@ -101,7 +120,7 @@ MotionEstimate StreamTracker::begin_frame(const cv::Mat& bgr, double time) {
 SearchRequest StreamTracker::plan(int id) {
   Target& t = targets_.at(id);
   const double dt = std::max(1e-3, time_ - t.last_time);
-  t.kf.predict(dt);  // always run: ASR needs the velocity even without MP
+  t.kf.predict(dt); // always run: ASR needs the velocity even without MP
   TargetResult& r = t.pending;
   r = TargetResult{};
   r.id = id;
@@ -126,7 +145,8 @@ SearchRequest StreamTracker::plan(int id) {
     c *= 1 / total;
     prior = Box::from_centre(c.x, c.y, prior.w, prior.h);
   }
-  if (!params_.predict_size) prior = Box::from_centre(prior.cx(), prior.cy(), t.last_frame_box.w, t.last_frame_box.h);
+  if (!params_.predict_size)
+    prior = Box::from_centre(prior.cx(), prior.cy(), t.last_frame_box.w, t.last_frame_box.h);
   r.predicted = prior;
   const cv::Matx22d J = jacobian_at(H_, t.kf.box().centre());
   const cv::Vec2d v = J * cv::Vec2d(t.kf.velocity().x, t.kf.velocity().y);
@@ -185,7 +205,8 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
   } else {
     // Coasting: the filter's prediction carries the target through.
     r.box = to_frame(t.kf.box());
-    if (t.coast_since < 0) t.coast_since = time_;
+    if (t.coast_since < 0)
+      t.coast_since = time_;
     r.state = time_ - t.coast_since >= params_.lost_after ? TrackState::Lost : TrackState::Coasting;
   }
   t.state = r.state;
@@ -195,7 +216,8 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
 }
 
 void StreamTracker::end_frame() {
-  if (params_.decouple && frames_in_slice_ >= params_.reference_interval) hand_over();
+  if (params_.decouple && frames_in_slice_ >= params_.reference_interval)
+    hand_over();
 }
 
 void StreamTracker::hand_over() {
@@ -210,7 +232,8 @@ void StreamTracker::hand_over() {
     const cv::Matx22d J = jacobian_at(H_, ref_box.centre());
     Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
     for (int r = 0; r < 2; ++r)
-      for (int c = 0; c < 2; ++c) A(r, c) = A(r + 4, c + 4) = J(r, c);
+      for (int c = 0; c < 2; ++c)
+        A(r, c) = A(r + 4, c + 4) = J(r, c);
     A(2, 2) = ref_box.w > 0 ? fb.w / ref_box.w : 1;
     A(3, 3) = ref_box.h > 0 ? fb.h / ref_box.h : 1;
     State s2;
@@ -226,11 +249,13 @@ void StreamTracker::hand_over() {
 }
 
 void StreamTracker::share_predictions(std::map<int, SearchRequest>& requests) const {
-  if (!params_.predict || !params_.avoid_other_targets || requests.size() < 2) return;
+  if (!params_.predict || !params_.avoid_other_targets || requests.size() < 2)
+    return;
   for (auto& [id, q] : requests) {
     q.avoid.clear();
     for (const auto& [other, t] : targets_)
-      if (other != id) q.avoid.push_back(t.pending.predicted);
+      if (other != id)
+        q.avoid.push_back(t.pending.predicted);
   }
 }
 
@@ -238,16 +263,18 @@ FrameResult StreamTracker::process(const cv::Mat& bgr, double time) {
   FrameResult out;
   out.motion = begin_frame(bgr, time);
   std::map<int, SearchRequest> requests;
-  for (const int id : target_ids()) requests[id] = plan(id);
+  for (const int id : target_ids())
+    requests[id] = plan(id);
   share_predictions(requests);
   std::map<int, Detection> detections;
   for (const auto& [id, q] : requests) {
     targets_.at(id).pending.search = q;
     detections[id] = detector_->detect(frame_, *targets_.at(id).tmpl, q);
   }
-  for (const auto& [id, d] : detections) out.targets.push_back(finish(id, d));
+  for (const auto& [id, d] : detections)
+    out.targets.push_back(finish(id, d));
   end_frame();
   return out;
 }
 
-}  // namespace motiontrack
+} // namespace motiontrack

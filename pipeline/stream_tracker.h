@@ -37,11 +37,11 @@
 namespace motiontrack {
 
 struct TrackerParams {
-  bool decouple = true;         // MD
-  bool predict = true;          // MP
-  bool adaptive_region = true;  // ASR
-  int reference_interval = 3;   // n: frames per slice
-  double theta_d = 0.35;        // θd: update only above this confidence
+  bool decouple = true;        // MD
+  bool predict = true;         // MP
+  bool adaptive_region = true; // ASR
+  int reference_interval = 3;  // n: frames per slice
+  double theta_d = 0.35;       // θd: update only above this confidence
   // ASR's window half-width is at least this many standard deviations of
   // the predicted centre, so the region follows the prediction's uncertainty.
   double region_sigmas = 3.0;
@@ -59,7 +59,7 @@ struct TrackerParams {
   // has been predicting it best (an IMM-like model choice). false: the
   // Kalman prediction alone.
   bool mix_static = true;
-  double mix_memory = 0.3;  // weight of the newest error in the running mean
+  double mix_memory = 0.3; // weight of the newest error in the running mean
   // Where the detector's size prior comes from: the Kalman state carried
   // through H (true), or the last output's size in the image (false), so
   // that the size is smoothed once, by the detector, and a homography that
@@ -89,14 +89,14 @@ const char* to_string(TrackState s);
 // One target's result for one frame, all in the frame's pixel coordinates.
 struct TargetResult {
   int id = 0;
-  Box box;                        // the output
+  Box box; // the output
   double confidence = 0;
   TrackState state = TrackState::Tracking;
-  bool updated = false;           // the Kalman filter took this frame's detection
-  Box predicted;                  // where the motion model put the target before detection
-  cv::Point2d velocity;           // Kalman velocity, frame px per nominal frame interval
-  SearchRequest search;           // what the detector was asked
-  double search_side = 0;         // the ASR side S (frame px)
+  bool updated = false;   // the Kalman filter took this frame's detection
+  Box predicted;          // where the motion model put the target before detection
+  cv::Point2d velocity;   // Kalman velocity, frame px per nominal frame interval
+  SearchRequest search;   // what the detector was asked
+  double search_side = 0; // the ASR side S (frame px)
 };
 
 struct FrameResult {
@@ -105,7 +105,7 @@ struct FrameResult {
 };
 
 class StreamTracker {
- public:
+public:
   StreamTracker(const TrackerParams& params, std::shared_ptr<Detector> detector);
 
   // Adds a target on the frame last processed (or the first frame, before
@@ -132,16 +132,16 @@ class StreamTracker {
   const DetectorFrame& detector_frame() const { return frame_; }
   Detector& detector() { return *detector_; }
 
- private:
+private:
   struct Target {
     std::unique_ptr<TargetTemplate> tmpl;
     KalmanFilter kf;
-    Box last_ref;          // last output, reference coordinates
+    Box last_ref; // last output, reference coordinates
     double last_time = 0;
     double coast_since = -1;
     TrackState state = TrackState::Tracking;
-    TargetResult pending;  // filled by plan(), completed by finish()
-    Box last_frame_box;    // last output, in the coordinates of the frame it came from
+    TargetResult pending; // filled by plan(), completed by finish()
+    Box last_frame_box;   // last output, in the coordinates of the frame it came from
     // The hypotheses of this frame (Kalman, still in the image, still in the
     // world) and their running mean squared errors (÷ target area).
     std::array<cv::Point2d, 3> hypotheses;
@@ -165,4 +165,4 @@ class StreamTracker {
   cv::Matx33d H_ = cv::Matx33d::eye(), H_inv_ = cv::Matx33d::eye();
 };
 
-}  // namespace motiontrack
+} // namespace motiontrack

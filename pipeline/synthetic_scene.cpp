@@ -25,13 +25,15 @@ cv::Mat make_texture(cv::RNG& rng, cv::Size size, int shapes) {
     const cv::Point p(rng.uniform(0, size.width), rng.uniform(0, size.height));
     const cv::Scalar colour(rng.uniform(0, 255), rng.uniform(0, 255), rng.uniform(0, 255));
     const int r = rng.uniform(3, std::max(4, std::min(size.width, size.height) / 12));
-    if (i % 2) cv::circle(out, p, r, colour, cv::FILLED, cv::LINE_AA);
-    else cv::rectangle(out, cv::Rect(p.x, p.y, r * 2, r), colour, cv::FILLED);
+    if (i % 2)
+      cv::circle(out, p, r, colour, cv::FILLED, cv::LINE_AA);
+    else
+      cv::rectangle(out, cv::Rect(p.x, p.y, r * 2, r), colour, cv::FILLED);
   }
   return out;
 }
 
-}  // namespace
+} // namespace
 
 SyntheticScene::SyntheticScene(const SyntheticSceneParams& params) : params_(params) {
   cv::RNG rng(params_.seed);
@@ -50,7 +52,8 @@ SyntheticScene::SyntheticScene(const SyntheticSceneParams& params) : params_(par
     const double angle = rng.uniform(0.0, 2 * CV_PI);
     m.velocity = {params_.target_speed * std::cos(angle), params_.target_speed * std::sin(angle)};
     m.texture = make_texture(rng, m.size, 6);
-    cv::rectangle(m.texture, cv::Rect({0, 0}, m.size), cv::Scalar(20 + 70 * i, 230, 255 - 60 * i), 3);
+    cv::rectangle(m.texture, cv::Rect({0, 0}, m.size), cv::Scalar(20 + 70 * i, 230, 255 - 60 * i),
+                  3);
     movers_.push_back(m);
   }
   // Shake: a smoothed random walk, so neighbouring frames are correlated.
@@ -71,14 +74,17 @@ cv::Point2d SyntheticScene::world_position(const Mover& m, int index) const {
   auto bounce = [](double x, double lo, double hi) {
     const double span = hi - lo;
     double t = std::fmod(x - lo, 2 * span);
-    if (t < 0) t += 2 * span;
+    if (t < 0)
+      t += 2 * span;
     return lo + (t < span ? t : 2 * span - t);
   };
-  const cv::Point2d cam = camera_offset(index) - shake_[std::clamp(index, 0, int(shake_.size()) - 1)];
-  const double x = bounce(m.start.x + m.velocity.x * index, m.size.width, params_.width - 2.0 * m.size.width);
+  const cv::Point2d cam =
+      camera_offset(index) - shake_[std::clamp(index, 0, int(shake_.size()) - 1)];
+  const double x =
+      bounce(m.start.x + m.velocity.x * index, m.size.width, params_.width - 2.0 * m.size.width);
   const double y = bounce(m.start.y + m.velocity.y * index, m.lane_top,
                           std::max(m.lane_top + 1, m.lane_bottom - m.size.height));
-  return cv::Point2d(x, y) + cam;  // targets drift with the pan, not with the shake
+  return cv::Point2d(x, y) + cam; // targets drift with the pan, not with the shake
 }
 
 cv::Mat SyntheticScene::frame(int index) const {
@@ -88,7 +94,8 @@ cv::Mat SyntheticScene::frame(int index) const {
   for (const Mover& m : movers_) {
     const cv::Point2d p = world_position(m, index) + cv::Point2d(margin, margin);
     const cv::Rect r(cv::Point(int(std::lround(p.x)), int(std::lround(p.y))), m.size);
-    if ((r & cv::Rect({}, world.size())) == r) m.texture.copyTo(world(r));
+    if ((r & cv::Rect({}, world.size())) == r)
+      m.texture.copyTo(world(r));
   }
   cv::Mat out;
   const cv::Matx23d A(1, 0, -cam.x, 0, 1, -cam.y);
@@ -108,4 +115,4 @@ std::vector<Box> SyntheticScene::truth(int index) const {
   return boxes;
 }
 
-}  // namespace motiontrack
+} // namespace motiontrack

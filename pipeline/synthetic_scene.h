@@ -19,33 +19,33 @@ struct SyntheticSceneParams {
   int targets = 3;
   int frames = 150;
   uint32_t seed = 7;
-  double shake_px = 6.0;   // camera shake amplitude (px, per frame jitter)
-  double pan_px = 2.0;     // steady pan (px per frame)
-  double target_speed = 5.0;  // px per frame, in the world
+  double shake_px = 6.0;     // camera shake amplitude (px, per frame jitter)
+  double pan_px = 2.0;       // steady pan (px per frame)
+  double target_speed = 5.0; // px per frame, in the world
 };
 
 class SyntheticScene {
- public:
+public:
   explicit SyntheticScene(const SyntheticSceneParams& params);
   const SyntheticSceneParams& params() const { return params_; }
   // Frame `index` (BGR) and the targets' true boxes in it.
   cv::Mat frame(int index) const;
   std::vector<Box> truth(int index) const;
 
- private:
+private:
   struct Mover {
     cv::Point2d start, velocity;
     cv::Size size;
-    double lane_top = 0, lane_bottom = 0;  // the band of rows the target moves in
-    cv::Mat texture;  // the target's appearance
+    double lane_top = 0, lane_bottom = 0; // the band of rows the target moves in
+    cv::Mat texture;                      // the target's appearance
   };
   cv::Point2d camera_offset(int index) const;
   cv::Point2d world_position(const Mover& m, int index) const;
 
   SyntheticSceneParams params_;
-  cv::Mat world_;  // background, larger than the view
+  cv::Mat world_; // background, larger than the view
   std::vector<Mover> movers_;
   std::vector<cv::Point2d> shake_;
 };
 
-}  // namespace motiontrack
+} // namespace motiontrack

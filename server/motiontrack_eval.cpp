@@ -4,11 +4,11 @@
 // runs on the built-in synthetic scene, so it works on any machine.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <algorithm>
 #include <map>
 #include <sstream>
 
@@ -30,7 +30,8 @@ std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
   std::stringstream ss(s);
   for (std::string item; std::getline(ss, item, sep);)
-    if (!item.empty()) out.push_back(item);
+    if (!item.empty())
+      out.push_back(item);
   return out;
 }
 
@@ -38,7 +39,7 @@ struct Options {
   std::vector<std::string> dirs;
   std::string variants = "baseline,full";
   int stride = 1;
-  std::string detector;  // empty: nanotrack-v2 when models are found, else ncc
+  std::string detector; // empty: nanotrack-v2 when models are found, else ncc
   std::string models, backend = "cpu";
   std::string json_file, trace_file, plot_file, plot_sequence, plot_variant = "full";
   int threads = 1;
@@ -51,51 +52,88 @@ struct Options {
 void add_method_options(CLI::App& app, mt::TrackerParams& p) {
   auto* g = "Method parameters";
   app.add_option("--reference-interval", p.reference_interval, "n: frames per reference slice")
-      ->check(CLI::PositiveNumber)->group(g)->capture_default_str();
+      ->check(CLI::PositiveNumber)
+      ->group(g)
+      ->capture_default_str();
   app.add_option("--theta-d", p.theta_d, "θd: Kalman update only above this confidence")
-      ->check(CLI::Range(0.0, 1.0))->group(g)->capture_default_str();
+      ->check(CLI::Range(0.0, 1.0))
+      ->group(g)
+      ->capture_default_str();
   app.add_option("--theta-v", p.region.theta_v, "θv: speed (px/processed frame) where k = 2")
-      ->check(CLI::NonNegativeNumber)->group(g)->capture_default_str();
+      ->check(CLI::NonNegativeNumber)
+      ->group(g)
+      ->capture_default_str();
   app.add_option("--region-sigmas", p.region_sigmas, "ASR half-width in predicted-centre std devs")
-      ->check(CLI::NonNegativeNumber)->group(g)->capture_default_str();
+      ->check(CLI::NonNegativeNumber)
+      ->group(g)
+      ->capture_default_str();
   app.add_option("--min-window-scale", p.min_window_scale,
                  "ASR window never narrower than this fraction of the standard one")
-      ->check(CLI::Range(0.0, 3.0))->group(g)->capture_default_str();
+      ->check(CLI::Range(0.0, 3.0))
+      ->group(g)
+      ->capture_default_str();
   app.add_option("--max-crop-growth", p.max_crop_growth, "ASR may widen the crop up to this factor")
-      ->check(CLI::Range(1.0, 4.0))->group(g)->capture_default_str();
+      ->check(CLI::Range(1.0, 4.0))
+      ->group(g)
+      ->capture_default_str();
   app.add_flag("--mix-static,!--no-mix-static", p.mix_static,
-               "mix the prediction with 'stays put in the image', by recent error")->group(g);
+               "mix the prediction with 'stays put in the image', by recent error")
+      ->group(g);
   app.add_flag("--predict-size,!--no-predict-size", p.predict_size,
-               "size prior from the Kalman state through H (default: the last output's size)")->group(g);
+               "size prior from the Kalman state through H (default: the last output's size)")
+      ->group(g);
   app.add_flag("--avoid-others,!--no-avoid-others", p.avoid_other_targets,
-               "with MP, a candidate inside another target's prediction is discounted")->group(g);
+               "with MP, a candidate inside another target's prediction is discounted")
+      ->group(g);
   app.add_flag("--output-posterior,!--output-detection", p.output_posterior,
-               "output the Kalman posterior instead of the detection")->group(g);
+               "output the Kalman posterior instead of the detection")
+      ->group(g);
   app.add_option("--q-accel", p.kalman.q_accel, "Kalman Q: acceleration std (× target scale)")
-      ->check(CLI::NonNegativeNumber)->group(g)->capture_default_str();
+      ->check(CLI::NonNegativeNumber)
+      ->group(g)
+      ->capture_default_str();
   app.add_option("--q-size", p.kalman.q_size, "Kalman Q: size random-walk std (× side)")
-      ->check(CLI::NonNegativeNumber)->group(g)->capture_default_str();
+      ->check(CLI::NonNegativeNumber)
+      ->group(g)
+      ->capture_default_str();
   app.add_option("--r-pos", p.kalman.r_pos, "Kalman R: centre std (× target scale)")
-      ->check(CLI::PositiveNumber)->group(g)->capture_default_str();
+      ->check(CLI::PositiveNumber)
+      ->group(g)
+      ->capture_default_str();
   app.add_option("--r-size", p.kalman.r_size, "Kalman R: size std (× side)")
-      ->check(CLI::PositiveNumber)->group(g)->capture_default_str();
+      ->check(CLI::PositiveNumber)
+      ->group(g)
+      ->capture_default_str();
   app.add_option("--init-vel", p.kalman.init_vel, "Kalman: initial velocity std (× target scale)")
-      ->check(CLI::NonNegativeNumber)->group(g)->capture_default_str();
+      ->check(CLI::NonNegativeNumber)
+      ->group(g)
+      ->capture_default_str();
   app.add_option("--velocity-damping", p.kalman.velocity_damping,
                  "Kalman: velocity kept per frame interval (1 = constant velocity)")
-      ->check(CLI::Range(0.0, 1.0))->group(g)->capture_default_str();
+      ->check(CLI::Range(0.0, 1.0))
+      ->group(g)
+      ->capture_default_str();
   app.add_option("--motion-width", p.motion.work_width, "camera motion: working image width")
-      ->check(CLI::Range(64, 4096))->group(g)->capture_default_str();
+      ->check(CLI::Range(64, 4096))
+      ->group(g)
+      ->capture_default_str();
   app.add_flag("--motion-features,!--no-motion-features", p.motion.use_features,
-               "camera motion: use ORB matches")->group(g);
+               "camera motion: use ORB matches")
+      ->group(g);
   app.add_flag("--motion-flow,!--no-motion-flow", p.motion.use_flow,
-               "camera motion: use LK flow vectors")->group(g);
-  app.add_option("--static-ratio", p.motion.static_ratio,
-                 "camera motion: H = I when the identity explains this fraction of H's inliers (0: never)")
-      ->check(CLI::Range(0.0, 1.0))->group(g)->capture_default_str();
+               "camera motion: use LK flow vectors")
+      ->group(g);
+  app.add_option(
+         "--static-ratio", p.motion.static_ratio,
+         "camera motion: H = I when the identity explains this fraction of H's inliers (0: never)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->group(g)
+      ->capture_default_str();
   app.add_option("--max-outlier-ratio", p.motion.max_outlier_ratio,
                  "camera motion: RANSAC outlier ratio above which H is not applied")
-      ->check(CLI::Range(0.0, 1.0))->group(g)->capture_default_str();
+      ->check(CLI::Range(0.0, 1.0))
+      ->group(g)
+      ->capture_default_str();
 }
 
 void print_table(const nlohmann::json& variants, const std::vector<std::string>& order) {
@@ -118,13 +156,14 @@ int run(const Options& o) {
   const std::string models = mt::resolve_models_dir(o.models);
   std::string detector_name = o.detector;
   if (detector_name.empty()) {
-    const bool found = !models.empty() &&
-                       std::filesystem::exists(std::filesystem::path(models) / "nanotrack-v2" / "head.onnx");
+    const bool found = !models.empty() && std::filesystem::exists(std::filesystem::path(models) /
+                                                                  "nanotrack-v2" / "head.onnx");
     detector_name = found ? "nanotrack-v2" : "ncc";
-    spdlog::info("detector: {} ({})", detector_name,
-                 found ? "NanoTrack models found in " + models
-                       : "no NanoTrack models found (--models, MOTIONTRACK_MODELS or ../shared/models); "
-                         "using the model-free NCC detector");
+    spdlog::info(
+        "detector: {} ({})", detector_name,
+        found ? "NanoTrack models found in " + models
+              : "no NanoTrack models found (--models, MOTIONTRACK_MODELS or ../shared/models); "
+                "using the model-free NCC detector");
   } else {
     spdlog::info("detector: {} (chosen by --detector)", detector_name);
   }
@@ -139,9 +178,11 @@ int run(const Options& o) {
   }
 
   const auto variants = split(o.variants, ',');
-  if (variants.empty()) throw std::runtime_error("--variants is empty");
+  if (variants.empty())
+    throw std::runtime_error("--variants is empty");
   for (const auto& v : variants)
-    if (v != "csrt" && v != "kcf") (void)mt::TrackerParams::variant(v);  // validate names up front
+    if (v != "csrt" && v != "kcf")
+      (void)mt::TrackerParams::variant(v); // validate names up front
 
   std::vector<ev::Sequence> seqs;
   if (o.dirs.empty()) {
@@ -151,23 +192,28 @@ int run(const Options& o) {
     spdlog::info("no sequence folders given: using the built-in synthetic scene ({} targets, {} "
                  "frames, camera shake), rendered to {}",
                  o.synthetic_targets, o.synthetic_frames, cache.string());
-    seqs.push_back(ev::synthetic_sequence(cache.string(), o.synthetic_targets, o.synthetic_frames, 7));
+    seqs.push_back(
+        ev::synthetic_sequence(cache.string(), o.synthetic_targets, o.synthetic_frames, 7));
   } else {
-    for (const auto& d : o.dirs) seqs.push_back(ev::load_sequence(d));
+    for (const auto& d : o.dirs)
+      seqs.push_back(ev::load_sequence(d));
   }
 
   std::shared_ptr<mt::Detector> detector = mt::Detector::create(dp);
-  nlohmann::json out = {{"stride", o.stride}, {"detector", detector_name}, {"variants", nlohmann::json::object()}};
+  nlohmann::json out = {
+      {"stride", o.stride}, {"detector", detector_name}, {"variants", nlohmann::json::object()}};
   std::map<std::string, ev::Metrics> totals;
-  std::map<std::string, std::vector<double>> run_seconds;  // per variant, per repeat
+  std::map<std::string, std::vector<double>> run_seconds; // per variant, per repeat
   std::vector<ev::TracePoint> plot_trace;
   std::string plot_seq = o.plot_sequence.empty() ? seqs.front().name : o.plot_sequence;
   const bool tty = isatty(STDERR_FILENO);
   std::ofstream trace;
   if (!o.trace_file.empty()) {
     trace.open(o.trace_file);
-    if (!trace) throw std::runtime_error("cannot write " + o.trace_file);
-    trace << "sequence,variant,frame,target,gt_x,gt_y,gt_w,gt_h,x,y,w,h,pred_cx,pred_cy,confidence\n";
+    if (!trace)
+      throw std::runtime_error("cannot write " + o.trace_file);
+    trace
+        << "sequence,variant,frame,target,gt_x,gt_y,gt_w,gt_h,x,y,w,h,pred_cx,pred_cy,confidence\n";
   }
   ev::ProtocolOptions po;
   po.stride = o.stride;
@@ -181,8 +227,9 @@ int run(const Options& o) {
     for (int rep = 0; rep < o.repeat; ++rep) {
       for (const auto& v : variants) {
         std::unique_ptr<ev::EvalTracker> tracker =
-            (v == "csrt" || v == "kcf") ? ev::make_opencv_tracker(v)
-                                        : ev::make_motiontrack(mt::TrackerParams::variant(v, o.tracker), detector);
+            (v == "csrt" || v == "kcf")
+                ? ev::make_opencv_tracker(v)
+                : ev::make_motiontrack(mt::TrackerParams::variant(v, o.tracker), detector);
         const auto progress = [&](size_t done, size_t total) {
           if (!o.quiet && tty)
             std::fprintf(stderr, "\r[%zu/%zu] %-20s %-9s frame %zu/%zu   ", si + 1, seqs.size(),
@@ -192,7 +239,8 @@ int run(const Options& o) {
         auto& seconds = run_seconds[v];
         seconds.resize(o.repeat, 0.0);
         seconds[rep] += r.total.seconds;
-        if (rep > 0) continue;
+        if (rep > 0)
+          continue;
         auto& vj = out["variants"][v];
         vj["sequences"][seq.name] = r.total.to_json();
         if (seq.multi_target)
@@ -204,20 +252,24 @@ int run(const Options& o) {
         if (trace)
           for (const auto& rec : r.records)
             trace << seq.name << ',' << v << ',' << rec.frame << ',' << rec.target << ','
-                  << rec.truth.x << ',' << rec.truth.y << ',' << rec.truth.w << ',' << rec.truth.h << ','
-                  << rec.output.x << ',' << rec.output.y << ',' << rec.output.w << ',' << rec.output.h
-                  << ',' << rec.predicted.x << ',' << rec.predicted.y << ',' << rec.confidence << '\n';
-        if (seq.name == plot_seq && v == o.plot_variant) plot_trace = r.trace;
+                  << rec.truth.x << ',' << rec.truth.y << ',' << rec.truth.w << ',' << rec.truth.h
+                  << ',' << rec.output.x << ',' << rec.output.y << ',' << rec.output.w << ','
+                  << rec.output.h << ',' << rec.predicted.x << ',' << rec.predicted.y << ','
+                  << rec.confidence << '\n';
+        if (seq.name == plot_seq && v == o.plot_variant)
+          plot_trace = r.trace;
         if (!o.quiet)
-          spdlog::info("{:<20} {:<9} failures {:>3}  accuracy {:.3f}  pos_err {:.2f}  zero-vel {:.2f}  {:.1f} fps",
-                       seq.name, v, r.total.failures, r.total.accuracy.value(), r.total.pos_err.value(),
-                       r.total.pos_err_zero_velocity.value(),
+          spdlog::info("{:<20} {:<9} failures {:>3}  accuracy {:.3f}  pos_err {:.2f}  zero-vel "
+                       "{:.2f}  {:.1f} fps",
+                       seq.name, v, r.total.failures, r.total.accuracy.value(),
+                       r.total.pos_err.value(), r.total.pos_err_zero_velocity.value(),
                        r.total.seconds > 0 ? r.total.target_frames / r.total.seconds : 0.0);
       }
     }
-    seq = ev::Sequence{};  // drop the decoded frames
+    seq = ev::Sequence{}; // drop the decoded frames
   }
-  if (tty && !o.quiet) std::fprintf(stderr, "\r%80s\r", "");
+  if (tty && !o.quiet)
+    std::fprintf(stderr, "\r%80s\r", "");
   for (const auto& v : variants) {
     // Timing: the median over repeats of the whole run's tracker time.
     std::vector<double> s = run_seconds[v];
@@ -227,11 +279,13 @@ int run(const Options& o) {
     out["variants"][v]["summary"]["repeats"] = o.repeat;
   }
 
-  std::printf("stride %d, detector %s, %zu sequence(s)\n", o.stride, detector_name.c_str(), seqs.size());
+  std::printf("stride %d, detector %s, %zu sequence(s)\n", o.stride, detector_name.c_str(),
+              seqs.size());
   print_table(out["variants"], variants);
   if (!o.json_file.empty()) {
     std::ofstream f(o.json_file);
-    if (!f) throw std::runtime_error("cannot write " + o.json_file);
+    if (!f)
+      throw std::runtime_error("cannot write " + o.json_file);
     f << out.dump(2) << "\n";
     spdlog::info("wrote {}", o.json_file);
   }
@@ -239,46 +293,59 @@ int run(const Options& o) {
     if (plot_trace.empty())
       throw std::runtime_error("--plot: no trace for sequence '" + plot_seq + "' and variant '" +
                                o.plot_variant + "' (check --plot-sequence and --plot-variant)");
-    ev::write_error_plot(o.plot_file, plot_seq + " (" + o.plot_variant + ", stride " +
-                                          std::to_string(o.stride) + ")", plot_trace);
+    ev::write_error_plot(o.plot_file,
+                         plot_seq + " (" + o.plot_variant + ", stride " + std::to_string(o.stride) +
+                             ")",
+                         plot_trace);
     spdlog::info("wrote {}", o.plot_file);
   }
   return 0;
 }
 
-}  // namespace
+} // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"motiontrack-eval: the paper's tracker against its baseline and peers, "
                "under the VOT supervised protocol"};
   Options o;
-  app.add_option("dirs", o.dirs, "sequence folders (frames + groundtruth.txt, or MOT gt.txt); "
-                                 "none: the built-in synthetic scene")
+  app.add_option("dirs", o.dirs,
+                 "sequence folders (frames + groundtruth.txt, or MOT gt.txt); "
+                 "none: the built-in synthetic scene")
       ->check(CLI::ExistingDirectory);
   app.add_option("--variants", o.variants,
                  "comma-separated: baseline, asr, md, md+asr, mp, md+mp, mp+asr, full, csrt, kcf")
       ->capture_default_str();
-  app.add_option("--stride", o.stride, "process every Nth frame")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--detector", o.detector, "nanotrack-v2 | nanotrack-v3 | ncc (default: nanotrack-v2 "
-                                           "when the models are found, else ncc)");
-  app.add_option("--models", o.models, "folder holding nanotrack-v2/ and nanotrack-v3/ "
-                                       "(default: $MOTIONTRACK_MODELS, then ../shared/models)");
+  app.add_option("--stride", o.stride, "process every Nth frame")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--detector", o.detector,
+                 "nanotrack-v2 | nanotrack-v3 | ncc (default: nanotrack-v2 "
+                 "when the models are found, else ncc)");
+  app.add_option("--models", o.models,
+                 "folder holding nanotrack-v2/ and nanotrack-v3/ "
+                 "(default: $MOTIONTRACK_MODELS, then ../shared/models)");
   app.add_option("--backend", o.backend, "DNN backend: cpu | opencl | cuda")
-      ->check(CLI::IsMember({"cpu", "opencl", "cuda"}))->capture_default_str();
+      ->check(CLI::IsMember({"cpu", "opencl", "cuda"}))
+      ->capture_default_str();
   app.add_option("--threads", o.threads, "OpenCV threads (1 for the single-thread figures)")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--repeat", o.repeat, "time every run this many times, interleaved (fps = median)")
-      ->check(CLI::Range(1, 50))->capture_default_str();
+      ->check(CLI::Range(1, 50))
+      ->capture_default_str();
   app.add_option("--json", o.json_file, "write the results as JSON");
-  app.add_option("--trace", o.trace_file, "write every scored frame as CSV (sequence, variant, "
-                                          "frame, target, truth, output, predicted centre)");
+  app.add_option("--trace", o.trace_file,
+                 "write every scored frame as CSV (sequence, variant, "
+                 "frame, target, truth, output, predicted centre)");
   app.add_option("--plot", o.plot_file, "write a PNG of the per-frame predicted-centre error");
   app.add_option("--plot-sequence", o.plot_sequence, "sequence to plot (default: the first)");
   app.add_option("--plot-variant", o.plot_variant, "variant to plot")->capture_default_str();
   app.add_option("--synthetic-targets", o.synthetic_targets, "targets in the synthetic scene")
-      ->check(CLI::Range(1, 16))->capture_default_str();
+      ->check(CLI::Range(1, 16))
+      ->capture_default_str();
   app.add_option("--synthetic-frames", o.synthetic_frames, "frames in the synthetic scene")
-      ->check(CLI::Range(10, 5000))->capture_default_str();
+      ->check(CLI::Range(10, 5000))
+      ->capture_default_str();
   app.add_flag("--quiet,-q", o.quiet, "no progress or per-sequence lines");
   add_method_options(app, o.tracker);
   CLI11_PARSE(app, argc, argv);

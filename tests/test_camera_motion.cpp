@@ -13,7 +13,8 @@ namespace {
 
 // Largest (or mean) displacement between where two homographies send the
 // points of a grid over the image.
-double max_grid_error(const cv::Matx33d& A, const cv::Matx33d& B, cv::Size size, bool mean = false) {
+double max_grid_error(const cv::Matx33d& A, const cv::Matx33d& B, cv::Size size,
+                      bool mean = false) {
   double worst = 0, sum = 0;
   int n = 0;
   for (int y = 20; y < size.height - 20; y += 40)
@@ -88,7 +89,7 @@ TEST(CameraMotion, FallsBackOnFeaturelessFrame) {
   cm.set_reference(ref, {});
   const MotionEstimate est = cm.estimate(ref.clone(), {});
   EXPECT_FALSE(est.applied);
-  EXPECT_EQ(est.H, cv::Matx33d::eye());  // the last accepted H (none yet: identity) stands
+  EXPECT_EQ(est.H, cv::Matx33d::eye()); // the last accepted H (none yet: identity) stands
 }
 
 TEST(CameraMotion, KeepsLastAcceptedHomographyWhenFitIsPoor) {
@@ -103,5 +104,5 @@ TEST(CameraMotion, KeepsLastAcceptedHomographyWhenFitIsPoor) {
   EXPECT_LT(max_grid_error(blank.H, H, ref.size()), 0.5);
 }
 
-}  // namespace
-}  // namespace motiontrack
+} // namespace
+} // namespace motiontrack

@@ -40,8 +40,8 @@ TEST(Detector, NanoTrackV2RefindsTargetOnRealSequence) {
   p.model_dir = models;
   auto det = Detector::create(p);
   EXPECT_EQ(det->name(), "nanotrack-v2");
-  expect_refinds_target(*det, [&](int i) { return seq.load_frame(i); },
-                        [&](int i) { return *seq.truth.at(1)[i]; });
+  expect_refinds_target(
+      *det, [&](int i) { return seq.load_frame(i); }, [&](int i) { return *seq.truth.at(1)[i]; });
 }
 
 TEST(Detector, NanoTrackV3RefindsTargetOnRealSequence) {
@@ -52,8 +52,8 @@ TEST(Detector, NanoTrackV3RefindsTargetOnRealSequence) {
   p.kind = DetectorKind::NanoTrackV3;
   p.model_dir = models;
   auto det = Detector::create(p);
-  expect_refinds_target(*det, [&](int i) { return seq.load_frame(i); },
-                        [&](int i) { return *seq.truth.at(1)[i]; });
+  expect_refinds_target(
+      *det, [&](int i) { return seq.load_frame(i); }, [&](int i) { return *seq.truth.at(1)[i]; });
 }
 
 TEST(Detector, NccRefindsTargetInSyntheticScene) {
@@ -63,12 +63,13 @@ TEST(Detector, NccRefindsTargetInSyntheticScene) {
   DetectorParams p;
   p.kind = DetectorKind::Ncc;
   auto det = Detector::create(p);
-  expect_refinds_target(*det, [&](int i) { return scene.frame(i); },
-                        [&](int i) { return scene.truth(i)[0]; });
+  expect_refinds_target(
+      *det, [&](int i) { return scene.frame(i); }, [&](int i) { return scene.truth(i)[0]; });
 }
 
 // Detector::create() on `dir` must throw, naming every part in `expected`.
-void expect_create_error(const std::filesystem::path& dir, const std::vector<std::string>& expected) {
+void expect_create_error(const std::filesystem::path& dir,
+                         const std::vector<std::string>& expected) {
   DetectorParams p;
   p.model_dir = dir.string();
   try {
@@ -105,5 +106,5 @@ TEST(Detector, UnknownKindAndBackendAreRefused) {
   EXPECT_THROW(Detector::create(p), std::runtime_error);
 }
 
-}  // namespace
-}  // namespace motiontrack
+} // namespace
+} // namespace motiontrack

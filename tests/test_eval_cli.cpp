@@ -25,13 +25,15 @@ nlohmann::json read_json(const fs::path& file) {
 
 TEST(EvalCli, SyntheticDefaultNeedsNoFiles) {
   const fs::path out = fs::temp_directory_path() / "motiontrack-eval-synthetic.json";
-  ASSERT_EQ(run("--detector ncc --synthetic-frames 40 --variants baseline,full --json " + out.string()), 0);
+  ASSERT_EQ(
+      run("--detector ncc --synthetic-frames 40 --variants baseline,full --json " + out.string()),
+      0);
   const auto j = read_json(out);
   EXPECT_EQ(j["detector"], "ncc");
   EXPECT_EQ(j["stride"], 1);
   for (const char* v : {"baseline", "full"}) {
     const auto& s = j["variants"][v]["summary"];
-    EXPECT_EQ(s["frames"], 3 * 40) << v;  // three targets
+    EXPECT_EQ(s["frames"], 3 * 40) << v; // three targets
     EXPECT_GE(s["accuracy"].get<double>(), 0.0);
     EXPECT_TRUE(j["variants"][v]["sequences"].contains("synthetic/id1"));
   }
@@ -42,8 +44,8 @@ TEST(EvalCli, RealSequenceWithPeersAndPlot) {
   const fs::path out = fs::temp_directory_path() / "motiontrack-eval-real.json";
   const fs::path png = fs::temp_directory_path() / "motiontrack-eval-real.png";
   fs::remove(png);
-  ASSERT_EQ(run(dir + " --detector ncc --stride 2 --variants baseline,full,kcf --json " + out.string() +
-                " --plot " + png.string()),
+  ASSERT_EQ(run(dir + " --detector ncc --stride 2 --variants baseline,full,kcf --json " +
+                out.string() + " --plot " + png.string()),
             0);
   const auto j = read_json(out);
   EXPECT_EQ(j["stride"], 2);
@@ -59,4 +61,4 @@ TEST(EvalCli, BadArgumentsAreRefused) {
   EXPECT_NE(run("--detector nanotrack-v2 --models /nonexistent --synthetic-frames 10"), 0);
 }
 
-}  // namespace
+} // namespace

@@ -36,7 +36,7 @@ TEST(Geometry, RotationKeepsBoxSizeFromCorners) {
   const double a = 0.3;
   const cv::Matx33d R(std::cos(a), -std::sin(a), 0, std::sin(a), std::cos(a), 0, 0, 0, 1);
   const Box m = map_box(R, {100, 100, 40, 20});
-  EXPECT_NEAR(m.w, 40, 1e-9);  // edge lengths survive; an axis-aligned hull would grow
+  EXPECT_NEAR(m.w, 40, 1e-9); // edge lengths survive; an axis-aligned hull would grow
   EXPECT_NEAR(m.h, 20, 1e-9);
 }
 
@@ -54,8 +54,10 @@ TEST(Geometry, JacobianMatchesFiniteDifferences) {
   const cv::Point2d p(320, 240);
   const cv::Matx22d J = jacobian_at(H, p);
   const double e = 1e-4;
-  const cv::Point2d dx = (map_point(H, p + cv::Point2d(e, 0)) - map_point(H, p - cv::Point2d(e, 0))) / (2 * e);
-  const cv::Point2d dy = (map_point(H, p + cv::Point2d(0, e)) - map_point(H, p - cv::Point2d(0, e))) / (2 * e);
+  const cv::Point2d dx =
+      (map_point(H, p + cv::Point2d(e, 0)) - map_point(H, p - cv::Point2d(e, 0))) / (2 * e);
+  const cv::Point2d dy =
+      (map_point(H, p + cv::Point2d(0, e)) - map_point(H, p - cv::Point2d(0, e))) / (2 * e);
   EXPECT_NEAR(J(0, 0), dx.x, 1e-6);
   EXPECT_NEAR(J(1, 0), dx.y, 1e-6);
   EXPECT_NEAR(J(0, 1), dy.x, 1e-6);
@@ -66,7 +68,7 @@ TEST(ScoreWindow, StandardWindowIsNumpyHanningOuter) {
   const int n = 16;
   const cv::Mat w = hann_window(n, {(n - 1) / 2.0, (n - 1) / 2.0}, 1.0);
   for (int i = 0; i < n; ++i) {
-    const double h = 0.5 - 0.5 * std::cos(2 * CV_PI * i / (n - 1));  // numpy.hanning
+    const double h = 0.5 - 0.5 * std::cos(2 * CV_PI * i / (n - 1)); // numpy.hanning
     EXPECT_NEAR(w.at<float>(i, 3), h * (0.5 - 0.5 * std::cos(2 * CV_PI * 3 / (n - 1))), 1e-6);
   }
   EXPECT_FLOAT_EQ(w.at<float>(0, 0), 0.f);
@@ -77,8 +79,8 @@ TEST(ScoreWindow, NarrowerAndShiftedWindow) {
   cv::Point peak;
   cv::minMaxLoc(w, nullptr, nullptr, nullptr, &peak);
   EXPECT_EQ(peak, cv::Point(4, 10));
-  EXPECT_FLOAT_EQ(w.at<float>(10, 9), 0.f);  // 5 cells off: outside a half-width of 3.75
+  EXPECT_FLOAT_EQ(w.at<float>(10, 9), 0.f); // 5 cells off: outside a half-width of 3.75
 }
 
-}  // namespace
-}  // namespace motiontrack
+} // namespace
+} // namespace motiontrack

@@ -17,7 +17,7 @@ namespace {
 // the truth shifted by a fixed offset, except on frames where it is told to
 // be somewhere else entirely.
 class ScriptedTracker final : public EvalTracker {
- public:
+public:
   ScriptedTracker(const Sequence& seq, std::set<int> lost) : seq_(seq), lost_(std::move(lost)) {}
   int add(const cv::Mat&, const Box&, double) override {
     ++adds;
@@ -28,20 +28,22 @@ class ScriptedTracker final : public EvalTracker {
     std::map<int, StepOutput> out;
     const int f = int(time);
     for (int id = 1; id < next_; ++id) {
-      if (ids_.count(id)) continue;
+      if (ids_.count(id))
+        continue;
       const Box truth = *seq_.truth.begin()->second[f];
       Box b = truth;
-      if (lost_.count(f)) b.x += 1000;  // no overlap at all
+      if (lost_.count(f))
+        b.x += 1000; // no overlap at all
       out[id] = {b, truth.centre() + cv::Point2d(3, 4), 1.0};
     }
     return out;
   }
   int adds = 0, removes = 0;
 
- private:
+private:
   const Sequence& seq_;
   std::set<int> lost_;
-  std::set<int> ids_;  // removed ids
+  std::set<int> ids_; // removed ids
   int next_ = 1;
 };
 
@@ -58,7 +60,8 @@ Sequence straight_line(int frames) {
   s.name = "line";
   s.frame_size = {640, 480};
   s.frames.assign(frames, blank);
-  for (int i = 0; i < frames; ++i) s.truth[1].push_back(Box{10.0 + 2 * i, 50, 20, 20});
+  for (int i = 0; i < frames; ++i)
+    s.truth[1].push_back(Box{10.0 + 2 * i, 50, 20, 20});
   return s;
 }
 
@@ -68,7 +71,7 @@ TEST(Protocol, CountsFailureAndReinitialisesFiveFramesLater) {
   const SequenceResult r = run_sequence(seq, tracker, {});
   EXPECT_EQ(r.total.frames, 40);
   EXPECT_EQ(r.total.failures, 1);
-  EXPECT_EQ(tracker.adds, 2);  // frame 0, then frame 12 + 1 + 5 = 18
+  EXPECT_EQ(tracker.adds, 2); // frame 0, then frame 12 + 1 + 5 = 18
   EXPECT_EQ(tracker.removes, 1);
   // Accuracy: frames 11 (0 + 10 burn-in + 1) and 29..39 are scored, all IoU 1.
   EXPECT_DOUBLE_EQ(r.total.accuracy.value(), 1.0);
@@ -89,7 +92,7 @@ TEST(Protocol, StrideCountsProcessedFrames) {
   o.stride = 3;
   const SequenceResult r = run_sequence(seq, tracker, o);
   EXPECT_EQ(r.total.frames, 10);
-  EXPECT_NEAR(r.total.pos_err_zero_velocity.value(), 6.0, 1e-9);  // 2 px × 3 frames
+  EXPECT_NEAR(r.total.pos_err_zero_velocity.value(), 6.0, 1e-9); // 2 px × 3 frames
 }
 
 TEST(Protocol, ExpectedAverageOverlapKnownAnswers) {
@@ -102,7 +105,8 @@ TEST(Protocol, ExpectedAverageOverlapKnownAnswers) {
   // its average over Ns frames is 50/Ns.
   s.push_back({std::vector<double>(50, 1.0), true});
   double expect = 0;
-  for (int ns = 100; ns <= 356; ++ns) expect += (0.5 + 50.0 / ns) / 2;
+  for (int ns = 100; ns <= 356; ++ns)
+    expect += (0.5 + 50.0 / ns) / 2;
   expect /= 257;
   EXPECT_NEAR(expected_average_overlap(s, 100, 356), expect, 1e-12);
   // Short sequences: the range is clipped to what the data covers.
@@ -124,11 +128,12 @@ TEST(Protocol, SmokeRunOnShortRealSequence) {
     EXPECT_GT(r.total.target_frames, 40) << v;
     EXPECT_GT(r.total.pos_err.n, 30) << v;
     const auto j = r.total.to_json();
-    for (const char* key : {"frames", "failures", "failures_per_100", "accuracy", "eao", "pos_err",
-                            "out_err", "pos_err_zero_velocity", "vel_err", "vel_cos", "vel_mag", "fps"})
+    for (const char* key :
+         {"frames", "failures", "failures_per_100", "accuracy", "eao", "pos_err", "out_err",
+          "pos_err_zero_velocity", "vel_err", "vel_cos", "vel_mag", "fps"})
       EXPECT_TRUE(j.contains(key)) << key;
   }
 }
 
-}  // namespace
-}  // namespace motiontrack::eval
+} // namespace
+} // namespace motiontrack::eval

@@ -6,9 +6,9 @@ namespace motiontrack {
 namespace {
 
 TEST(SearchRegion, ScaleFactorFollowsSigmoidOfSpeed) {
-  EXPECT_DOUBLE_EQ(search_scale_factor(4.0, 4.0), 2.0);  // |v| = θv: k = 1 + 2·0.5
+  EXPECT_DOUBLE_EQ(search_scale_factor(4.0, 4.0), 2.0); // |v| = θv: k = 1 + 2·0.5
   EXPECT_NEAR(search_scale_factor(0.0, 4.0), 1.0 + 2.0 / (1.0 + std::exp(4.0)), 1e-12);
-  EXPECT_NEAR(search_scale_factor(100.0, 4.0), 3.0, 1e-9);  // fast: k → 3
+  EXPECT_NEAR(search_scale_factor(100.0, 4.0), 3.0, 1e-9); // fast: k → 3
   EXPECT_NEAR(search_scale_factor(-100.0, 4.0), 1.0, 1e-9);
   EXPECT_LT(search_scale_factor(3.0, 4.0), search_scale_factor(5.0, 4.0));
 }
@@ -21,5 +21,5 @@ TEST(SearchRegion, SideIsKTimesContextPaddedSize) {
   EXPECT_NEAR(search_region_side(50, 50, 1e3, 4.0), 3.0 * 100.0, 1e-9);
 }
 
-}  // namespace
-}  // namespace motiontrack
+} // namespace
+} // namespace motiontrack

@@ -13,10 +13,11 @@ namespace fs = std::filesystem;
 
 // A fresh folder with `frames` small PNG frames and the given ground truth.
 class SequenceFolder : public ::testing::Test {
- protected:
+protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("motiontrack-seq-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("motiontrack-seq-" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -29,7 +30,9 @@ class SequenceFolder : public ::testing::Test {
       cv::imwrite((dir_ / name).string(), cv::Mat(48, 64, CV_8UC3, cv::Scalar(i, 2 * i, 3 * i)));
     }
   }
-  void write(const std::string& file, const std::string& text) { std::ofstream(dir_ / file) << text; }
+  void write(const std::string& file, const std::string& text) {
+    std::ofstream(dir_ / file) << text;
+  }
   std::string error() {
     try {
       load_sequence(dir_.string());
@@ -120,5 +123,5 @@ TEST_F(SequenceFolder, NoFramesOrNoGroundTruthIsRefused) {
   EXPECT_NE(error().find("no groundtruth.txt"), std::string::npos);
 }
 
-}  // namespace
-}  // namespace motiontrack::eval
+} // namespace
+} // namespace motiontrack::eval

@@ -22,7 +22,8 @@ TEST(StreamTracker, FollowsEveryTargetOfShakingSyntheticScene) {
     StreamTracker tracker(TrackerParams::variant(variant), ncc());
     const cv::Mat f0 = scene.frame(0);
     std::vector<int> ids;
-    for (const Box& b : scene.truth(0)) ids.push_back(tracker.add_target(f0, b, 0));
+    for (const Box& b : scene.truth(0))
+      ids.push_back(tracker.add_target(f0, b, 0));
     int good = 0, total = 0;
     for (int i = 1; i < sp.frames; ++i) {
       const FrameResult r = tracker.process(scene.frame(i), i);
@@ -46,10 +47,12 @@ TEST(StreamTracker, CameraMotionIsSharedAndReported) {
   sp.shake_px = 8;
   const SyntheticScene scene(sp);
   StreamTracker tracker(TrackerParams::variant("full"), ncc());
-  for (const Box& b : scene.truth(0)) tracker.add_target(scene.frame(0), b, 0);
+  for (const Box& b : scene.truth(0))
+    tracker.add_target(scene.frame(0), b, 0);
   int applied = 0;
-  for (int i = 1; i < 20; ++i) applied += tracker.process(scene.frame(i), i).motion.applied;
-  EXPECT_GE(applied, 15);  // a textured scene: decoupling applies on most frames
+  for (int i = 1; i < 20; ++i)
+    applied += tracker.process(scene.frame(i), i).motion.applied;
+  EXPECT_GE(applied, 15); // a textured scene: decoupling applies on most frames
 }
 
 TEST(StreamTracker, IdsAreNeverReused) {
@@ -72,7 +75,7 @@ TEST(StreamTracker, CoastsWhenConfidenceIsLow) {
   sp.targets = 1;
   const SyntheticScene scene(sp);
   TrackerParams p = TrackerParams::variant("full");
-  p.theta_d = 1.01;  // nothing is ever confident enough
+  p.theta_d = 1.01; // nothing is ever confident enough
   StreamTracker tracker(p, ncc());
   tracker.add_target(scene.frame(0), scene.truth(0)[0], 0);
   const FrameResult r = tracker.process(scene.frame(1), 1);
@@ -97,5 +100,5 @@ TEST(StreamTracker, RefusesEmptyBox) {
   EXPECT_THROW(tracker.add_target(f, Box{10, 10, 0, 5}, 0), std::invalid_argument);
 }
 
-}  // namespace
-}  // namespace motiontrack
+} // namespace
+} // namespace motiontrack

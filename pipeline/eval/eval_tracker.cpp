@@ -8,7 +8,7 @@ namespace motiontrack::eval {
 namespace {
 
 class MotionTrackAdapter final : public EvalTracker {
- public:
+public:
   MotionTrackAdapter(const TrackerParams& p, std::shared_ptr<Detector> d)
       : tracker_(p, std::move(d)) {}
 
@@ -28,20 +28,23 @@ class MotionTrackAdapter final : public EvalTracker {
     return out;
   }
 
- private:
+private:
   StreamTracker tracker_;
 };
 
 class OpenCvTrackers final : public EvalTracker {
- public:
+public:
   explicit OpenCvTrackers(std::string kind) : kind_(std::move(kind)) {}
 
   int add(const cv::Mat& frame, const Box& box, double) override {
     cv::Ptr<cv::Tracker> t;
-    if (kind_ == "csrt") t = cv::TrackerCSRT::create();
-    else t = cv::TrackerKCF::create();
-    const cv::Rect r(cv::Point(int(std::lround(box.x)), int(std::lround(box.y))),
-                     cv::Size(std::max(1, int(std::lround(box.w))), std::max(1, int(std::lround(box.h)))));
+    if (kind_ == "csrt")
+      t = cv::TrackerCSRT::create();
+    else
+      t = cv::TrackerKCF::create();
+    const cv::Rect r(
+        cv::Point(int(std::lround(box.x)), int(std::lround(box.y))),
+        cv::Size(std::max(1, int(std::lround(box.w))), std::max(1, int(std::lround(box.h)))));
     t->init(frame, r);
     const int id = next_id_++;
     trackers_[id] = {t, box};
@@ -52,13 +55,14 @@ class OpenCvTrackers final : public EvalTracker {
     std::map<int, StepOutput> out;
     for (auto& [id, e] : trackers_) {
       cv::Rect r;
-      if (e.tracker->update(frame, r)) e.last = {double(r.x), double(r.y), double(r.width), double(r.height)};
-      out[id] = {e.last, std::nullopt, 1.0};  // a lost peer keeps reporting its last box
+      if (e.tracker->update(frame, r))
+        e.last = {double(r.x), double(r.y), double(r.width), double(r.height)};
+      out[id] = {e.last, std::nullopt, 1.0}; // a lost peer keeps reporting its last box
     }
     return out;
   }
 
- private:
+private:
   struct Entry {
     cv::Ptr<cv::Tracker> tracker;
     Box last;
@@ -68,7 +72,7 @@ class OpenCvTrackers final : public EvalTracker {
   int next_id_ = 1;
 };
 
-}  // namespace
+} // namespace
 
 std::unique_ptr<EvalTracker> make_motiontrack(const TrackerParams& params,
                                               std::shared_ptr<Detector> detector) {
@@ -81,4 +85,4 @@ std::unique_ptr<EvalTracker> make_opencv_tracker(const std::string& kind) {
   return std::make_unique<OpenCvTrackers>(kind);
 }
 
-}  // namespace motiontrack::eval
+} // namespace motiontrack::eval

@@ -21,11 +21,11 @@ struct StepOutput {
   // The centre predicted before detection; nullopt for trackers that have
   // no motion model (their prediction is the last output).
   std::optional<cv::Point2d> predicted;
-  double confidence = 1.0;  // the detector's score (1 for peers that report none)
+  double confidence = 1.0; // the detector's score (1 for peers that report none)
 };
 
 class EvalTracker {
- public:
+public:
   virtual ~EvalTracker() = default;
   // Adds a target on `frame` (the frame last stepped, or the first).
   virtual int add(const cv::Mat& frame, const Box& box, double time) = 0;
@@ -40,4 +40,4 @@ std::unique_ptr<EvalTracker> make_motiontrack(const TrackerParams& params,
 // "csrt" or "kcf"; throws std::invalid_argument on anything else.
 std::unique_ptr<EvalTracker> make_opencv_tracker(const std::string& kind);
 
-}  // namespace motiontrack::eval
+} // namespace motiontrack::eval

@@ -16,7 +16,8 @@ void write_error_plot(const std::string& file, const std::string& title,
   double ymax = 1, fmin = 0, fmax = 1;
   if (!trace.empty()) {
     fmin = trace.front().frame, fmax = std::max(fmin + 1, double(trace.back().frame));
-    for (const auto& p : trace) ymax = std::max({ymax, p.pos_err, p.pos_err_zero_velocity});
+    for (const auto& p : trace)
+      ymax = std::max({ymax, p.pos_err, p.pos_err_zero_velocity});
   }
   ymax = std::ceil(ymax / 10) * 10;
   const auto X = [&](double f) { return left + (f - fmin) / (fmax - fmin) * (W - left - right); };
@@ -25,7 +26,8 @@ void write_error_plot(const std::string& file, const std::string& title,
   for (int i = 0; i <= 5; ++i) {
     const double e = ymax * i / 5;
     cv::line(img, {left, int(Y(e))}, {W - right, int(Y(e))}, grid);
-    cv::putText(img, std::to_string(int(e)), {8, int(Y(e)) + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, axis);
+    cv::putText(img, std::to_string(int(e)), {8, int(Y(e)) + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+                axis);
   }
   cv::rectangle(img, {left, top}, {W - right, H - bottom}, axis);
   const auto series = [&](auto get, cv::Scalar colour) {
@@ -39,7 +41,8 @@ void write_error_plot(const std::string& file, const std::string& title,
   cv::putText(img, "frame", {W / 2, H - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45, axis);
   cv::putText(img, "predicted-centre error (px):  blue = motion model,  red = zero velocity",
               {left, H - 30}, cv::FONT_HERSHEY_SIMPLEX, 0.45, axis, 1, cv::LINE_AA);
-  if (!cv::imwrite(file, img)) throw std::runtime_error("cannot write plot " + file);
+  if (!cv::imwrite(file, img))
+    throw std::runtime_error("cannot write plot " + file);
 }
 
-}  // namespace motiontrack::eval
+} // namespace motiontrack::eval

@@ -13,4 +13,4 @@ namespace motiontrack::eval {
 void write_error_plot(const std::string& file, const std::string& title,
                       const std::vector<TracePoint>& trace);
 
-}  // namespace motiontrack::eval
+} // namespace motiontrack::eval

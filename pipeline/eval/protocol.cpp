@@ -48,25 +48,28 @@ struct TargetRun {
   bool active = false;
   int tracker_id = 0;
   int since_init = 0;
-  int wait = 0;  // processed frames left before re-initialisation
+  int wait = 0; // processed frames left before re-initialisation
   std::optional<cv::Point2d> prev_out, prev_truth;
   Segment segment;
 };
 
-double dist(cv::Point2d a, cv::Point2d b) { return std::hypot(a.x - b.x, a.y - b.y); }
+double dist(cv::Point2d a, cv::Point2d b) {
+  return std::hypot(a.x - b.x, a.y - b.y);
+}
 
-}  // namespace
+} // namespace
 
 SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const ProtocolOptions& opts,
                             const ProgressFn& progress) {
   SequenceResult res;
   res.name = seq.name;
   std::map<int, TargetRun> runs;
-  std::map<int, std::pair<size_t, size_t>> life;  // first and last annotated frame per id
+  std::map<int, std::pair<size_t, size_t>> life; // first and last annotated frame per id
   for (const auto& [id, boxes] : seq.truth) {
     size_t first = boxes.size(), last = 0;
     for (size_t f = 0; f < boxes.size(); ++f)
-      if (boxes[f]) first = std::min(first, f), last = f;
+      if (boxes[f])
+        first = std::min(first, f), last = f;
     life[id] = {first, last};
     runs[id];
     res.per_target[id];
@@ -86,26 +89,30 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
     for (auto& [id, run] : runs) {
       Metrics& m = res.per_target[id];
       const auto [first, last] = life[id];
-      if (f < first) continue;
+      if (f < first)
+        continue;
       if (f > last) {
         if (run.active) {
           tracker.remove(run.tracker_id);
           m.segments.push_back(std::move(run.segment));
           run = TargetRun{};
-          run.wait = -1;  // done for good
+          run.wait = -1; // done for good
         }
         continue;
       }
-      if (run.wait < 0) continue;
+      if (run.wait < 0)
+        continue;
       const auto& truth = seq.truth.at(id)[f];
-      if (truth) ++m.frames;
+      if (truth)
+        ++m.frames;
 
       if (!run.active) {
         if (run.wait > 0) {
           --run.wait;
           continue;
         }
-        if (!truth) continue;
+        if (!truth)
+          continue;
         // Initialisation after the step: the target starts on this frame.
         run.active = true;
         run.tracker_id = tracker.add(img, *truth, double(f));
@@ -116,10 +123,11 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
       }
 
       const auto it = outs.find(run.tracker_id);
-      if (it == outs.end()) continue;
+      if (it == outs.end())
+        continue;
       const StepOutput& out = it->second;
       ++run.since_init;
-      if (!truth) {  // unannotated frame (MOT): tracked, not scored
+      if (!truth) { // unannotated frame (MOT): tracked, not scored
         run.prev_out = out.box.centre();
         run.prev_truth.reset();
         continue;
@@ -141,7 +149,8 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
           m.vel_err.add(dist(vp, vt));
           m.vel_mag.add(std::abs(std::hypot(vp.x, vp.y) - std::hypot(vt.x, vt.y)));
           const double np = std::hypot(vp.x, vp.y), nt = std::hypot(vt.x, vt.y);
-          if (np > 1e-9 && nt > 1e-9) m.vel_cos.add(vp.dot(vt) / (np * nt));
+          if (np > 1e-9 && nt > 1e-9)
+            m.vel_cos.add(vp.dot(vt) / (np * nt));
         }
       }
       if (overlap <= 0) {
@@ -155,14 +164,17 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
         continue;
       }
       run.segment.overlaps.push_back(overlap);
-      if (run.since_init > opts.burn_in) m.accuracy.add(overlap);
+      if (run.since_init > opts.burn_in)
+        m.accuracy.add(overlap);
       run.prev_out = out.box.centre();
       run.prev_truth = tc;
     }
-    if (progress) progress(f + 1, n);
+    if (progress)
+      progress(f + 1, n);
   }
   for (auto& [id, run] : runs)
-    if (run.active) res.per_target[id].segments.push_back(std::move(run.segment));
+    if (run.active)
+      res.per_target[id].segments.push_back(std::move(run.segment));
 
   const double secs = res.total.seconds;
   const long tf = res.total.target_frames;
@@ -182,31 +194,39 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
 double expected_average_overlap(const std::vector<Segment>& segments, int lo, int hi,
                                 std::pair<int, int>* used) {
   size_t longest = 0;
-  for (const Segment& s : segments) longest = std::max(longest, s.overlaps.size());
+  for (const Segment& s : segments)
+    longest = std::max(longest, s.overlaps.size());
   if (longest == 0) {
-    if (used) *used = {0, 0};
+    if (used)
+      *used = {0, 0};
     return 0.0;
   }
   // A failed segment counts at every length (zero-padded), so the longest
   // length with data is the longest segment of either kind.
   int h = std::min<int>(hi, int(longest));
   int l = std::min(lo, h);
-  if (l > h) l = h;
-  if (h < hi && l == h) l = 1;  // nothing reaches the VOT range: use every length
-  if (used) *used = {l, h};
+  if (l > h)
+    l = h;
+  if (h < hi && l == h)
+    l = 1; // nothing reaches the VOT range: use every length
+  if (used)
+    *used = {l, h};
   double acc = 0;
   int count = 0;
   for (int ns = l; ns <= h; ++ns) {
     Mean phi;
     for (const Segment& s : segments) {
-      if (!s.failed && int(s.overlaps.size()) < ns) continue;
+      if (!s.failed && int(s.overlaps.size()) < ns)
+        continue;
       double sum = 0;
-      for (int i = 0; i < ns; ++i) sum += i < int(s.overlaps.size()) ? s.overlaps[i] : 0.0;
+      for (int i = 0; i < ns; ++i)
+        sum += i < int(s.overlaps.size()) ? s.overlaps[i] : 0.0;
       phi.add(sum / ns);
     }
-    if (phi.n) acc += phi.value(), ++count;
+    if (phi.n)
+      acc += phi.value(), ++count;
   }
   return count ? acc / count : 0.0;
 }
 
-}  // namespace motiontrack::eval
+} // namespace motiontrack::eval

@@ -30,8 +30,8 @@
 namespace motiontrack::eval {
 
 struct Segment {
-  std::vector<double> overlaps;  // per processed frame after the (re)initialisation
-  bool failed = false;           // ended by a failure (padded with zeros for EAO)
+  std::vector<double> overlaps; // per processed frame after the (re)initialisation
+  bool failed = false;          // ended by a failure (padded with zeros for EAO)
 };
 
 struct Mean {
@@ -43,11 +43,11 @@ struct Mean {
 };
 
 struct Metrics {
-  long frames = 0;  // annotated processed frames within each target's life
+  long frames = 0; // annotated processed frames within each target's life
   long failures = 0;
   Mean accuracy, pos_err, out_err, pos_err_zero_velocity, vel_err, vel_cos, vel_mag;
-  double seconds = 0;       // time inside the tracker
-  long target_frames = 0;   // target updates inside that time
+  double seconds = 0;     // time inside the tracker
+  long target_frames = 0; // target updates inside that time
   std::vector<Segment> segments;
   // Per-sequence (or per-target) accuracies, averaged for a summary as VOT
   // does; a sequence with no frame left to score counts 0.
@@ -74,9 +74,9 @@ struct FrameRecord {
 struct SequenceResult {
   std::string name;
   Metrics total;
-  std::map<int, Metrics> per_target;  // by ground-truth id
-  std::vector<TracePoint> trace;      // the first target's
-  std::vector<FrameRecord> records;   // every scored frame of every target
+  std::map<int, Metrics> per_target; // by ground-truth id
+  std::vector<TracePoint> trace;     // the first target's
+  std::vector<FrameRecord> records;  // every scored frame of every target
 };
 
 struct ProtocolOptions {
@@ -87,8 +87,8 @@ struct ProtocolOptions {
 
 using ProgressFn = std::function<void(size_t done, size_t total)>;
 
-SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker,
-                            const ProtocolOptions& opts, const ProgressFn& progress = {});
+SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const ProtocolOptions& opts,
+                            const ProgressFn& progress = {});
 
 // VOT-2018 expected average overlap. Φ(Ns) is the mean, over segments, of
 // the average overlap of a segment's first Ns frames, a failed segment
@@ -100,4 +100,4 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker,
 double expected_average_overlap(const std::vector<Segment>& segments, int lo, int hi,
                                 std::pair<int, int>* used = nullptr);
 
-}  // namespace motiontrack::eval
+} // namespace motiontrack::eval

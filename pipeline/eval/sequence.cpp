@@ -20,14 +20,16 @@ namespace {
 std::vector<std::string> list_frames(const fs::path& dir) {
   std::vector<std::string> out;
   for (const fs::path& d : {dir, dir / "img"}) {
-    if (!fs::is_directory(d)) continue;
+    if (!fs::is_directory(d))
+      continue;
     for (const auto& e : fs::directory_iterator(d)) {
       std::string ext = e.path().extension().string();
       std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
       if (e.is_regular_file() && (ext == ".jpg" || ext == ".jpeg" || ext == ".png"))
         out.push_back(e.path().string());
     }
-    if (!out.empty()) break;
+    if (!out.empty())
+      break;
   }
   std::sort(out.begin(), out.end());
   return out;
@@ -45,7 +47,8 @@ std::vector<double> parse_numbers(const std::string& line, const std::string& wh
     } catch (const std::exception&) {
       used = 0;
     }
-    while (used < field.size() && std::isspace(static_cast<unsigned char>(field[used]))) ++used;
+    while (used < field.size() && std::isspace(static_cast<unsigned char>(field[used])))
+      ++used;
     if (used == 0 || used != field.size() || !std::isfinite(x))
       throw std::runtime_error(where + ": malformed value '" + field + "' in line '" + line + "'");
     v.push_back(x);
@@ -62,17 +65,20 @@ void check_box(const Box& b, cv::Size size, const std::string& where) {
                              std::to_string(size.height) + " image");
 }
 
-}  // namespace
+} // namespace
 
 void Sequence::preload() {
   decoded_.clear();
-  for (size_t i = 0; i < frames.size(); ++i) decoded_.push_back(load_frame(i));
+  for (size_t i = 0; i < frames.size(); ++i)
+    decoded_.push_back(load_frame(i));
 }
 
 cv::Mat Sequence::load_frame(size_t index) const {
-  if (index < decoded_.size()) return decoded_[index];
+  if (index < decoded_.size())
+    return decoded_[index];
   cv::Mat img = cv::imread(frames.at(index), cv::IMREAD_COLOR);
-  if (img.empty()) throw std::runtime_error("cannot read frame " + frames[index]);
+  if (img.empty())
+    throw std::runtime_error("cannot read frame " + frames[index]);
   if (img.size() != frame_size)
     throw std::runtime_error("frame " + frames[index] + " is " + std::to_string(img.cols) + "x" +
                              std::to_string(img.rows) + ", not the sequence's size");
@@ -81,22 +87,27 @@ cv::Mat Sequence::load_frame(size_t index) const {
 
 Sequence load_sequence(const std::string& dir_str) {
   const fs::path dir(dir_str);
-  if (!fs::is_directory(dir)) throw std::runtime_error(dir_str + ": not a folder");
+  if (!fs::is_directory(dir))
+    throw std::runtime_error(dir_str + ": not a folder");
   Sequence seq;
   seq.name = fs::path(dir).lexically_normal().filename().string();
-  if (seq.name.empty()) seq.name = fs::path(dir).lexically_normal().parent_path().filename();
+  if (seq.name.empty())
+    seq.name = fs::path(dir).lexically_normal().parent_path().filename();
   seq.frames = list_frames(dir);
-  if (seq.frames.empty()) throw std::runtime_error(dir_str + ": no .jpg or .png frames");
+  if (seq.frames.empty())
+    throw std::runtime_error(dir_str + ": no .jpg or .png frames");
   {
     const cv::Mat first = cv::imread(seq.frames[0], cv::IMREAD_COLOR);
-    if (first.empty()) throw std::runtime_error("cannot read frame " + seq.frames[0]);
+    if (first.empty())
+      throw std::runtime_error("cannot read frame " + seq.frames[0]);
     seq.frame_size = first.size();
   }
   const size_t n = seq.frames.size();
 
   const fs::path single = dir / "groundtruth.txt";
   fs::path mot = dir / "gt.txt";
-  if (!fs::exists(mot)) mot = dir / "gt" / "gt.txt";
+  if (!fs::exists(mot))
+    mot = dir / "gt" / "gt.txt";
   if (fs::exists(single)) {
     std::ifstream in(single);
     std::string line;
@@ -104,7 +115,8 @@ Sequence load_sequence(const std::string& dir_str) {
     int number = 0;
     while (std::getline(in, line)) {
       ++number;
-      if (line.empty() || line == "\r") continue;
+      if (line.empty() || line == "\r")
+        continue;
       const std::string where = single.string() + ":" + std::to_string(number);
       const auto v = parse_numbers(line, where);
       if (v.size() != 4)
@@ -125,7 +137,8 @@ Sequence load_sequence(const std::string& dir_str) {
     int number = 0;
     while (std::getline(in, line)) {
       ++number;
-      if (line.empty() || line == "\r") continue;
+      if (line.empty() || line == "\r")
+        continue;
       const std::string where = mot.string() + ":" + std::to_string(number);
       const auto v = parse_numbers(line, where);
       if (v.size() < 6)
@@ -134,14 +147,16 @@ Sequence load_sequence(const std::string& dir_str) {
       if (frame < 1 || size_t(frame) > n)
         throw std::runtime_error(where + ": frame " + std::to_string(frame) + " outside 1.." +
                                  std::to_string(n));
-      if (v.size() >= 7 && v[6] == 0) continue;  // MOT: conf 0 marks an entry to ignore
+      if (v.size() >= 7 && v[6] == 0)
+        continue; // MOT: conf 0 marks an entry to ignore
       const Box b{v[2], v[3], v[4], v[5]};
       check_box(b, seq.frame_size, where);
       auto& track = seq.truth[id];
       track.resize(n);
       track[frame - 1] = b;
     }
-    if (seq.truth.empty()) throw std::runtime_error(mot.string() + ": no targets");
+    if (seq.truth.empty())
+      throw std::runtime_error(mot.string() + ": no targets");
   } else {
     throw std::runtime_error(dir_str + ": no groundtruth.txt (x,y,w,h per frame) or gt.txt (MOT)");
   }
@@ -167,7 +182,8 @@ Sequence synthetic_sequence(const std::string& cache_dir, int targets, int frame
       // Written under a private name and renamed, so that a concurrent run
       // sharing the cache never reads a half-written frame.
       const std::string tmp = file + "." + std::to_string(::getpid()) + ".png";
-      if (!cv::imwrite(tmp, scene.frame(i))) throw std::runtime_error("cannot write " + tmp);
+      if (!cv::imwrite(tmp, scene.frame(i)))
+        throw std::runtime_error("cannot write " + tmp);
       fs::rename(tmp, file);
     }
     seq.frames.push_back(file);
@@ -181,4 +197,4 @@ Sequence synthetic_sequence(const std::string& cache_dir, int targets, int frame
   return seq;
 }
 
-}  // namespace motiontrack::eval
+} // namespace motiontrack::eval

@@ -19,18 +19,18 @@ namespace motiontrack::eval {
 
 struct Sequence {
   std::string name;
-  std::vector<std::string> frames;  // file paths, in order
+  std::vector<std::string> frames; // file paths, in order
   cv::Size frame_size;
   bool multi_target = false;
   // Per target id: its box in each frame (nullopt where it is not annotated).
   std::map<int, std::vector<std::optional<Box>>> truth;
 
-  cv::Mat load_frame(size_t index) const;  // throws naming the file when unreadable
+  cv::Mat load_frame(size_t index) const; // throws naming the file when unreadable
   // Decodes every frame once and keeps it, so that many runs over the same
   // sequence do not decode it again.
   void preload();
 
- private:
+private:
   std::vector<cv::Mat> decoded_;
 };
 
@@ -43,4 +43,4 @@ Sequence load_sequence(const std::string& dir);
 // into `cache_dir`, so that the evaluator's main job needs no data.
 Sequence synthetic_sequence(const std::string& cache_dir, int targets, int frames, unsigned seed);
 
-}  // namespace motiontrack::eval
+} // namespace motiontrack::eval
