@@ -198,7 +198,10 @@ private:
       const auto& zf = static_cast<const NanoTemplate&>(*t).feature;
       if (zf.dims != 4 || zf.size[2] != 8 || zf.size[3] != 8)
         throw std::runtime_error("backbone gives a template feature that is not [1,C,8,8]");
-      detect(f, *t, {{125, 125}, 0, {50, 50}, {125, 125}, 1.0});
+      SearchRequest q;
+      q.centre = q.window_centre = {125, 125};
+      q.prior = {50, 50};
+      detect(f, *t, q);
     } catch (const std::exception& e) {
       throw std::runtime_error("NanoTrack: models in " + dir.string() +
                                " do not work as a NanoTrack pair: " + e.what());
