@@ -62,12 +62,4 @@ void KalmanFilter::update(const Box& measured) {
   V_ = (V_ + V_.transpose()) / 2; // keep it symmetric against rounding
 }
 
-double KalmanFilter::centre_distance2(cv::Point2d centre) const {
-  const double sc = scale();
-  Eigen::Matrix2d S = V_.topLeftCorner<2, 2>();
-  S += Eigen::Matrix2d::Identity() * std::pow(params_.r_pos * sc, 2);
-  const Eigen::Vector2d d(centre.x - s_(0), centre.y - s_(1));
-  return d.dot(S.llt().solve(d));
-}
-
 } // namespace motiontrack

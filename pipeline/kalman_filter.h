@@ -41,10 +41,6 @@ public:
   void predict(double dt);
   // Standard update with z = (cx, cy, w, h); velocity is not observed.
   void update(const Box& measured);
-  // Squared Mahalanobis distance of a measured centre from the predicted one
-  // (2 degrees of freedom), for gating detections against the motion model.
-  double centre_distance2(cv::Point2d centre) const;
-
   Box box() const { return Box::from_centre(s_(0), s_(1), s_(2), s_(3)); }
   cv::Point2d velocity() const { return {s_(4), s_(5)}; }
   const State& state() const { return s_; }

@@ -83,11 +83,5 @@ TEST(KalmanFilter, DampedVelocityDecaysBetweenMeasurements) {
   EXPECT_GT(cv_kf.box().cx() - 120.0, damped.box().cx() - 120.0); // damping predicts shorter
 }
 
-TEST(KalmanFilter, GateDistanceGrowsWithOffset) {
-  KalmanFilter kf(KalmanParams{}, Box::from_centre(100, 100, 40, 40));
-  kf.predict(1.0);
-  EXPECT_LT(kf.centre_distance2({101, 100}), kf.centre_distance2({120, 100}));
-}
-
 } // namespace
 } // namespace motiontrack
