@@ -2,7 +2,9 @@
 # The tracking-core benchmark (issue 2, section 5): every variant and peer
 # side by side in one run per setting, NanoTrack v2, one thread. Writes
 # JSON, tables and plots into benchmarks/ with the machine and date.
-#   scripts/benchmark-tracker.sh [BUILD_DIR]
+#   scripts/benchmark-tracker.sh [BUILD_DIR [SETTING...]]
+# SETTING: stride1, stride3, mot-tud (default: all three). REPEAT=N sets the
+# timing repeats (default 3).
 # Needs the models and data: MOTIONTRACK_MODELS / MOTIONTRACK_DATA, or
 # ../shared next to the checkout.
 set -euo pipefail
@@ -17,19 +19,28 @@ mkdir -p "$out"
 
 variants=baseline,asr,md+asr,mp,md+mp,full,csrt,kcf
 seqs=("$data"/sequences/*/)
-{
+machine_info() {
   echo "date: $(date -u +%Y-%m-%dT%H:%MZ)"
   echo "machine: $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores, $(free -g | awk '/Mem:/{print $2}') GiB"
   echo "opencv: $(pkg-config --modversion opencv4)"
   echo "commit: $(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
-} > "$out/machine.txt"
+  echo "repeats: ${REPEAT:-3}"
+}
 
 run() {  # name, extra args...
   local name=$1; shift
   echo "== $name" >&2
-  "$eval_bin" "$@" --detector nanotrack-v2 --threads 1 --variants "$variants" --repeat 3 -q \
-    --json "$out/$name.json" | tee "$out/$name.txt"
+  machine_info > "$out/$name.txt"
+  "$eval_bin" "$@" --detector nanotrack-v2 --threads 1 --variants "$variants" --repeat "${REPEAT:-3}" -q \
+    --json "$out/$name.json" | tee -a "$out/$name.txt"
 }
-run stride1 "${seqs[@]}" --stride 1 --plot "$out/stride1-vot_car1.png" --plot-sequence vot_car1
-run stride3 "${seqs[@]}" --stride 3 --plot "$out/stride3-vot_car1.png" --plot-sequence vot_car1
-run mot-tud "$data"/multi/tud_stadtmitte_a --stride 1
+settings=("${@:2}")
+((${#settings[@]})) || settings=(stride1 stride3 mot-tud)
+for s in "${settings[@]}"; do
+  case $s in
+    stride1) run stride1 "${seqs[@]}" --stride 1 --plot "$out/stride1-vot_car1.png" --plot-sequence vot_car1 ;;
+    stride3) run stride3 "${seqs[@]}" --stride 3 --plot "$out/stride3-vot_car1.png" --plot-sequence vot_car1 ;;
+    mot-tud) run mot-tud "$data"/multi/tud_stadtmitte_a --stride 1 ;;
+    *) echo "unknown setting $s (stride1, stride3, mot-tud)" >&2; exit 1 ;;
+  esac
+done
