@@ -56,6 +56,21 @@ std::vector<double> parse_numbers(const std::string& line, const std::string& wh
   return v;
 }
 
+// Calls fn(numbers, "file:line") for every non-empty line of a
+// comma-separated annotation file; a malformed value throws, naming the line.
+template <typename Fn> void for_each_record(const fs::path& file, Fn&& fn) {
+  std::ifstream in(file);
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.empty() || line == "\r")
+      continue;
+    const std::string where = file.string() + ":" + std::to_string(number);
+    fn(parse_numbers(line, where), where);
+  }
+}
+
 void check_box(const Box& b, cv::Size size, const std::string& where) {
   if (!b.valid())
     throw std::runtime_error(where + ": empty box (w=" + std::to_string(b.w) +
@@ -109,38 +124,22 @@ Sequence load_sequence(const std::string& dir_str) {
   if (!fs::exists(mot))
     mot = dir / "gt" / "gt.txt";
   if (fs::exists(single)) {
-    std::ifstream in(single);
-    std::string line;
     std::vector<std::optional<Box>> boxes;
-    int number = 0;
-    while (std::getline(in, line)) {
-      ++number;
-      if (line.empty() || line == "\r")
-        continue;
-      const std::string where = single.string() + ":" + std::to_string(number);
-      const auto v = parse_numbers(line, where);
+    for_each_record(single, [&](const std::vector<double>& v, const std::string& where) {
       if (v.size() != 4)
         throw std::runtime_error(where + ": expected 4 numbers x,y,w,h, got " +
                                  std::to_string(v.size()));
       const Box b{v[0], v[1], v[2], v[3]};
       check_box(b, seq.frame_size, where);
       boxes.push_back(b);
-    }
+    });
     if (boxes.size() != n)
       throw std::runtime_error(single.string() + ": " + std::to_string(boxes.size()) +
                                " boxes for " + std::to_string(n) + " frames");
     seq.truth[1] = std::move(boxes);
   } else if (fs::exists(mot)) {
     seq.multi_target = true;
-    std::ifstream in(mot);
-    std::string line;
-    int number = 0;
-    while (std::getline(in, line)) {
-      ++number;
-      if (line.empty() || line == "\r")
-        continue;
-      const std::string where = mot.string() + ":" + std::to_string(number);
-      const auto v = parse_numbers(line, where);
+    for_each_record(mot, [&](const std::vector<double>& v, const std::string& where) {
       if (v.size() < 6)
         throw std::runtime_error(where + ": expected frame,id,x,y,w,h[,conf,class,visibility]");
       const int frame = int(v[0]), id = int(v[1]);
@@ -148,13 +147,13 @@ Sequence load_sequence(const std::string& dir_str) {
         throw std::runtime_error(where + ": frame " + std::to_string(frame) + " outside 1.." +
                                  std::to_string(n));
       if (v.size() >= 7 && v[6] == 0)
-        continue; // MOT: conf 0 marks an entry to ignore
+        return; // MOT: conf 0 marks an entry to ignore
       const Box b{v[2], v[3], v[4], v[5]};
       check_box(b, seq.frame_size, where);
       auto& track = seq.truth[id];
       track.resize(n);
       track[frame - 1] = b;
-    }
+    });
     if (seq.truth.empty())
       throw std::runtime_error(mot.string() + ": no targets");
   } else {
