@@ -15,12 +15,20 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-find_package(OpenCV 4.5 REQUIRED COMPONENTS core imgproc imgcodecs video features2d calib3d dnn tracking)
+find_package(OpenCV 4.5 REQUIRED COMPONENTS core imgproc imgcodecs videoio video features2d calib3d dnn tracking)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(Threads REQUIRED)
+find_package(yaml-cpp REQUIRED)
+# Debian's civetweb CMake package also names the civetweb executable (from
+# another package), so the library is found directly.
+find_path(CIVETWEB_INCLUDE_DIR civetweb.h REQUIRED)
+find_library(CIVETWEB_LIBRARY civetweb REQUIRED)
+add_library(motiontrack_civetweb INTERFACE)
+target_include_directories(motiontrack_civetweb INTERFACE ${CIVETWEB_INCLUDE_DIR})
+target_link_libraries(motiontrack_civetweb INTERFACE ${CIVETWEB_LIBRARY})
 
 # Common compile settings, applied per target (never as global flags).
 add_library(motiontrack_settings INTERFACE)

@@ -24,3 +24,10 @@ add_library(motiontrack_eval
   eval/protocol.cpp
   eval/sequence.cpp)
 target_link_libraries(motiontrack_eval PUBLIC motiontrack_pipeline nlohmann_json::nlohmann_json)
+
+# motiontrack_live: the live stage pipeline (sources, stages, worker pool).
+add_library(motiontrack_live
+  live/frame_source.cpp
+  live/live_pipeline.cpp
+  live/stream_capture.cpp)
+target_link_libraries(motiontrack_live PUBLIC motiontrack_pipeline Threads::Threads)

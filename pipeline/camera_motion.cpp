@@ -83,14 +83,21 @@ void CameraMotion::adopt_current_as_reference() {
 }
 
 MotionEstimate CameraMotion::estimate(const cv::Mat& bgr, const std::vector<Box>& exclude) {
-  MotionEstimate est;
+  return fit(correspond(bgr, exclude));
+}
+
+Correspondences CameraMotion::correspond(const cv::Mat& bgr, const std::vector<Box>& exclude) {
+  Correspondences c;
   if (!has_reference()) {
     set_reference(bgr, exclude);
-    est.applied = true; // the frame is its own reference: H = I exactly
-    return est;
+    c.is_reference = true;
+    c.scale = scale_;
+    return c;
   }
   prepare(bgr, exclude);
-  std::vector<cv::Point2f> src, dst;
+  c.scale = scale_;
+  auto& src = c.src;
+  auto& dst = c.dst;
 
   // 1. Sparse feature matches: reference descriptors against this frame's.
   if (params_.use_features && !ref_desc_.empty() && !cur_desc_.empty()) {
@@ -102,7 +109,7 @@ MotionEstimate CameraMotion::estimate(const cv::Mat& bgr, const std::vector<Box>
       src.push_back(ref_keys_[m[0].queryIdx].pt);
       dst.push_back(cur_keys_[m[0].trainIdx].pt);
     }
-    est.feature_matches = int(src.size());
+    c.feature_matches = int(src.size());
   }
 
   // 2. Flow vectors: LK from the reference's corners, started where the last
@@ -126,9 +133,23 @@ MotionEstimate CameraMotion::estimate(const cv::Mat& bgr, const std::vector<Box>
         continue; // landed on a target
       src.push_back(ref_corners_[i]);
       dst.push_back(guess[i]);
-      ++est.flow_vectors;
+      ++c.flow_vectors;
     }
   }
+  return c;
+}
+
+MotionEstimate CameraMotion::fit(const Correspondences& c) {
+  MotionEstimate est;
+  if (c.is_reference) {
+    est.applied = true; // the frame is its own reference: H = I exactly
+    return est;
+  }
+  const auto& src = c.src;
+  const auto& dst = c.dst;
+  est.feature_matches = c.feature_matches;
+  est.flow_vectors = c.flow_vectors;
+  const double scale = c.scale;
 
   // 3. RANSAC over both sets together (PROSAC-based RHO: the same robust
   // fit as RANSAC at a tenth of its time when half the vectors are outliers);
@@ -169,8 +190,8 @@ MotionEstimate CameraMotion::estimate(const cv::Mat& bgr, const std::vector<Box>
     }
   }
   // H_full = S⁻¹ H_work S, S = diag(s, s, 1) taking frame to work pixels.
-  const cv::Matx33d S(scale_, 0, 0, 0, scale_, 0, 0, 0, 1);
-  const cv::Matx33d Si(1 / scale_, 0, 0, 0, 1 / scale_, 0, 0, 0, 1);
+  const cv::Matx33d S(scale, 0, 0, 0, scale, 0, 0, 0, 1);
+  const cv::Matx33d Si(1 / scale, 0, 0, 0, 1 / scale, 0, 0, 0, 1);
   est.H = Si * H_work_ * S;
   return est;
 }

@@ -48,6 +48,22 @@ struct MotionEstimate {
   int feature_matches = 0;
   int flow_vectors = 0;
   int inliers = 0;
+  // Set by a stage pipeline's homography stage: this frame becomes the
+  // reference of the frames after it (the slice hand-over), so the tracker
+  // maps its states into it at the end of the frame.
+  bool reference_after = false;
+};
+
+// The background correspondences of one frame against the reference, in
+// work-image pixels: the output of the optical-flow stage and the input of
+// the homography stage. The first `feature_matches` pairs are ORB matches,
+// the rest LK flow vectors.
+struct Correspondences {
+  std::vector<cv::Point2f> src, dst; // reference → current frame
+  int feature_matches = 0;
+  int flow_vectors = 0;
+  double scale = 1.0;        // work pixels per frame pixel
+  bool is_reference = false; // the frame became the reference (first frame)
 };
 
 class CameraMotion {
@@ -61,7 +77,16 @@ public:
   // features (minus those on the targets' new boxes): the slice hand-over.
   void promote_current(const std::vector<Box>& exclude);
   // H from the reference to `bgr`; `exclude` are the targets' boxes in `bgr`.
+  // The same as fit(correspond(bgr, exclude)).
   MotionEstimate estimate(const cv::Mat& bgr, const std::vector<Box>& exclude);
+
+  // The two halves of estimate(), for a stage pipeline: correspond() is the
+  // optical-flow stage (grey pyramid, ORB matches, LK vectors; the costly
+  // part), fit() the homography stage (RHO and the refit). fit() must see
+  // the correspondences of each frame in order, before correspond() is
+  // called on the next frame: LK starts from the last accepted H.
+  Correspondences correspond(const cv::Mat& bgr, const std::vector<Box>& exclude);
+  MotionEstimate fit(const Correspondences& c);
 
 private:
   void prepare(const cv::Mat& bgr, const std::vector<Box>& exclude);

@@ -50,8 +50,10 @@ const char* to_string(TrackState s) {
   return "?";
 }
 
-StreamTracker::StreamTracker(const TrackerParams& params, std::shared_ptr<Detector> detector)
-    : params_(params), detector_(std::move(detector)), motion_(params.motion) {
+StreamTracker::StreamTracker(const TrackerParams& params, std::shared_ptr<Detector> detector,
+                             Motion motion)
+    : params_(params), detector_(std::move(detector)), motion_source_(motion),
+      motion_(params.motion) {
   if (!detector_)
     throw std::invalid_argument("StreamTracker needs a detector");
   if (params_.reference_interval < 1)
@@ -67,7 +69,7 @@ int StreamTracker::add_target(const cv::Mat& bgr, const Box& box, double time) {
     frame_ = DetectorFrame::from(bgr);
     time_ = time;
   }
-  if (params_.decouple && !motion_.has_reference()) {
+  if (params_.decouple && motion_source_ == Motion::Internal && !motion_.has_reference()) {
     std::vector<Box> boxes{box};
     for (const auto& [id, t] : targets_)
       boxes.push_back(to_frame(t.last_ref));
@@ -102,6 +104,8 @@ const TargetTemplate& StreamTracker::target_template(int id) const {
 }
 
 MotionEstimate StreamTracker::begin_frame(const cv::Mat& bgr, double time) {
+  if (motion_source_ != Motion::Internal)
+    throw std::logic_error("begin_frame without an estimate needs Motion::Internal");
   frame_ = DetectorFrame::from(bgr);
   time_ = time;
   MotionEstimate est;
@@ -115,6 +119,18 @@ MotionEstimate StreamTracker::begin_frame(const cv::Mat& bgr, double time) {
   }
   ++frames_in_slice_;
   return est;
+}
+
+void StreamTracker::begin_frame(const cv::Mat& bgr, double time, const MotionEstimate& est) {
+  if (motion_source_ != Motion::External)
+    throw std::logic_error("begin_frame with an estimate needs Motion::External");
+  frame_ = DetectorFrame::from(bgr);
+  time_ = time;
+  if (params_.decouple) {
+    H_ = est.H;
+    H_inv_ = H_.inv();
+  }
+  handover_pending_ = est.reference_after;
 }
 
 SearchRequest StreamTracker::plan(int id) {
@@ -216,8 +232,12 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
 }
 
 void StreamTracker::end_frame() {
-  if (params_.decouple && frames_in_slice_ >= params_.reference_interval)
+  if (!params_.decouple)
+    return;
+  if (motion_source_ == Motion::External ? handover_pending_
+                                         : frames_in_slice_ >= params_.reference_interval)
     hand_over();
+  handover_pending_ = false;
 }
 
 void StreamTracker::hand_over() {
@@ -243,7 +263,8 @@ void StreamTracker::hand_over() {
     t.last_ref = to_frame(t.last_ref);
     boxes.push_back(t.last_ref);
   }
-  motion_.promote_current(boxes);
+  if (motion_source_ == Motion::Internal)
+    motion_.promote_current(boxes);
   H_ = H_inv_ = cv::Matx33d::eye();
   frames_in_slice_ = 0;
 }

@@ -106,7 +106,12 @@ struct FrameResult {
 
 class StreamTracker {
 public:
-  StreamTracker(const TrackerParams& params, std::shared_ptr<Detector> detector);
+  // Camera motion is estimated inside (Internal: begin_frame(bgr, time)),
+  // or by the caller's stages and handed in (External: begin_frame(bgr,
+  // time, estimate)), with the reference hand-over flagged in the estimate.
+  enum class Motion { Internal, External };
+  StreamTracker(const TrackerParams& params, std::shared_ptr<Detector> detector,
+                Motion motion = Motion::Internal);
 
   // Adds a target on the frame last processed (or the first frame, before
   // any process() call) and returns its id. Ids are never reused.
@@ -121,6 +126,8 @@ public:
 
   // The same, step by step.
   MotionEstimate begin_frame(const cv::Mat& bgr, double time);
+  // With Motion::External: `est` is H from the stream's reference to `bgr`.
+  void begin_frame(const cv::Mat& bgr, double time, const MotionEstimate& est);
   SearchRequest plan(int id);
   // Adds the other targets' predictions (from plan()) to each request, when
   // avoid_other_targets is on; call after plan() for every target.
@@ -155,7 +162,9 @@ private:
 
   TrackerParams params_;
   std::shared_ptr<Detector> detector_;
-  CameraMotion motion_;
+  Motion motion_source_;
+  CameraMotion motion_;           // Internal only
+  bool handover_pending_ = false; // External: est.reference_after of this frame
   std::map<int, Target> targets_;
   int next_id_ = 1;
 

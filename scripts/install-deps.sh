@@ -14,6 +14,13 @@ packages=(
   libyaml-cpp-dev                       # configuration files
   libgtest-dev libgmock-dev             # unit tests through ctest
   libbenchmark-dev                      # micro-benchmarks
+  libconcurrentqueue-dev                # moodycamel MPMC queue: the detection worker pool
+  libcivetweb-dev                       # HTTP for /metrics (and the web gateway)
+  # Video decode through OpenCV's FFmpeg and GStreamer backends, and a real
+  # RTSP server (GStreamer's, driven from Python) for the RTSP tests.
+  gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good
+  gstreamer1.0-plugins-bad gstreamer1.0-plugins-ugly gstreamer1.0-libav
+  gir1.2-gst-rtsp-server-1.0 python3-gi
 )
 
 missing=()

@@ -1,3 +1,14 @@
 # Executables: wiring and command lines over the libraries.
 add_executable(motiontrack-eval motiontrack_eval.cpp)
 target_link_libraries(motiontrack-eval PRIVATE motiontrack_eval CLI11::CLI11 spdlog::spdlog)
+
+# The server's own parts (config, metrics), a library so that tests use them.
+add_library(motiontrack_server_core
+  config.cpp
+  metrics_server.cpp
+  metrics_text.cpp)
+target_link_libraries(motiontrack_server_core
+  PUBLIC motiontrack_live yaml-cpp motiontrack_civetweb)
+
+add_executable(motiontrack-server motiontrack_server.cpp)
+target_link_libraries(motiontrack-server PRIVATE motiontrack_server_core CLI11::CLI11 spdlog::spdlog)

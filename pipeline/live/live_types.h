@@ -1,0 +1,107 @@
+// What the live pipeline is told (stream and pipeline parameters) and what
+// it tells its sinks (the tracks of each frame, each stream's status).
+// Plain data: the DDS layer, the log and the metrics endpoint all read
+// these, and none of them is known to the pipeline.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "pipeline/camera_motion.h"
+#include "pipeline/geometry.h"
+#include "pipeline/live/frame_source.h"
+#include "pipeline/stream_tracker.h"
+
+namespace motiontrack {
+
+// Reconnection after a live source is lost: delays grow from initial_s by
+// `factor` up to max_s, each scaled by a random factor in [1 − jitter, 1 +
+// jitter] so that many cameras lost together do not retry in lockstep.
+struct ReconnectParams {
+  double initial_s = 0.5;
+  double max_s = 10;
+  double factor = 2;
+  double jitter = 0.3;
+  int max_attempts = 0; // 0: for ever; otherwise the stream fails after this many
+};
+
+struct InitialTarget {
+  Box box;
+  std::string label;
+};
+
+struct StreamParams {
+  std::string id;
+  SourceParams source;
+  ReconnectParams reconnect;
+  std::vector<InitialTarget> targets; // added on the stream's first frame
+};
+
+// What a live source's frames do when the pipeline is behind. Newest: only
+// the newest frame waits (a frame not yet taken is replaced and counted as
+// dropped): the lowest latency. Queue: up to capture_queue frames wait, in
+// order; when that is full the frame just read is dropped: every frame is
+// processed through short bursts, at the cost of latency.
+enum class DropPolicy { Newest, Queue };
+
+struct LivePipelineParams {
+  int workers = 0;        // detection workers, one network each; 0: one per core
+  int queue_capacity = 2; // frames between two stages, per stream
+  int capture_queue = 8;  // frames read ahead (recorded: backpressure past it)
+  DropPolicy drop_policy = DropPolicy::Newest; // live sources
+  int max_streams = 16;
+  int max_targets_per_stream = 32;
+  int max_targets = 256; // over all streams
+};
+
+enum class StreamState { Connecting, Live, Reconnecting, Ended, Failed };
+const char* to_string(StreamState s);
+
+struct StreamStatus {
+  std::string id;
+  std::string uri;
+  SourceKind kind = SourceKind::Auto;
+  cv::Size size;
+  double fps = 0;          // nominal (the source's)
+  double measured_fps = 0; // frames published per second, recently
+  bool live = false;
+  StreamState state = StreamState::Connecting;
+  uint64_t captured = 0, processed = 0, dropped = 0, skipped = 0, reconnects = 0;
+  int targets = 0;
+  std::string last_error;
+};
+
+struct TrackRecord {
+  int id = 0;
+  std::string label;
+  TargetResult result; // box, confidence, state, prediction, search, velocity
+};
+
+struct FrameTracks {
+  std::string stream_id;
+  int64_t sequence = 0;   // frame number within the source
+  int64_t index = 0;      // frames processed by the stream so far (0-based)
+  int64_t capture_ns = 0; // steady clock
+  int64_t publish_ns = 0; // steady clock, as handed to the sinks
+  double media_s = 0;
+  cv::Size frame_size;
+  MotionEstimate motion;
+  std::vector<TrackRecord> tracks;
+  std::vector<int> removed; // ids that ended with this frame (lost or removed)
+  cv::Mat frame;            // the frame itself (shared, not copied), for previews and overlays
+};
+
+// Receives every processed frame's tracks, in order per stream, on the
+// publish stage's thread; and status changes from any thread. Must not
+// block: a sink that needs time queues the work for itself.
+class TrackSink {
+public:
+  virtual ~TrackSink() = default;
+  virtual void on_frame(const FrameTracks& frame) = 0;
+  virtual void on_status(const StreamStatus&) {}
+};
+
+} // namespace motiontrack

@@ -1,0 +1,426 @@
+#include "server/config.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+#include "pipeline/data_paths.h"
+
+namespace motiontrack {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string where(const std::string& file, const YAML::Mark& m) {
+  if (m.line < 0)
+    return file;
+  return file + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
+}
+
+std::string show(const YAML::Node& n) {
+  if (n.IsScalar())
+    return "'" + n.Scalar() + "'";
+  if (n.IsSequence())
+    return "a list";
+  if (n.IsMap())
+    return "a map";
+  return "null";
+}
+
+// One YAML map being read into a params struct: each get() names a key it
+// knows; finish() refuses any key no get() asked for.
+class Section {
+public:
+  Section(const YAML::Node& node, std::string path, const std::string& file)
+      : node_(node), path_(std::move(path)), file_(file) {
+    if (node_ && !node_.IsNull() && !node_.IsMap())
+      fail(node_, "expected a map, found " + show(node_));
+  }
+
+  [[noreturn]] void fail(const YAML::Node& at, const std::string& key,
+                         const std::string& msg) const {
+    throw ConfigError(where(file_, at.Mark()) + ": " + key_path(key) + ": " + msg);
+  }
+  [[noreturn]] void fail(const YAML::Node& at, const std::string& msg) const {
+    throw ConfigError(where(file_, at.Mark()) + ": " + (path_.empty() ? "(top level)" : path_) +
+                      ": " + msg);
+  }
+
+  std::string key_path(const std::string& key) const {
+    return path_.empty() ? key : path_ + "." + key;
+  }
+
+  YAML::Node child(const std::string& key) {
+    known_.insert(key);
+    if (!node_ || !node_.IsMap())
+      return YAML::Node();
+    return node_[key];
+  }
+
+  Section section(const std::string& key) { return Section(child(key), key_path(key), file_); }
+
+  void get(const std::string& key, bool& out) {
+    const YAML::Node n = child(key);
+    if (!n)
+      return;
+    try {
+      out = n.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(n, key, "expected true or false, found " + show(n));
+    }
+  }
+
+  void get(const std::string& key, std::string& out) {
+    const YAML::Node n = child(key);
+    if (!n)
+      return;
+    if (!n.IsScalar())
+      fail(n, key, "expected a string, found " + show(n));
+    out = n.Scalar();
+  }
+
+  void get(const std::string& key, std::string& out, const std::vector<std::string>& allowed) {
+    get(key, out);
+    if (std::find(allowed.begin(), allowed.end(), out) == allowed.end()) {
+      std::string list;
+      for (const auto& a : allowed)
+        list += (list.empty() ? "" : ", ") + a;
+      fail(child(key), key, "'" + out + "' is not one of " + list);
+    }
+  }
+
+  template <typename Number> void get(const std::string& key, Number& out, double lo, double hi) {
+    const YAML::Node n = child(key);
+    if (!n)
+      return;
+    double v = 0;
+    try {
+      if (!n.IsScalar())
+        throw YAML::Exception(n.Mark(), "");
+      if constexpr (std::is_integral_v<Number>) {
+        const long long i = n.as<long long>();
+        v = double(i);
+      } else {
+        v = n.as<double>();
+      }
+    } catch (const YAML::Exception&) {
+      fail(n, key,
+           std::string("expected ") + (std::is_integral_v<Number> ? "an integer" : "a number") +
+               ", found " + show(n));
+    }
+    if (!std::isfinite(v) || v < lo || v > hi) {
+      std::ostringstream m;
+      m << n.Scalar() << " is out of range [" << lo << ", " << hi << "]";
+      fail(n, key, m.str());
+    }
+    out = Number(v);
+  }
+
+  // Every key present was read.
+  void finish() const {
+    if (!node_ || !node_.IsMap())
+      return;
+    for (const auto& kv : node_) {
+      const std::string k = kv.first.Scalar();
+      if (!known_.count(k)) {
+        std::string list;
+        for (const auto& a : known_)
+          list += (list.empty() ? "" : ", ") + a;
+        throw ConfigError(where(file_, kv.first.Mark()) + ": " + key_path(k) +
+                          ": unknown key (known here: " + list + ")");
+      }
+    }
+  }
+
+  const YAML::Node& node() const { return node_; }
+  const std::string& path() const { return path_; }
+  const std::string& file() const { return file_; }
+
+private:
+  YAML::Node node_;
+  std::string path_;
+  const std::string& file_;
+  std::set<std::string> known_;
+};
+
+constexpr double kBig = 1e9;
+
+void read_kalman(Section s, KalmanParams& k) {
+  s.get("q_accel", k.q_accel, 1e-6, 100);
+  s.get("q_size", k.q_size, 1e-6, 100);
+  s.get("r_pos", k.r_pos, 1e-6, 100);
+  s.get("r_size", k.r_size, 1e-6, 100);
+  s.get("init_vel", k.init_vel, 1e-6, 100);
+  s.get("velocity_damping", k.velocity_damping, 1e-3, 1);
+  s.finish();
+}
+
+void read_motion(Section s, CameraMotionParams& m) {
+  s.get("work_width", m.work_width, 32, 4096);
+  s.get("use_features", m.use_features);
+  s.get("use_flow", m.use_flow);
+  s.get("orb_features", m.orb_features, 8, 100000);
+  s.get("orb_levels", m.orb_levels, 1, 8);
+  s.get("match_ratio", m.match_ratio, 0.01, 1);
+  s.get("flow_corners", m.flow_corners, 8, 100000);
+  s.get("flow_levels", m.flow_levels, 1, 8);
+  s.get("ransac_threshold", m.ransac_threshold, 0.01, 100);
+  s.get("min_correspondences", m.min_correspondences, 4, 100000);
+  s.get("max_outlier_ratio", m.max_outlier_ratio, 0, 1);
+  s.get("box_margin", m.box_margin, 0, 5);
+  s.get("static_ratio", m.static_ratio, 0, 1);
+  s.finish();
+}
+
+void read_tracker(Section s, TrackerParams& t) {
+  std::string variant = "full";
+  s.get("variant", variant, {"baseline", "asr", "md", "md+asr", "mp", "md+mp", "mp+asr", "full"});
+  t = TrackerParams::variant(variant, t);
+  s.get("decouple", t.decouple);
+  s.get("predict", t.predict);
+  s.get("adaptive_region", t.adaptive_region);
+  s.get("reference_interval", t.reference_interval, 1, 10000);
+  s.get("theta_d", t.theta_d, 0, 1);
+  s.get("theta_v", t.region.theta_v, 0, 10000);
+  s.get("region_sigmas", t.region_sigmas, 0, 100);
+  s.get("min_window_scale", t.min_window_scale, 0, 10);
+  s.get("max_crop_growth", t.max_crop_growth, 1, 8);
+  s.get("mix_static", t.mix_static);
+  s.get("mix_memory", t.mix_memory, 1e-3, 1);
+  s.get("predict_size", t.predict_size);
+  s.get("avoid_other_targets", t.avoid_other_targets);
+  s.get("output_posterior", t.output_posterior);
+  s.get("lost_after", t.lost_after, 0, kBig);
+  read_kalman(s.section("kalman"), t.kalman);
+  read_motion(s.section("camera_motion"), t.motion);
+  s.finish();
+}
+
+void read_detector(Section s, ServerConfig& c) {
+  s.get("kind", c.detector_kind, {"auto", "nanotrack-v2", "nanotrack-v3", "ncc"});
+  s.get("models", c.detector.model_dir);
+  s.get("backend", c.detector.backend, {"cpu", "opencl", "cuda"});
+  s.get("window_influence", c.detector.window_influence, -1, 1);
+  s.get("penalty_k", c.detector.penalty_k, -1, 10);
+  s.get("lr", c.detector.lr, -1, 1);
+  s.finish();
+}
+
+Box read_box(const Section& parent, const YAML::Node& n, const std::string& key) {
+  if (!n.IsSequence() || n.size() != 4)
+    parent.fail(n, key, "expected [x, y, w, h], found " + show(n));
+  double v[4];
+  for (int i = 0; i < 4; ++i) {
+    try {
+      v[i] = n[i].as<double>();
+    } catch (const YAML::Exception&) {
+      parent.fail(n[i], key, "expected a number, found " + show(n[i]));
+    }
+    if (!std::isfinite(v[i]))
+      parent.fail(n[i], key, show(n[i]) + " is not a finite number");
+  }
+  if (v[2] <= 0 || v[3] <= 0)
+    parent.fail(n, key, "w and h must be > 0");
+  return {v[0], v[1], v[2], v[3]};
+}
+
+StreamParams read_stream(Section s, const fs::path& base) {
+  StreamParams p;
+  const YAML::Node id = s.child("id");
+  if (!id)
+    s.fail(s.node(), "missing the required key 'id'");
+  s.get("id", p.id);
+  if (p.id.empty())
+    s.fail(id, "id", "must not be empty");
+  const YAML::Node uri = s.child("uri");
+  if (!uri)
+    s.fail(s.node(), "missing the required key 'uri' (a path, rtsp://..., /dev/videoN or "
+                     "synthetic)");
+  s.get("uri", p.source.uri);
+  std::string kind = "auto";
+  s.get("kind", kind, {"auto", "file", "rtsp", "v4l2", "folder", "synthetic"});
+  p.source.kind = source_kind_from_string(kind);
+  s.get("rtsp_transport", p.source.rtsp_transport, {"tcp", "udp"});
+  s.get("fps", p.source.fps, 0, 1000);
+  s.get("realtime", p.source.realtime);
+  s.get("loop", p.source.loop);
+  s.get("open_timeout_s", p.source.open_timeout_s, 0.1, 600);
+  s.get("read_timeout_s", p.source.read_timeout_s, 0.1, 600);
+  // Relative paths are relative to the config file.
+  const std::string& u = p.source.uri;
+  const bool path_like = u != "synthetic" && u.rfind("rtsp://", 0) != 0 &&
+                         u.rfind("rtsps://", 0) != 0 && u.rfind("/dev/", 0) != 0;
+  if (path_like && fs::path(u).is_relative() &&
+      (p.source.kind == SourceKind::Auto || p.source.kind == SourceKind::File ||
+       p.source.kind == SourceKind::Folder))
+    p.source.uri = (base / u).lexically_normal().string();
+
+  {
+    Section r = s.section("reconnect");
+    r.get("initial_s", p.reconnect.initial_s, 0.01, 3600);
+    r.get("max_s", p.reconnect.max_s, 0.01, 3600);
+    r.get("factor", p.reconnect.factor, 1, 10);
+    r.get("jitter", p.reconnect.jitter, 0, 1);
+    r.get("max_attempts", p.reconnect.max_attempts, 0, kBig);
+    r.finish();
+    if (p.reconnect.max_s < p.reconnect.initial_s)
+      r.fail(r.child("max_s"), "max_s", "must be >= initial_s");
+  }
+  bool track_scene_targets = false;
+  {
+    Section y = s.section("synthetic");
+    auto& sp = p.source.synthetic;
+    y.get("width", sp.width, 64, 8192);
+    y.get("height", sp.height, 64, 8192);
+    y.get("targets", sp.targets, 0, 64);
+    y.get("frames", sp.frames, 1, kBig);
+    y.get("seed", sp.seed, 0, 4294967295.0);
+    y.get("shake_px", sp.shake_px, 0, 1000);
+    y.get("pan_px", sp.pan_px, 0, 1000);
+    y.get("target_speed", sp.target_speed, 0, 1000);
+    y.get("track_targets", track_scene_targets);
+    y.finish();
+  }
+  const YAML::Node targets = s.child("targets");
+  if (targets) {
+    if (!targets.IsSequence())
+      s.fail(targets, "targets", "expected a list of {box: [x, y, w, h], label: ...}");
+    for (size_t i = 0; i < targets.size(); ++i) {
+      Section t(targets[i], s.key_path("targets[" + std::to_string(i) + "]"), s.file());
+      const YAML::Node box = t.child("box");
+      if (!box)
+        t.fail(targets[i], "missing the required key 'box'");
+      InitialTarget it;
+      it.box = read_box(t, box, "box");
+      t.get("label", it.label);
+      t.finish();
+      p.targets.push_back(it);
+    }
+  }
+  if (track_scene_targets) {
+    if (resolve_kind(p.source) != SourceKind::Synthetic)
+      s.fail(s.node(), "synthetic.track_targets is only for the synthetic source");
+    const SyntheticScene scene(p.source.synthetic);
+    int n = 0;
+    for (const Box& b : scene.truth(0))
+      p.targets.push_back({b, "synthetic-" + std::to_string(++n)});
+  }
+  s.finish();
+  return p;
+}
+
+} // namespace
+
+ServerConfig parse_config(const std::string& text, const std::string& name) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError(where(name, e.mark) + ": not valid YAML: " + e.msg);
+  }
+  ServerConfig c;
+  c.file = name;
+  Section top(root, "", c.file);
+  {
+    Section s = top.section("server");
+    s.get("log_interval_s", c.log_interval_s, 0, 3600);
+    s.get("exit_when_done", c.exit_when_done);
+    s.finish();
+  }
+  {
+    Section s = top.section("metrics");
+    s.get("enabled", c.metrics.enabled);
+    s.get("address", c.metrics.address);
+    s.get("port", c.metrics.port, 0, 65535);
+    s.finish();
+  }
+  {
+    Section s = top.section("pipeline");
+    auto& p = c.pipeline;
+    s.get("workers", p.workers, 0, 256);
+    s.get("queue_capacity", p.queue_capacity, 1, 64);
+    s.get("capture_queue", p.capture_queue, 1, 4096);
+    std::string drop = "newest";
+    s.get("drop_policy", drop, {"newest", "queue"});
+    p.drop_policy = drop == "newest" ? DropPolicy::Newest : DropPolicy::Queue;
+    s.get("max_streams", p.max_streams, 1, 4096);
+    s.get("max_targets_per_stream", p.max_targets_per_stream, 1, 100000);
+    s.get("max_targets", p.max_targets, 1, 1000000);
+    s.get("opencv_threads", c.opencv_threads, 0, 256);
+    s.finish();
+  }
+  read_detector(top.section("detector"), c);
+  read_tracker(top.section("tracker"), c.tracker);
+  const fs::path base = fs::path(name).parent_path();
+  const YAML::Node streams = top.child("streams");
+  if (!streams || !streams.IsSequence() || streams.size() == 0)
+    top.fail(streams ? streams : root, "streams", "expected a non-empty list of streams");
+  std::set<std::string> ids;
+  int total = 0;
+  for (size_t i = 0; i < streams.size(); ++i) {
+    Section s(streams[i], "streams[" + std::to_string(i) + "]", c.file);
+    StreamParams sp = read_stream(s, base);
+    if (!ids.insert(sp.id).second)
+      s.fail(s.child("id"), "id", "'" + sp.id + "' is used by another stream");
+    if (int(sp.targets.size()) > c.pipeline.max_targets_per_stream)
+      s.fail(s.child("targets"), "targets",
+             std::to_string(sp.targets.size()) +
+                 " targets, over pipeline.max_targets_per_stream (" +
+                 std::to_string(c.pipeline.max_targets_per_stream) + ")");
+    total += int(sp.targets.size());
+    c.streams.push_back(std::move(sp));
+  }
+  if (int(c.streams.size()) > c.pipeline.max_streams)
+    top.fail(streams, "streams",
+             std::to_string(c.streams.size()) + " streams, over pipeline.max_streams (" +
+                 std::to_string(c.pipeline.max_streams) + ")");
+  if (total > c.pipeline.max_targets)
+    top.fail(streams, "streams",
+             std::to_string(total) + " targets in all, over pipeline.max_targets (" +
+                 std::to_string(c.pipeline.max_targets) + ")");
+  top.finish();
+  return c;
+}
+
+ServerConfig load_config(const std::string& path) {
+  std::ifstream in(path);
+  if (!in)
+    throw ConfigError(path + ": cannot open the config file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_config(ss.str(), path);
+}
+
+std::string resolve_detector(ServerConfig& c) {
+  const std::string models = resolve_models_dir(c.detector.model_dir);
+  std::string kind = c.detector_kind;
+  std::string why;
+  const auto has = [&](const std::string& k) {
+    return !models.empty() && fs::exists(fs::path(models) / k / "head.onnx");
+  };
+  if (kind == "auto") {
+    kind = has("nanotrack-v2") ? "nanotrack-v2" : "ncc";
+    why = kind == "ncc" ? "no NanoTrack models found (detector.models, MOTIONTRACK_MODELS or "
+                          "../shared/models); using the model-free NCC detector"
+                        : "NanoTrack models found in " + models;
+  } else {
+    why = "chosen by " + c.file + " (detector.kind)";
+    if (kind != "ncc" && !has(kind))
+      throw ConfigError(c.file + ": detector.kind: " + kind + " needs " +
+                        (models.empty() ? std::string("a models folder (detector.models or "
+                                                      "MOTIONTRACK_MODELS)")
+                                        : (fs::path(models) / kind / "head.onnx").string()) +
+                        ", which is not there");
+  }
+  c.detector.kind = parse_detector_kind(kind);
+  if (kind != "ncc")
+    c.detector.model_dir = (fs::path(models) / kind).string();
+  return "detector: " + kind + " (" + why + ")";
+}
+
+} // namespace motiontrack

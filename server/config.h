@@ -1,0 +1,54 @@
+// The server's configuration: one YAML file mapped onto the params structs
+// of the pipeline one to one, so every default is written once (in the
+// structs) and configs/default.yaml documents them.
+//
+// load_config() refuses a bad file at start: an unknown key, a wrong type,
+// an out-of-range value or a missing required key throws ConfigError with
+// the file, line, column and key path named, e.g.
+//   configs/x.yaml:12:14: tracker.theta_d: 1.5 is out of range [0, 1]
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "pipeline/detector.h"
+#include "pipeline/live/live_types.h"
+#include "pipeline/stream_tracker.h"
+
+namespace motiontrack {
+
+class ConfigError : public std::runtime_error {
+public:
+  using std::runtime_error::runtime_error;
+};
+
+struct MetricsConfig {
+  bool enabled = true;
+  std::string address = "127.0.0.1"; // loopback unless told otherwise
+  int port = 9464;                   // 0: any free port (logged)
+};
+
+struct ServerConfig {
+  std::string file; // where it was read from
+  LivePipelineParams pipeline;
+  TrackerParams tracker;
+  std::string detector_kind = "auto"; // auto: NanoTrack v2 when its models are found, else NCC
+  DetectorParams detector;            // kind and model_dir resolved by resolve_detector()
+  std::vector<StreamParams> streams;
+  MetricsConfig metrics;
+  double log_interval_s = 5;  // the periodic status line; 0: off
+  bool exit_when_done = true; // exit once every stream has ended (recorded sources)
+  int opencv_threads = 1;     // OpenCV's own threads; the pipeline is the parallelism
+};
+
+ServerConfig load_config(const std::string& path);
+ServerConfig parse_config(const std::string& yaml_text, const std::string& name);
+
+// Fills detector.kind and detector.model_dir from detector_kind and the
+// models folder (option, MOTIONTRACK_MODELS, ../shared); returns a line
+// saying what was chosen and why. Throws ConfigError when a NanoTrack kind
+// is asked for and its models are not found.
+std::string resolve_detector(ServerConfig& config);
+
+} // namespace motiontrack
