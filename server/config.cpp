@@ -58,8 +58,10 @@ public:
   YAML::Node child(const std::string& key) {
     known_.insert(key);
     if (!node_ || !node_.IsMap())
-      return YAML::Node();
-    return node_[key];
+      return YAML::Node(YAML::NodeType::Undefined); // YAML::Node() would be a defined null
+    // Through a const node: a non-const operator[] would add the key.
+    const YAML::Node& map = node_;
+    return map[key];
   }
 
   Section section(const std::string& key) { return Section(child(key), key_path(key), file_); }

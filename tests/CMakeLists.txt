@@ -26,3 +26,15 @@ target_link_libraries(test_eval_cli PRIVATE motiontrack_pipeline nlohmann_json::
 target_compile_definitions(test_eval_cli PRIVATE MOTIONTRACK_EVAL_BIN="$<TARGET_FILE:motiontrack-eval>")
 add_dependencies(test_eval_cli motiontrack-eval)
 gtest_discover_tests(test_eval_cli DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli")
+
+# The live pipeline and the server's parts. test_spsc_ring and
+# test_live_pipeline are also built with ThreadSanitizer by scripts/test.sh.
+foreach(name test_spsc_ring test_live_pipeline)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE motiontrack_live GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "pipeline")
+endforeach()
+add_executable(test_config test_config.cpp)
+target_link_libraries(test_config PRIVATE motiontrack_server_core GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_config PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(test_config DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,165 @@
+// The YAML config: the shipped default loads, and bad files are refused
+// with the file, line and key named.
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "server/config.h"
+
+namespace motiontrack {
+
+namespace {
+
+std::string refusal(const std::string& yaml) {
+  try {
+    parse_config(yaml, "bad.yaml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+const char* kStream = "streams:\n  - id: cam\n    uri: synthetic\n";
+
+} // namespace
+
+TEST(Config, ShippedDefaultLoadsWithTheDocumentedValues) {
+  const auto path = std::filesystem::path(MOTIONTRACK_SOURCE_DIR) / "configs" / "default.yaml";
+  const ServerConfig c = load_config(path.string());
+  ASSERT_EQ(c.streams.size(), 1u);
+  EXPECT_EQ(c.streams[0].id, "synthetic");
+  EXPECT_EQ(resolve_kind(c.streams[0].source), SourceKind::Synthetic);
+  EXPECT_TRUE(c.streams[0].source.realtime);
+  EXPECT_EQ(c.streams[0].targets.size(), 3u) << "track_targets adds the scene's 3 targets";
+  EXPECT_EQ(c.metrics.address, "127.0.0.1");
+  // The file repeats the structs' defaults: reading it changes nothing.
+  const TrackerParams d = TrackerParams::variant("full");
+  EXPECT_EQ(c.tracker.reference_interval, d.reference_interval);
+  EXPECT_DOUBLE_EQ(c.tracker.theta_d, d.theta_d);
+  EXPECT_DOUBLE_EQ(c.tracker.region.theta_v, d.region.theta_v);
+  EXPECT_DOUBLE_EQ(c.tracker.kalman.q_accel, d.kalman.q_accel);
+  EXPECT_DOUBLE_EQ(c.tracker.motion.ransac_threshold, d.motion.ransac_threshold);
+  EXPECT_EQ(c.pipeline.queue_capacity, LivePipelineParams{}.queue_capacity);
+}
+
+TEST(Config, MinimalFileTakesDefaults) {
+  const ServerConfig c = parse_config(kStream, "min.yaml");
+  EXPECT_EQ(c.pipeline.workers, 0);
+  EXPECT_TRUE(c.tracker.decouple && c.tracker.predict && c.tracker.adaptive_region);
+  EXPECT_EQ(c.streams[0].source.rtsp_transport, "tcp");
+}
+
+TEST(Config, VariantAndOverrides) {
+  const ServerConfig c =
+      parse_config(std::string("tracker:\n  variant: baseline\n  predict: true\n  theta_d: 0.5\n") +
+                       kStream,
+                   "v.yaml");
+  EXPECT_FALSE(c.tracker.decouple);
+  EXPECT_TRUE(c.tracker.predict);
+  EXPECT_DOUBLE_EQ(c.tracker.theta_d, 0.5);
+}
+
+TEST(Config, RelativePathsAreRelativeToTheConfigFile) {
+  const ServerConfig c =
+      parse_config("streams:\n  - id: a\n    uri: clips/x.mp4\n  - id: b\n    uri: rtsp://h/s\n",
+                   "/etc/mt/server.yaml");
+  EXPECT_EQ(c.streams[0].source.uri, "/etc/mt/clips/x.mp4");
+  EXPECT_EQ(c.streams[1].source.uri, "rtsp://h/s");
+}
+
+TEST(Config, RefusesUnknownKeyWithLineAndPath) {
+  const std::string e = refusal(std::string("tracker:\n  theta_dd: 0.3\n") + kStream);
+  EXPECT_NE(e.find("bad.yaml:2:3: tracker.theta_dd: unknown key"), std::string::npos) << e;
+}
+
+TEST(Config, RefusesWrongType) {
+  const std::string e = refusal(std::string("pipeline:\n  workers: many\n") + kStream);
+  EXPECT_NE(e.find("bad.yaml:2:12: pipeline.workers: expected an integer, found 'many'"),
+            std::string::npos)
+      << e;
+  const std::string b = refusal(std::string("server:\n  exit_when_done: perhaps\n") + kStream);
+  EXPECT_NE(b.find("server.exit_when_done: expected true or false"), std::string::npos) << b;
+}
+
+TEST(Config, RefusesOutOfRange) {
+  const std::string e = refusal(std::string("tracker:\n  theta_d: 1.5\n") + kStream);
+  EXPECT_NE(e.find("bad.yaml:2:12: tracker.theta_d: 1.5 is out of range [0, 1]"),
+            std::string::npos)
+      << e;
+  const std::string k =
+      refusal(std::string("tracker:\n  kalman:\n    velocity_damping: 0\n") + kStream);
+  EXPECT_NE(k.find("tracker.kalman.velocity_damping: 0 is out of range"), std::string::npos) << k;
+}
+
+TEST(Config, RefusesBadEnumValue) {
+  const std::string e = refusal(std::string("detector:\n  backend: tpu\n") + kStream);
+  EXPECT_NE(e.find("detector.backend: 'tpu' is not one of cpu, opencl, cuda"), std::string::npos)
+      << e;
+}
+
+TEST(Config, RefusesBadStreams) {
+  EXPECT_NE(refusal("server:\n  log_interval_s: 1\n").find("streams: expected a non-empty list"),
+            std::string::npos);
+  const std::string missing = refusal("streams:\n  - id: cam\n");
+  EXPECT_NE(missing.find("bad.yaml:2:5: streams[0]: missing the required key 'uri'"),
+            std::string::npos)
+      << missing;
+  const std::string dup =
+      refusal("streams:\n  - id: a\n    uri: synthetic\n  - id: a\n    uri: synthetic\n");
+  EXPECT_NE(dup.find("bad.yaml:4:9: streams[1].id: 'a' is used by another stream"),
+            std::string::npos)
+      << dup;
+  const std::string box = refusal(
+      "streams:\n  - id: a\n    uri: synthetic\n    targets:\n      - box: [1, 2, 0, 4]\n");
+  EXPECT_NE(box.find("bad.yaml:5:14: streams[0].targets[0].box: w and h must be > 0"),
+            std::string::npos)
+      << box;
+  const std::string nan = refusal(
+      "streams:\n  - id: a\n    uri: synthetic\n    targets:\n      - box: [1, .nan, 3, 4]\n");
+  EXPECT_NE(nan.find("streams[0].targets[0].box: '.nan' is not a finite number"),
+            std::string::npos)
+      << nan;
+  const std::string transport =
+      refusal("streams:\n  - id: a\n    uri: rtsp://x/y\n    rtsp_transport: http\n");
+  EXPECT_NE(transport.find("streams[0].rtsp_transport: 'http' is not one of tcp, udp"),
+            std::string::npos)
+      << transport;
+}
+
+TEST(Config, RefusesTooManyTargets) {
+  const std::string e = refusal(
+      "pipeline:\n  max_targets_per_stream: 1\nstreams:\n  - id: a\n    uri: synthetic\n"
+      "    targets:\n      - box: [1, 2, 3, 4]\n      - box: [5, 6, 7, 8]\n");
+  EXPECT_NE(e.find("streams[0].targets: 2 targets, over pipeline.max_targets_per_stream (1)"),
+            std::string::npos)
+      << e;
+}
+
+TEST(Config, RefusesInvalidYaml) {
+  const std::string e = refusal("streams: [\n  - id: a\n");
+  EXPECT_NE(e.find("bad.yaml:"), std::string::npos) << e;
+  EXPECT_NE(e.find("not valid YAML"), std::string::npos) << e;
+}
+
+TEST(Config, MissingFileIsNamed) {
+  try {
+    load_config("/nonexistent/motiontrack.yaml");
+    FAIL() << "accepted a missing file";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/motiontrack.yaml: cannot open"),
+              std::string::npos);
+  }
+}
+
+TEST(Config, NamedDetectorWithoutModelsIsRefused) {
+  ServerConfig c = parse_config(std::string("detector:\n  kind: nanotrack-v3\n  models: "
+                                            "/nonexistent\n") +
+                                    kStream,
+                                "d.yaml");
+  EXPECT_THROW(resolve_detector(c), ConfigError);
+  ServerConfig n = parse_config(std::string("detector:\n  kind: ncc\n") + kStream, "n.yaml");
+  EXPECT_NE(resolve_detector(n).find("ncc"), std::string::npos);
+  EXPECT_EQ(n.detector.kind, DetectorKind::Ncc);
+}
+
+} // namespace motiontrack

@@ -1,0 +1,356 @@
+// The live stage pipeline end to end on real frames (the synthetic scene,
+// image folders and video files written here): order, backpressure, drops,
+// determinism across worker counts, many streams at once, the runtime
+// target API with its refusals, and faults that must not stop the others.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "pipeline/live/live_pipeline.h"
+#include "test_support.h"
+
+namespace motiontrack {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// Collects what the pipeline publishes (on its publish thread).
+class CollectingSink final : public TrackSink {
+public:
+  void on_frame(const FrameTracks& f) override {
+    std::lock_guard lock(mu_);
+    FrameTracks copy = f;
+    copy.frame = cv::Mat(); // the pixels are not needed here
+    frames_[f.stream_id].push_back(std::move(copy));
+  }
+  void on_status(const StreamStatus& s) override {
+    std::lock_guard lock(mu_);
+    states_[s.id].push_back(s.state);
+  }
+  std::vector<FrameTracks> frames(const std::string& id) {
+    std::lock_guard lock(mu_);
+    return frames_[id];
+  }
+  std::vector<StreamState> states(const std::string& id) {
+    std::lock_guard lock(mu_);
+    return states_[id];
+  }
+
+private:
+  std::mutex mu_;
+  std::map<std::string, std::vector<FrameTracks>> frames_;
+  std::map<std::string, std::vector<StreamState>> states_;
+};
+
+DetectorParams detector_for_tests(bool prefer_model = true) {
+  DetectorParams d;
+  const std::string model = test::model_dir("nanotrack-v2");
+  if (prefer_model && !model.empty()) {
+    d.kind = DetectorKind::NanoTrackV2;
+    d.model_dir = model;
+  } else {
+    d.kind = DetectorKind::Ncc;
+  }
+  return d;
+}
+
+StreamParams synthetic_stream(const std::string& id, int frames, int targets, uint32_t seed,
+                              bool realtime = false) {
+  StreamParams s;
+  s.id = id;
+  s.source.uri = "synthetic";
+  s.source.realtime = realtime;
+  s.source.synthetic.frames = frames;
+  s.source.synthetic.targets = targets;
+  s.source.synthetic.seed = seed;
+  const SyntheticScene scene(s.source.synthetic);
+  for (const Box& b : scene.truth(0))
+    s.targets.push_back({b, "t"});
+  return s;
+}
+
+struct PipelineRun {
+  std::shared_ptr<CollectingSink> sink = std::make_shared<CollectingSink>();
+  std::unique_ptr<LivePipeline> pipeline;
+};
+
+PipelineRun run_to_end(const LivePipelineParams& lp, const std::vector<StreamParams>& streams,
+               const DetectorParams& det, double timeout_s = 120) {
+  PipelineRun r;
+  r.pipeline = std::make_unique<LivePipeline>(lp, TrackerParams::variant("full"), det, streams);
+  r.pipeline->add_sink(r.sink);
+  r.pipeline->start();
+  EXPECT_TRUE(r.pipeline->wait_until_done(timeout_s)) << "the pipeline did not drain";
+  r.pipeline->stop();
+  return r;
+}
+
+const TrackRecord* find_track(const FrameTracks& f, int id) {
+  for (const auto& t : f.tracks)
+    if (t.id == id)
+      return &t;
+  return nullptr;
+}
+
+} // namespace
+
+TEST(LivePipeline, RecordedSourceProcessesEveryFrameInOrderAndTracks) {
+  LivePipelineParams lp;
+  lp.workers = 2;
+  const StreamParams sp = synthetic_stream("s", 60, 3, 11);
+  PipelineRun r = run_to_end(lp, {sp}, detector_for_tests());
+  const auto frames = r.sink->frames("s");
+  ASSERT_EQ(frames.size(), 60u) << "a recorded source is not dropped from (backpressure)";
+  for (size_t i = 0; i < frames.size(); ++i) {
+    EXPECT_EQ(frames[i].sequence, int64_t(i));
+    EXPECT_EQ(frames[i].index, int64_t(i));
+    EXPECT_GE(frames[i].publish_ns, frames[i].capture_ns);
+  }
+  const StreamStatus st = r.pipeline->status()[0];
+  EXPECT_EQ(st.state, StreamState::Ended);
+  EXPECT_EQ(st.dropped, 0u);
+  EXPECT_EQ(st.processed, 60u);
+  // The tracks follow the scene's true boxes.
+  const SyntheticScene scene(sp.source.synthetic);
+  double iou_sum = 0;
+  int n = 0;
+  for (const auto& f : frames) {
+    const auto truth = scene.truth(int(f.sequence));
+    for (int id = 1; id <= 3; ++id)
+      if (const TrackRecord* t = find_track(f, id)) {
+        iou_sum += iou(t->result.box, truth[id - 1]);
+        ++n;
+      }
+  }
+  EXPECT_EQ(n, 180) << "3 targets on every frame";
+  EXPECT_GT(iou_sum / n, 0.6);
+}
+
+TEST(LivePipeline, SameTracksThroughOneWorkerAndThree) {
+  const StreamParams a = synthetic_stream("a", 40, 4, 5);
+  const StreamParams b = synthetic_stream("b", 40, 2, 6);
+  LivePipelineParams one, three;
+  one.workers = 1;
+  three.workers = 3;
+  PipelineRun r1 = run_to_end(one, {a, b}, detector_for_tests());
+  PipelineRun r3 = run_to_end(three, {a, b}, detector_for_tests());
+  for (const char* id : {"a", "b"}) {
+    const auto f1 = r1.sink->frames(id), f3 = r3.sink->frames(id);
+    ASSERT_EQ(f1.size(), 40u);
+    ASSERT_EQ(f1.size(), f3.size());
+    for (size_t i = 0; i < f1.size(); ++i) {
+      ASSERT_EQ(f1[i].tracks.size(), f3[i].tracks.size());
+      for (size_t j = 0; j < f1[i].tracks.size(); ++j) {
+        const TargetResult &x = f1[i].tracks[j].result, &y = f3[i].tracks[j].result;
+        EXPECT_EQ(f1[i].tracks[j].id, f3[i].tracks[j].id);
+        EXPECT_EQ(x.box.x, y.box.x) << id << " frame " << i << " track " << j;
+        EXPECT_EQ(x.box.y, y.box.y);
+        EXPECT_EQ(x.box.w, y.box.w);
+        EXPECT_EQ(x.box.h, y.box.h);
+        EXPECT_EQ(x.confidence, y.confidence);
+        EXPECT_EQ(x.state, y.state);
+      }
+    }
+  }
+}
+
+// Four streams of four targets through every stage at once; the TSan build
+// of this test is what checks the pipeline for races (NCC keeps it quick).
+TEST(LivePipeline, FourStreamsOfFourTargets) {
+  LivePipelineParams lp;
+  lp.workers = 3;
+  std::vector<StreamParams> streams;
+  for (int i = 0; i < 4; ++i)
+    streams.push_back(synthetic_stream("s" + std::to_string(i), 25, 4, 20 + i));
+  PipelineRun r = run_to_end(lp, streams, detector_for_tests(false));
+  for (const auto& s : streams) {
+    const auto frames = r.sink->frames(s.id);
+    ASSERT_EQ(frames.size(), 25u) << s.id;
+    for (size_t i = 0; i < frames.size(); ++i) {
+      EXPECT_EQ(frames[i].sequence, int64_t(i)) << s.id;
+      EXPECT_EQ(frames[i].tracks.size(), 4u) << s.id;
+    }
+  }
+}
+
+TEST(LivePipeline, LiveSourceDropsStaleFramesAndKeepsTheTrueTimeGap) {
+  LivePipelineParams lp;
+  lp.workers = 1;
+  // A camera at 400 fps with 3 targets is far more than one worker keeps up
+  // with: stale frames must be dropped, never queued.
+  StreamParams sp = synthetic_stream("cam", 300, 3, 3, /*realtime=*/true);
+  sp.source.fps = 400;
+  PipelineRun r = run_to_end(lp, {sp}, detector_for_tests());
+  const auto frames = r.sink->frames("cam");
+  const StreamStatus st = r.pipeline->status()[0];
+  EXPECT_GT(st.dropped, 0u);
+  EXPECT_EQ(st.captured, st.processed + st.dropped) << "every frame is processed or counted";
+  EXPECT_EQ(frames.size(), st.processed);
+  bool gap = false;
+  for (size_t i = 1; i < frames.size(); ++i) {
+    ASSERT_GT(frames[i].sequence, frames[i - 1].sequence);
+    gap = gap || frames[i].sequence > frames[i - 1].sequence + 1;
+    // The motion model's clock is the frames' own, so a drop is a longer step.
+    EXPECT_NEAR(frames[i].media_s, double(frames[i].sequence) / 400.0, 1e-9);
+  }
+  EXPECT_TRUE(gap);
+}
+
+TEST(LivePipeline, RuntimeTargetApiAddsRemovesAndRefuses) {
+  LivePipelineParams lp;
+  lp.workers = 2;
+  lp.max_targets_per_stream = 2;
+  StreamParams sp = synthetic_stream("cam", 300, 1, 9, /*realtime=*/true);
+  sp.source.loop = true;
+  LivePipeline p(lp, TrackerParams::variant("full"), detector_for_tests(false), {sp});
+  auto sink = std::make_shared<CollectingSink>();
+  p.add_sink(sink);
+  p.start();
+  // Refused before the first frame: its size is not known yet, or at once.
+  for (int i = 0; i < 200 && p.status()[0].size.width == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_EQ(p.status()[0].size, cv::Size(640, 480));
+
+  const auto refused = [&](std::future<AddTargetResult> f, const std::string& part) {
+    ASSERT_EQ(f.wait_for(std::chrono::seconds(5)), std::future_status::ready);
+    const AddTargetResult r = f.get();
+    EXPECT_FALSE(r.ok);
+    EXPECT_NE(r.error.find(part), std::string::npos) << r.error;
+  };
+  refused(p.add_target("nope", {10, 10, 20, 20}), "unknown stream 'nope'");
+  refused(p.add_target("cam", {NAN, 10, 20, 20}), "non-finite");
+  refused(p.add_target("cam", {600, 10, 80, 20}), "not inside the 640x480 frame");
+  refused(p.add_target("cam", {10, 10, 0, 20}), "w > 0 and h > 0");
+
+  auto added = p.add_target("cam", {300, 200, 40, 40}, "added");
+  ASSERT_EQ(added.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+  const AddTargetResult a = added.get();
+  ASSERT_TRUE(a.ok) << a.error;
+  EXPECT_EQ(a.id, 2) << "ids continue from the config's target";
+  refused(p.add_target("cam", {100, 100, 30, 30}), "already has 2 targets (the limit)");
+
+  // It is tracked on the frames after it was added.
+  std::vector<TrackRecord> listed;
+  for (int i = 0; i < 100; ++i) {
+    ASSERT_TRUE(p.list_targets("cam", listed));
+    if (listed.size() == 2)
+      break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_EQ(listed.size(), 2u);
+  EXPECT_EQ(listed[1].label, "added");
+
+  auto removed = p.remove_target("cam", a.id);
+  ASSERT_EQ(removed.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+  EXPECT_TRUE(removed.get().ok);
+  refused(p.remove_target("cam", a.id), "has no target 2");
+  // An id is never reused: the next target gets 3.
+  auto again = p.add_target("cam", {300, 200, 40, 40});
+  ASSERT_EQ(again.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+  EXPECT_EQ(again.get().id, 3);
+  p.stop();
+  const auto frames = sink->frames("cam");
+  ASSERT_FALSE(frames.empty());
+  bool saw_removed = false;
+  for (const auto& f : frames)
+    for (int id : f.removed)
+      saw_removed = saw_removed || id == 2;
+  EXPECT_TRUE(saw_removed) << "the removal is published with the frame it took effect on";
+  EXPECT_EQ(p.status()[0].state, StreamState::Ended) << "stop() publishes the final state";
+}
+
+TEST(LivePipeline, BrokenStreamFailsAloneWhileTheOthersGoOn) {
+  StreamParams missing;
+  missing.id = "missing";
+  missing.source.uri = "/nonexistent/clip.mp4";
+  const StreamParams good = synthetic_stream("good", 30, 2, 4);
+  LivePipelineParams lp;
+  lp.workers = 2;
+  PipelineRun r = run_to_end(lp, {missing, good}, detector_for_tests(false));
+  const auto st = r.pipeline->status();
+  EXPECT_EQ(st[0].state, StreamState::Failed);
+  EXPECT_NE(st[0].last_error.find("/nonexistent/clip.mp4"), std::string::npos) << st[0].last_error;
+  EXPECT_EQ(st[1].state, StreamState::Ended);
+  EXPECT_EQ(r.sink->frames("good").size(), 30u);
+}
+
+TEST(LivePipeline, CorruptImageInAFolderIsSkipped) {
+  const fs::path dir = fs::temp_directory_path() / "motiontrack_test_folder";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  SyntheticSceneParams sp;
+  sp.frames = 6;
+  const SyntheticScene scene(sp);
+  for (int i = 0; i < 6; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%08d.jpg", i + 1);
+    if (i == 2)
+      std::ofstream(dir / name) << "this is not a JPEG";
+    else
+      cv::imwrite((dir / name).string(), scene.frame(i));
+  }
+  StreamParams s;
+  s.id = "folder";
+  s.source.uri = dir.string();
+  s.targets.push_back({scene.truth(0)[0], ""});
+  LivePipelineParams lp;
+  lp.workers = 1;
+  PipelineRun r = run_to_end(lp, {s}, detector_for_tests(false));
+  const StreamStatus st = r.pipeline->status()[0];
+  EXPECT_EQ(st.kind, SourceKind::Folder);
+  EXPECT_EQ(st.skipped, 1u);
+  EXPECT_EQ(st.processed, 5u);
+  EXPECT_NE(st.last_error.find("00000003.jpg"), std::string::npos) << st.last_error;
+  EXPECT_EQ(st.state, StreamState::Ended);
+  fs::remove_all(dir);
+}
+
+TEST(LivePipeline, TruncatedVideoFileEndsTheStreamWithoutHarm) {
+  const fs::path file = fs::temp_directory_path() / "motiontrack_test_truncated.avi";
+  SyntheticSceneParams sp;
+  sp.frames = 40;
+  const SyntheticScene scene(sp);
+  {
+    cv::VideoWriter w(file.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                      25, {sp.width, sp.height});
+    ASSERT_TRUE(w.isOpened()) << "no MJPG writer in this OpenCV build";
+    for (int i = 0; i < 40; ++i)
+      w.write(scene.frame(i));
+  }
+  fs::resize_file(file, fs::file_size(file) / 2); // cut mid-frame, index lost
+  StreamParams s;
+  s.id = "cut";
+  s.source.uri = file.string();
+  s.targets.push_back({scene.truth(0)[0], ""});
+  LivePipelineParams lp;
+  lp.workers = 1;
+  PipelineRun r = run_to_end(lp, {s}, detector_for_tests(false));
+  const StreamStatus st = r.pipeline->status()[0];
+  EXPECT_EQ(st.state, StreamState::Ended);
+  EXPECT_GT(st.processed, 5u);
+  EXPECT_LT(st.processed, 40u);
+  EXPECT_EQ(st.size, cv::Size(640, 480));
+  fs::remove(file);
+}
+
+TEST(LivePipeline, RefusesTooManyStreamsOrTargetsAtStart) {
+  LivePipelineParams lp;
+  lp.max_streams = 1;
+  EXPECT_THROW(LivePipeline(lp, TrackerParams{}, detector_for_tests(false),
+                            {synthetic_stream("a", 5, 1, 1), synthetic_stream("b", 5, 1, 1)}),
+               std::invalid_argument);
+  LivePipelineParams lt;
+  lt.max_targets = 2;
+  EXPECT_THROW(LivePipeline(lt, TrackerParams{}, detector_for_tests(false),
+                            {synthetic_stream("a", 5, 3, 1)}),
+               std::invalid_argument);
+}
+
+} // namespace motiontrack
