@@ -1,12 +1,29 @@
 #!/usr/bin/env bash
-# Builds with the tests and runs the whole suite through ctest. Tests that
-# need NanoTrack models or the real sequences find them through
+# The whole test suite (what .ci/run runs):
+# 1. a Release build with the tests, every test through ctest;
+# 2. a ThreadSanitizer build of the pipeline's concurrency tests (the
+#    rings, and the live pipeline with 4 streams × 4 targets through every
+#    stage), which fails on any race report.
+# Tests that need NanoTrack models or the real sequences find them through
 # MOTIONTRACK_MODELS / MOTIONTRACK_DATA or ../shared, and skip with a
 # message when neither exists.
-#   scripts/test.sh [BUILD_DIR]
+#   scripts/test.sh [BUILD_DIR]        (TSan build: BUILD_DIR-tsan)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DMOTIONTRACK_BUILD_TESTS=ON
 cmake --build "$build"
 ctest --test-dir "$build" --output-on-failure -j "$(nproc)"
+
+tsan="$build-tsan"
+cmake -S . -B "$tsan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMOTIONTRACK_BUILD_TESTS=ON \
+  -DMOTIONTRACK_TSAN=ON
+cmake --build "$tsan" --target test_spsc_ring test_live_pipeline
+export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 exitcode=66"
+# NCC rather than NanoTrack: MotionTrack's own code on both sides of every
+# hand-over, and a run TSan's slowdown keeps short. The drop test is left
+# out: under TSan the synthetic camera itself is too slow to overrun anything.
+export MOTIONTRACK_TEST_DETECTOR=ncc
+"$tsan/tests/test_spsc_ring"
+"$tsan/tests/test_live_pipeline" --gtest_filter='-*LiveSourceDrops*'
+echo "test.sh: ThreadSanitizer run clean"

@@ -38,3 +38,11 @@ add_executable(test_config test_config.cpp)
 target_link_libraries(test_config PRIVATE motiontrack_server_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_config PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(test_config DISCOVERY_TIMEOUT 60)
+
+# RTSP through a real GStreamer RTSP server on 127.0.0.1 (tests/tools/rtsp_server.py).
+add_executable(test_rtsp_source test_rtsp_source.cpp)
+target_link_libraries(test_rtsp_source PRIVATE motiontrack_live motiontrack_eval GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_rtsp_source PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Serial: a live source under a CPU shared with other tests drops frames.
+gtest_discover_tests(test_rtsp_source DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS "rtsp" TIMEOUT 120 RUN_SERIAL TRUE)

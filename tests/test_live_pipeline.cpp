@@ -49,9 +49,20 @@ private:
   std::map<std::string, std::vector<StreamState>> states_;
 };
 
+// As the server runs by default: the pipeline is the parallelism, OpenCV's
+// own thread pool stays out of the way (and out of ThreadSanitizer's, which
+// cannot see inside the uninstrumented TBB).
+const bool kOneOpenCvThread = (cv::setNumThreads(1), true);
+
+// NanoTrack when its models are there, else the model-free NCC detector;
+// MOTIONTRACK_TEST_DETECTOR=ncc forces NCC (the TSan run: our own code on
+// both sides of every hand-over, none of it inside uninstrumented OpenCV DNN).
 DetectorParams detector_for_tests(bool prefer_model = true) {
   DetectorParams d;
   const std::string model = test::model_dir("nanotrack-v2");
+  const char* forced = std::getenv("MOTIONTRACK_TEST_DETECTOR");
+  if (forced && std::string(forced) == "ncc")
+    prefer_model = false;
   if (prefer_model && !model.empty()) {
     d.kind = DetectorKind::NanoTrackV2;
     d.model_dir = model;

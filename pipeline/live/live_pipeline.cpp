@@ -595,8 +595,20 @@ LivePipeline::LivePipeline(const LivePipelineParams& params, const TrackerParams
                                 std::to_string(params.max_streams));
   const int workers =
       params.workers > 0 ? params.workers : int(std::max(1u, std::thread::hardware_concurrency()));
-  for (int i = 0; i < workers; ++i)
+  for (int i = 0; i < workers; ++i) {
     m.worker_detectors.push_back(Detector::create(detector));
+    // A network's first inference allocates its layers and is several times
+    // slower than the rest: pay for it here, not on a live stream's first
+    // frames (which would otherwise be dropped while it runs).
+    const DetectorFrame grey = DetectorFrame::from(cv::Mat(240, 320, CV_8UC3, cv::Scalar(128)));
+    Detector& d = *m.worker_detectors.back();
+    const auto tmpl = d.make_template(grey, Box{140, 100, 40, 40});
+    SearchRequest q;
+    q.centre = q.window_centre = {160, 120};
+    q.prior = {40, 40};
+    q.crop_side = d.standard_crop_side(q.prior);
+    d.detect(grey, *tmpl, q);
+  }
   std::shared_ptr<Detector> template_detector = Detector::create(detector);
   std::set<std::string> seen;
   int total = 0;

@@ -25,11 +25,12 @@ def main():
     ap.add_argument("--images", required=True, help="folder of 00000001.jpg ...")
     ap.add_argument("--fps", type=int, default=25)
     ap.add_argument("--loop", action="store_true")
+    ap.add_argument("--start", type=int, default=1, help="first image number (a restarted camera)")
     args = ap.parse_args()
 
     pattern = os.path.join(os.path.abspath(args.images), "%08d.jpg")
-    if not os.path.exists(pattern % 1):
-        sys.exit(f"rtsp_server: no {pattern % 1}")
+    if not os.path.exists(pattern % args.start):
+        sys.exit(f"rtsp_server: no {pattern % args.start}")
     Gst.init(None)
     server = GstRtspServer.RTSPServer()
     server.set_address("127.0.0.1")
@@ -38,7 +39,7 @@ def main():
     # One key frame a second so that a client joining late decodes at once;
     # zerolatency: no B-frames and no lookahead, as a camera would encode.
     factory.set_launch(
-        f'( multifilesrc location="{pattern}" index=1 loop={str(args.loop).lower()} '
+        f'( multifilesrc location="{pattern}" index={args.start} loop={str(args.loop).lower()} '
         f'caps="image/jpeg,framerate={args.fps}/1" ! jpegdec ! videoconvert ! '
         f"video/x-raw,format=I420 ! x264enc tune=zerolatency speed-preset=ultrafast "
         f"key-int-max={args.fps} bitrate=4000 ! rtph264pay name=pay0 pt=96 config-interval=1 )"

@@ -1,0 +1,178 @@
+// RTSP end to end with real components: GStreamer's RTSP server on
+// 127.0.0.1 streams an H.264 encoding of a real sequence; the live pipeline
+// reads it through OpenCV's FFmpeg backend, as it would a camera.
+#include <cmath>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "pipeline/eval/sequence.h"
+#include "pipeline/live/live_pipeline.h"
+#include "rtsp_test_server.h"
+#include "test_support.h"
+
+namespace motiontrack {
+
+namespace {
+
+class FrameLog final : public TrackSink {
+public:
+  void on_frame(const FrameTracks& f) override {
+    std::lock_guard lock(mu_);
+    FrameTracks c = f;
+    c.frame = cv::Mat();
+    frames_.push_back(std::move(c));
+  }
+  std::vector<FrameTracks> frames() {
+    std::lock_guard lock(mu_);
+    return frames_;
+  }
+  size_t size() {
+    std::lock_guard lock(mu_);
+    return frames_.size();
+  }
+
+private:
+  std::mutex mu_;
+  std::vector<FrameTracks> frames_;
+};
+
+template <typename Pred> bool wait_for(Pred pred, double seconds) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > until)
+      return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;
+}
+
+DetectorParams nanotrack(const std::string& dir) {
+  DetectorParams d;
+  d.kind = DetectorKind::NanoTrackV2;
+  d.model_dir = dir;
+  return d;
+}
+
+StreamParams rtsp_stream(const std::string& url, const Box& box) {
+  StreamParams s;
+  s.id = "cam";
+  s.source.uri = url;
+  s.source.open_timeout_s = 3;
+  s.source.read_timeout_s = 1;
+  s.reconnect.initial_s = 0.2;
+  s.reconnect.max_s = 1;
+  s.targets.push_back({box, "car"});
+  return s;
+}
+
+} // namespace
+
+TEST(RtspSource, TracksOverRtspAgreeWithTheOfflineTracker) {
+  MT_REQUIRE_DATA(dir, "vot_car1");
+  MT_REQUIRE_MODEL(model, "nanotrack-v2");
+  const eval::Sequence seq = eval::load_sequence(dir);
+  test::RtspTestServer rtsp(dir, test::free_port());
+  const std::string err = rtsp.start();
+  ASSERT_TRUE(err.empty()) << err;
+
+  LivePipelineParams lp;
+  lp.workers = 2;
+  const TrackerParams tp = TrackerParams::variant("full");
+  LivePipeline p(lp, tp, nanotrack(model), {rtsp_stream(rtsp.url(), *seq.truth.at(1)[0])});
+  auto log = std::make_shared<FrameLog>();
+  p.add_sink(log);
+  p.start();
+  // The sequence is 150 frames at 25 fps; then the server ends the stream.
+  wait_for([&] { return !log->frames().empty() && log->frames().back().sequence >= 149; }, 30);
+  p.stop();
+  const auto frames = log->frames();
+  ASSERT_GT(frames.size(), 100u) << "most frames arrive (live: a few may be dropped)";
+  EXPECT_EQ(p.status()[0].kind, SourceKind::Rtsp);
+  EXPECT_EQ(frames[0].frame_size, seq.frame_size);
+
+  // The offline tracker on exactly the frames the server processed, at the
+  // same times, from the original JPEGs.
+  auto detector = std::shared_ptr<Detector>(Detector::create(nanotrack(model)));
+  StreamTracker offline(tp, detector);
+  const double fps = 25;
+  const int64_t first = frames[0].sequence;
+  ASSERT_EQ(first, 0) << "the RTSP stream starts at the sequence's first image";
+  offline.add_target(seq.load_frame(0), *seq.truth.at(1)[0], frames[0].media_s * fps);
+  double iou_sum = 0, truth_sum = 0;
+  int n = 0;
+  for (size_t i = 1; i < frames.size(); ++i) {
+    const size_t image = size_t(frames[i].sequence);
+    if (image >= seq.frames.size())
+      break;
+    const FrameResult off = offline.process(seq.load_frame(image), frames[i].media_s * fps);
+    ASSERT_EQ(frames[i].tracks.size(), 1u);
+    iou_sum += iou(frames[i].tracks[0].result.box, off.targets[0].box);
+    truth_sum += iou(frames[i].tracks[0].result.box, *seq.truth.at(1)[image]);
+    if (getenv("MT_DEBUG")) {
+      const Box &b = frames[i].tracks[0].result.box, &o = off.targets[0].box, &g = *seq.truth.at(1)[image];
+      std::printf("seq %ld t %.2f srv %.0f,%.0f,%.0f,%.0f off %.0f,%.0f,%.0f,%.0f gt %.0f,%.0f,%.0f,%.0f\n",
+                  long(image), frames[i].media_s * fps, b.x, b.y, b.w, b.h, o.x, o.y, o.w, o.h, g.x, g.y, g.w, g.h);
+    }
+    ++n;
+  }
+  ASSERT_GT(n, 100);
+  EXPECT_GT(iou_sum / n, 0.75) << "mean IoU, server over RTSP vs offline";
+  EXPECT_GT(truth_sum / n, 0.5) << "mean IoU, server over RTSP vs ground truth";
+  std::printf("RTSP vs offline: mean IoU %.3f over %d frames (%zu dropped); vs truth %.3f\n",
+              iou_sum / n, n, size_t(p.status()[0].dropped), truth_sum / n);
+}
+
+TEST(RtspSource, ReconnectsAfterTheServerDiesAndKeepsTrackIds) {
+  MT_REQUIRE_DATA(dir, "vot_car1");
+  MT_REQUIRE_MODEL(model, "nanotrack-v2");
+  const eval::Sequence seq = eval::load_sequence(dir);
+  const int port = test::free_port();
+  auto rtsp = std::make_unique<test::RtspTestServer>(dir, port);
+  ASSERT_EQ(rtsp->start(1, /*loop=*/true), "");
+
+  LivePipelineParams lp;
+  lp.workers = 2;
+  LivePipeline p(lp, TrackerParams::variant("full"), nanotrack(model),
+                 {rtsp_stream(rtsp->url(), *seq.truth.at(1)[0])});
+  auto log = std::make_shared<FrameLog>();
+  p.add_sink(log);
+  p.start();
+  ASSERT_TRUE(wait_for([&] { return log->size() >= 30; }, 20)) << "no frames over RTSP";
+
+  // The camera dies mid-stream...
+  rtsp->kill();
+  const int64_t last_before = log->frames().back().sequence;
+  const size_t count_before = log->size();
+  const auto died = std::chrono::steady_clock::now();
+  ASSERT_TRUE(wait_for([&] { return p.status()[0].state == StreamState::Reconnecting; }, 10))
+      << "the loss was not noticed";
+  // ... and comes back where it would be now, on the same port.
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const double gap_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - died).count();
+  const int resume = int(last_before) + 2 + int(gap_s * 25);
+  rtsp = std::make_unique<test::RtspTestServer>(dir, port);
+  ASSERT_EQ(rtsp->start(std::min(resume, 120), /*loop=*/true), "");
+  ASSERT_TRUE(wait_for([&] { return log->size() >= count_before + 20; }, 20))
+      << "tracking did not resume after the server came back";
+  p.stop();
+
+  const StreamStatus st = p.status()[0];
+  EXPECT_EQ(st.reconnects, 1u);
+  const auto frames = log->frames();
+  for (size_t i = 1; i < frames.size(); ++i)
+    EXPECT_EQ(frames[i].index, frames[i - 1].index + 1) << "processed frames stay in order";
+  // The same target, with the same id, before and after the gap.
+  for (const auto& f : frames) {
+    ASSERT_EQ(f.tracks.size(), 1u);
+    EXPECT_EQ(f.tracks[0].id, 1);
+  }
+  EXPECT_EQ(frames.back().tracks[0].result.state, TrackState::Tracking);
+  // The time gap is kept: one step between processed frames spans the outage.
+  double longest = 0;
+  for (size_t i = 1; i < frames.size(); ++i)
+    longest = std::max(longest, frames[i].media_s - frames[i - 1].media_s);
+  EXPECT_GT(longest, 0.5);
+}
+
+} // namespace motiontrack
