@@ -12,3 +12,7 @@ target_link_libraries(motiontrack_server_core
 
 add_executable(motiontrack-server motiontrack_server.cpp)
 target_link_libraries(motiontrack-server PRIVATE motiontrack_server_core CLI11::CLI11 spdlog::spdlog)
+
+add_executable(motiontrack-bench motiontrack_bench.cpp)
+target_link_libraries(motiontrack-bench PRIVATE motiontrack_live motiontrack_eval CLI11::CLI11
+  spdlog::spdlog nlohmann_json::nlohmann_json)

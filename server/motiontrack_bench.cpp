@@ -1,0 +1,358 @@
+// motiontrack-bench: the live pipeline's throughput, drops and latency on
+// this machine (issue 3, section 9). Not a test: it prints and writes what it
+// measured, and says whether each target was met.
+//
+// Input: a real 640×480 clip (the MOT pedestrian sequence tud_stadtmitte_a,
+// 7 people in its first frame), encoded here to H.264 in an .mp4 so that
+// every stream decodes real video, played as N streams paced in real time
+// at 25 fps (looped), each tracking M of the people.
+//
+// 1. The detector-bound limit, measured first in the same run: one NanoTrack
+//    detection on one thread takes d ms (median), so the machine can do at
+//    most cores × 1000 / d target-frames per second.
+// 2. Saturation: an N×M offered well above that limit; the sustained
+//    target-frames per second must reach ≥ 85 % of it.
+// 3. 70 % load: N×M chosen to offer 70 % of the limit; zero drops and p99
+//    capture-to-publish latency ≤ 2 × p50.
+// 4. The largest N×M that runs in real time (every stream at ≥ 99 % of
+//    25 fps with no drops).
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
+#include <spdlog/spdlog.h>
+
+#include "pipeline/data_paths.h"
+#include "pipeline/eval/sequence.h"
+#include "pipeline/live/live_pipeline.h"
+
+namespace mt = motiontrack;
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+double cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty())
+    return 0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * double(v.size() - 1);
+  const size_t i = size_t(pos);
+  const double f = pos - double(i);
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+
+// Every capture-to-publish latency, exactly (not the histogram's buckets),
+// from the moment `armed` is set (after the warm-up).
+class LatencySink final : public mt::TrackSink {
+public:
+  void on_frame(const mt::FrameTracks& f) override {
+    if (!armed.load(std::memory_order_relaxed))
+      return;
+    std::lock_guard lock(mu_);
+    latency_ms_.push_back(double(f.publish_ns - f.capture_ns) * 1e-6);
+    target_frames_ += f.tracks.size();
+    frames_[f.stream_id]++;
+  }
+  std::vector<double> latencies() {
+    std::lock_guard lock(mu_);
+    return latency_ms_;
+  }
+  uint64_t target_frames() {
+    std::lock_guard lock(mu_);
+    return target_frames_;
+  }
+  std::map<std::string, uint64_t> frames() {
+    std::lock_guard lock(mu_);
+    return frames_;
+  }
+  std::atomic<bool> armed{false};
+
+private:
+  std::mutex mu_;
+  std::vector<double> latency_ms_;
+  uint64_t target_frames_ = 0;
+  std::map<std::string, uint64_t> frames_;
+};
+
+struct Clip {
+  std::string file;
+  std::vector<mt::Box> people; // the boxes in the first frame
+};
+
+Clip make_clip(const std::string& data, const std::string& work) {
+  const auto seq = mt::eval::load_sequence((fs::path(data) / "multi" / "tud_stadtmitte_a").string());
+  Clip c;
+  c.file = (fs::path(work) / "tud_stadtmitte_a.mp4").string();
+  if (!fs::exists(c.file)) {
+    const std::string tmp = c.file + ".part.mp4";
+    cv::VideoWriter w(tmp, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('a', 'v', 'c', '1'), 25,
+                      seq.frame_size);
+    if (!w.isOpened())
+      throw std::runtime_error("cannot write H.264 to " + tmp + " (FFmpeg without libx264?)");
+    for (size_t i = 0; i < seq.frames.size(); ++i)
+      w.write(seq.load_frame(i));
+    w.release();
+    fs::rename(tmp, c.file);
+  }
+  for (const auto& [id, boxes] : seq.truth)
+    if (!boxes.empty() && boxes[0])
+      c.people.push_back(*boxes[0]);
+  return c;
+}
+
+double detector_ms(const mt::DetectorParams& dp, const std::string& data, int repeats) {
+  const auto seq = mt::eval::load_sequence((fs::path(data) / "multi" / "tud_stadtmitte_a").string());
+  auto det = mt::Detector::create(dp);
+  const mt::DetectorFrame f0 = mt::DetectorFrame::from(seq.load_frame(0));
+  const mt::Box box = *seq.truth.begin()->second[0];
+  const auto tmpl = det->make_template(f0, box);
+  mt::SearchRequest q;
+  q.centre = q.window_centre = box.centre();
+  q.prior = {box.w, box.h};
+  q.crop_side = det->standard_crop_side(q.prior);
+  // Frames decoded beforehand, so that only the detection is timed (a PNG
+  // decode in between would also flush the caches the pipeline keeps warm).
+  std::vector<mt::DetectorFrame> frames;
+  for (size_t i = 0; i < 20; ++i)
+    frames.push_back(mt::DetectorFrame::from(seq.load_frame(i)));
+  std::vector<double> ms;
+  for (int i = 0; i < repeats + 5; ++i) {
+    const mt::DetectorFrame& f = frames[size_t(i) % frames.size()];
+    const auto t0 = std::chrono::steady_clock::now();
+    det->detect(f, *tmpl, q);
+    const double t = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (i >= 5) // the first runs allocate
+      ms.push_back(t);
+  }
+  return quantile(ms, 0.5);
+}
+
+struct Result {
+  int streams = 0, targets = 0;
+  double seconds = 0;
+  double offered_tfps = 0, sustained_tfps = 0;
+  double fps_min = 0, fps_mean = 0;
+  uint64_t captured = 0, dropped = 0;
+  double p50_ms = 0, p99_ms = 0;
+  double cpu_cores = 0; // CPU seconds per wall second (2 = both cores busy)
+  bool realtime = false;
+  double fps = 25;
+  json to_json() const {
+    return {{"streams", streams}, {"targets_per_stream", targets},   {"seconds", seconds},
+            {"offered_target_fps", offered_tfps}, {"sustained_target_fps", sustained_tfps},
+            {"fps_min", fps_min},   {"fps_mean", fps_mean},         {"captured", captured},
+            {"dropped", dropped},   {"latency_p50_ms", p50_ms},     {"latency_p99_ms", p99_ms},
+            {"cpu_cores", cpu_cores}, {"realtime", realtime}, {"fps", fps}};
+  }
+};
+
+Result run(int n, int m, const Clip& clip, const mt::DetectorParams& dp, double warmup_s,
+           double seconds, int workers, double fps = 25) {
+  std::vector<mt::StreamParams> streams;
+  for (int i = 0; i < n; ++i) {
+    mt::StreamParams s;
+    s.id = "cam" + std::to_string(i);
+    s.source.uri = clip.file;
+    s.source.realtime = true;
+    s.source.loop = true;
+    s.source.fps = fps;
+    for (int j = 0; j < m; ++j)
+      s.targets.push_back({clip.people[size_t(j) % clip.people.size()], ""});
+    streams.push_back(s);
+  }
+  mt::LivePipelineParams lp;
+  lp.workers = workers;
+  mt::LivePipeline p(lp, mt::TrackerParams::variant("full"), dp, streams);
+  auto sink = std::make_shared<LatencySink>();
+  p.add_sink(sink);
+  p.start();
+  std::this_thread::sleep_for(std::chrono::duration<double>(warmup_s));
+  const auto before = p.status();
+  const double cpu0 = cpu_seconds();
+  const auto t0 = std::chrono::steady_clock::now();
+  sink->armed = true;
+  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+  sink->armed = false;
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double cpu = cpu_seconds() - cpu0;
+  const auto after = p.status();
+  p.stop();
+
+  Result r;
+  r.streams = n;
+  r.targets = m;
+  r.fps = fps;
+  r.seconds = wall;
+  r.offered_tfps = fps * n * m;
+  r.sustained_tfps = double(sink->target_frames()) / wall;
+  r.cpu_cores = cpu / wall;
+  const auto frames = sink->frames();
+  r.fps_min = 1e9;
+  for (int i = 0; i < n; ++i) {
+    r.captured += after[i].captured - before[i].captured;
+    r.dropped += after[i].dropped - before[i].dropped;
+    const auto it = frames.find(streams[i].id);
+    const double fps = it == frames.end() ? 0 : double(it->second) / wall;
+    r.fps_min = std::min(r.fps_min, fps);
+    r.fps_mean += fps / n;
+  }
+  const auto lat = sink->latencies();
+  r.p50_ms = quantile(lat, 0.5);
+  r.p99_ms = quantile(lat, 0.99);
+  r.realtime = r.dropped == 0 && r.fps_min >= 0.99 * fps;
+  spdlog::info("{}x{} at {:.1f} fps: offered {:.0f} tf/s, sustained {:.1f} tf/s, fps min {:.1f}, dropped {} of {}, "
+               "latency p50 {:.1f} ms p99 {:.1f} ms, CPU {:.2f} cores{}",
+               n, m, fps, r.offered_tfps, r.sustained_tfps, r.fps_min, r.dropped, r.captured, r.p50_ms,
+               r.p99_ms, r.cpu_cores, r.realtime ? ", real time" : "");
+  return r;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"MotionTrack live pipeline benchmark"};
+  std::string models, data, work = (fs::temp_directory_path() / "motiontrack-bench").string(),
+                            out_json, detector = "nanotrack-v2";
+  double seconds = 10, warmup = 3;
+  int workers = 0, max_streams = 4;
+  app.add_option("--models", models, "NanoTrack models folder (default: MOTIONTRACK_MODELS, ../shared/models)");
+  app.add_option("--data", data, "data folder (default: MOTIONTRACK_DATA, ../shared/data)");
+  app.add_option("--work-dir", work, "where the encoded clip is kept");
+  app.add_option("--seconds", seconds, "measured time per configuration");
+  app.add_option("--warmup", warmup, "seconds run before measuring");
+  app.add_option("--workers", workers, "detection workers (0: one per core)");
+  app.add_option("--max-streams", max_streams, "the real-time sweep goes up to this many streams");
+  app.add_option("--detector", detector, "nanotrack-v2 | nanotrack-v3");
+  app.add_option("--json", out_json, "write the results here");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    cv::setNumThreads(1);
+    models = mt::resolve_models_dir(models);
+    data = mt::resolve_data_dir(data);
+    if (models.empty() || data.empty())
+      throw std::runtime_error("needs the NanoTrack models and the data folder (--models, --data)");
+    fs::create_directories(work);
+    mt::DetectorParams dp;
+    dp.kind = mt::parse_detector_kind(detector);
+    dp.model_dir = (fs::path(models) / detector).string();
+    const Clip clip = make_clip(data, work);
+    const int cores = int(std::max(1u, std::thread::hardware_concurrency()));
+
+    // Calibrated before and after the saturation run (this shared machine's
+    // speed drifts by tens of per cent over minutes); the faster of the two
+    // sets the limit, which makes the ratio the stricter.
+    const double d_before = detector_ms(dp, data, 200);
+    double d_ms = d_before;
+    double limit = cores * 1000.0 / d_ms;
+    spdlog::info("detector {}: {:.2f} ms per detection on one thread; limit {} cores × 1000 / {:.2f} "
+                 "= {:.1f} target-frames/s",
+                 detector, d_ms, cores, d_ms, limit);
+
+    json out;
+    out["detector"] = detector;
+    out["detector_ms"] = d_ms;
+    out["cores"] = cores;
+    out["limit_target_fps"] = limit;
+    out["seconds_per_run"] = seconds;
+
+    // Saturation: 2 streams of all 7 people offer 350 target-frames/s.
+    const int people = int(clip.people.size());
+    int sat_n = 1;
+    while (25.0 * sat_n * people < 1.5 * limit)
+      ++sat_n;
+    const Result sat = run(sat_n, people, clip, dp, warmup, seconds, workers);
+    const double d_after = detector_ms(dp, data, 200);
+    d_ms = std::min(d_before, d_after);
+    limit = cores * 1000.0 / d_ms;
+    spdlog::info("detector after the saturation run: {:.2f} ms; limit from {:.2f} ms: {:.1f} "
+                 "target-frames/s",
+                 d_after, d_ms, limit);
+    out["detector_ms"] = d_ms;
+    out["detector_ms_before_after"] = {d_before, d_after};
+    out["limit_target_fps"] = limit;
+    out["saturation"] = sat.to_json();
+    out["saturation"]["ratio_to_limit"] = sat.sustained_tfps / limit;
+
+    // 70 % load: two streams, M targets each, paced at the frame rate that
+    // offers exactly 70 % of the limit (25 fps where M makes that possible).
+    const int light_n = 2;
+    const int light_m = std::clamp(int(std::lround(0.7 * limit / (25.0 * light_n))), 1, people);
+    const double light_fps = 0.7 * limit / (light_n * light_m);
+    const Result light = run(light_n, light_m, clip, dp, warmup, seconds, workers, light_fps);
+    out["load70"] = light.to_json();
+    out["load70"]["offered_ratio_to_limit"] = light.offered_tfps / limit;
+    out["load70"]["fps"] = light_fps;
+    const int best_n = light_n, best_m = light_m;
+
+    // The largest N×M in real time, for 1..max_streams streams.
+    json sweep = json::array();
+    int largest = 0;
+    std::string largest_cfg;
+    for (int n = 1; n <= max_streams; ++n) {
+      int m = std::max(1, int(std::floor(0.9 * limit / (25.0 * n))));
+      m = std::min(m, people);
+      Result r = run(n, m, clip, dp, warmup, seconds, workers);
+      // Step up while real time, down while not, to the boundary.
+      if (r.realtime) {
+        while (m < people) {
+          Result up = run(n, m + 1, clip, dp, warmup, seconds, workers);
+          sweep.push_back(up.to_json());
+          if (!up.realtime)
+            break;
+          r = up;
+          ++m;
+        }
+      } else {
+        while (m > 1 && !r.realtime) {
+          sweep.push_back(r.to_json());
+          r = run(n, --m, clip, dp, warmup, seconds, workers);
+        }
+      }
+      sweep.push_back(r.to_json());
+      if (r.realtime && n * m > largest)
+        largest = n * m, largest_cfg = std::to_string(n) + "x" + std::to_string(m);
+      if (!r.realtime)
+        break; // more streams will not be real time either
+    }
+    out["realtime_sweep"] = sweep;
+    out["largest_realtime"] = {{"config", largest_cfg}, {"target_streams", largest}};
+
+    const double ratio = sat.sustained_tfps / limit;
+    const bool sat_ok = ratio >= 0.85;
+    const bool light_ok = light.dropped == 0 && light.p99_ms <= 2 * light.p50_ms;
+    out["met"] = {{"saturation_ge_85pct", sat_ok}, {"load70_zero_drops_p99_le_2x_p50", light_ok}};
+    spdlog::info("saturation {}x{}: {:.1f} of {:.1f} target-frames/s = {:.0f} % of the limit (≥ 85 %: {})",
+                 sat_n, people, sat.sustained_tfps, limit, 100 * ratio, sat_ok ? "met" : "NOT met");
+    spdlog::info("70 % load {}x{} ({:.0f} %): {} drops, p50 {:.1f} ms, p99 {:.1f} ms = {:.2f} × p50 ({})",
+                 best_n, best_m, 100 * light.offered_tfps / limit, light.dropped, light.p50_ms,
+                 light.p99_ms, light.p99_ms / std::max(1e-9, light.p50_ms),
+                 light_ok ? "met" : "NOT met");
+    spdlog::info("largest real-time N×M: {}", largest_cfg.empty() ? "none" : largest_cfg);
+    if (!out_json.empty()) {
+      std::ofstream(out_json) << out.dump(2) << "\n";
+      spdlog::info("wrote {}", out_json);
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}
