@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # One command for a fresh Debian machine: install the packages, build, and
-# run the main job on its built-in default (the synthetic scene: several
-# targets under camera shake, every ablation row side by side). Needs no
-# files from anywhere; uses NanoTrack when its models are found
-# (MOTIONTRACK_MODELS or ../shared/models), the model-free NCC detector
-# otherwise, and says which.
+# run the main job on its built-in default: motiontrack-server with
+# configs/default.yaml, the synthetic scene (three targets under camera
+# shake and pan) paced at 25 fps like a camera, for 10 s, with /metrics on
+# 127.0.0.1:9464. Needs no files from anywhere; uses NanoTrack when its
+# models are found (MOTIONTRACK_MODELS or ../shared/models), the
+# model-free NCC detector otherwise, and says which.
 #   scripts/setup.sh [BUILD_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -12,4 +13,4 @@ build=${1:-build}
 bash scripts/install-deps.sh
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build "$build"
-"$build/server/motiontrack-eval" --variants baseline,mp,md+mp,full
+"$build/server/motiontrack-server" --config configs/default.yaml

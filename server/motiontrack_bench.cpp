@@ -98,7 +98,8 @@ struct Clip {
 };
 
 Clip make_clip(const std::string& data, const std::string& work) {
-  const auto seq = mt::eval::load_sequence((fs::path(data) / "multi" / "tud_stadtmitte_a").string());
+  const auto seq =
+      mt::eval::load_sequence((fs::path(data) / "multi" / "tud_stadtmitte_a").string());
   Clip c;
   c.file = (fs::path(work) / "tud_stadtmitte_a.mp4").string();
   if (!fs::exists(c.file)) {
@@ -119,7 +120,8 @@ Clip make_clip(const std::string& data, const std::string& work) {
 }
 
 double detector_ms(const mt::DetectorParams& dp, const std::string& data, int repeats) {
-  const auto seq = mt::eval::load_sequence((fs::path(data) / "multi" / "tud_stadtmitte_a").string());
+  const auto seq =
+      mt::eval::load_sequence((fs::path(data) / "multi" / "tud_stadtmitte_a").string());
   auto det = mt::Detector::create(dp);
   const mt::DetectorFrame f0 = mt::DetectorFrame::from(seq.load_frame(0));
   const mt::Box box = *seq.truth.begin()->second[0];
@@ -138,7 +140,8 @@ double detector_ms(const mt::DetectorParams& dp, const std::string& data, int re
     const mt::DetectorFrame& f = frames[size_t(i) % frames.size()];
     const auto t0 = std::chrono::steady_clock::now();
     det->detect(f, *tmpl, q);
-    const double t = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double t =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (i >= 5) // the first runs allocate
       ms.push_back(t);
   }
@@ -156,11 +159,20 @@ struct Result {
   bool realtime = false;
   double fps = 25;
   json to_json() const {
-    return {{"streams", streams}, {"targets_per_stream", targets},   {"seconds", seconds},
-            {"offered_target_fps", offered_tfps}, {"sustained_target_fps", sustained_tfps},
-            {"fps_min", fps_min},   {"fps_mean", fps_mean},         {"captured", captured},
-            {"dropped", dropped},   {"latency_p50_ms", p50_ms},     {"latency_p99_ms", p99_ms},
-            {"cpu_cores", cpu_cores}, {"realtime", realtime}, {"fps", fps}};
+    return {{"streams", streams},
+            {"targets_per_stream", targets},
+            {"seconds", seconds},
+            {"offered_target_fps", offered_tfps},
+            {"sustained_target_fps", sustained_tfps},
+            {"fps_min", fps_min},
+            {"fps_mean", fps_mean},
+            {"captured", captured},
+            {"dropped", dropped},
+            {"latency_p50_ms", p50_ms},
+            {"latency_p99_ms", p99_ms},
+            {"cpu_cores", cpu_cores},
+            {"realtime", realtime},
+            {"fps", fps}};
   }
 };
 
@@ -218,10 +230,11 @@ Result run(int n, int m, const Clip& clip, const mt::DetectorParams& dp, double 
   r.p50_ms = quantile(lat, 0.5);
   r.p99_ms = quantile(lat, 0.99);
   r.realtime = r.dropped == 0 && r.fps_min >= 0.99 * fps;
-  spdlog::info("{}x{} at {:.1f} fps: offered {:.0f} tf/s, sustained {:.1f} tf/s, fps min {:.1f}, dropped {} of {}, "
+  spdlog::info("{}x{} at {:.1f} fps: offered {:.0f} tf/s, sustained {:.1f} tf/s, fps min {:.1f}, "
+               "dropped {} of {}, "
                "latency p50 {:.1f} ms p99 {:.1f} ms, CPU {:.2f} cores{}",
-               n, m, fps, r.offered_tfps, r.sustained_tfps, r.fps_min, r.dropped, r.captured, r.p50_ms,
-               r.p99_ms, r.cpu_cores, r.realtime ? ", real time" : "");
+               n, m, fps, r.offered_tfps, r.sustained_tfps, r.fps_min, r.dropped, r.captured,
+               r.p50_ms, r.p99_ms, r.cpu_cores, r.realtime ? ", real time" : "");
   return r;
 }
 
@@ -233,7 +246,8 @@ int main(int argc, char** argv) {
                             out_json, detector = "nanotrack-v2";
   double seconds = 10, warmup = 3;
   int workers = 0, max_streams = 4;
-  app.add_option("--models", models, "NanoTrack models folder (default: MOTIONTRACK_MODELS, ../shared/models)");
+  app.add_option("--models", models,
+                 "NanoTrack models folder (default: MOTIONTRACK_MODELS, ../shared/models)");
   app.add_option("--data", data, "data folder (default: MOTIONTRACK_DATA, ../shared/data)");
   app.add_option("--work-dir", work, "where the encoded clip is kept");
   app.add_option("--seconds", seconds, "measured time per configuration");
@@ -262,9 +276,10 @@ int main(int argc, char** argv) {
     const double d_before = detector_ms(dp, data, 200);
     double d_ms = d_before;
     double limit = cores * 1000.0 / d_ms;
-    spdlog::info("detector {}: {:.2f} ms per detection on one thread; limit {} cores × 1000 / {:.2f} "
-                 "= {:.1f} target-frames/s",
-                 detector, d_ms, cores, d_ms, limit);
+    spdlog::info(
+        "detector {}: {:.2f} ms per detection on one thread; limit {} cores × 1000 / {:.2f} "
+        "= {:.1f} target-frames/s",
+        detector, d_ms, cores, d_ms, limit);
 
     json out;
     out["detector"] = detector;
@@ -327,8 +342,11 @@ int main(int argc, char** argv) {
         }
       }
       sweep.push_back(r.to_json());
+      const std::string cfg = std::to_string(n) + "x" + std::to_string(m);
       if (r.realtime && n * m > largest)
-        largest = n * m, largest_cfg = std::to_string(n) + "x" + std::to_string(m);
+        largest = n * m, largest_cfg = cfg;
+      else if (r.realtime && n * m == largest)
+        largest_cfg += ", " + cfg;
       if (!r.realtime)
         break; // more streams will not be real time either
     }
@@ -339,12 +357,13 @@ int main(int argc, char** argv) {
     const bool sat_ok = ratio >= 0.85;
     const bool light_ok = light.dropped == 0 && light.p99_ms <= 2 * light.p50_ms;
     out["met"] = {{"saturation_ge_85pct", sat_ok}, {"load70_zero_drops_p99_le_2x_p50", light_ok}};
-    spdlog::info("saturation {}x{}: {:.1f} of {:.1f} target-frames/s = {:.0f} % of the limit (≥ 85 %: {})",
-                 sat_n, people, sat.sustained_tfps, limit, 100 * ratio, sat_ok ? "met" : "NOT met");
-    spdlog::info("70 % load {}x{} ({:.0f} %): {} drops, p50 {:.1f} ms, p99 {:.1f} ms = {:.2f} × p50 ({})",
-                 best_n, best_m, 100 * light.offered_tfps / limit, light.dropped, light.p50_ms,
-                 light.p99_ms, light.p99_ms / std::max(1e-9, light.p50_ms),
-                 light_ok ? "met" : "NOT met");
+    spdlog::info(
+        "saturation {}x{}: {:.1f} of {:.1f} target-frames/s = {:.0f} % of the limit (≥ 85 %: {})",
+        sat_n, people, sat.sustained_tfps, limit, 100 * ratio, sat_ok ? "met" : "NOT met");
+    spdlog::info(
+        "70 % load {}x{} ({:.0f} %): {} drops, p50 {:.1f} ms, p99 {:.1f} ms = {:.2f} × p50 ({})",
+        best_n, best_m, 100 * light.offered_tfps / limit, light.dropped, light.p50_ms, light.p99_ms,
+        light.p99_ms / std::max(1e-9, light.p50_ms), light_ok ? "met" : "NOT met");
     spdlog::info("largest real-time N×M: {}", largest_cfg.empty() ? "none" : largest_cfg);
     if (!out_json.empty()) {
       std::ofstream(out_json) << out.dump(2) << "\n";

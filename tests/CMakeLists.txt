@@ -46,3 +46,11 @@ target_compile_definitions(test_rtsp_source PRIVATE MOTIONTRACK_SOURCE_DIR="${PR
 # Serial: a live source under a CPU shared with other tests drops frames.
 gtest_discover_tests(test_rtsp_source DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS "rtsp" TIMEOUT 120 RUN_SERIAL TRUE)
+
+# motiontrack-server end to end (exit codes, SIGTERM, /metrics).
+add_executable(test_server_cli test_server_cli.cpp)
+target_link_libraries(test_server_cli PRIVATE GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_server_cli PRIVATE
+  MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>" MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_server_cli motiontrack-server)
+gtest_discover_tests(test_server_cli DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli")

@@ -49,8 +49,9 @@ public:
     posix_spawn_file_actions_adddup2(&fa, out[1], STDOUT_FILENO);
     posix_spawn_file_actions_addclose(&fa, out[0]);
     const std::string script = std::string(MOTIONTRACK_SOURCE_DIR) + "/tests/tools/rtsp_server.py";
-    std::vector<std::string> args = {"/usr/bin/python3", script, "--port", std::to_string(port_),
-                                     "--images", images_, "--start", std::to_string(first_image)};
+    std::vector<std::string> args = {
+        "/usr/bin/python3", script,  "--port",  std::to_string(port_),
+        "--images",         images_, "--start", std::to_string(first_image)};
     if (loop)
       args.push_back("--loop");
     std::vector<char*> argv;

@@ -50,10 +50,9 @@ TEST(Config, MinimalFileTakesDefaults) {
 }
 
 TEST(Config, VariantAndOverrides) {
-  const ServerConfig c =
-      parse_config(std::string("tracker:\n  variant: baseline\n  predict: true\n  theta_d: 0.5\n") +
-                       kStream,
-                   "v.yaml");
+  const ServerConfig c = parse_config(
+      std::string("tracker:\n  variant: baseline\n  predict: true\n  theta_d: 0.5\n") + kStream,
+      "v.yaml");
   EXPECT_FALSE(c.tracker.decouple);
   EXPECT_TRUE(c.tracker.predict);
   EXPECT_DOUBLE_EQ(c.tracker.theta_d, 0.5);
@@ -83,8 +82,7 @@ TEST(Config, RefusesWrongType) {
 
 TEST(Config, RefusesOutOfRange) {
   const std::string e = refusal(std::string("tracker:\n  theta_d: 1.5\n") + kStream);
-  EXPECT_NE(e.find("bad.yaml:2:12: tracker.theta_d: 1.5 is out of range [0, 1]"),
-            std::string::npos)
+  EXPECT_NE(e.find("bad.yaml:2:12: tracker.theta_d: 1.5 is out of range [0, 1]"), std::string::npos)
       << e;
   const std::string k =
       refusal(std::string("tracker:\n  kalman:\n    velocity_damping: 0\n") + kStream);
@@ -109,15 +107,14 @@ TEST(Config, RefusesBadStreams) {
   EXPECT_NE(dup.find("bad.yaml:4:9: streams[1].id: 'a' is used by another stream"),
             std::string::npos)
       << dup;
-  const std::string box = refusal(
-      "streams:\n  - id: a\n    uri: synthetic\n    targets:\n      - box: [1, 2, 0, 4]\n");
+  const std::string box =
+      refusal("streams:\n  - id: a\n    uri: synthetic\n    targets:\n      - box: [1, 2, 0, 4]\n");
   EXPECT_NE(box.find("bad.yaml:5:14: streams[0].targets[0].box: w and h must be > 0"),
             std::string::npos)
       << box;
   const std::string nan = refusal(
       "streams:\n  - id: a\n    uri: synthetic\n    targets:\n      - box: [1, .nan, 3, 4]\n");
-  EXPECT_NE(nan.find("streams[0].targets[0].box: '.nan' is not a finite number"),
-            std::string::npos)
+  EXPECT_NE(nan.find("streams[0].targets[0].box: '.nan' is not a finite number"), std::string::npos)
       << nan;
   const std::string transport =
       refusal("streams:\n  - id: a\n    uri: rtsp://x/y\n    rtsp_transport: http\n");
@@ -127,9 +124,9 @@ TEST(Config, RefusesBadStreams) {
 }
 
 TEST(Config, RefusesTooManyTargets) {
-  const std::string e = refusal(
-      "pipeline:\n  max_targets_per_stream: 1\nstreams:\n  - id: a\n    uri: synthetic\n"
-      "    targets:\n      - box: [1, 2, 3, 4]\n      - box: [5, 6, 7, 8]\n");
+  const std::string e =
+      refusal("pipeline:\n  max_targets_per_stream: 1\nstreams:\n  - id: a\n    uri: synthetic\n"
+              "    targets:\n      - box: [1, 2, 3, 4]\n      - box: [5, 6, 7, 8]\n");
   EXPECT_NE(e.find("streams[0].targets: 2 targets, over pipeline.max_targets_per_stream (1)"),
             std::string::npos)
       << e;

@@ -93,7 +93,7 @@ struct PipelineRun {
 };
 
 PipelineRun run_to_end(const LivePipelineParams& lp, const std::vector<StreamParams>& streams,
-               const DetectorParams& det, double timeout_s = 120) {
+                       const DetectorParams& det, double timeout_s = 120) {
   PipelineRun r;
   r.pipeline = std::make_unique<LivePipeline>(lp, TrackerParams::variant("full"), det, streams);
   r.pipeline->add_sink(r.sink);

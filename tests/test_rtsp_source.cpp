@@ -110,9 +110,12 @@ TEST(RtspSource, TracksOverRtspAgreeWithTheOfflineTracker) {
     iou_sum += iou(frames[i].tracks[0].result.box, off.targets[0].box);
     truth_sum += iou(frames[i].tracks[0].result.box, *seq.truth.at(1)[image]);
     if (getenv("MT_DEBUG")) {
-      const Box &b = frames[i].tracks[0].result.box, &o = off.targets[0].box, &g = *seq.truth.at(1)[image];
-      std::printf("seq %ld t %.2f srv %.0f,%.0f,%.0f,%.0f off %.0f,%.0f,%.0f,%.0f gt %.0f,%.0f,%.0f,%.0f\n",
-                  long(image), frames[i].media_s * fps, b.x, b.y, b.w, b.h, o.x, o.y, o.w, o.h, g.x, g.y, g.w, g.h);
+      const Box &b = frames[i].tracks[0].result.box, &o = off.targets[0].box,
+                &g = *seq.truth.at(1)[image];
+      std::printf(
+          "seq %ld t %.2f srv %.0f,%.0f,%.0f,%.0f off %.0f,%.0f,%.0f,%.0f gt %.0f,%.0f,%.0f,%.0f\n",
+          long(image), frames[i].media_s * fps, b.x, b.y, b.w, b.h, o.x, o.y, o.w, o.h, g.x, g.y,
+          g.w, g.h);
     }
     ++n;
   }
@@ -149,7 +152,8 @@ TEST(RtspSource, ReconnectsAfterTheServerDiesAndKeepsTrackIds) {
       << "the loss was not noticed";
   // ... and comes back where it would be now, on the same port.
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  const double gap_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - died).count();
+  const double gap_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - died).count();
   const int resume = int(last_before) + 2 + int(gap_s * 25);
   rtsp = std::make_unique<test::RtspTestServer>(dir, port);
   ASSERT_EQ(rtsp->start(std::min(resume, 120), /*loop=*/true), "");

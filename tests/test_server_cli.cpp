@@ -1,0 +1,157 @@
+// motiontrack-server as a user runs it: a bad config is refused at start
+// with its file, line and key; a recorded source runs to its end and exits
+// 0; SIGTERM drains and exits 0 with the final states logged; /metrics
+// answers in Prometheus text on 127.0.0.1.
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "rtsp_test_server.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Child {
+  pid_t pid = -1;
+  std::string log;
+};
+
+std::string write_config(const std::string& name, const std::string& text) {
+  const fs::path p = fs::temp_directory_path() / ("motiontrack_cli_" + name + ".yaml");
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+// Starts the server with its output in a log file.
+Child start(const std::vector<std::string>& args) {
+  Child c;
+  c.log = (fs::temp_directory_path() / ("motiontrack_cli_" + std::to_string(::getpid()) + "_" +
+                                        std::to_string(std::rand()) + ".log"))
+              .string();
+  c.pid = ::fork();
+  if (c.pid == 0) {
+    std::freopen(c.log.c_str(), "w", stdout);
+    ::dup2(::fileno(stdout), STDERR_FILENO);
+    std::vector<char*> argv{const_cast<char*>(MOTIONTRACK_SERVER_BIN)};
+    for (const auto& a : args)
+      argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    std::_Exit(127);
+  }
+  return c;
+}
+
+int wait_exit(const Child& c, double timeout_s) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  int status = 0;
+  while (::waitpid(c.pid, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > until) {
+      ::kill(c.pid, SIGKILL);
+      ::waitpid(c.pid, &status, 0);
+      return -1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// A plain HTTP GET on 127.0.0.1 (the whole response, headers included).
+std::string http_get(int port, const std::string& path) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(uint16_t(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+    ::close(fd);
+    return {};
+  }
+  const std::string req =
+      "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+  ::send(fd, req.data(), req.size(), 0);
+  std::string out;
+  char buf[4096];
+  for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;)
+    out.append(buf, size_t(n));
+  ::close(fd);
+  return out;
+}
+
+const char* kQuiet = "server:\n  log_interval_s: 1\n";
+
+} // namespace
+
+TEST(ServerCli, BadConfigIsRefusedWithFileLineAndKey) {
+  const std::string cfg = write_config(
+      "bad", "pipeline:\n  queue_capacity: 0\nstreams:\n  - id: a\n    uri: synthetic\n");
+  const Child c = start({"--config", cfg});
+  EXPECT_EQ(wait_exit(c, 30), 2);
+  const std::string log = read_file(c.log);
+  EXPECT_NE(log.find(cfg + ":2:19: pipeline.queue_capacity: 0 is out of range [1, 64]"),
+            std::string::npos)
+      << log;
+}
+
+TEST(ServerCli, RecordedSourceRunsToItsEndAndExitsZero) {
+  const std::string cfg = write_config(
+      "end", std::string(kQuiet) + "metrics:\n  enabled: false\ndetector:\n  kind: ncc\n"
+                                   "streams:\n  - id: s\n    uri: synthetic\n    synthetic:\n"
+                                   "      frames: 40\n      track_targets: true\n");
+  const Child c = start({"--config", cfg});
+  EXPECT_EQ(wait_exit(c, 60), 0);
+  const std::string log = read_file(c.log);
+  EXPECT_NE(log.find("every stream has ended"), std::string::npos) << log;
+  EXPECT_NE(log.find("final: stream s: ended"), std::string::npos) << log;
+  EXPECT_NE(log.find("40 processed, 0 dropped"), std::string::npos) << log;
+  EXPECT_NE(log.find("final: stream s track 3"), std::string::npos) << log;
+}
+
+TEST(ServerCli, SigtermDrainsPublishesFinalStatesAndExitsZero) {
+  const int port = motiontrack::test::free_port();
+  const std::string cfg = write_config(
+      "term",
+      std::string(kQuiet) + "metrics:\n  port: " + std::to_string(port) +
+          "\ndetector:\n  kind: ncc\nstreams:\n  - id: cam\n    uri: synthetic\n"
+          "    realtime: true\n    loop: true\n    synthetic:\n      track_targets: true\n");
+  const Child c = start({"--config", cfg});
+  // /metrics answers once the server is up.
+  std::string metrics;
+  const std::string live = "motiontrack_stream_state{stream=\"cam\",state=\"live\"} 1";
+  for (int i = 0; i < 200 && metrics.find(live) == std::string::npos; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    metrics = http_get(port, "/metrics");
+  }
+  EXPECT_NE(metrics.find("HTTP/1.1 200 OK"), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("text/plain; version=0.0.4"), std::string::npos);
+  EXPECT_NE(metrics.find("# TYPE motiontrack_frames_dropped_total counter"), std::string::npos);
+  EXPECT_NE(metrics.find(
+                "motiontrack_stage_seconds{stream=\"cam\",stage=\"detection\",quantile=\"0.99\"}"),
+            std::string::npos);
+  EXPECT_NE(metrics.find(live), std::string::npos) << metrics;
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ::kill(c.pid, SIGTERM);
+  EXPECT_EQ(wait_exit(c, 30), 0);
+  const std::string log = read_file(c.log);
+  EXPECT_NE(log.find("Terminated: stopping"), std::string::npos) << log;
+  EXPECT_NE(log.find("final: stream cam: ended"), std::string::npos) << log;
+  EXPECT_NE(log.find("final: stream cam track 1"), std::string::npos) << log;
+  EXPECT_NE(log.find("stream cam: live,"), std::string::npos) << "the periodic status line";
+}
