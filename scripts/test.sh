@@ -21,9 +21,11 @@ cmake -S . -B "$tsan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMOTIONTRACK_B
 cmake --build "$tsan" --target test_spsc_ring test_live_pipeline
 export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 exitcode=66"
 # NCC rather than NanoTrack: MotionTrack's own code on both sides of every
-# hand-over, and a run TSan's slowdown keeps short. The drop test is left
-# out: under TSan the synthetic camera itself is too slow to overrun anything.
+# hand-over, and a run TSan's slowdown keeps short. Left out: the drop test
+# (under TSan the synthetic camera itself is too slow to overrun anything)
+# and the real-sequence repeat of the determinism test (the same code paths
+# as the synthetic one, on data that is slow to track under TSan).
 export MOTIONTRACK_TEST_DETECTOR=ncc
 "$tsan/tests/test_spsc_ring"
-"$tsan/tests/test_live_pipeline" --gtest_filter='-*LiveSourceDrops*'
+"$tsan/tests/test_live_pipeline" --gtest_filter='-*LiveSourceDrops*:*RealSequence'
 echo "test.sh: ThreadSanitizer run clean"

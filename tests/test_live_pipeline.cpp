@@ -172,6 +172,32 @@ TEST(LivePipeline, SameTracksThroughOneWorkerAndThree) {
   }
 }
 
+TEST(LivePipeline, SameTracksThroughOneWorkerAndThreeOnARealSequence) {
+  MT_REQUIRE_DATA(dir, "otb_crossing");
+  StreamParams s;
+  s.id = "crossing";
+  s.source.uri = dir;
+  std::ifstream gt(fs::path(dir) / "groundtruth.txt");
+  Box b;
+  char comma;
+  ASSERT_TRUE(gt >> b.x >> comma >> b.y >> comma >> b.w >> comma >> b.h);
+  s.targets.push_back({b, "pedestrian"});
+  LivePipelineParams one, three;
+  one.workers = 1;
+  three.workers = 3;
+  PipelineRun r1 = run_to_end(one, {s}, detector_for_tests());
+  PipelineRun r3 = run_to_end(three, {s}, detector_for_tests());
+  const auto f1 = r1.sink->frames("crossing"), f3 = r3.sink->frames("crossing");
+  ASSERT_EQ(f1.size(), 120u);
+  ASSERT_EQ(f3.size(), 120u);
+  for (size_t i = 0; i < f1.size(); ++i) {
+    ASSERT_EQ(f1[i].tracks.size(), 1u);
+    ASSERT_EQ(f3[i].tracks.size(), 1u);
+    const Box &x = f1[i].tracks[0].result.box, &y = f3[i].tracks[0].result.box;
+    EXPECT_TRUE(x.x == y.x && x.y == y.y && x.w == y.w && x.h == y.h) << "frame " << i;
+  }
+}
+
 // Four streams of four targets through every stage at once; the TSan build
 // of this test is what checks the pipeline for races (NCC keeps it quick).
 TEST(LivePipeline, FourStreamsOfFourTargets) {

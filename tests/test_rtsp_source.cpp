@@ -126,6 +126,36 @@ TEST(RtspSource, TracksOverRtspAgreeWithTheOfflineTracker) {
               iou_sum / n, n, size_t(p.status()[0].dropped), truth_sum / n);
 }
 
+TEST(RtspSource, UdpTransportDeliversFramesToo) {
+  MT_REQUIRE_DATA(dir, "otb_crossing");
+  MT_REQUIRE_MODEL(model, "nanotrack-v2");
+  const eval::Sequence seq = eval::load_sequence(dir);
+  test::RtspTestServer rtsp(dir, test::free_port());
+  ASSERT_EQ(rtsp.start(), "");
+  StreamParams sp = rtsp_stream(rtsp.url(), *seq.truth.at(1)[0]);
+  sp.source.rtsp_transport = "udp";
+  LivePipelineParams lp;
+  lp.workers = 2;
+  LivePipeline p(lp, TrackerParams::variant("full"), nanotrack(model), {sp});
+  auto log = std::make_shared<FrameLog>();
+  p.add_sink(log);
+  p.start();
+  EXPECT_TRUE(wait_for([&] { return log->size() >= 50; }, 20)) << "no frames over RTP/UDP";
+  p.stop();
+  const auto frames = log->frames();
+  ASSERT_FALSE(frames.empty());
+  EXPECT_EQ(frames[0].frame_size, seq.frame_size);
+  double truth = 0;
+  int n = 0;
+  for (const auto& f : frames)
+    if (size_t(f.sequence) < seq.frames.size() && f.sequence > 0) {
+      truth += iou(f.tracks[0].result.box, *seq.truth.at(1)[size_t(f.sequence)]);
+      ++n;
+    }
+  ASSERT_GT(n, 0);
+  EXPECT_GT(truth / n, 0.5) << "mean IoU against the ground truth over RTP/UDP";
+}
+
 TEST(RtspSource, ReconnectsAfterTheServerDiesAndKeepsTrackIds) {
   MT_REQUIRE_DATA(dir, "vot_car1");
   MT_REQUIRE_MODEL(model, "nanotrack-v2");
