@@ -23,6 +23,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <mutex>
 #include <thread>
 
@@ -158,6 +159,10 @@ struct Result {
   double cpu_cores = 0; // CPU seconds per wall second (2 = both cores busy)
   bool realtime = false;
   double fps = 25;
+  std::array<double, 2> detector_ms{}; // calibration before and after the run
+  double limit = 0;                    // cores × 1000 / the faster of the two
+  int attempts = 1;
+  bool steady = true; // the two calibrations agreed within 10 %
   json to_json() const {
     return {{"streams", streams},
             {"targets_per_stream", targets},
@@ -270,51 +275,62 @@ int main(int argc, char** argv) {
     const Clip clip = make_clip(data, work);
     const int cores = int(std::max(1u, std::thread::hardware_concurrency()));
 
-    // Calibrated before and after the saturation run (this shared machine's
-    // speed drifts by tens of per cent over minutes); the faster of the two
-    // sets the limit, which makes the ratio the stricter.
-    const double d_before = detector_ms(dp, data, 200);
-    double d_ms = d_before;
-    double limit = cores * 1000.0 / d_ms;
-    spdlog::info(
-        "detector {}: {:.2f} ms per detection on one thread; limit {} cores × 1000 / {:.2f} "
-        "= {:.1f} target-frames/s",
-        detector, d_ms, cores, d_ms, limit);
-
+    // This shared machine's speed drifts, at times by tens of per cent within
+    // a minute. So every run is bracketed by a detector calibration (100
+    // detections on one thread), and it counts only when the two agree within
+    // 10 %; otherwise it is run again (up to 4 times, then kept and flagged).
+    // The limit of a run is cores × 1000 / the faster of its two calibrations,
+    // which makes the ratio to it the stricter.
+    const int people = int(clip.people.size());
     json out;
     out["detector"] = detector;
-    out["detector_ms"] = d_ms;
     out["cores"] = cores;
-    out["limit_target_fps"] = limit;
     out["seconds_per_run"] = seconds;
+    const auto steady_run = [&](int n, int m, const std::function<double(double)>& fps_for_limit) {
+      Result r;
+      for (int attempt = 1; attempt <= 4; ++attempt) {
+        const double d0 = detector_ms(dp, data, 100);
+        const double fps = fps_for_limit(cores * 1000.0 / d0);
+        r = run(n, m, clip, dp, warmup, seconds, workers, fps);
+        const double d1 = detector_ms(dp, data, 100);
+        r.detector_ms = {d0, d1};
+        r.limit = cores * 1000.0 / std::min(d0, d1);
+        r.attempts = attempt;
+        r.steady = std::abs(d1 / d0 - 1) <= 0.10;
+        if (r.steady)
+          break;
+        spdlog::warn("machine speed drifted during the run (detector {:.2f} → {:.2f} ms): again",
+                     d0, d1);
+      }
+      return r;
+    };
+    const auto at_25 = [](double) { return 25.0; };
 
-    // Saturation: 2 streams of all 7 people offer 350 target-frames/s.
-    const int people = int(clip.people.size());
+    // Saturation: enough streams of all 7 people to offer ≥ 1.5 × the limit.
+    const double d_first = detector_ms(dp, data, 200);
+    const double first_limit = cores * 1000.0 / d_first;
+    spdlog::info("detector {}: {:.2f} ms per detection on one thread; limit {} cores × 1000 / "
+                 "{:.2f} = {:.1f} target-frames/s",
+                 detector, d_first, cores, d_first, first_limit);
     int sat_n = 1;
-    while (25.0 * sat_n * people < 1.5 * limit)
+    while (25.0 * sat_n * people < 1.5 * first_limit)
       ++sat_n;
-    const Result sat = run(sat_n, people, clip, dp, warmup, seconds, workers);
-    const double d_after = detector_ms(dp, data, 200);
-    d_ms = std::min(d_before, d_after);
-    limit = cores * 1000.0 / d_ms;
-    spdlog::info("detector after the saturation run: {:.2f} ms; limit from {:.2f} ms: {:.1f} "
-                 "target-frames/s",
-                 d_after, d_ms, limit);
-    out["detector_ms"] = d_ms;
-    out["detector_ms_before_after"] = {d_before, d_after};
+    const Result sat = steady_run(sat_n, people, at_25);
+    const double limit = sat.limit;
+    out["detector_ms"] = std::min(sat.detector_ms[0], sat.detector_ms[1]);
     out["limit_target_fps"] = limit;
     out["saturation"] = sat.to_json();
     out["saturation"]["ratio_to_limit"] = sat.sustained_tfps / limit;
 
     // 70 % load: two streams, M targets each, paced at the frame rate that
-    // offers exactly 70 % of the limit (25 fps where M makes that possible).
+    // offers exactly 70 % of the limit measured just before the run.
     const int light_n = 2;
     const int light_m = std::clamp(int(std::lround(0.7 * limit / (25.0 * light_n))), 1, people);
-    const double light_fps = 0.7 * limit / (light_n * light_m);
-    const Result light = run(light_n, light_m, clip, dp, warmup, seconds, workers, light_fps);
+    const Result light = steady_run(light_n, light_m, [&](double lim) {
+      return 0.7 * lim / (light_n * light_m);
+    });
     out["load70"] = light.to_json();
-    out["load70"]["offered_ratio_to_limit"] = light.offered_tfps / limit;
-    out["load70"]["fps"] = light_fps;
+    out["load70"]["offered_ratio_to_limit"] = light.offered_tfps / light.limit;
     const int best_n = light_n, best_m = light_m;
 
     // The largest N×M in real time, for 1..max_streams streams.
@@ -323,12 +339,13 @@ int main(int argc, char** argv) {
     std::string largest_cfg;
     for (int n = 1; n <= max_streams; ++n) {
       int m = std::max(1, int(std::floor(0.9 * limit / (25.0 * n))));
+      // (the sweep starts near 90 % of the limit and steps to the boundary)
       m = std::min(m, people);
-      Result r = run(n, m, clip, dp, warmup, seconds, workers);
+      Result r = steady_run(n, m, at_25);
       // Step up while real time, down while not, to the boundary.
       if (r.realtime) {
         while (m < people) {
-          Result up = run(n, m + 1, clip, dp, warmup, seconds, workers);
+          Result up = steady_run(n, m + 1, at_25);
           sweep.push_back(up.to_json());
           if (!up.realtime)
             break;
@@ -338,7 +355,7 @@ int main(int argc, char** argv) {
       } else {
         while (m > 1 && !r.realtime) {
           sweep.push_back(r.to_json());
-          r = run(n, --m, clip, dp, warmup, seconds, workers);
+          r = steady_run(n, --m, at_25);
         }
       }
       sweep.push_back(r.to_json());
@@ -362,9 +379,12 @@ int main(int argc, char** argv) {
         sat_n, people, sat.sustained_tfps, limit, 100 * ratio, sat_ok ? "met" : "NOT met");
     spdlog::info(
         "70 % load {}x{} ({:.0f} %): {} drops, p50 {:.1f} ms, p99 {:.1f} ms = {:.2f} × p50 ({})",
-        best_n, best_m, 100 * light.offered_tfps / limit, light.dropped, light.p50_ms, light.p99_ms,
+        best_n, best_m, 100 * light.offered_tfps / light.limit, light.dropped, light.p50_ms, light.p99_ms,
         light.p99_ms / std::max(1e-9, light.p50_ms), light_ok ? "met" : "NOT met");
     spdlog::info("largest real-time N×M: {}", largest_cfg.empty() ? "none" : largest_cfg);
+    if (!sat.steady || !light.steady)
+      spdlog::warn("the machine's speed drifted during a gated run even after 4 attempts: "
+                   "read its figures with care (see detector_ms_before_after in the JSON)");
     if (!out_json.empty()) {
       std::ofstream(out_json) << out.dump(2) << "\n";
       spdlog::info("wrote {}", out_json);
