@@ -177,7 +177,11 @@ struct Result {
             {"latency_p99_ms", p99_ms},
             {"cpu_cores", cpu_cores},
             {"realtime", realtime},
-            {"fps", fps}};
+            {"fps", fps},
+            {"detector_ms_before_after", detector_ms},
+            {"limit_target_fps", limit},
+            {"attempts", attempts},
+            {"steady", steady}};
   }
 };
 
