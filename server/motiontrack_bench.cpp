@@ -282,7 +282,8 @@ int main(int argc, char** argv) {
     // This shared machine's speed drifts, at times by tens of per cent within
     // a minute. So every run is bracketed by a detector calibration (100
     // detections on one thread), and it counts only when the two agree within
-    // 10 %; otherwise it is run again (up to 4 times, then kept and flagged).
+    // 10 %; otherwise it is run again (up to kAttempts times, then kept and
+    // flagged).
     // The limit of a run is cores × 1000 / the faster of its two calibrations,
     // which makes the ratio to it the stricter.
     const int people = int(clip.people.size());
@@ -290,9 +291,10 @@ int main(int argc, char** argv) {
     out["detector"] = detector;
     out["cores"] = cores;
     out["seconds_per_run"] = seconds;
+    constexpr int kAttempts = 6;
     const auto steady_run = [&](int n, int m, const std::function<double(double)>& fps_for_limit) {
       Result r;
-      for (int attempt = 1; attempt <= 4; ++attempt) {
+      for (int attempt = 1; attempt <= kAttempts; ++attempt) {
         const double d0 = detector_ms(dp, data, 100);
         const double fps = fps_for_limit(cores * 1000.0 / d0);
         r = run(n, m, clip, dp, warmup, seconds, workers, fps);
@@ -387,7 +389,7 @@ int main(int argc, char** argv) {
         light.p99_ms / std::max(1e-9, light.p50_ms), light_ok ? "met" : "NOT met");
     spdlog::info("largest real-time N×M: {}", largest_cfg.empty() ? "none" : largest_cfg);
     if (!sat.steady || !light.steady)
-      spdlog::warn("the machine's speed drifted during a gated run even after 4 attempts: "
+      spdlog::warn("the machine's speed drifted during a gated run even after 6 attempts: "
                    "read its figures with care (see detector_ms_before_after in the JSON)");
     if (!out_json.empty()) {
       std::ofstream(out_json) << out.dump(2) << "\n";
