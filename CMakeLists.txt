@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(MotionTrack VERSION 0.1.0 LANGUAGES CXX)
+project(MotionTrack VERSION 0.1.0 LANGUAGES C CXX)
 
 # --- Options (all prefixed MOTIONTRACK_, documented in README.md) ------------
 option(MOTIONTRACK_BUILD_TESTS "Build the GoogleTest suite (ctest)" ON)
@@ -22,6 +22,7 @@ find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(Threads REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(CycloneDDS REQUIRED)
 # Debian's civetweb CMake package also names the civetweb executable (from
 # another package), so the library is found directly.
 find_path(CIVETWEB_INCLUDE_DIR civetweb.h REQUIRED)
@@ -46,6 +47,7 @@ if(MOTIONTRACK_TSAN)
 endif()
 
 add_subdirectory(pipeline)
+add_subdirectory(net)
 add_subdirectory(server)
 
 if(MOTIONTRACK_BUILD_TESTS)

@@ -20,6 +20,17 @@ metrics:
   address: 127.0.0.1       # Prometheus text at http://ADDRESS:PORT/metrics; loopback unless told
   port: 9464               # 0: any free port (the log says which)
 
+dds:                       # tracks, masks, status and the control topic over DDS (Cyclone DDS)
+  enabled: true
+  config: ""               # a Cyclone DDS XML file; "": CYCLONEDDS_URI, else the loopback-only
+                           # cyclonedds-loopback.xml next to this file (the network is opt-in)
+  reliable_tracks: false   # Track/FrameTracks: best-effort keep-last (overlays want the freshest);
+                           # true: reliable keep-last (nothing lost while the reader keeps up)
+  track_history: 1         # keep-last depth of Track/FrameTracks writers
+  deadline_s: 2.0          # a stream that publishes nothing this long misses its deadline
+  liveliness_s: 2.0        # a server silent this long is reported not alive
+  status_interval_s: 1.0   # StreamStatus republished this often (counters, fps)
+
 pipeline:
   workers: 0               # detection workers, one network each; 0: one per core
   queue_capacity: 2        # frames between two stages, per stream

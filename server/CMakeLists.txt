@@ -5,10 +5,11 @@ target_link_libraries(motiontrack-eval PRIVATE motiontrack_eval CLI11::CLI11 spd
 # The server's own parts (config, metrics), a library so that tests use them.
 add_library(motiontrack_server_core
   config.cpp
+  dds_bridge.cpp
   metrics_server.cpp
   metrics_text.cpp)
 target_link_libraries(motiontrack_server_core
-  PUBLIC motiontrack_live yaml-cpp motiontrack_civetweb)
+  PUBLIC motiontrack_live motiontrack_net yaml-cpp motiontrack_civetweb)
 
 add_executable(motiontrack-server motiontrack_server.cpp)
 target_link_libraries(motiontrack-server PRIVATE motiontrack_server_core CLI11::CLI11 spdlog::spdlog)
@@ -16,3 +17,6 @@ target_link_libraries(motiontrack-server PRIVATE motiontrack_server_core CLI11::
 add_executable(motiontrack-bench motiontrack_bench.cpp)
 target_link_libraries(motiontrack-bench PRIVATE motiontrack_live motiontrack_eval CLI11::CLI11
   spdlog::spdlog nlohmann_json::nlohmann_json)
+
+add_executable(motiontrack-client motiontrack_client.cpp)
+target_link_libraries(motiontrack-client PRIVATE motiontrack_net CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -342,6 +342,20 @@ ServerConfig parse_config(const std::string& text, const std::string& name) {
     s.finish();
   }
   {
+    Section s = top.section("dds");
+    s.get("enabled", c.dds.enabled);
+    s.get("config", c.dds.config);
+    s.get("reliable_tracks", c.dds.qos.reliable_tracks);
+    s.get("track_history", c.dds.qos.track_history, 1, 10000);
+    s.get("deadline_s", c.dds.qos.deadline_s, 0.01, 3600);
+    s.get("liveliness_s", c.dds.qos.liveliness_s, 0.01, 3600);
+    s.get("status_interval_s", c.dds.status_interval_s, 0.05, 3600);
+    s.finish();
+    if (!c.dds.config.empty() && c.dds.config.find('<') == std::string::npos &&
+        std::filesystem::path(c.dds.config).is_relative())
+      c.dds.config = (std::filesystem::path(name).parent_path() / c.dds.config).string();
+  }
+  {
     Section s = top.section("pipeline");
     auto& p = c.pipeline;
     s.get("workers", p.workers, 0, 256);

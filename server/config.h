@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "net/net_types.h"
 #include "pipeline/detector.h"
 #include "pipeline/live/live_types.h"
 #include "pipeline/stream_tracker.h"
@@ -29,6 +30,13 @@ struct MetricsConfig {
   int port = 9464;                   // 0: any free port (logged)
 };
 
+struct DdsConfig {
+  bool enabled = true;
+  std::string config; // Cyclone DDS XML; "": CYCLONEDDS_URI, else configs/cyclonedds-loopback.xml
+  net::QosParams qos;
+  double status_interval_s = 1; // status republished this often (counters, fps)
+};
+
 struct ServerConfig {
   std::string file; // where it was read from
   LivePipelineParams pipeline;
@@ -37,6 +45,7 @@ struct ServerConfig {
   DetectorParams detector;            // kind and model_dir resolved by resolve_detector()
   std::vector<StreamParams> streams;
   MetricsConfig metrics;
+  DdsConfig dds;
   double log_interval_s = 5;  // the periodic status line; 0: off
   bool exit_when_done = true; // exit once every stream has ended (recorded sources)
   int opencv_threads = 1;     // OpenCV's own threads; the pipeline is the parallelism

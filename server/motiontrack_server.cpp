@@ -14,8 +14,12 @@
 #include <opencv2/core.hpp>
 #include <spdlog/spdlog.h>
 
+#include "net/command_server.h"
+#include "net/participant.h"
+#include "net/publisher.h"
 #include "pipeline/live/live_pipeline.h"
 #include "server/config.h"
+#include "server/dds_bridge.h"
 #include "server/metrics_server.h"
 #include "server/metrics_text.h"
 
@@ -75,6 +79,21 @@ int run(const std::string& config_path, const std::string& models, double durati
 
   mt::LivePipeline pipeline(cfg.pipeline, cfg.tracker, cfg.detector, cfg.streams);
   pipeline.add_sink(std::make_shared<LogSink>());
+  // DDS: the participant outlives the pipeline's threads (declared before
+  // them is not enough: stop() is called explicitly below, before these go).
+  std::unique_ptr<mt::net::Participant> dds;
+  std::shared_ptr<mt::net::Publisher> publisher;
+  std::unique_ptr<mt::net::CommandServer> commands;
+  if (cfg.dds.enabled) {
+    dds = std::make_unique<mt::net::Participant>(cfg.dds.config);
+    publisher = std::make_shared<mt::net::Publisher>(*dds, cfg.dds.qos);
+    pipeline.add_sink(std::make_shared<mt::DdsTrackSink>(publisher));
+    commands =
+        std::make_unique<mt::net::CommandServer>(*dds, [&pipeline](const mt::net::CommandData& c) {
+          return mt::handle_command(pipeline, c);
+        });
+    spdlog::info("dds: publishing on domain 0 with {}", dds->config());
+  }
   std::unique_ptr<mt::MetricsServer> metrics;
   if (cfg.metrics.enabled) {
     metrics = std::make_unique<mt::MetricsServer>(cfg.metrics.address, cfg.metrics.port, [&] {
@@ -87,6 +106,7 @@ int run(const std::string& config_path, const std::string& models, double durati
 
   const auto start = std::chrono::steady_clock::now();
   auto next_log = start + std::chrono::duration<double>(cfg.log_interval_s);
+  auto next_status = start;
   for (;;) {
     const timespec tick{0, 100'000'000};
     const int sig = sigtimedwait(&signals, nullptr, &tick);
@@ -103,13 +123,24 @@ int run(const std::string& config_path, const std::string& models, double durati
       spdlog::info("--duration reached: stopping");
       break;
     }
+    if (publisher && now >= next_status) {
+      // Counters and fps change without a state change: republish them.
+      for (const auto& st : pipeline.status())
+        publisher->publish_status(mt::to_net(st));
+      next_status = now + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                              std::chrono::duration<double>(cfg.dds.status_interval_s));
+    }
     if (cfg.log_interval_s > 0 && now >= next_log) {
       for (const auto& m : pipeline.metrics())
         spdlog::info("{}", mt::status_line(m));
       next_log = now + std::chrono::duration<double>(cfg.log_interval_s);
     }
   }
+  commands.reset(); // no command may reach a stopping pipeline
   pipeline.stop();
+  if (publisher)
+    for (const auto& st : pipeline.status())
+      publisher->publish_status(mt::to_net(st)); // the final states
   for (const auto& m : pipeline.metrics()) {
     spdlog::info("final: {}", mt::status_line(m));
     std::vector<mt::TrackRecord> tracks;

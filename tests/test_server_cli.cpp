@@ -95,7 +95,7 @@ std::string http_get(int port, const std::string& path) {
   return out;
 }
 
-const char* kQuiet = "server:\n  log_interval_s: 1\n";
+const char* kQuiet = "server:\n  log_interval_s: 1\ndds:\n  enabled: false\n";
 
 } // namespace
 

@@ -1,0 +1,197 @@
+#include "net/client.h"
+
+#include <chrono>
+#include <random>
+#include <thread>
+
+#include <unistd.h>
+
+#include "net/topics.h"
+#include "net/wire_convert.h"
+
+namespace motiontrack::net {
+
+struct Client::Entities {
+  dds_entity_t frames = 0, status = 0, commands = 0, replies = 0;
+};
+
+namespace {
+std::string make_client_id() {
+  std::random_device rd;
+  return "client-" + std::to_string(::getpid()) + "-" + std::to_string(rd() % 1000000);
+}
+} // namespace
+
+Client::Client(Participant& p, const QosParams& qos, const std::string& stream_filter)
+    : e_(std::make_unique<Entities>()), client_id_(make_client_id()),
+      stream_filter_(stream_filter) {
+  const Topics t = create_topics(p.handle());
+  Qos tq;
+  track_qos(tq.q, qos);
+  // A reader keeps more than one frame per stream, so that a client reading
+  // in bursts still sees every frame of a reliable stream in order.
+  dds_qset_history(tq.q, DDS_HISTORY_KEEP_LAST, std::max(qos.track_history, 256));
+  e_->frames =
+      check(dds_create_reader(p.handle(), t.frames, tq.q, nullptr), "create FrameTracks reader");
+  Qos sq;
+  status_qos(sq.q, qos);
+  e_->status =
+      check(dds_create_reader(p.handle(), t.status, sq.q, nullptr), "create StreamStatus reader");
+  Qos cq;
+  command_qos(cq.q);
+  e_->commands =
+      check(dds_create_writer(p.handle(), t.commands, cq.q, nullptr), "create Command writer");
+  e_->replies =
+      check(dds_create_reader(p.handle(), t.replies, cq.q, nullptr), "create CommandReply reader");
+}
+
+Client::~Client() {
+  for (dds_entity_t e : {e_->frames, e_->status, e_->commands, e_->replies})
+    dds_delete(e);
+}
+
+std::vector<StatusData> Client::streams(double timeout_s) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  for (;;) {
+    void* samples[64] = {nullptr};
+    dds_sample_info_t infos[64];
+    const int n = dds_take(e_->status, samples, infos, 64, 64);
+    for (int i = 0; i < n; ++i) {
+      if (!infos[i].valid_data)
+        continue;
+      const auto* w = static_cast<const motiontrack_wire_StreamStatus*>(samples[i]);
+      StatusData s;
+      s.stream_id = wire::str(w->stream_id);
+      s.uri = wire::str(w->uri);
+      s.kind = wire::str(w->kind);
+      s.width = w->width;
+      s.height = w->height;
+      s.fps = w->fps;
+      s.measured_fps = w->measured_fps;
+      s.state = wire::str(w->state);
+      s.captured = w->captured;
+      s.processed = w->processed;
+      s.dropped = w->dropped;
+      s.skipped = w->skipped;
+      s.reconnects = w->reconnects;
+      s.targets = w->targets;
+      s.last_error = wire::str(w->last_error);
+      status_[s.stream_id] = s;
+    }
+    if (n > 0)
+      dds_return_loan(e_->status, samples, n);
+    if (!status_.empty() || std::chrono::steady_clock::now() >= until)
+      break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::vector<StatusData> out;
+  for (const auto& [id, s] : status_)
+    out.push_back(s);
+  return out;
+}
+
+std::vector<FrameData> Client::frames(double timeout_s) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  std::vector<FrameData> out;
+  for (;;) {
+    void* samples[64] = {nullptr};
+    dds_sample_info_t infos[64];
+    const int n = dds_take(e_->frames, samples, infos, 64, 64);
+    for (int i = 0; i < n; ++i) {
+      if (!infos[i].valid_data)
+        continue;
+      const auto* w = static_cast<const motiontrack_wire_FrameTracks*>(samples[i]);
+      FrameData f;
+      f.stream_id = wire::str(w->stream_id);
+      if (!stream_filter_.empty() && f.stream_id != stream_filter_)
+        continue;
+      f.frame_seq = w->frame_seq;
+      f.capture_ns = w->capture_ns;
+      f.publish_ns = w->publish_ns;
+      f.width = w->width;
+      f.height = w->height;
+      for (uint32_t k = 0; k < w->tracks._length; ++k)
+        f.tracks.push_back(wire::from_wire(w->tracks._buffer[k]));
+      f.ended.assign(w->ended._buffer, w->ended._buffer + w->ended._length);
+      out.push_back(std::move(f));
+    }
+    if (n > 0)
+      dds_return_loan(e_->frames, samples, n);
+    if (!out.empty() || std::chrono::steady_clock::now() >= until)
+      return out;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+}
+
+std::optional<ReplyData> Client::call(CommandData c, double timeout_s) {
+  c.client_id = client_id_;
+  c.request_id = next_request_++;
+  motiontrack_wire_Command w{};
+  w.client_id = wire::cstr(c.client_id);
+  w.request_id = c.request_id;
+  w.kind = motiontrack_wire_CommandKind(c.kind);
+  w.stream_id = wire::cstr(c.stream_id);
+  w.box = wire::to_wire(c.box);
+  w.label = wire::cstr(c.label);
+  w.track_id = c.track_id;
+  // The command server may not be matched yet right after start-up: wait
+  // for it (within the timeout) rather than write into the void.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  for (;;) {
+    dds_publication_matched_status_t m{};
+    dds_get_publication_matched_status(e_->commands, &m);
+    if (m.current_count > 0)
+      break;
+    if (std::chrono::steady_clock::now() >= until)
+      return std::nullopt;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  check(dds_write(e_->commands, &w), "write Command");
+  // Every server on the domain answers. One that does not have the stream
+  // refuses it, so a refusal is held back briefly in case the server that
+  // has it says yes.
+  std::optional<ReplyData> refusal;
+  std::chrono::steady_clock::time_point refusal_until{};
+  while (std::chrono::steady_clock::now() < until) {
+    if (refusal && std::chrono::steady_clock::now() >= refusal_until)
+      return refusal;
+    void* samples[16] = {nullptr};
+    dds_sample_info_t infos[16];
+    const int n = dds_take(e_->replies, samples, infos, 16, 16);
+    std::optional<ReplyData> mine;
+    for (int i = 0; i < n; ++i) {
+      if (!infos[i].valid_data)
+        continue;
+      const auto* r = static_cast<const motiontrack_wire_CommandReply*>(samples[i]);
+      if (wire::str(r->client_id) != client_id_ || r->request_id != c.request_id)
+        continue; // another client's, or an old one
+      ReplyData d;
+      d.client_id = client_id_;
+      d.request_id = r->request_id;
+      d.ok = r->ok;
+      d.error = wire::str(r->error);
+      d.track_id = r->track_id;
+      for (uint32_t k = 0; k < r->targets._length; ++k)
+        d.targets.push_back(wire::from_wire(r->targets._buffer[k]));
+      mine = std::move(d);
+    }
+    if (n > 0)
+      dds_return_loan(e_->replies, samples, n);
+    if (mine && mine->ok)
+      return mine;
+    if (mine && !refusal) {
+      refusal = std::move(mine);
+      refusal_until = std::chrono::steady_clock::now() + std::chrono::milliseconds(200);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return refusal;
+}
+
+bool Client::server_alive() {
+  dds_liveliness_changed_status_t s{};
+  dds_get_liveliness_changed_status(e_->frames, &s);
+  return s.alive_count > 0;
+}
+
+} // namespace motiontrack::net

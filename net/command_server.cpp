@@ -1,0 +1,82 @@
+#include "net/command_server.h"
+
+#include "net/topics.h"
+#include "net/wire_convert.h"
+
+namespace motiontrack::net {
+
+CommandServer::CommandServer(Participant& p, Handler handler) : handler_(std::move(handler)) {
+  const Topics t = create_topics(p.handle());
+  Qos q;
+  command_qos(q.q);
+  reader_ = check(dds_create_reader(p.handle(), t.commands, q.q, nullptr), "create Command reader");
+  writer_ =
+      check(dds_create_writer(p.handle(), t.replies, q.q, nullptr), "create CommandReply writer");
+  waitset_ = check(dds_create_waitset(p.handle()), "create waitset");
+  guard_ = check(dds_create_guardcondition(p.handle()), "create guard condition");
+  const dds_entity_t cond =
+      check(dds_create_readcondition(reader_, DDS_ANY_STATE), "create read condition");
+  check(dds_waitset_attach(waitset_, cond, 0), "attach read condition");
+  check(dds_waitset_attach(waitset_, guard_, 1), "attach guard condition");
+  thread_ = std::thread([this] { run(); });
+}
+
+CommandServer::~CommandServer() {
+  stop_.store(true);
+  dds_set_guardcondition(guard_, true);
+  thread_.join();
+  for (dds_entity_t e : {waitset_, guard_, reader_, writer_})
+    dds_delete(e);
+}
+
+void CommandServer::run() {
+  while (!stop_.load()) {
+    dds_waitset_wait(waitset_, nullptr, 0, DDS_SECS(1));
+    void* samples[16] = {nullptr};
+    dds_sample_info_t infos[16];
+    const int n = dds_take(reader_, samples, infos, 16, 16);
+    if (n <= 0)
+      continue;
+    std::vector<CommandData> commands;
+    for (int i = 0; i < n; ++i) {
+      if (!infos[i].valid_data)
+        continue;
+      const auto* c = static_cast<const motiontrack_wire_Command*>(samples[i]);
+      CommandData d;
+      d.client_id = wire::str(c->client_id);
+      d.request_id = c->request_id;
+      d.kind = CommandKind(c->kind);
+      d.stream_id = wire::str(c->stream_id);
+      d.box = wire::from_wire(c->box);
+      d.label = wire::str(c->label);
+      d.track_id = c->track_id;
+      commands.push_back(std::move(d));
+    }
+    dds_return_loan(reader_, samples, n);
+    for (const auto& c : commands) {
+      ReplyData r;
+      try {
+        r = handler_(c);
+      } catch (const std::exception& e) {
+        r.ok = false;
+        r.error = std::string("internal error: ") + e.what();
+      }
+      r.client_id = c.client_id;
+      r.request_id = c.request_id;
+      std::vector<motiontrack_wire_Track> targets;
+      for (const auto& t : r.targets)
+        targets.push_back(wire::to_wire(t));
+      motiontrack_wire_CommandReply w{};
+      w.client_id = wire::cstr(r.client_id);
+      w.request_id = r.request_id;
+      w.ok = r.ok;
+      w.error = wire::cstr(r.error);
+      w.track_id = r.track_id;
+      w.targets._length = w.targets._maximum = uint32_t(targets.size());
+      w.targets._buffer = targets.data();
+      dds_write(writer_, &w); // a failed reply is the client's timeout, not the server's crash
+    }
+  }
+}
+
+} // namespace motiontrack::net

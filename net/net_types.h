@@ -1,0 +1,90 @@
+// The DDS layer's own data types: what is published and received, in plain
+// C++ (the IDL's C structs stay inside net/*.cpp). The server converts the
+// pipeline's results into these; clients get them back.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace motiontrack::net {
+
+struct BoxF {
+  float x = 0, y = 0, w = 0, h = 0;
+};
+
+enum class TrackState : uint8_t { Tracking, Coasting, Lost };
+const char* to_string(TrackState s);
+
+struct TrackData {
+  std::string stream_id;
+  int32_t track_id = 0;
+  int64_t frame_seq = 0, capture_ns = 0, publish_ns = 0;
+  BoxF box;
+  float confidence = 0;
+  TrackState state = TrackState::Tracking;
+  float vx = 0, vy = 0;
+  BoxF predicted, search_region;
+  std::array<float, 6> covariance{};
+  std::string label;
+  uint32_t mask_width = 0, mask_height = 0;
+  std::vector<uint32_t> mask_counts; // COCO-style RLE, column-major; empty: no mask
+};
+
+struct FrameData {
+  std::string stream_id;
+  int64_t frame_seq = 0, capture_ns = 0, publish_ns = 0;
+  uint32_t width = 0, height = 0;
+  std::vector<TrackData> tracks;
+  std::vector<int32_t> ended;
+};
+
+struct MotionData {
+  std::string stream_id;
+  int64_t frame_seq = 0;
+  std::array<double, 9> h{1, 0, 0, 0, 1, 0, 0, 0, 1};
+  bool applied = false, static_camera = false;
+};
+
+struct StatusData {
+  std::string stream_id, uri, kind;
+  uint32_t width = 0, height = 0;
+  double fps = 0, measured_fps = 0;
+  std::string state;
+  uint64_t captured = 0, processed = 0, dropped = 0, skipped = 0, reconnects = 0;
+  uint32_t targets = 0;
+  std::string last_error;
+};
+
+enum class CommandKind : uint8_t { AddTarget, RemoveTarget, ListTargets };
+
+struct CommandData {
+  std::string client_id;
+  int64_t request_id = 0;
+  CommandKind kind = CommandKind::AddTarget;
+  std::string stream_id;
+  BoxF box;
+  std::string label;
+  int32_t track_id = 0;
+};
+
+struct ReplyData {
+  std::string client_id;
+  int64_t request_id = 0;
+  bool ok = false;
+  std::string error;
+  int32_t track_id = 0;
+  std::vector<TrackData> targets;
+};
+
+// QoS choices the user can make (the rest is fixed and documented in
+// net/README.md).
+struct QosParams {
+  bool reliable_tracks = false; // Track/FrameTracks: reliable instead of best-effort
+  int track_history = 1;        // keep-last depth of Track/FrameTracks
+  double deadline_s = 2.0;      // a stream that publishes nothing this long misses its deadline
+  double liveliness_s = 2.0;    // a server silent this long is reported not alive
+};
+
+} // namespace motiontrack::net

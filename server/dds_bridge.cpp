@@ -1,0 +1,141 @@
+#include "server/dds_bridge.h"
+
+#include <chrono>
+
+namespace motiontrack {
+
+namespace {
+
+net::BoxF box_f(const Box& b) {
+  return {float(b.x), float(b.y), float(b.w), float(b.h)};
+}
+
+net::TrackData to_net(const std::string& stream, const FrameTracks& f, const TrackRecord& t) {
+  net::TrackData d;
+  d.stream_id = stream;
+  d.track_id = t.id;
+  d.frame_seq = f.sequence;
+  d.capture_ns = f.capture_ns;
+  d.publish_ns = f.publish_ns;
+  const TargetResult& r = t.result;
+  d.box = box_f(r.box);
+  d.confidence = float(r.confidence);
+  d.state = r.state == TrackState::Tracking   ? net::TrackState::Tracking
+            : r.state == TrackState::Coasting ? net::TrackState::Coasting
+                                              : net::TrackState::Lost;
+  d.vx = float(r.velocity.x);
+  d.vy = float(r.velocity.y);
+  d.predicted = box_f(r.predicted);
+  const double side = r.search_side > 0 ? r.search_side : r.search.crop_side;
+  d.search_region =
+      box_f(Box::from_centre(r.search.window_centre.x, r.search.window_centre.y, side, side));
+  d.label = t.label;
+  return d;
+}
+
+} // namespace
+
+net::FrameData to_net(const FrameTracks& f) {
+  net::FrameData d;
+  d.stream_id = f.stream_id;
+  d.frame_seq = f.sequence;
+  d.capture_ns = f.capture_ns;
+  d.publish_ns = f.publish_ns;
+  d.width = uint32_t(f.frame_size.width);
+  d.height = uint32_t(f.frame_size.height);
+  for (const auto& t : f.tracks)
+    d.tracks.push_back(to_net(f.stream_id, f, t));
+  d.ended.assign(f.removed.begin(), f.removed.end());
+  return d;
+}
+
+net::StatusData to_net(const StreamStatus& s) {
+  net::StatusData d;
+  d.stream_id = s.id;
+  d.uri = s.uri;
+  d.kind = to_string(s.kind);
+  d.width = uint32_t(s.size.width);
+  d.height = uint32_t(s.size.height);
+  d.fps = s.fps;
+  d.measured_fps = s.measured_fps;
+  d.state = to_string(s.state);
+  d.captured = s.captured;
+  d.processed = s.processed;
+  d.dropped = s.dropped;
+  d.skipped = s.skipped;
+  d.reconnects = s.reconnects;
+  d.targets = uint32_t(std::max(0, s.targets));
+  d.last_error = s.last_error;
+  return d;
+}
+
+void DdsTrackSink::on_frame(const FrameTracks& f) {
+  // Publishing must not stop the pipeline: a DDS error is logged by the
+  // caller's sink wrapper, never thrown across the stage boundary.
+  try {
+    pub_->publish_frame(to_net(f));
+    net::MotionData m;
+    m.stream_id = f.stream_id;
+    m.frame_seq = f.sequence;
+    for (int i = 0; i < 9; ++i)
+      m.h[size_t(i)] = f.motion.H(i / 3, i % 3);
+    m.applied = f.motion.applied;
+    m.static_camera = f.motion.static_camera;
+    pub_->publish_motion(m);
+  } catch (const std::exception&) {
+    // counted nowhere yet; the next frame tries again
+  }
+}
+
+void DdsTrackSink::on_status(const StreamStatus& s) {
+  try {
+    pub_->publish_status(to_net(s));
+  } catch (const std::exception&) {
+  }
+}
+
+net::ReplyData handle_command(LivePipeline& pipeline, const net::CommandData& c) {
+  net::ReplyData r;
+  const auto wait = [](std::future<AddTargetResult> f) {
+    if (f.wait_for(std::chrono::seconds(5)) != std::future_status::ready)
+      return AddTargetResult{false, 0, "timed out: the stream processed no frame for 5 s"};
+    return f.get();
+  };
+  switch (c.kind) {
+  case net::CommandKind::AddTarget: {
+    const AddTargetResult a =
+        wait(pipeline.add_target(c.stream_id, {c.box.x, c.box.y, c.box.w, c.box.h}, c.label));
+    r.ok = a.ok;
+    r.track_id = a.id;
+    r.error = a.error;
+    break;
+  }
+  case net::CommandKind::RemoveTarget: {
+    const AddTargetResult a = wait(pipeline.remove_target(c.stream_id, c.track_id));
+    r.ok = a.ok;
+    r.track_id = c.track_id;
+    r.error = a.error;
+    break;
+  }
+  case net::CommandKind::ListTargets: {
+    std::vector<TrackRecord> tracks;
+    if (!pipeline.list_targets(c.stream_id, tracks)) {
+      r.ok = false;
+      r.error = "unknown stream '" + c.stream_id + "'";
+      break;
+    }
+    FrameTracks f;
+    f.stream_id = c.stream_id;
+    for (const auto& t : tracks)
+      r.targets.push_back(to_net(c.stream_id, f, t));
+    r.ok = true;
+    break;
+  }
+  default:
+    r.ok = false;
+    r.error = "unknown command kind " + std::to_string(int(c.kind));
+  }
+  return r;
+}
+
+} // namespace motiontrack

@@ -1,0 +1,33 @@
+// Wires the live pipeline to the DDS layer: a TrackSink that publishes
+// every frame's tracks, the camera motion and each stream's status, and
+// the control topic's handler, which calls the pipeline's runtime API.
+// (server/ is where pipeline and net meet; neither knows the other.)
+#pragma once
+
+#include <memory>
+
+#include "net/command_server.h"
+#include "net/publisher.h"
+#include "pipeline/live/live_pipeline.h"
+#include "server/config.h"
+
+namespace motiontrack {
+
+net::FrameData to_net(const FrameTracks& f);
+net::StatusData to_net(const StreamStatus& s);
+
+class DdsTrackSink final : public TrackSink {
+public:
+  explicit DdsTrackSink(std::shared_ptr<net::Publisher> publisher) : pub_(std::move(publisher)) {}
+  void on_frame(const FrameTracks& f) override;
+  void on_status(const StreamStatus& s) override;
+
+private:
+  std::shared_ptr<net::Publisher> pub_;
+};
+
+// Answers Command samples through the pipeline; every refusal carries the
+// pipeline's message (unknown stream, box outside the frame, NaN, limits).
+net::ReplyData handle_command(LivePipeline& pipeline, const net::CommandData& c);
+
+} // namespace motiontrack

@@ -1,0 +1,175 @@
+// motiontrack-client: the command-line DDS client.
+//   motiontrack-client streams                       one line per stream, its id first
+//   motiontrack-client watch STREAM [--json] [-n N]  one line (or JSON line) per frame
+//   motiontrack-client add STREAM x,y,w,h [--label L]
+//   motiontrack-client remove STREAM ID
+//   motiontrack-client list STREAM
+// Exit status: 0 on success, 1 when the server refused (its reason on
+// stderr), 2 on a usage error, 3 when no server answered in time.
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "net/client.h"
+#include "net/participant.h"
+
+namespace net = motiontrack::net;
+using json = nlohmann::json;
+
+namespace {
+
+json box_json(const net::BoxF& b) {
+  return {b.x, b.y, b.w, b.h};
+}
+
+json frame_json(const net::FrameData& f) {
+  json j{{"stream", f.stream_id},
+         {"frame", f.frame_seq},
+         {"capture_ns", f.capture_ns},
+         {"publish_ns", f.publish_ns},
+         {"width", f.width},
+         {"height", f.height},
+         {"ended", f.ended}};
+  j["tracks"] = json::array();
+  for (const auto& t : f.tracks)
+    j["tracks"].push_back({{"id", t.track_id},
+                           {"label", t.label},
+                           {"box", box_json(t.box)},
+                           {"confidence", t.confidence},
+                           {"state", net::to_string(t.state)},
+                           {"velocity", {t.vx, t.vy}},
+                           {"predicted", box_json(t.predicted)},
+                           {"search_region", box_json(t.search_region)}});
+  return j;
+}
+
+bool parse_box(const std::string& s, net::BoxF& b) {
+  std::stringstream ss(s);
+  char c1, c2, c3;
+  return bool(ss >> b.x >> c1 >> b.y >> c2 >> b.w >> c3 >> b.h) && c1 == ',' && c2 == ',' &&
+         c3 == ',' && ss.peek() == EOF;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"MotionTrack DDS client"};
+  std::string dds_config;
+  double timeout = 5;
+  app.add_option("--dds-config", dds_config,
+                 "Cyclone DDS XML (default: CYCLONEDDS_URI, else the loopback-only config)");
+  app.add_option("--timeout", timeout, "seconds to wait for a server");
+  app.require_subcommand(1);
+  auto* streams = app.add_subcommand("streams", "list the streams, one line each");
+  std::string stream, box, label;
+  bool as_json = false, reliable = false;
+  int count = 0, id = 0;
+  auto* watch = app.add_subcommand("watch", "print every frame's tracks");
+  watch->add_option("stream", stream)->required();
+  watch->add_flag("--json", as_json, "one JSON object per line");
+  watch->add_option("-n,--count", count, "stop after this many frames (0: never)");
+  watch->add_flag("--reliable", reliable,
+                  "reliable reader (needs a server with dds.reliable_tracks)");
+  auto* add = app.add_subcommand("add", "add a target");
+  add->add_option("stream", stream)->required();
+  add->add_option("box", box, "x,y,w,h in frame pixels")->required();
+  add->add_option("--label", label);
+  auto* remove = app.add_subcommand("remove", "remove a target");
+  remove->add_option("stream", stream)->required();
+  remove->add_option("id", id)->required();
+  auto* list = app.add_subcommand("list", "list a stream's targets");
+  list->add_option("stream", stream)->required();
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    net::Participant participant(dds_config);
+    net::QosParams qos;
+    qos.reliable_tracks = reliable;
+    net::Client client(participant, qos, *watch ? stream : std::string());
+    if (*streams) {
+      const auto all = client.streams(timeout);
+      if (all.empty()) {
+        std::cerr << "no server answered within " << timeout << " s\n";
+        return 3;
+      }
+      for (const auto& s : all)
+        std::printf(
+            "%s %s %s %ux%u %.1f fps (%.1f measured) %u targets %llu processed %llu dropped "
+            "%llu reconnects%s%s\n",
+            s.stream_id.c_str(), s.state.c_str(), s.uri.c_str(), s.width, s.height, s.fps,
+            s.measured_fps, s.targets, (unsigned long long)s.processed,
+            (unsigned long long)s.dropped, (unsigned long long)s.reconnects,
+            s.last_error.empty() ? "" : " last error: ", s.last_error.c_str());
+      return 0;
+    }
+    if (*watch) {
+      int seen = 0;
+      auto last = std::chrono::steady_clock::now();
+      for (;;) {
+        const auto frames = client.frames(0.5);
+        if (frames.empty()) {
+          if (std::chrono::steady_clock::now() - last > std::chrono::duration<double>(timeout)) {
+            std::cerr << "no frames of stream '" << stream << "' for " << timeout << " s\n";
+            return 3;
+          }
+          continue;
+        }
+        last = std::chrono::steady_clock::now();
+        for (const auto& f : frames) {
+          if (as_json) {
+            std::printf("%s\n", frame_json(f).dump().c_str());
+          } else {
+            std::printf("%s frame %lld:", f.stream_id.c_str(), (long long)f.frame_seq);
+            for (const auto& t : f.tracks)
+              std::printf(" [%d %s %.0f,%.0f,%.0fx%.0f %.2f]", t.track_id, net::to_string(t.state),
+                          t.box.x, t.box.y, t.box.w, t.box.h, t.confidence);
+            std::printf("\n");
+          }
+          std::fflush(stdout);
+          if (count > 0 && ++seen >= count)
+            return 0;
+        }
+      }
+    }
+    net::CommandData c;
+    c.stream_id = stream;
+    if (*add) {
+      c.kind = net::CommandKind::AddTarget;
+      if (!parse_box(box, c.box)) {
+        std::cerr << "box '" << box << "': expected x,y,w,h (four numbers)\n";
+        return 2;
+      }
+      c.label = label;
+    } else if (*remove) {
+      c.kind = net::CommandKind::RemoveTarget;
+      c.track_id = id;
+    } else {
+      c.kind = net::CommandKind::ListTargets;
+    }
+    const auto reply = client.call(c, timeout);
+    if (!reply) {
+      std::cerr << "no reply within " << timeout << " s (is motiontrack-server running?)\n";
+      return 3;
+    }
+    if (!reply->ok) {
+      std::cerr << "refused: " << reply->error << "\n";
+      return 1;
+    }
+    if (*add)
+      std::printf("%d\n", reply->track_id);
+    else if (*remove)
+      std::printf("removed %d\n", reply->track_id);
+    else
+      for (const auto& t : reply->targets)
+        std::printf("%d %s %s %.0f,%.0f,%.0f,%.0f\n", t.track_id,
+                    t.label.empty() ? "-" : t.label.c_str(), net::to_string(t.state), t.box.x,
+                    t.box.y, t.box.w, t.box.h);
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << e.what() << "\n";
+    return 1;
+  }
+}
