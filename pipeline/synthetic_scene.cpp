@@ -35,9 +35,22 @@ cv::Mat make_texture(cv::RNG& rng, cv::Size size, int shapes) {
 
 } // namespace
 
+namespace {
+// The camera pans one way for at most this many frames, then back (a
+// triangle wave), so that a long or looping scene needs a bounded world.
+// Scenes up to this long are unchanged by it.
+constexpr int kPanFrames = 1000;
+
+int pan_phase(int index) {
+  const int t = index % (2 * kPanFrames);
+  return t <= kPanFrames ? t : 2 * kPanFrames - t;
+}
+} // namespace
+
 SyntheticScene::SyntheticScene(const SyntheticSceneParams& params) : params_(params) {
   cv::RNG rng(params_.seed);
-  const int margin = int(params_.shake_px * 4 + params_.pan_px * params_.frames) + 64;
+  const int pan_frames = std::min(params_.frames, kPanFrames);
+  const int margin = int(params_.shake_px * 4 + params_.pan_px * pan_frames) + 64;
   world_ = make_texture(rng, {params_.width + 2 * margin, params_.height + 2 * margin}, 400);
   for (int i = 0; i < params_.targets; ++i) {
     Mover m;
@@ -58,15 +71,21 @@ SyntheticScene::SyntheticScene(const SyntheticSceneParams& params) : params_(par
   }
   // Shake: a smoothed random walk, so neighbouring frames are correlated.
   cv::Point2d s(0, 0);
-  for (int i = 0; i < params_.frames + 1; ++i) {
+  for (int i = 0; i < std::min(params_.frames, 2 * kPanFrames) + 1; ++i) {
     s = s * 0.6 + cv::Point2d(rng.gaussian(params_.shake_px), rng.gaussian(params_.shake_px));
     shake_.push_back(s);
   }
 }
 
+cv::Point2d SyntheticScene::shake_at(int index) const {
+  const int n = int(shake_.size());
+  return shake_[index < 0 ? 0 : index < n ? index : index % n];
+}
+
 cv::Point2d SyntheticScene::camera_offset(int index) const {
-  const cv::Point2d shake = shake_[std::clamp(index, 0, int(shake_.size()) - 1)];
-  return {params_.pan_px * index + shake.x, 0.5 * params_.pan_px * index + shake.y};
+  const int phase = pan_phase(std::max(0, index));
+  const cv::Point2d shake = shake_at(index);
+  return {params_.pan_px * phase + shake.x, 0.5 * params_.pan_px * phase + shake.y};
 }
 
 cv::Point2d SyntheticScene::world_position(const Mover& m, int index) const {
@@ -78,8 +97,7 @@ cv::Point2d SyntheticScene::world_position(const Mover& m, int index) const {
       t += 2 * span;
     return lo + (t < span ? t : 2 * span - t);
   };
-  const cv::Point2d cam =
-      camera_offset(index) - shake_[std::clamp(index, 0, int(shake_.size()) - 1)];
+  const cv::Point2d cam = camera_offset(index) - shake_at(index);
   const double x =
       bounce(m.start.x + m.velocity.x * index, m.size.width, params_.width - 2.0 * m.size.width);
   const double y = bounce(m.start.y + m.velocity.y * index, m.lane_top,
@@ -90,16 +108,27 @@ cv::Point2d SyntheticScene::world_position(const Mover& m, int index) const {
 cv::Mat SyntheticScene::frame(int index) const {
   const int margin = (world_.cols - params_.width) / 2;
   const cv::Point2d cam = camera_offset(index) + cv::Point2d(margin, margin);
-  cv::Mat world = world_.clone();
+  // Only the part of the world the view samples (plus 2 px for the
+  // interpolation) is copied and drawn on: the same pixels as warping the
+  // whole world, at a fraction of the memory traffic.
+  const cv::Rect world_rect({}, world_.size());
+  const cv::Rect view = cv::Rect(int(std::floor(cam.x)) - 2, int(std::floor(cam.y)) - 2,
+                                 params_.width + 5, params_.height + 5) &
+                        world_rect;
+  cv::Mat canvas = world_(view).clone();
   for (const Mover& m : movers_) {
     const cv::Point2d p = world_position(m, index) + cv::Point2d(margin, margin);
     const cv::Rect r(cv::Point(int(std::lround(p.x)), int(std::lround(p.y))), m.size);
-    if ((r & cv::Rect({}, world.size())) == r)
-      m.texture.copyTo(world(r));
+    if ((r & world_rect) != r)
+      continue; // (as before: a target partly outside the world is not drawn)
+    const cv::Rect part = r & view;
+    if (part.empty())
+      continue;
+    m.texture(part - r.tl()).copyTo(canvas(part - view.tl()));
   }
   cv::Mat out;
-  const cv::Matx23d A(1, 0, -cam.x, 0, 1, -cam.y);
-  cv::warpAffine(world, out, A, {params_.width, params_.height}, cv::INTER_LINEAR,
+  const cv::Matx23d A(1, 0, -(cam.x - view.x), 0, 1, -(cam.y - view.y));
+  cv::warpAffine(canvas, out, A, {params_.width, params_.height}, cv::INTER_LINEAR,
                  cv::BORDER_REFLECT);
   return out;
 }

@@ -40,6 +40,7 @@ private:
     cv::Mat texture;                      // the target's appearance
   };
   cv::Point2d camera_offset(int index) const;
+  cv::Point2d shake_at(int index) const;
   cv::Point2d world_position(const Mover& m, int index) const;
 
   SyntheticSceneParams params_;

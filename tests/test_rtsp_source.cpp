@@ -37,15 +37,7 @@ private:
   std::vector<FrameTracks> frames_;
 };
 
-template <typename Pred> bool wait_for(Pred pred, double seconds) {
-  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (!pred()) {
-    if (std::chrono::steady_clock::now() > until)
-      return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return true;
-}
+using test::wait_for;
 
 DetectorParams nanotrack(const std::string& dir) {
   DetectorParams d;

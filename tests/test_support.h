@@ -2,8 +2,10 @@
 // clear skip when they are absent.
 #pragma once
 
+#include <chrono>
 #include <filesystem>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -25,6 +27,17 @@ inline std::string model_dir(const std::string& name) {
     return {};
   const auto p = std::filesystem::path(models) / name;
   return std::filesystem::exists(p / "head.onnx") ? p.string() : std::string{};
+}
+
+// Polls pred every 10 ms until it holds (true) or seconds pass (false).
+template <typename Pred> bool wait_for(Pred pred, double seconds) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > until)
+      return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return true;
 }
 
 } // namespace motiontrack::test

@@ -1,0 +1,218 @@
+// The DDS layer on real Cyclone DDS, loopback only (configs/cyclonedds-
+// loopback.xml, or CYCLONEDDS_URI when set to an equivalent): a server and
+// two clients on a sequence source, a late joiner, command refusals, a
+// client that comes and goes, and a killed server. Stream ids carry the
+// process id, so that another test process on the same domain is not
+// mistaken for this one.
+#include <csignal>
+#include <fstream>
+#include <thread>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "net/client.h"
+#include "net/command_server.h"
+#include "net/participant.h"
+#include "net/publisher.h"
+#include "pipeline/live/live_pipeline.h"
+#include "server/dds_bridge.h"
+#include "test_support.h"
+
+namespace motiontrack {
+
+namespace {
+
+std::string unique(const std::string& name) {
+  return name + "-" + std::to_string(::getpid());
+}
+
+using test::wait_for;
+
+StreamParams synthetic(const std::string& id, int frames, bool realtime) {
+  StreamParams s;
+  s.id = id;
+  s.source.uri = "synthetic";
+  s.source.realtime = realtime;
+  s.source.loop = realtime;
+  s.source.synthetic.frames = frames;
+  s.source.synthetic.targets = 2;
+  const SyntheticScene scene(s.source.synthetic);
+  for (const Box& b : scene.truth(0))
+    s.targets.push_back({b, "t"});
+  return s;
+}
+
+DetectorParams ncc() {
+  DetectorParams d;
+  d.kind = DetectorKind::Ncc;
+  return d;
+}
+
+// A server in this process: pipeline, publisher, command server.
+struct InProcessServer {
+  InProcessServer(const std::vector<StreamParams>& streams, const net::QosParams& qos,
+                  int max_per_stream = 32) {
+    LivePipelineParams lp;
+    lp.workers = 2;
+    lp.max_targets_per_stream = max_per_stream;
+    pipeline = std::make_unique<LivePipeline>(lp, TrackerParams::variant("full"), ncc(), streams);
+    participant = std::make_unique<net::Participant>();
+    publisher = std::make_shared<net::Publisher>(*participant, qos);
+    pipeline->add_sink(std::make_shared<DdsTrackSink>(publisher));
+    commands = std::make_unique<net::CommandServer>(
+        *participant, [this](const net::CommandData& c) { return handle_command(*pipeline, c); });
+  }
+  ~InProcessServer() {
+    commands.reset();
+    pipeline->stop();
+  }
+  std::unique_ptr<LivePipeline> pipeline;
+  std::unique_ptr<net::Participant> participant;
+  std::shared_ptr<net::Publisher> publisher;
+  std::unique_ptr<net::CommandServer> commands;
+};
+
+long rss_kib() {
+  std::ifstream in("/proc/self/statm");
+  long size = 0, resident = 0;
+  in >> size >> resident;
+  return resident * (sysconf(_SC_PAGESIZE) / 1024);
+}
+
+} // namespace
+
+TEST(Dds, TwoClientsReceiveEveryFrameInOrderAndALateJoinerGetsTheStatus) {
+  net::QosParams qos;
+  qos.reliable_tracks = true; // the product default is best-effort; "every frame" asks reliable
+  qos.track_history = 64;
+  const std::string id = unique("seq");
+  InProcessServer server({synthetic(id, 60, false)}, qos);
+  net::Participant pa, pb;
+  net::Client a(pa, qos, id), b(pb, qos, id);
+  ASSERT_TRUE(wait_for([&] { return server.publisher->frame_readers() >= 2; }, 10))
+      << "the clients' readers were not matched";
+  server.pipeline->start();
+  ASSERT_TRUE(server.pipeline->wait_until_done(60));
+  for (net::Client* c : {&a, &b}) {
+    std::vector<net::FrameData> got;
+    for (int i = 0; i < 200 && got.size() < 60; ++i)
+      for (auto& f : c->frames(0.1))
+        got.push_back(std::move(f));
+    ASSERT_EQ(got.size(), 60u) << "every frame reaches every client";
+    for (size_t i = 0; i < got.size(); ++i) {
+      EXPECT_EQ(got[i].frame_seq, int64_t(i)) << "in order";
+      EXPECT_EQ(got[i].stream_id, id);
+      EXPECT_EQ(got[i].width, 640u);
+      ASSERT_EQ(got[i].tracks.size(), 2u);
+      EXPECT_EQ(got[i].tracks[0].track_id, 1);
+      EXPECT_GE(got[i].publish_ns, got[i].capture_ns);
+    }
+  }
+  server.pipeline->stop();
+  // A client that joins now still gets the stream's status (transient-local).
+  server.publisher->publish_status(to_net(server.pipeline->status()[0]));
+  net::Participant pc;
+  net::Client late(pc, qos);
+  const auto streams = late.streams(5);
+  const auto it = std::find_if(streams.begin(), streams.end(),
+                               [&](const net::StatusData& s) { return s.stream_id == id; });
+  ASSERT_NE(it, streams.end()) << "the late joiner got no status";
+  EXPECT_EQ(it->state, "ended");
+  EXPECT_EQ(it->processed, 60u);
+  EXPECT_EQ(it->kind, "synthetic");
+}
+
+TEST(Dds, BadCommandsAreRefusedWithTheProblemNamedAndChangeNothing) {
+  const std::string id = unique("cmd");
+  InProcessServer server({synthetic(id, 300, true)}, {}, /*max_per_stream=*/3);
+  server.pipeline->start();
+  ASSERT_TRUE(wait_for([&] { return server.pipeline->status()[0].size.width > 0; }, 10));
+  net::Participant p;
+  net::Client client(p);
+  const auto call = [&](net::CommandKind kind, const std::string& stream, net::BoxF box,
+                        int track = 0) {
+    net::CommandData c;
+    c.kind = kind;
+    c.stream_id = stream;
+    c.box = box;
+    c.track_id = track;
+    const auto r = client.call(c, 10);
+    EXPECT_TRUE(r.has_value()) << "no reply";
+    return r.value_or(net::ReplyData{});
+  };
+  const auto refused = [&](const net::ReplyData& r, const std::string& part) {
+    EXPECT_FALSE(r.ok);
+    EXPECT_NE(r.error.find(part), std::string::npos) << r.error;
+  };
+  using K = net::CommandKind;
+  refused(call(K::AddTarget, unique("nope"), {1, 1, 10, 10}), "unknown stream");
+  refused(call(K::AddTarget, id, {630, 10, 50, 50}), "not inside the 640x480 frame");
+  refused(call(K::AddTarget, id, {NAN, 10, 50, 50}), "non-finite");
+  refused(call(K::RemoveTarget, id, {}, 99), "has no target 99");
+  const net::ReplyData ok = call(K::AddTarget, id, {300, 200, 40, 40});
+  ASSERT_TRUE(ok.ok) << ok.error;
+  EXPECT_EQ(ok.track_id, 3);
+  refused(call(K::AddTarget, id, {100, 100, 30, 30}), "already has 3 targets (the limit)");
+  // Nothing changed by the refusals: the 2 configured targets and the one added.
+  const net::ReplyData list = call(K::ListTargets, id, {});
+  ASSERT_TRUE(list.ok);
+  ASSERT_EQ(list.targets.size(), 3u);
+  EXPECT_EQ(list.targets[2].track_id, 3);
+}
+
+TEST(Dds, AClientThatComesAndGoesAHundredTimesLeaksNothing) {
+  const std::string id = unique("churn");
+  InProcessServer server({synthetic(id, 300, true)}, {});
+  server.pipeline->start();
+  // Measured once the server is in its steady state (the scene built, frames flowing).
+  ASSERT_TRUE(wait_for([&] { return server.pipeline->status()[0].processed > 10; }, 20));
+  const auto cycle = [&] {
+    net::Participant p;
+    net::Client c(p, {}, id);
+    c.streams(0.05);
+  };
+  for (int i = 0; i < 10; ++i) // warm-up: allocator pools, DDS's own caches
+    cycle();
+  const long before = rss_kib();
+  for (int i = 0; i < 100; ++i)
+    cycle();
+  const long grown = rss_kib() - before;
+  EXPECT_LT(grown, 8 * 1024) << "resident memory grew by " << grown << " KiB over 100 clients";
+  std::printf("100 client cycles: resident memory %+ld KiB\n", grown);
+}
+
+TEST(Dds, ClientsNoticeWhenTheServerIsKilled) {
+  // The real server in its own process, killed without a chance to say goodbye.
+  const std::string id = unique("kill");
+  const std::string cfg = "/tmp/motiontrack_dds_kill_" + std::to_string(::getpid()) + ".yaml";
+  std::ofstream(cfg) << "metrics:\n  enabled: false\ndetector:\n  kind: ncc\n"
+                        "dds:\n  liveliness_s: 1\nserver:\n  log_interval_s: 0\n"
+                        "streams:\n  - id: "
+                     << id
+                     << "\n    uri: synthetic\n    realtime: true\n"
+                        "    loop: true\n    synthetic:\n      track_targets: true\n";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::freopen("/dev/null", "w", stdout);
+    ::execl(MOTIONTRACK_SERVER_BIN, MOTIONTRACK_SERVER_BIN, "--config", cfg.c_str(), nullptr);
+    std::_Exit(127);
+  }
+  net::QosParams qos;
+  qos.liveliness_s = 1;
+  net::Participant p;
+  net::Client client(p, qos, id);
+  const bool got = wait_for([&] { return !client.frames(0.1).empty(); }, 30);
+  if (!got)
+    ::kill(pid, SIGKILL), ::waitpid(pid, nullptr, 0);
+  ASSERT_TRUE(got) << "no frames from the server";
+  EXPECT_TRUE(client.server_alive());
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, nullptr, 0);
+  EXPECT_TRUE(wait_for([&] { return !client.server_alive(); }, 10))
+      << "liveliness was not lost after the server was killed";
+}
+
+} // namespace motiontrack
