@@ -13,6 +13,7 @@ namespace motiontrack::net {
 
 struct Client::Entities {
   dds_entity_t frames = 0, status = 0, commands = 0, replies = 0;
+  dds_entity_t frames_waitset = 0; // wakes frames() as soon as a sample arrives
 };
 
 namespace {
@@ -46,7 +47,7 @@ Client::Client(Participant& p, const QosParams& qos, const std::string& stream_f
 }
 
 Client::~Client() {
-  for (dds_entity_t e : {e_->frames, e_->status, e_->commands, e_->replies})
+  for (dds_entity_t e : {e_->frames_waitset, e_->frames, e_->status, e_->commands, e_->replies})
     dds_delete(e);
 }
 
@@ -101,25 +102,19 @@ std::vector<FrameData> Client::frames(double timeout_s) {
       if (!infos[i].valid_data)
         continue;
       const auto* w = static_cast<const motiontrack_wire_FrameTracks*>(samples[i]);
-      FrameData f;
-      f.stream_id = wire::str(w->stream_id);
-      if (!stream_filter_.empty() && f.stream_id != stream_filter_)
+      if (!stream_filter_.empty() && wire::str(w->stream_id) != stream_filter_)
         continue;
-      f.frame_seq = w->frame_seq;
-      f.capture_ns = w->capture_ns;
-      f.publish_ns = w->publish_ns;
-      f.width = w->width;
-      f.height = w->height;
-      for (uint32_t k = 0; k < w->tracks._length; ++k)
-        f.tracks.push_back(wire::from_wire(w->tracks._buffer[k]));
-      f.ended.assign(w->ended._buffer, w->ended._buffer + w->ended._length);
+      FrameData f = wire::from_wire(*w);
       out.push_back(std::move(f));
     }
     if (n > 0)
       dds_return_loan(e_->frames, samples, n);
-    if (!out.empty() || std::chrono::steady_clock::now() >= until)
+    const auto left = until - std::chrono::steady_clock::now();
+    if (!out.empty() || left <= std::chrono::steady_clock::duration::zero())
       return out;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    // Sleep until a sample arrives (or the time is up), not for a fixed tick.
+    dds_waitset_wait(e_->frames_waitset, nullptr, 0,
+                     std::chrono::duration_cast<std::chrono::nanoseconds>(left).count());
   }
 }
 
@@ -192,6 +187,44 @@ bool Client::server_alive() {
   dds_liveliness_changed_status_t s{};
   dds_get_liveliness_changed_status(e_->frames, &s);
   return s.alive_count > 0;
+}
+
+} // namespace motiontrack::net
+
+namespace motiontrack::net {
+
+struct FrameListener::Entities {
+  dds_entity_t reader = 0;
+};
+
+namespace {
+void on_data_available(dds_entity_t reader, void* arg) {
+  auto* self = static_cast<FrameListener*>(arg);
+  void* samples[16] = {nullptr};
+  dds_sample_info_t infos[16];
+  const int n = dds_take(reader, samples, infos, 16, 16);
+  for (int i = 0; i < n; ++i)
+    if (infos[i].valid_data)
+      self->deliver(wire::from_wire(*static_cast<const motiontrack_wire_FrameTracks*>(samples[i])));
+  if (n > 0)
+    dds_return_loan(reader, samples, n);
+}
+} // namespace
+
+FrameListener::FrameListener(Participant& p, const QosParams& qos, Callback callback)
+    : e_(std::make_unique<Entities>()), callback_(std::move(callback)) {
+  const Topics t = create_topics(p.handle());
+  Qos tq;
+  track_qos(tq.q, qos);
+  dds_listener_t* l = dds_create_listener(this);
+  dds_lset_data_available(l, &on_data_available);
+  e_->reader = dds_create_reader(p.handle(), t.frames, tq.q, l);
+  dds_delete_listener(l); // the reader keeps its own copy
+  check(e_->reader, "create FrameTracks reader with a listener");
+}
+
+FrameListener::~FrameListener() {
+  dds_delete(e_->reader);
 }
 
 } // namespace motiontrack::net

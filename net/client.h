@@ -3,6 +3,7 @@
 // with their replies. Not thread-safe: one thread uses a Client.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -40,6 +41,25 @@ private:
   std::string client_id_, stream_filter_;
   int64_t next_request_ = 1;
   std::map<std::string, StatusData> status_;
+};
+
+// Push delivery of FrameTracks: the callback runs on Cyclone DDS's receive
+// thread as each sample arrives (no polling, no extra thread hop), so it
+// must be quick and must not call back into DDS for long.
+class FrameListener {
+public:
+  using Callback = std::function<void(const FrameData&)>;
+  FrameListener(Participant& participant, const QosParams& qos, Callback callback);
+  ~FrameListener();
+  FrameListener(const FrameListener&) = delete;
+  FrameListener& operator=(const FrameListener&) = delete;
+  void deliver(const FrameData& f) { callback_(f); } // (called by the listener)
+
+  struct Entities;
+
+private:
+  std::unique_ptr<Entities> e_;
+  Callback callback_;
 };
 
 } // namespace motiontrack::net

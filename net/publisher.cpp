@@ -35,10 +35,9 @@ Publisher::~Publisher() {
 void Publisher::publish_frame(const FrameData& f) {
   std::vector<motiontrack_wire_Track> tracks;
   tracks.reserve(f.tracks.size());
-  for (const auto& t : f.tracks) {
+  for (const auto& t : f.tracks)
     tracks.push_back(wire::to_wire(t));
-    check(dds_write(e_->tracks, &tracks.back()), "write Track");
-  }
+  // FrameTracks first: the whole-frame sample is what overlays wait for.
   motiontrack_wire_FrameTracks w{};
   w.stream_id = wire::cstr(f.stream_id);
   w.frame_seq = f.frame_seq;
@@ -51,6 +50,8 @@ void Publisher::publish_frame(const FrameData& f) {
   w.ended._length = w.ended._maximum = uint32_t(f.ended.size());
   w.ended._buffer = const_cast<int32_t*>(f.ended.data());
   check(dds_write(e_->frames, &w), "write FrameTracks");
+  for (const auto& t : tracks)
+    check(dds_write(e_->tracks, &t), "write Track");
   // A track that ended: its instance is disposed, so readers see it go.
   for (const int32_t id : f.ended) {
     motiontrack_wire_Track key{};

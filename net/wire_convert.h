@@ -70,4 +70,18 @@ inline TrackData from_wire(const motiontrack_wire_Track& w) {
   return t;
 }
 
+inline FrameData from_wire(const motiontrack_wire_FrameTracks& w) {
+  FrameData f;
+  f.stream_id = str(w.stream_id);
+  f.frame_seq = w.frame_seq;
+  f.capture_ns = w.capture_ns;
+  f.publish_ns = w.publish_ns;
+  f.width = w.width;
+  f.height = w.height;
+  for (uint32_t k = 0; k < w.tracks._length; ++k)
+    f.tracks.push_back(from_wire(w.tracks._buffer[k]));
+  f.ended.assign(w.ended._buffer, w.ended._buffer + w.ended._length);
+  return f;
+}
+
 } // namespace motiontrack::net::wire

@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <regex>
 #include <thread>
 
@@ -68,29 +69,29 @@ int subscriber(const std::string& out_file, double seconds) {
   net::QosParams qos;
   qos.reliable_tracks = true;
   qos.track_history = 16;
-  net::Client c(p, qos, "bench");
   std::map<size_t, std::vector<double>> lat;
   std::map<std::string, uint64_t> count;
   std::map<std::string, std::pair<int64_t, int64_t>> span;
-  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (std::chrono::steady_clock::now() < until) {
-    for (const auto& f : c.frames(0.05)) {
-      const int64_t t = now_ns();
-      const std::string phase = f.frame_seq >= 1'000'000 ? "throughput" : "latency";
-      if (phase == "latency")
-        lat[f.tracks.size()].push_back(double(t - f.publish_ns) * 1e-3);
-      ++count[phase];
-      auto& s = span[phase];
-      if (s.first == 0)
-        s.first = t;
-      s.second = t;
-    }
-  }
+  std::mutex mu;
+  // Received on DDS's own receive thread (the listener), as ddsperf's pong does.
+  net::FrameListener listener(p, qos, [&](const net::FrameData& f) {
+    const int64_t t = now_ns();
+    std::lock_guard lock(mu);
+    const std::string phase = f.frame_seq >= 1'000'000 ? "throughput" : "latency";
+    if (phase == "latency")
+      lat[f.tracks.size()].push_back(double(t - f.publish_ns) * 1e-3);
+    ++count[phase];
+    auto& s = span[phase];
+    if (s.first == 0)
+      s.first = t;
+    s.second = t;
+  });
+  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+  std::lock_guard lock(mu);
   json j;
   for (const auto& [n, v] : lat)
-    j["latency_us"][std::to_string(n)] = {{"p50", quantile(v, 0.5)},
-                                          {"p99", quantile(v, 0.99)},
-                                          {"samples", v.size()}};
+    j["latency_us"][std::to_string(n)] = {
+        {"p50", quantile(v, 0.5)}, {"p99", quantile(v, 0.99)}, {"samples", v.size()}};
   j["throughput_received"] = count["throughput"];
   j["throughput_span_s"] = double(span["throughput"].second - span["throughput"].first) * 1e-9;
   std::ofstream(out_file) << j.dump(2);
@@ -187,7 +188,8 @@ int main(int argc, char** argv) {
       f.publish_ns = now_ns();
       pub.publish_frame(f);
     }
-    const double sent_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double sent_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     int status = 0;
     ::waitpid(child, &status, 0);
     std::ifstream in(tmp);
@@ -212,8 +214,9 @@ int main(int argc, char** argv) {
     r["met_p50_16_le_3x_ddsperf_one_way"] = ratio16 <= 3;
     std::printf("128 tracks: %.0f samples/s sent, %.0f received; 16-track p50 = %.2f x one-way "
                 "(<= 3: %s)\n",
-                r["throughput_sent_per_s"].get<double>(), r["throughput_received_per_s"].get<double>(),
-                ratio16, ratio16 <= 3 ? "met" : "NOT met");
+                r["throughput_sent_per_s"].get<double>(),
+                r["throughput_received_per_s"].get<double>(), ratio16,
+                ratio16 <= 3 ? "met" : "NOT met");
     if (!out_json.empty())
       std::ofstream(out_json) << r.dump(2) << "\n";
     return 0;

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The DDS benchmark (issue 4, section 6): FrameTracks publish-to-receive
+# latency with 1, 16 and 128 tracks next to ddsperf ping-pong, in one run,
+# on the loopback-only configuration; at 100 samples/s (a few streams' frame
+# rate) and at 4000/s (a hot path, as ddsperf's ping-pong is). Writes
+# benchmarks/dds-100hz.json, dds-4000hz.json and dds.txt.
+#   scripts/benchmark-dds.sh [BUILD_DIR]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build}
+bench="$build/server/motiontrack-dds-bench"
+[[ -x $bench ]] || { echo "build first: $bench not found" >&2; exit 1; }
+export CYCLONEDDS_URI=${CYCLONEDDS_URI:-file://$PWD/configs/cyclonedds-loopback.xml}
+{
+  echo "date: $(date -u +%Y-%m-%dT%H:%MZ)"
+  echo "machine: $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores"
+  echo "cyclonedds: $(dpkg-query -W -f='${Version}' cyclonedds-dev 2>/dev/null)"
+  echo "commit: $(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
+  echo "CYCLONEDDS_URI: $CYCLONEDDS_URI"
+  for rate in 100 4000; do
+    echo "== $rate samples/s"
+    "$bench" --seconds 4 --rate "$rate" --json "benchmarks/dds-${rate}hz.json" 2>&1 | grep -v '^\['
+  done
+} | tee benchmarks/dds.txt
