@@ -19,7 +19,8 @@ target_link_libraries(motiontrack-bench PRIVATE motiontrack_live motiontrack_eva
   spdlog::spdlog nlohmann_json::nlohmann_json)
 
 add_executable(motiontrack-client motiontrack_client.cpp)
-target_link_libraries(motiontrack-client PRIVATE motiontrack_net CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(motiontrack-client PRIVATE motiontrack_net CLI11::CLI11
+  nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 
 add_executable(motiontrack-dds-bench motiontrack_dds_bench.cpp)
 target_link_libraries(motiontrack-dds-bench PRIVATE motiontrack_net CLI11::CLI11 nlohmann_json::nlohmann_json)

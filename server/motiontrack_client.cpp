@@ -4,6 +4,8 @@
 //   motiontrack-client add STREAM x,y,w,h [--label L]
 //   motiontrack-client remove STREAM ID
 //   motiontrack-client list STREAM
+//   motiontrack-client overlay STREAM --source URI --out FILE.mp4 [-n N]
+//                                    draws each frame's tracks on the same video
 // Exit status: 0 on success, 1 when the server refused (its reason on
 // stderr), 2 on a usage error, 3 when no server answered in time.
 #include <cstdio>
@@ -12,6 +14,9 @@
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "net/client.h"
 #include "net/participant.h"
@@ -44,6 +49,62 @@ json frame_json(const net::FrameData& f) {
                            {"predicted", box_json(t.predicted)},
                            {"search_region", box_json(t.search_region)}});
   return j;
+}
+
+cv::Scalar colour_of(int id) {
+  static const cv::Scalar palette[] = {{255, 80, 80}, {80, 200, 80}, {80, 80, 255}, {0, 200, 255},
+                                       {255, 0, 200}, {200, 200, 0}, {0, 128, 255}, {128, 0, 255}};
+  return palette[size_t(id) % 8];
+}
+
+cv::Rect rect_of(const net::BoxF& b) {
+  return {int(std::lround(b.x)), int(std::lround(b.y)), int(std::lround(b.w)),
+          int(std::lround(b.h))};
+}
+
+// The mask of a track (COCO RLE, column-major, within its box), blended in.
+void draw_mask(cv::Mat& img, const net::TrackData& t) {
+  if (t.mask_counts.empty() || t.mask_width == 0 || t.mask_height == 0)
+    return;
+  cv::Mat m(int(t.mask_width), int(t.mask_height), CV_8U,
+            cv::Scalar(0)); // transposed: column-major
+  size_t pos = 0;
+  bool on = false;
+  for (const uint32_t run : t.mask_counts) {
+    if (on)
+      for (uint32_t k = 0; k < run && pos + k < m.total(); ++k)
+        m.data[pos + k] = 255;
+    pos += run;
+    on = !on;
+  }
+  cv::Mat mask = m.t();
+  cv::resize(mask, mask, rect_of(t.box).size(), 0, 0, cv::INTER_NEAREST);
+  const cv::Rect r = rect_of(t.box) & cv::Rect({}, img.size());
+  if (r.empty())
+    return;
+  cv::Mat roi = img(r), tint(r.size(), img.type(), colour_of(t.track_id));
+  cv::Mat blended;
+  cv::addWeighted(roi, 0.55, tint, 0.45, 0, blended);
+  blended.copyTo(roi, mask(r - rect_of(t.box).tl()));
+}
+
+// Boxes, ids, labels, confidence, masks, the predicted box (thin) and the
+// search region (dotted corners) of one frame.
+void draw_frame(cv::Mat& img, const net::FrameData& f) {
+  for (const auto& t : f.tracks) {
+    const cv::Scalar c = colour_of(t.track_id);
+    draw_mask(img, t);
+    cv::rectangle(img, rect_of(t.search_region), c * 0.5, 1, cv::LINE_4);
+    cv::rectangle(img, rect_of(t.predicted), c, 1, cv::LINE_AA);
+    cv::rectangle(img, rect_of(t.box), c, t.state == net::TrackState::Tracking ? 2 : 1, cv::LINE_8);
+    char text[128];
+    std::snprintf(text, sizeof text, "%d %s %.2f%s", t.track_id, t.label.c_str(), t.confidence,
+                  t.state == net::TrackState::Tracking ? "" : " (coasting)");
+    cv::putText(img, text, {int(t.box.x), std::max(12, int(t.box.y) - 4)}, cv::FONT_HERSHEY_SIMPLEX,
+                0.45, c, 1, cv::LINE_AA);
+    const cv::Point centre(int(t.box.x + t.box.w / 2), int(t.box.y + t.box.h / 2));
+    cv::arrowedLine(img, centre, centre + cv::Point(int(t.vx * 5), int(t.vy * 5)), c, 1);
+  }
 }
 
 bool parse_box(const std::string& s, net::BoxF& b) {
@@ -82,13 +143,73 @@ int main(int argc, char** argv) {
   remove->add_option("id", id)->required();
   auto* list = app.add_subcommand("list", "list a stream's targets");
   list->add_option("stream", stream)->required();
+  std::string source, out_file;
+  auto* overlay = app.add_subcommand("overlay", "draw the tracks onto the same video");
+  overlay->add_option("stream", stream)->required();
+  overlay->add_option("--source", source, "the video the server reads (file, folder pattern, rtsp)")
+      ->required();
+  overlay->add_option("--out", out_file, "the video to write (.mp4)")->required();
+  overlay->add_option("-n,--count", count,
+                      "stop after this many frames (0: when the stream stops)");
+  overlay->add_flag("--reliable", reliable,
+                    "reliable reader (needs a server with dds.reliable_tracks)");
   CLI11_PARSE(app, argc, argv);
 
   try {
     net::Participant participant(dds_config);
     net::QosParams qos;
     qos.reliable_tracks = reliable;
-    net::Client client(participant, qos, *watch ? stream : std::string());
+    net::Client client(participant, qos, *watch || *overlay ? stream : std::string());
+    if (*overlay) {
+      cv::VideoCapture cap(source);
+      if (!cap.isOpened()) {
+        std::cerr << "cannot open the source " << source << "\n";
+        return 2;
+      }
+      const double fps = cap.get(cv::CAP_PROP_FPS) > 0 ? cap.get(cv::CAP_PROP_FPS) : 25;
+      cv::VideoWriter writer;
+      cv::Mat img;
+      int64_t next_index = 0; // index of the next source frame to read
+      int written = 0;
+      auto last = std::chrono::steady_clock::now();
+      for (;;) {
+        const auto frames = client.frames(0.5);
+        if (frames.empty()) {
+          if (std::chrono::steady_clock::now() - last > std::chrono::duration<double>(timeout))
+            break;
+          continue;
+        }
+        last = std::chrono::steady_clock::now();
+        for (const auto& f : frames) {
+          // The source frame with the same number as the tracks' frame.
+          while (next_index <= f.frame_seq && cap.read(img))
+            ++next_index;
+          if (next_index != f.frame_seq + 1 || img.empty())
+            continue; // the source has no such frame (it ended, or the numbering differs)
+          if (!writer.isOpened()) {
+            writer.open(out_file, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, img.size());
+            if (!writer.isOpened()) {
+              std::cerr << "cannot write " << out_file << "\n";
+              return 2;
+            }
+          }
+          cv::Mat drawn = img.clone();
+          draw_frame(drawn, f);
+          writer.write(drawn);
+          ++written;
+          if (count > 0 && written >= count) {
+            std::printf("wrote %d frames to %s\n", written, out_file.c_str());
+            return 0;
+          }
+        }
+      }
+      if (written == 0) {
+        std::cerr << "no frames of stream '" << stream << "' arrived within " << timeout << " s\n";
+        return 3;
+      }
+      std::printf("wrote %d frames to %s\n", written, out_file.c_str());
+      return 0;
+    }
     if (*streams) {
       const auto all = client.streams(timeout);
       if (all.empty()) {

@@ -59,6 +59,7 @@ gtest_discover_tests(test_server_cli DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli
 # must not see another test process's servers on the same domain.
 add_executable(test_dds test_dds.cpp)
 target_link_libraries(test_dds PRIVATE motiontrack_server_core GTest::gtest GTest::gtest_main)
-target_compile_definitions(test_dds PRIVATE MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>")
-add_dependencies(test_dds motiontrack-server)
+target_compile_definitions(test_dds PRIVATE MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>"
+  MOTIONTRACK_CLIENT_BIN="$<TARGET_FILE:motiontrack-client>")
+add_dependencies(test_dds motiontrack-server motiontrack-client)
 gtest_discover_tests(test_dds DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "dds" RUN_SERIAL TRUE TIMEOUT 120)

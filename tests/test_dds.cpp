@@ -5,8 +5,11 @@
 // process id, so that another test process on the same domain is not
 // mistaken for this one.
 #include <csignal>
+#include <filesystem>
 #include <fstream>
 #include <thread>
+
+#include <opencv2/videoio.hpp>
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -213,6 +216,76 @@ TEST(Dds, ClientsNoticeWhenTheServerIsKilled) {
   ::waitpid(pid, nullptr, 0);
   EXPECT_TRUE(wait_for([&] { return !client.server_alive(); }, 10))
       << "liveliness was not lost after the server was killed";
+}
+
+TEST(Dds, OverlayDrawsEachFramesTracksOnTheSameVideo) {
+  // A 30-frame video, the server tracking its targets over reliable DDS,
+  // and `motiontrack-client overlay` writing the same video with boxes.
+  const std::string dir = "/tmp/motiontrack_overlay_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  SyntheticSceneParams sp;
+  sp.frames = 30;
+  const SyntheticScene scene(sp);
+  const std::string video = dir + "/in.avi", out = dir + "/out.mp4", cfg = dir + "/server.yaml";
+  {
+    cv::VideoWriter w(video, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25,
+                      {sp.width, sp.height});
+    ASSERT_TRUE(w.isOpened());
+    for (int i = 0; i < 30; ++i)
+      w.write(scene.frame(i));
+  }
+  const std::string id = unique("overlay");
+  const Box b = scene.truth(0)[0];
+  std::ofstream(cfg)
+      << "metrics:\n  enabled: false\nserver:\n  log_interval_s: 0\n"
+         "detector:\n  kind: ncc\ndds:\n  reliable_tracks: true\n  track_history: 64\n"
+         "streams:\n  - id: "
+      << id << "\n    uri: " << video << "\n    targets:\n      - box: [" << b.x << ", " << b.y
+      << ", " << b.w << ", " << b.h << "]\n";
+  const auto spawn = [](std::vector<std::string> args) {
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      ::freopen("/dev/null", "w", stdout);
+      std::vector<char*> argv;
+      for (auto& a : args)
+        argv.push_back(a.data());
+      argv.push_back(nullptr);
+      ::execv(argv[0], argv.data());
+      std::_Exit(127);
+    }
+    return pid;
+  };
+  const pid_t client = spawn({MOTIONTRACK_CLIENT_BIN, "--timeout", "5", "overlay", id, "--source",
+                              video, "--out", out, "--reliable"});
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500)); // the reader is matched first
+  const pid_t server = spawn({MOTIONTRACK_SERVER_BIN, "--config", cfg});
+  int status = 0;
+  ::waitpid(server, &status, 0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  ::waitpid(client, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "overlay failed";
+
+  cv::VideoCapture in(video), drawn(out);
+  ASSERT_TRUE(drawn.isOpened());
+  cv::Mat a, o;
+  int frames = 0;
+  double edge = 0, elsewhere = 0;
+  while (in.read(a) && drawn.read(o)) {
+    if (frames == 0) {
+      // The box's top edge was drawn on; a patch far from every target was not.
+      const cv::Rect top(int(b.x) + 4, int(std::lround(b.y)) - 1, int(b.w) - 8, 3);
+      cv::Mat d;
+      cv::absdiff(a(top), o(top), d);
+      edge = cv::mean(d)[0] + cv::mean(d)[1] + cv::mean(d)[2];
+      const cv::Rect calm(5, 5, 10, 3);
+      cv::absdiff(a(calm), o(calm), d);
+      elsewhere = cv::mean(d)[0] + cv::mean(d)[1] + cv::mean(d)[2];
+    }
+    ++frames;
+  }
+  EXPECT_EQ(frames, 30) << "one output frame per source frame";
+  EXPECT_GT(edge, 3 * elsewhere + 30) << "the box is drawn where the track is";
+  std::filesystem::remove_all(dir);
 }
 
 } // namespace motiontrack
