@@ -143,8 +143,9 @@ std::optional<ReplyData> Client::call(CommandData c, double timeout_s) {
   }
   check(dds_write(e_->commands, &w), "write Command");
   // Every server on the domain answers. One that does not have the stream
-  // refuses it, so a refusal is held back briefly in case the server that
-  // has it says yes.
+  // says so (has_stream false), so such a refusal is held back briefly in
+  // case the server that has the stream answers; that server's answer,
+  // yes or no, is taken at once.
   std::optional<ReplyData> refusal;
   std::chrono::steady_clock::time_point refusal_until{};
   while (std::chrono::steady_clock::now() < until) {
@@ -164,6 +165,7 @@ std::optional<ReplyData> Client::call(CommandData c, double timeout_s) {
       d.client_id = client_id_;
       d.request_id = r->request_id;
       d.ok = r->ok;
+      d.has_stream = r->has_stream;
       d.error = wire::str(r->error);
       d.track_id = r->track_id;
       for (uint32_t k = 0; k < r->targets._length; ++k)
@@ -172,7 +174,7 @@ std::optional<ReplyData> Client::call(CommandData c, double timeout_s) {
     }
     if (n > 0)
       dds_return_loan(e_->replies, samples, n);
-    if (mine && mine->ok)
+    if (mine && (mine->ok || mine->has_stream))
       return mine;
     if (mine && !refusal) {
       refusal = std::move(mine);

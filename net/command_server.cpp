@@ -70,6 +70,7 @@ void CommandServer::run() {
       w.client_id = wire::cstr(r.client_id);
       w.request_id = r.request_id;
       w.ok = r.ok;
+      w.has_stream = r.has_stream;
       w.error = wire::cstr(r.error);
       w.track_id = r.track_id;
       w.targets._length = w.targets._maximum = uint32_t(targets.size());

@@ -73,6 +73,7 @@ struct ReplyData {
   std::string client_id;
   int64_t request_id = 0;
   bool ok = false;
+  bool has_stream = true; // false: the replying server does not have the stream
   std::string error;
   int32_t track_id = 0;
   std::vector<TrackData> targets;

@@ -1,5 +1,6 @@
 #include "server/dds_bridge.h"
 
+#include <algorithm>
 #include <chrono>
 
 namespace motiontrack {
@@ -96,6 +97,8 @@ void DdsTrackSink::on_status(const StreamStatus& s) {
 
 net::ReplyData handle_command(LivePipeline& pipeline, const net::CommandData& c) {
   net::ReplyData r;
+  const auto& ids = pipeline.stream_ids();
+  r.has_stream = std::find(ids.begin(), ids.end(), c.stream_id) != ids.end();
   const auto wait = [](std::future<AddTargetResult> f) {
     if (f.wait_for(std::chrono::seconds(5)) != std::future_status::ready)
       return AddTargetResult{false, 0, "timed out: the stream processed no frame for 5 s"};

@@ -166,6 +166,30 @@ TEST(Dds, BadCommandsAreRefusedWithTheProblemNamedAndChangeNothing) {
   EXPECT_EQ(list.targets[2].track_id, 3);
 }
 
+TEST(Dds, WithTwoServersTheOneThatHasTheStreamAnswers) {
+  const std::string a = unique("two-a"), b = unique("two-b");
+  InProcessServer sa({synthetic(a, 300, true)}, {}), sb({synthetic(b, 300, true)}, {});
+  sa.pipeline->start();
+  sb.pipeline->start();
+  ASSERT_TRUE(wait_for([&] { return sb.pipeline->status()[0].size.width > 0; }, 10));
+  net::Participant p;
+  net::Client client(p);
+  net::CommandData c;
+  c.kind = net::CommandKind::AddTarget;
+  c.stream_id = b;
+  c.box = {630, 10, 50, 50};
+  const auto r = client.call(c, 10);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_FALSE(r->ok);
+  EXPECT_TRUE(r->has_stream);
+  EXPECT_NE(r->error.find("not inside"), std::string::npos)
+      << "server a's 'unknown stream' must not win: " << r->error;
+  c.box = {300, 200, 40, 40};
+  const auto ok = client.call(c, 10);
+  ASSERT_TRUE(ok.has_value());
+  EXPECT_TRUE(ok->ok) << ok->error;
+}
+
 TEST(Dds, AClientThatComesAndGoesAHundredTimesLeaksNothing) {
   const std::string id = unique("churn");
   InProcessServer server({synthetic(id, 300, true)}, {});
