@@ -336,7 +336,6 @@ int main(int argc, char** argv) {
         steady_run(light_n, light_m, [&](double lim) { return 0.7 * lim / (light_n * light_m); });
     out["load70"] = light.to_json();
     out["load70"]["offered_ratio_to_limit"] = light.offered_tfps / light.limit;
-    const int best_n = light_n, best_m = light_m;
 
     // The largest N×M in real time, for 1..max_streams streams.
     json sweep = json::array();
@@ -384,7 +383,7 @@ int main(int argc, char** argv) {
         sat_n, people, sat.sustained_tfps, limit, 100 * ratio, sat_ok ? "met" : "NOT met");
     spdlog::info(
         "70 % load {}x{} ({:.0f} %): {} drops, p50 {:.1f} ms, p99 {:.1f} ms = {:.2f} × p50 ({})",
-        best_n, best_m, 100 * light.offered_tfps / light.limit, light.dropped, light.p50_ms,
+        light_n, light_m, 100 * light.offered_tfps / light.limit, light.dropped, light.p50_ms,
         light.p99_ms, light.p99_ms / std::max(1e-9, light.p50_ms), light_ok ? "met" : "NOT met");
     spdlog::info("largest real-time N×M: {}", largest_cfg.empty() ? "none" : largest_cfg);
     if (!sat.steady || !light.steady)

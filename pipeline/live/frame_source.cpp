@@ -171,7 +171,8 @@ private:
       // Media time from the frame count: exact for constant-rate files.
       out.media_s = loop_offset_s_ + double(out.number - loop_start_) / info_.fps;
     } else {
-      // Live: the wall clock is the stream's clock.
+      // Live: the wall clock is the stream's clock (StreamCapture makes it
+      // continuous across reconnects).
       if (first_ns_ < 0)
         first_ns_ = out.capture_ns;
       out.media_s = double(out.capture_ns - first_ns_) * 1e-9;

@@ -456,13 +456,10 @@ struct LivePipeline::Impl {
     out->frame = std::move(p->frame.bgr);
     s.stage_time[int(Stage::Update)].record_ns(elapsed_since(t0));
     while (!to_publish.try_push(out)) {
-      // The publish stage is cheap; it is only ever briefly behind.
-      const uint32_t seen = update_bell.epoch();
-      if (to_publish.has_room())
-        continue;
+      // Full (256 frames): the publish stage is cheap and only ever briefly
+      // behind, so a short sleep rather than a doorbell of its own.
       publish_bell.ring();
       std::this_thread::sleep_for(std::chrono::microseconds(200));
-      (void)seen;
     }
     publish_bell.ring();
     // release: boxes_after and the tracker's state are complete before
