@@ -129,18 +129,32 @@ std::optional<ReplyData> Client::call(CommandData c, double timeout_s) {
   w.box = wire::to_wire(c.box);
   w.label = wire::cstr(c.label);
   w.track_id = c.track_id;
-  // The command server may not be matched yet right after start-up: wait
-  // for it (within the timeout) rather than write into the void.
+  // The command servers may not be matched yet right after start-up. The
+  // first call waits for at least one, and for the number matched to hold
+  // still for 200 ms, so that with several servers on the domain the one
+  // that has the stream is not missed (commands are volatile: a server
+  // matched after the write never sees it).
   const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  uint32_t last = UINT32_MAX;
+  auto stable_since = std::chrono::steady_clock::now();
   for (;;) {
     dds_publication_matched_status_t m{};
     dds_get_publication_matched_status(e_->commands, &m);
-    if (m.current_count > 0)
+    // Each server's reply writer must know our reply reader too, or its
+    // reply is written before it is matched and lost.
+    dds_subscription_matched_status_t r{};
+    dds_get_subscription_matched_status(e_->replies, &r);
+    const auto now = std::chrono::steady_clock::now();
+    if (m.current_count != last)
+      last = m.current_count, stable_since = now;
+    if (m.current_count > 0 && r.current_count >= m.current_count &&
+        (!first_call_ || now - stable_since >= std::chrono::milliseconds(200)))
       break;
-    if (std::chrono::steady_clock::now() >= until)
+    if (now >= until)
       return std::nullopt;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
+  first_call_ = false;
   check(dds_write(e_->commands, &w), "write Command");
   // Every server on the domain answers. One that does not have the stream
   // says so (has_stream false), so such a refusal is held back briefly in

@@ -40,6 +40,7 @@ private:
   std::unique_ptr<Entities> e_;
   std::string client_id_, stream_filter_;
   int64_t next_request_ = 1;
+  bool first_call_ = true;
   std::map<std::string, StatusData> status_;
 };
 
