@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
