@@ -100,6 +100,7 @@ streams:
     rtsp_transport: tcp    # tcp | udp
     open_timeout_s: 5      # live sources
     read_timeout_s: 3      # a live read stalled this long is a loss
+    masks: false           # per-target masks (GrabCut inside the box), published RLE-encoded
     reconnect:             # after a loss: delays initial_s × factor^attempt, up to max_s, ± jitter
       initial_s: 0.5
       max_s: 10

@@ -7,6 +7,7 @@ add_library(motiontrack_pipeline
   detector.cpp
   geometry.cpp
   kalman_filter.cpp
+  mask_segmenter.cpp
   nanotrack_detector.cpp
   ncc_detector.cpp
   score_window.cpp

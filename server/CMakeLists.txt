@@ -24,3 +24,7 @@ target_link_libraries(motiontrack-client PRIVATE motiontrack_net CLI11::CLI11
 
 add_executable(motiontrack-dds-bench motiontrack_dds_bench.cpp)
 target_link_libraries(motiontrack-dds-bench PRIVATE motiontrack_net CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+add_executable(motiontrack-mask-eval motiontrack_mask_eval.cpp)
+target_link_libraries(motiontrack-mask-eval PRIVATE motiontrack_live motiontrack_eval CLI11::CLI11
+  spdlog::spdlog nlohmann_json::nlohmann_json)

@@ -253,6 +253,7 @@ StreamParams read_stream(Section s, const fs::path& base) {
   s.get("loop", p.source.loop);
   s.get("open_timeout_s", p.source.open_timeout_s, 0.1, 600);
   s.get("read_timeout_s", p.source.read_timeout_s, 0.1, 600);
+  s.get("masks", p.masks);
   // Relative paths are relative to the config file.
   const std::string& u = p.source.uri;
   const bool path_like = u != "synthetic" && u.rfind("rtsp://", 0) != 0 &&

@@ -5,6 +5,40 @@
 
 namespace motiontrack {
 
+std::vector<uint32_t> rle_encode(const cv::Mat& mask) {
+  std::vector<uint32_t> counts;
+  if (mask.empty())
+    return counts;
+  const cv::Mat cols = mask.t(); // rows of the transpose are the mask's columns
+  bool on = false;
+  uint32_t run = 0;
+  for (int r = 0; r < cols.rows; ++r)
+    for (int c = 0; c < cols.cols; ++c) {
+      const bool v = cols.at<uchar>(r, c) != 0;
+      if (v != on) {
+        counts.push_back(run);
+        run = 0;
+        on = v;
+      }
+      ++run;
+    }
+  counts.push_back(run);
+  return counts;
+}
+
+cv::Mat rle_decode(const std::vector<uint32_t>& counts, int width, int height) {
+  cv::Mat cols(width, height, CV_8U, cv::Scalar(0));
+  size_t pos = 0;
+  bool on = false;
+  for (const uint32_t run : counts) {
+    for (uint32_t k = 0; k < run && pos < cols.total(); ++k, ++pos)
+      if (on)
+        cols.data[pos] = 255;
+    on = !on;
+  }
+  return cols.t();
+}
+
 namespace {
 
 net::BoxF box_f(const Box& b) {
@@ -31,6 +65,11 @@ net::TrackData to_net(const std::string& stream, const FrameTracks& f, const Tra
   d.search_region =
       box_f(Box::from_centre(r.search.window_centre.x, r.search.window_centre.y, side, side));
   d.label = t.label;
+  if (!t.mask.empty()) {
+    d.mask_width = uint32_t(t.mask.cols);
+    d.mask_height = uint32_t(t.mask.rows);
+    d.mask_counts = rle_encode(t.mask);
+  }
   return d;
 }
 

@@ -14,6 +14,10 @@
 namespace motiontrack {
 
 net::FrameData to_net(const FrameTracks& f);
+// COCO-style run-length encoding of a CV_8U mask: counts of alternating 0
+// and non-0 pixels in column-major order, starting with zeros.
+std::vector<uint32_t> rle_encode(const cv::Mat& mask);
+cv::Mat rle_decode(const std::vector<uint32_t>& counts, int width, int height);
 net::StatusData to_net(const StreamStatus& s);
 
 class DdsTrackSink final : public TrackSink {

@@ -63,3 +63,7 @@ target_compile_definitions(test_dds PRIVATE MOTIONTRACK_SERVER_BIN="$<TARGET_FIL
   MOTIONTRACK_CLIENT_BIN="$<TARGET_FILE:motiontrack-client>")
 add_dependencies(test_dds motiontrack-server motiontrack-client)
 gtest_discover_tests(test_dds DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "dds" RUN_SERIAL TRUE TIMEOUT 120)
+
+add_executable(test_mask_segmenter test_mask_segmenter.cpp)
+target_link_libraries(test_mask_segmenter PRIVATE motiontrack_server_core GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_mask_segmenter DISCOVERY_TIMEOUT 60)

@@ -92,7 +92,9 @@ TEST(Dds, TwoClientsReceiveEveryFrameInOrderAndALateJoinerGetsTheStatus) {
   qos.reliable_tracks = true; // the product default is best-effort; "every frame" asks reliable
   qos.track_history = 64;
   const std::string id = unique("seq");
-  InProcessServer server({synthetic(id, 60, false)}, qos);
+  StreamParams sp = synthetic(id, 60, false);
+  sp.masks = true;
+  InProcessServer server({sp}, qos);
   net::Participant pa, pb;
   net::Client a(pa, qos, id), b(pb, qos, id);
   ASSERT_TRUE(wait_for([&] { return server.publisher->frame_readers() >= 2; }, 10))
@@ -112,6 +114,16 @@ TEST(Dds, TwoClientsReceiveEveryFrameInOrderAndALateJoinerGetsTheStatus) {
       ASSERT_EQ(got[i].tracks.size(), 2u);
       EXPECT_EQ(got[i].tracks[0].track_id, 1);
       EXPECT_GE(got[i].publish_ns, got[i].capture_ns);
+      if (i > 0 && got[i].tracks[0].state == net::TrackState::Tracking) {
+        // The mask travels RLE-encoded and decodes to the box's size.
+        const auto& t = got[i].tracks[0];
+        ASSERT_FALSE(t.mask_counts.empty()) << "frame " << i;
+        uint64_t total = 0;
+        for (uint32_t c : t.mask_counts)
+          total += c;
+        EXPECT_EQ(total, uint64_t(t.mask_width) * t.mask_height);
+        EXPECT_NEAR(double(t.mask_width), t.box.w, 1.0);
+      }
     }
   }
   server.pipeline->stop();

@@ -11,6 +11,7 @@
 #include <concurrentqueue/concurrentqueue.h>
 
 #include "pipeline/live/spsc_ring.h"
+#include "pipeline/mask_segmenter.h"
 #include "pipeline/live/stream_capture.h"
 
 namespace motiontrack {
@@ -359,8 +360,11 @@ struct LivePipeline::Impl {
       const StreamTracker& tr = *job.stream->tracker;
       // Read-only use of the tracker: its frame and templates do not change
       // while the frame is in flight (the update stage waits for `pending`).
-      p.detections[job.slot] = detector.detect(
-          tr.detector_frame(), tr.target_template(p.ids[job.slot]), p.requests[job.slot]);
+      Detection& det = p.detections[job.slot];
+      det = detector.detect(tr.detector_frame(), tr.target_template(p.ids[job.slot]),
+                            p.requests[job.slot]);
+      if (job.stream->params.masks && det.mask.empty())
+        det.mask = segment_in_box(tr.detector_frame().bgr, det.box);
       // acq_rel: this slot's write is visible to whoever sees the count reach
       // 0, and the last worker sees every other slot.
       if (p.pending.fetch_sub(1, std::memory_order_acq_rel) == 1) {
@@ -429,6 +433,9 @@ struct LivePipeline::Impl {
       rec.label = s.labels[rec.id];
       rec.result = tr.finish(rec.id, p->detections[i]);
       rec.result.search = p->requests[i];
+      // The mask belongs to the detection: published when the output is it.
+      if (rec.result.updated && !tracker_params.output_posterior)
+        rec.mask = p->detections[i].mask;
       out->tracks.push_back(std::move(rec));
     }
     tr.end_frame();

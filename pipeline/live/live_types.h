@@ -38,6 +38,9 @@ struct StreamParams {
   SourceParams source;
   ReconnectParams reconnect;
   std::vector<InitialTarget> targets; // added on the stream's first frame
+  // Per-target masks: the detector's own, or GrabCut inside the box
+  // (pipeline/mask_segmenter.h), computed by the detection workers.
+  bool masks = false;
 };
 
 // What a live source's frames do when the pipeline is behind. Newest: only
@@ -78,6 +81,7 @@ struct TrackRecord {
   int id = 0;
   std::string label;
   TargetResult result; // box, confidence, state, prediction, search, velocity
+  cv::Mat mask;        // CV_8U over mask_rect(result.box), 255 on the target; empty: none
 };
 
 struct FrameTracks {
