@@ -184,7 +184,10 @@ std::optional<ReplyData> Client::call(CommandData c, double timeout_s) {
       d.track_id = r->track_id;
       for (uint32_t k = 0; k < r->targets._length; ++k)
         d.targets.push_back(wire::from_wire(r->targets._buffer[k]));
-      mine = std::move(d);
+      // Several replies may come in one take: keep the one from a server
+      // that has the stream over an "unknown stream".
+      if (!mine || (!mine->has_stream && d.has_stream))
+        mine = std::move(d);
     }
     if (n > 0)
       dds_return_loan(e_->replies, samples, n);

@@ -228,6 +228,17 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
   t.state = r.state;
   t.last_ref = to_reference(r.box);
   t.last_frame_box = r.box;
+  // What clients draw as "where it goes next": one interval ahead, on a copy.
+  KalmanFilter ahead = t.kf;
+  ahead.predict(1.0);
+  r.next_predicted = to_frame(ahead.box());
+  const cv::Matx22d J = jacobian_at(H_, t.kf.box().centre());
+  const cv::Vec2d v = J * cv::Vec2d(ahead.velocity().x, ahead.velocity().y);
+  r.next_search_side = search_region_side(r.next_predicted.w, r.next_predicted.h,
+                                          std::hypot(v[0], v[1]), params_.region.theta_v);
+  const auto& V = t.kf.covariance();
+  for (int i = 0; i < 6; ++i)
+    r.covariance[size_t(i)] = V(i, i);
   return r;
 }
 

@@ -97,6 +97,13 @@ struct TargetResult {
   cv::Point2d velocity;   // Kalman velocity, frame px per nominal frame interval
   SearchRequest search;   // what the detector was asked
   double search_side = 0; // the ASR side S (frame px)
+  // After this frame's update: the motion model's box one frame interval
+  // ahead and the side of the region it would search there (this frame's
+  // coordinates: the camera's next motion is not known yet), and the
+  // diagonal of the state covariance (cx, cy, w, h, vx, vy; px², px²/frame²).
+  Box next_predicted;
+  double next_search_side = 0;
+  std::array<double, 6> covariance{};
 };
 
 struct FrameResult {

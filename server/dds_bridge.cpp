@@ -60,10 +60,19 @@ net::TrackData to_net(const std::string& stream, const FrameTracks& f, const Tra
                                               : net::TrackState::Lost;
   d.vx = float(r.velocity.x);
   d.vy = float(r.velocity.y);
-  d.predicted = box_f(r.predicted);
-  const double side = r.search_side > 0 ? r.search_side : r.search.crop_side;
-  d.search_region =
-      box_f(Box::from_centre(r.search.window_centre.x, r.search.window_centre.y, side, side));
+  // For the next frame, as the topic says: the motion model's box one
+  // interval ahead and the region that would be searched around it (for a
+  // target just added: the box itself).
+  if (r.next_predicted.valid()) {
+    d.predicted = box_f(r.next_predicted);
+    const double side = r.next_search_side;
+    d.search_region =
+        box_f(Box::from_centre(r.next_predicted.cx(), r.next_predicted.cy(), side, side));
+  } else {
+    d.predicted = d.search_region = box_f(r.box);
+  }
+  for (int i = 0; i < 6; ++i)
+    d.covariance[size_t(i)] = float(r.covariance[size_t(i)]);
   d.label = t.label;
   if (!t.mask.empty()) {
     d.mask_width = uint32_t(t.mask.cols);

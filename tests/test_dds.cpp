@@ -123,6 +123,10 @@ TEST(Dds, TwoClientsReceiveEveryFrameInOrderAndALateJoinerGetsTheStatus) {
           total += c;
         EXPECT_EQ(total, uint64_t(t.mask_width) * t.mask_height);
         EXPECT_NEAR(double(t.mask_width), t.box.w, 1.0);
+        // The covariance diagonal and the prediction for the next frame travel too.
+        EXPECT_GT(t.covariance[0], 0.0f);
+        EXPECT_GT(t.predicted.w, 0.0f);
+        EXPECT_GE(t.search_region.w, t.predicted.w);
       }
     }
   }

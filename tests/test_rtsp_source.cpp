@@ -61,7 +61,7 @@ StreamParams rtsp_stream(const std::string& url, const Box& box) {
 } // namespace
 
 TEST(RtspSource, TracksOverRtspAgreeWithTheOfflineTracker) {
-  MT_REQUIRE_DATA(dir, "vot_car1");
+  MT_REQUIRE_DATA(dir, "otb_crossing");
   MT_REQUIRE_MODEL(model, "nanotrack-v2");
   const eval::Sequence seq = eval::load_sequence(dir);
   test::RtspTestServer rtsp(dir, test::free_port());
@@ -75,11 +75,11 @@ TEST(RtspSource, TracksOverRtspAgreeWithTheOfflineTracker) {
   auto log = std::make_shared<FrameLog>();
   p.add_sink(log);
   p.start();
-  // The sequence is 150 frames at 25 fps; then the server ends the stream.
-  wait_for([&] { return !log->frames().empty() && log->frames().back().sequence >= 149; }, 30);
+  // The sequence is 120 frames at 25 fps; then the server ends the stream.
+  wait_for([&] { return !log->frames().empty() && log->frames().back().sequence >= 119; }, 30);
   p.stop();
   const auto frames = log->frames();
-  ASSERT_GT(frames.size(), 100u) << "most frames arrive (live: a few may be dropped)";
+  ASSERT_GT(frames.size(), 80u) << "most frames arrive (live: a few may be dropped)";
   EXPECT_EQ(p.status()[0].kind, SourceKind::Rtsp);
   EXPECT_EQ(frames[0].frame_size, seq.frame_size);
 
@@ -111,7 +111,7 @@ TEST(RtspSource, TracksOverRtspAgreeWithTheOfflineTracker) {
     }
     ++n;
   }
-  ASSERT_GT(n, 100);
+  ASSERT_GT(n, 80);
   EXPECT_GT(iou_sum / n, 0.75) << "mean IoU, server over RTSP vs offline";
   EXPECT_GT(truth_sum / n, 0.5) << "mean IoU, server over RTSP vs ground truth";
   std::printf("RTSP vs offline: mean IoU %.3f over %d frames (%zu dropped); vs truth %.3f\n",
@@ -149,7 +149,7 @@ TEST(RtspSource, UdpTransportDeliversFramesToo) {
 }
 
 TEST(RtspSource, ReconnectsAfterTheServerDiesAndKeepsTrackIds) {
-  MT_REQUIRE_DATA(dir, "vot_car1");
+  MT_REQUIRE_DATA(dir, "otb_crossing");
   MT_REQUIRE_MODEL(model, "nanotrack-v2");
   const eval::Sequence seq = eval::load_sequence(dir);
   const int port = test::free_port();
@@ -178,7 +178,7 @@ TEST(RtspSource, ReconnectsAfterTheServerDiesAndKeepsTrackIds) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - died).count();
   const int resume = int(last_before) + 2 + int(gap_s * 25);
   rtsp = std::make_unique<test::RtspTestServer>(dir, port);
-  ASSERT_EQ(rtsp->start(std::min(resume, 120), /*loop=*/true), "");
+  ASSERT_EQ(rtsp->start(std::min(resume, 100), /*loop=*/true), "");
   ASSERT_TRUE(wait_for([&] { return log->size() >= count_before + 20; }, 20))
       << "tracking did not resume after the server came back";
   p.stop();
