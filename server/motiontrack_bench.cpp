@@ -120,34 +120,47 @@ Clip make_clip(const std::string& data, const std::string& work) {
   return c;
 }
 
-double detector_ms(const mt::DetectorParams& dp, const std::string& data, int repeats) {
-  const auto seq =
-      mt::eval::load_sequence((fs::path(data) / "multi" / "tud_stadtmitte_a").string());
-  auto det = mt::Detector::create(dp);
-  const mt::DetectorFrame f0 = mt::DetectorFrame::from(seq.load_frame(0));
-  const mt::Box box = *seq.truth.begin()->second[0];
-  const auto tmpl = det->make_template(f0, box);
-  mt::SearchRequest q;
-  q.centre = q.window_centre = box.centre();
-  q.prior = {box.w, box.h};
-  q.crop_side = det->standard_crop_side(q.prior);
-  // Frames decoded beforehand, so that only the detection is timed (a PNG
-  // decode in between would also flush the caches the pipeline keeps warm).
-  std::vector<mt::DetectorFrame> frames;
-  for (size_t i = 0; i < 20; ++i)
-    frames.push_back(mt::DetectorFrame::from(seq.load_frame(i)));
-  std::vector<double> ms;
-  for (int i = 0; i < repeats + 5; ++i) {
-    const mt::DetectorFrame& f = frames[size_t(i) % frames.size()];
-    const auto t0 = std::chrono::steady_clock::now();
-    det->detect(f, *tmpl, q);
-    const double t =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    if (i >= 5) // the first runs allocate
-      ms.push_back(t);
+// One NanoTrack detection's time on one thread, measured again around
+// every run. The network, the template and the decoded frames are set up
+// once: only the detections are timed, and the set-up is not repeated.
+class DetectorCalibration {
+public:
+  DetectorCalibration(const mt::DetectorParams& dp, const std::string& data)
+      : det_(mt::Detector::create(dp)) {
+    const auto seq =
+        mt::eval::load_sequence((fs::path(data) / "multi" / "tud_stadtmitte_a").string());
+    const mt::Box box = *seq.truth.begin()->second[0];
+    // Frames decoded beforehand (a PNG decode between detections would also
+    // flush the caches the pipeline keeps warm).
+    for (size_t i = 0; i < 20; ++i)
+      frames_.push_back(mt::DetectorFrame::from(seq.load_frame(i)));
+    tmpl_ = det_->make_template(frames_[0], box);
+    q_.centre = q_.window_centre = box.centre();
+    q_.prior = {box.w, box.h};
+    q_.crop_side = det_->standard_crop_side(q_.prior);
   }
-  return quantile(ms, 0.5);
-}
+
+  // The median of `repeats` detections, after 5 unmeasured ones.
+  double median_ms(int repeats) {
+    std::vector<double> ms;
+    for (int i = 0; i < repeats + 5; ++i) {
+      const mt::DetectorFrame& f = frames_[size_t(i) % frames_.size()];
+      const auto t0 = std::chrono::steady_clock::now();
+      det_->detect(f, *tmpl_, q_);
+      const double t =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      if (i >= 5)
+        ms.push_back(t);
+    }
+    return quantile(ms, 0.5);
+  }
+
+private:
+  std::unique_ptr<mt::Detector> det_;
+  std::vector<mt::DetectorFrame> frames_;
+  std::unique_ptr<mt::TargetTemplate> tmpl_;
+  mt::SearchRequest q_;
+};
 
 struct Result {
   int streams = 0, targets = 0;
@@ -277,6 +290,7 @@ int main(int argc, char** argv) {
     dp.kind = mt::parse_detector_kind(detector);
     dp.model_dir = (fs::path(models) / detector).string();
     const Clip clip = make_clip(data, work);
+    DetectorCalibration calibration(dp, data);
     const int cores = int(std::max(1u, std::thread::hardware_concurrency()));
 
     // This shared machine's speed drifts, at times by tens of per cent within
@@ -295,10 +309,10 @@ int main(int argc, char** argv) {
     const auto steady_run = [&](int n, int m, const std::function<double(double)>& fps_for_limit) {
       Result r;
       for (int attempt = 1; attempt <= kAttempts; ++attempt) {
-        const double d0 = detector_ms(dp, data, 100);
+        const double d0 = calibration.median_ms(100);
         const double fps = fps_for_limit(cores * 1000.0 / d0);
         r = run(n, m, clip, dp, warmup, seconds, workers, fps);
-        const double d1 = detector_ms(dp, data, 100);
+        const double d1 = calibration.median_ms(100);
         r.detector_ms = {d0, d1};
         r.limit = cores * 1000.0 / std::min(d0, d1);
         r.attempts = attempt;
@@ -313,7 +327,7 @@ int main(int argc, char** argv) {
     const auto at_25 = [](double) { return 25.0; };
 
     // Saturation: enough streams of all 7 people to offer ≥ 1.5 × the limit.
-    const double d_first = detector_ms(dp, data, 200);
+    const double d_first = calibration.median_ms(200);
     const double first_limit = cores * 1000.0 / d_first;
     spdlog::info("detector {}: {:.2f} ms per detection on one thread; limit {} cores × 1000 / "
                  "{:.2f} = {:.1f} target-frames/s",
