@@ -48,6 +48,7 @@ endif()
 
 add_subdirectory(pipeline)
 add_subdirectory(net)
+add_subdirectory(web)
 add_subdirectory(server)
 
 if(MOTIONTRACK_BUILD_TESTS)

@@ -30,6 +30,14 @@ dds:                       # tracks, masks, status and the control topic over DD
   deadline_s: 2.0          # a stream that publishes nothing this long misses its deadline
   liveliness_s: 2.0        # a server silent this long is reported not alive
   status_interval_s: 1.0   # StreamStatus republished this often (counters, fps)
+  domain: 0                # DDS domain id (0..232); clients and the web gateway use the same
+  preview:                 # JPEG pictures for viewers (the web gateway), per stream, made only
+                           # while some reader watches that stream (topic motiontrack/Preview/<id>)
+    enabled: true
+    max_width: 640         # downscaled to fit max_width x max_height, never upscaled
+    max_height: 480
+    quality: 70            # JPEG quality 1..100
+    fps: 10                # at most this many pictures a second per stream
 
 pipeline:
   workers: 0               # detection workers, one network each; 0: one per core

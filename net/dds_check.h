@@ -14,6 +14,9 @@ inline dds_return_t check(dds_return_t rc, const char* what) {
     throw std::runtime_error(std::string("DDS: ") + what + " failed: " + dds_strretcode(rc));
   return rc;
 }
+inline dds_return_t check(dds_return_t rc, const std::string& what) {
+  return check(rc, what.c_str());
+}
 
 // An owned QoS object.
 struct Qos {

@@ -57,6 +57,14 @@ struct StatusData {
   std::string last_error;
 };
 
+struct PreviewData {
+  std::string stream_id;
+  int64_t frame_seq = 0, capture_ns = 0, publish_ns = 0;
+  uint32_t width = 0, height = 0;               // of the JPEG
+  uint32_t source_width = 0, source_height = 0; // of the frame it was made from
+  std::vector<uint8_t> jpeg;
+};
+
 enum class CommandKind : uint8_t { AddTarget, RemoveTarget, ListTargets };
 
 struct CommandData {

@@ -6,6 +6,7 @@ target_link_libraries(motiontrack-eval PRIVATE motiontrack_eval CLI11::CLI11 spd
 add_library(motiontrack_server_core
   config.cpp
   dds_bridge.cpp
+  preview_sink.cpp
   metrics_server.cpp
   metrics_text.cpp)
 target_link_libraries(motiontrack_server_core

@@ -351,6 +351,17 @@ ServerConfig parse_config(const std::string& text, const std::string& name) {
     s.get("deadline_s", c.dds.qos.deadline_s, 0.01, 3600);
     s.get("liveliness_s", c.dds.qos.liveliness_s, 0.01, 3600);
     s.get("status_interval_s", c.dds.status_interval_s, 0.05, 3600);
+    s.get("domain", c.dds.domain, 0, 232); // the DDS spec's range with the default port mapping
+    {
+      Section ps = s.section("preview");
+      auto& pv = c.dds.preview;
+      ps.get("enabled", pv.enabled);
+      ps.get("max_width", pv.max_width, 16, 8192);
+      ps.get("max_height", pv.max_height, 16, 8192);
+      ps.get("quality", pv.quality, 1, 100);
+      ps.get("fps", pv.fps, 0.1, 120);
+      ps.finish();
+    }
     s.finish();
     if (!c.dds.config.empty() && c.dds.config.find('<') == std::string::npos &&
         std::filesystem::path(c.dds.config).is_relative())

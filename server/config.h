@@ -30,11 +30,23 @@ struct MetricsConfig {
   int port = 9464;                   // 0: any free port (logged)
 };
 
+// The Preview topic (net/preview.h): JPEGs of each stream for viewers,
+// encoded only while a reader is matched to that stream's topic.
+struct PreviewConfig {
+  bool enabled = true;
+  int max_width = 640; // downscaled to fit, aspect kept; never upscaled
+  int max_height = 480;
+  int quality = 70; // JPEG quality, 1..100
+  double fps = 10;  // at most this many pictures per second per stream
+};
+
 struct DdsConfig {
   bool enabled = true;
+  int domain = 0;     // DDS domain id
   std::string config; // Cyclone DDS XML; "": CYCLONEDDS_URI, else configs/cyclonedds-loopback.xml
   net::QosParams qos;
   double status_interval_s = 1; // status republished this often (counters, fps)
+  PreviewConfig preview;
 };
 
 struct ServerConfig {

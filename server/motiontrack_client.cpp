@@ -123,6 +123,9 @@ int main(int argc, char** argv) {
   app.add_option("--dds-config", dds_config,
                  "Cyclone DDS XML (default: CYCLONEDDS_URI, else the loopback-only config)");
   app.add_option("--timeout", timeout, "seconds to wait for a server");
+  int domain = 0;
+  app.add_option("--domain", domain, "DDS domain id (the server's dds.domain)")
+      ->check(CLI::Range(0, 232));
   app.require_subcommand(1);
   auto* streams = app.add_subcommand("streams", "list the streams, one line each");
   std::string stream, box, label;
@@ -156,7 +159,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
-    net::Participant participant(dds_config);
+    net::Participant participant(dds_config, uint32_t(domain));
     net::QosParams qos;
     qos.reliable_tracks = reliable;
     net::Client client(participant, qos, *watch || *overlay ? stream : std::string());

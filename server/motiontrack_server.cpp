@@ -23,6 +23,7 @@
 #include "server/dds_bridge.h"
 #include "server/metrics_server.h"
 #include "server/metrics_text.h"
+#include "server/preview_sink.h"
 
 namespace mt = motiontrack;
 
@@ -85,15 +86,21 @@ int run(const std::string& config_path, const std::string& models, double durati
   std::unique_ptr<mt::net::Participant> dds;
   std::shared_ptr<mt::net::Publisher> publisher;
   std::unique_ptr<mt::net::CommandServer> commands;
+  std::shared_ptr<mt::PreviewSink> previews;
   if (cfg.dds.enabled) {
-    dds = std::make_unique<mt::net::Participant>(cfg.dds.config);
+    dds = std::make_unique<mt::net::Participant>(cfg.dds.config, uint32_t(cfg.dds.domain));
     publisher = std::make_shared<mt::net::Publisher>(*dds, cfg.dds.qos);
     pipeline.add_sink(std::make_shared<mt::DdsTrackSink>(publisher));
+    if (cfg.dds.preview.enabled) {
+      previews = std::make_shared<mt::PreviewSink>(
+          std::make_shared<mt::net::PreviewPublisher>(*dds), cfg.dds.preview);
+      pipeline.add_sink(previews);
+    }
     commands =
         std::make_unique<mt::net::CommandServer>(*dds, [&pipeline](const mt::net::CommandData& c) {
           return mt::handle_command(pipeline, c);
         });
-    spdlog::info("dds: publishing on domain 0 with {}", dds->config());
+    spdlog::info("dds: publishing on domain {} with {}", cfg.dds.domain, dds->config());
   }
   std::unique_ptr<mt::MetricsServer> metrics;
   if (cfg.metrics.enabled) {
@@ -139,6 +146,8 @@ int run(const std::string& config_path, const std::string& models, double durati
   }
   commands.reset(); // no command may reach a stopping pipeline
   pipeline.stop();
+  if (previews)
+    previews->stop(); // before the participant goes
   if (publisher)
     for (const auto& st : pipeline.status())
       publisher->publish_status(mt::to_net(st)); // the final states

@@ -67,3 +67,10 @@ gtest_discover_tests(test_dds DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "dds" RUN_S
 add_executable(test_mask_segmenter test_mask_segmenter.cpp)
 target_link_libraries(test_mask_segmenter PRIVATE motiontrack_server_core GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_mask_segmenter DISCOVERY_TIMEOUT 60)
+
+# The web gateway: static rules, config, HTTP over 127.0.0.1, and end to end
+# with an in-process server on real DDS (a domain of the test's own).
+add_executable(test_web_gateway test_web_gateway.cpp)
+target_link_libraries(test_web_gateway PRIVATE motiontrack_web motiontrack_server_core
+  motiontrack_civetweb GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_web_gateway DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "web;dds" TIMEOUT 120)

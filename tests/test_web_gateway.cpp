@@ -1,0 +1,485 @@
+// The web gateway: its static-file rules and config on their own, then its
+// HTTP side over real sockets on 127.0.0.1 (traversal refused, types, the
+// token, errors), then end to end with a server in this process (NCC
+// detector, synthetic scene) on real Cyclone DDS, loopback only, on a
+// domain of this process's own: the JSON API adds, lists and removes
+// targets and names refusals; a WebSocket viewer gets pictures and the
+// tracks of the same frames; pictures are encoded only while watched.
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+
+#include <civetweb.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "http_test_client.h"
+#include "net/command_server.h"
+#include "net/publisher.h"
+#include "pipeline/live/live_pipeline.h"
+#include "server/dds_bridge.h"
+#include "server/preview_sink.h"
+#include "test_support.h"
+#include "web/gateway.h"
+#include "web/http_server.h"
+#include "web/static_files.h"
+
+namespace motiontrack {
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using test::wait_for;
+
+// A DDS domain of this process's own: nothing another test runs can answer.
+int test_domain() {
+  return 1 + int(::getpid() % 200);
+}
+
+struct HttpReply {
+  int status = 0;
+  std::string headers, body;
+};
+
+HttpReply http(int port, const std::string& request) {
+  HttpReply r;
+  const std::string all = test::http_exchange(port, request);
+  const size_t end = all.find("\r\n\r\n");
+  if (all.rfind("HTTP/1.1 ", 0) != 0 || end == std::string::npos)
+    return r;
+  r.status = std::stoi(all.substr(9, 3));
+  r.headers = all.substr(0, end);
+  r.body = all.substr(end + 4);
+  return r;
+}
+
+HttpReply get(int port, const std::string& path) {
+  return http(port, "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
+}
+
+HttpReply send_json(int port, const std::string& method, const std::string& path,
+                    const std::string& body, const std::string& extra_headers = {}) {
+  return http(port, method + " " + path +
+                        " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n"
+                        "Content-Type: application/json\r\nContent-Length: " +
+                        std::to_string(body.size()) + "\r\n" + extra_headers + "\r\n" + body);
+}
+
+std::string header(const HttpReply& r, const std::string& name) {
+  const std::string key = "\r\n" + name + ": ";
+  const size_t at = r.headers.find(key);
+  if (at == std::string::npos)
+    return {};
+  const size_t from = at + key.size();
+  return r.headers.substr(from, r.headers.find("\r\n", from) - from);
+}
+
+web::GatewayConfig gateway_config() {
+  web::GatewayConfig c;
+  c.port = 0;
+  c.dds_domain = test_domain();
+  c.command_timeout_s = 1.5;
+  c.status_interval_s = 0.2;
+  return c;
+}
+
+} // namespace
+
+// ---- static files, alone ----
+
+TEST(WebStatic, ServesFilesInsideTheRootAndRefusesEveryWayOut) {
+  const fs::path root = fs::temp_directory_path() / ("mt-static-" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  fs::create_directories(root / "sub");
+  std::ofstream(root / "index.html") << "<p>hi</p>";
+  std::ofstream(root / "sub" / "a.js") << "1";
+  std::ofstream(root / ".secret") << "x";
+  std::ofstream(root.parent_path() / ("mt-outside-" + std::to_string(::getpid()))) << "x";
+  fs::create_symlink(root.parent_path() / ("mt-outside-" + std::to_string(::getpid())),
+                     root / "link.html");
+
+  EXPECT_EQ(web::find_static(root, "/").result, web::StaticLookup::Ok);
+  EXPECT_EQ(web::find_static(root, "/").file.filename(), "index.html");
+  EXPECT_EQ(web::find_static(root, "/sub/a.js").result, web::StaticLookup::Ok);
+  EXPECT_EQ(web::find_static(root, "/missing.js").result, web::StaticLookup::NotFound);
+  for (const std::string& bad :
+       std::vector<std::string>{"/../x", "/sub/../../x", "/..", "/.secret", "/sub/./a.js",
+                                "/sub\\..\\..\\x", std::string("/a\0b", 4), "relative"})
+    EXPECT_EQ(web::find_static(root, bad).result, web::StaticLookup::BadPath) << bad;
+  // A symlink that leads out of the root is refused too.
+  EXPECT_EQ(web::find_static(root, "/link.html").result, web::StaticLookup::BadPath);
+
+  EXPECT_EQ(web::content_type("a.html"), "text/html; charset=utf-8");
+  EXPECT_EQ(web::content_type("a.js"), "text/javascript; charset=utf-8");
+  EXPECT_EQ(web::content_type("a.css"), "text/css; charset=utf-8");
+  EXPECT_EQ(web::content_type("a.exe"), "");
+  fs::remove_all(root);
+  fs::remove(root.parent_path() / ("mt-outside-" + std::to_string(::getpid())));
+}
+
+// ---- config, alone ----
+
+TEST(WebConfig, BadValuesAreRefusedWithFileLineAndKey) {
+  try {
+    web::parse_gateway_config("web:\n  port: 99999\n", "w.yaml");
+    FAIL() << "accepted";
+  } catch (const web::GatewayConfigError& e) {
+    EXPECT_STREQ(e.what(), "w.yaml:2:9: web.port: 99999 is out of range [0, 65535]");
+  }
+  try {
+    web::parse_gateway_config("web:\n  adress: 0.0.0.0\n", "w.yaml");
+    FAIL() << "accepted";
+  } catch (const web::GatewayConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("w.yaml:2:3: web.adress: unknown key"), std::string::npos)
+        << e.what();
+  }
+  const auto c = web::parse_gateway_config("web:\n  port: 0\ndds:\n  domain: 7\n", "w.yaml");
+  EXPECT_EQ(c.port, 0);
+  EXPECT_EQ(c.dds_domain, 7);
+}
+
+TEST(WebConfig, OffLoopbackATokenIsRequired) {
+  EXPECT_TRUE(web::is_loopback_address("127.0.0.1"));
+  EXPECT_TRUE(web::is_loopback_address("127.1.2.3"));
+  EXPECT_TRUE(web::is_loopback_address("::1"));
+  EXPECT_TRUE(web::is_loopback_address("localhost"));
+  EXPECT_FALSE(web::is_loopback_address("0.0.0.0"));
+  EXPECT_FALSE(web::is_loopback_address("192.168.1.10"));
+  EXPECT_FALSE(web::is_loopback_address("::"));
+
+  web::GatewayConfig open;
+  open.address = "0.0.0.0";
+  EXPECT_THROW(web::check_gateway_config(open), web::GatewayConfigError);
+  web::GatewayConfig shortToken = open;
+  shortToken.token = "abc";
+  EXPECT_THROW(web::check_gateway_config(shortToken), web::GatewayConfigError);
+  web::GatewayConfig ok = open;
+  ok.token = "0123456789abcdef0123";
+  web::check_gateway_config(ok);
+  EXPECT_TRUE(ok.require_token);
+  web::GatewayConfig local;
+  web::check_gateway_config(local);
+  EXPECT_FALSE(local.require_token);
+}
+
+// ---- HTTP, no server on the domain ----
+
+class WebHttp : public ::testing::Test {
+protected:
+  void start(web::GatewayConfig c) {
+    gateway = std::make_unique<web::Gateway>(c);
+    server = std::make_unique<web::HttpServer>(c, *gateway);
+    port = server->port();
+  }
+  void TearDown() override {
+    server.reset();
+    gateway.reset();
+  }
+  std::unique_ptr<web::Gateway> gateway;
+  std::unique_ptr<web::HttpServer> server;
+  int port = 0;
+};
+
+TEST_F(WebHttp, ThePageIsServedWithItsTypesAndTraversalIsRefused) {
+  start(gateway_config());
+  ASSERT_GT(port, 0);
+  const HttpReply index = get(port, "/");
+  EXPECT_EQ(index.status, 200);
+  EXPECT_EQ(header(index, "Content-Type"), "text/html; charset=utf-8");
+  EXPECT_NE(index.body.find("app.js"), std::string::npos);
+  EXPECT_EQ(header(get(port, "/app.js"), "Content-Type"), "text/javascript; charset=utf-8");
+  EXPECT_EQ(header(get(port, "/style.css"), "Content-Type"), "text/css; charset=utf-8");
+  EXPECT_EQ(get(port, "/nothing-here.js").status, 404);
+
+  // Every way out of web/static: CMakeLists.txt is two levels up.
+  for (const std::string path :
+       {"/../../CMakeLists.txt", "/%2e%2e/%2e%2e/CMakeLists.txt", "/..%2f..%2fCMakeLists.txt",
+        "/%2E%2E%2F%2E%2E%2FCMakeLists.txt", "/static/../../../CMakeLists.txt",
+        "/..%5c..%5cCMakeLists.txt", "/.%2e/.%2e/CMakeLists.txt", "/%252e%252e/CMakeLists.txt",
+        "//etc/passwd", "/.git/config"}) {
+    const HttpReply r = get(port, path);
+    EXPECT_TRUE(r.status == 400 || r.status == 404) << path << " → " << r.status;
+    EXPECT_EQ(r.body.find("cmake_minimum_required"), std::string::npos) << path;
+    EXPECT_EQ(r.body.find("root:"), std::string::npos) << path;
+  }
+  EXPECT_EQ(
+      http(port, "POST / HTTP/1.1\r\nHost: x\r\nContent-Length: 0\r\nConnection: close\r\n\r\n")
+          .status,
+      405);
+}
+
+TEST_F(WebHttp, APIErrorsSayWhatIsWrong) {
+  start(gateway_config());
+  const HttpReply streams = get(port, "/api/streams");
+  EXPECT_EQ(streams.status, 200);
+  EXPECT_EQ(header(streams, "Content-Type"), "application/json");
+  EXPECT_TRUE(json::parse(streams.body)["streams"].is_array());
+  EXPECT_EQ(get(port, "/api/nothing").status, 404);
+  EXPECT_EQ(send_json(port, "PUT", "/api/streams", "{}").status, 405);
+  const HttpReply notJson = send_json(port, "POST", "/api/streams/s/targets", "{x:1");
+  EXPECT_EQ(notJson.status, 400);
+  EXPECT_NE(json::parse(notJson.body)["error"].get<std::string>().find("not JSON"),
+            std::string::npos);
+  const HttpReply missing =
+      send_json(port, "POST", "/api/streams/s/targets", R"({"x":1,"y":2,"w":3})");
+  EXPECT_EQ(missing.status, 400);
+  EXPECT_EQ(json::parse(missing.body)["error"], "body: 'h' is missing");
+  const HttpReply wrongType =
+      send_json(port, "POST", "/api/streams/s/targets", R"({"x":1,"y":2,"w":"3","h":4})");
+  EXPECT_EQ(wrongType.status, 400);
+  // Not JSON by type: refused, so that another site's form cannot post one.
+  EXPECT_EQ(http(port, "POST /api/streams/s/targets HTTP/1.1\r\nHost: x\r\nConnection: close\r\n"
+                       "Content-Type: text/plain\r\nContent-Length: 2\r\n\r\n{}")
+                .status,
+            400);
+  EXPECT_EQ(send_json(port, "DELETE", "/api/streams/s/targets/abc", "").status, 400);
+  // A valid command with no server on this domain: a timeout, said as such.
+  const HttpReply noServer =
+      send_json(port, "POST", "/api/streams/s/targets", R"({"x":1,"y":2,"w":3,"h":4})");
+  EXPECT_EQ(noServer.status, 504);
+}
+
+TEST_F(WebHttp, WhenATokenIsRequiredControlWithoutItIsRefused) {
+  web::GatewayConfig c = gateway_config();
+  c.require_token = true;
+  c.token = "s3cret-token-0123456789";
+  start(c);
+  const std::string body = R"({"x":1,"y":2,"w":3,"h":4})";
+  EXPECT_EQ(send_json(port, "POST", "/api/streams/s/targets", body).status, 401);
+  EXPECT_EQ(send_json(port, "POST", "/api/streams/s/targets", body,
+                      "Authorization: Bearer wrong-token-0123456789\r\n")
+                .status,
+            401);
+  EXPECT_EQ(send_json(port, "DELETE", "/api/streams/s/targets/1", "").status, 401);
+  // With it, the command goes through (and times out: no server here).
+  EXPECT_EQ(send_json(port, "POST", "/api/streams/s/targets", body,
+                      "Authorization: Bearer s3cret-token-0123456789\r\n")
+                .status,
+            504);
+  EXPECT_EQ(send_json(port, "DELETE", "/api/streams/s/targets/1", "",
+                      "X-MotionTrack-Token: s3cret-token-0123456789\r\n")
+                .status,
+            504);
+  // Viewing needs no token.
+  EXPECT_EQ(get(port, "/api/streams").status, 200);
+  EXPECT_EQ(get(port, "/").status, 200);
+}
+
+// ---- end to end, with a server in this process ----
+
+namespace {
+
+struct InProcessServer {
+  explicit InProcessServer(const std::string& id) {
+    StreamParams s;
+    s.id = id;
+    s.source.uri = "synthetic";
+    s.source.realtime = true;
+    s.source.loop = true;
+    s.source.synthetic.frames = 200;
+    s.source.synthetic.targets = 1;
+    const SyntheticScene scene(s.source.synthetic);
+    for (const Box& b : scene.truth(0))
+      s.targets.push_back({b, "walker"});
+    LivePipelineParams lp;
+    lp.workers = 1;
+    DetectorParams d;
+    d.kind = DetectorKind::Ncc;
+    pipeline = std::make_unique<LivePipeline>(lp, TrackerParams::variant("full"), d,
+                                              std::vector<StreamParams>{s});
+    participant = std::make_unique<net::Participant>("", uint32_t(test_domain()));
+    auto publisher = std::make_shared<net::Publisher>(*participant);
+    pipeline->add_sink(std::make_shared<DdsTrackSink>(publisher));
+    PreviewConfig pc;
+    pc.fps = 10;
+    previews =
+        std::make_shared<PreviewSink>(std::make_shared<net::PreviewPublisher>(*participant), pc);
+    pipeline->add_sink(previews);
+    commands = std::make_unique<net::CommandServer>(
+        *participant, [this](const net::CommandData& c) { return handle_command(*pipeline, c); });
+    status_thread = std::thread([this, publisher] {
+      while (!stopping) {
+        for (const auto& st : pipeline->status())
+          publisher->publish_status(to_net(st));
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      }
+    });
+    pipeline->start();
+  }
+  ~InProcessServer() {
+    stopping = true;
+    status_thread.join();
+    commands.reset();
+    pipeline->stop();
+    previews->stop();
+  }
+  std::unique_ptr<LivePipeline> pipeline;
+  std::unique_ptr<net::Participant> participant;
+  std::shared_ptr<PreviewSink> previews;
+  std::unique_ptr<net::CommandServer> commands;
+  std::atomic<bool> stopping{false};
+  std::thread status_thread;
+};
+
+// A WebSocket viewer (civetweb's client): what it received, by kind.
+struct WsViewer {
+  std::mutex mu;
+  std::map<int64_t, json> tracks; // seq → tracks message
+  std::vector<json> pictures;     // preview headers
+  std::vector<size_t> jpeg_sizes;
+  int statuses = 0;
+  mg_connection* conn = nullptr;
+
+  static int on_data(mg_connection*, int bits, char* data, size_t len, void* self) {
+    auto* v = static_cast<WsViewer*>(self);
+    const int op = bits & 0xf;
+    std::lock_guard lock(v->mu);
+    if (op == MG_WEBSOCKET_OPCODE_TEXT) {
+      const json j = json::parse(std::string(data, len));
+      if (j["type"] == "tracks")
+        v->tracks[j["seq"].get<int64_t>()] = j;
+      else if (j["type"] == "status")
+        ++v->statuses;
+    } else if (op == MG_WEBSOCKET_OPCODE_BINARY && len > 4) {
+      const uint32_t n = uint8_t(data[0]) | uint8_t(data[1]) << 8 | uint8_t(data[2]) << 16 |
+                         uint32_t(uint8_t(data[3])) << 24;
+      v->pictures.push_back(json::parse(std::string(data + 4, n)));
+      v->jpeg_sizes.push_back(len - 4 - n);
+    }
+    return 1;
+  }
+  static void on_close(const mg_connection*, void*) {}
+
+  bool open(int port) {
+    char err[256] = {0};
+    conn = mg_connect_websocket_client("127.0.0.1", port, 0, err, sizeof err, "/ws", nullptr,
+                                       &WsViewer::on_data, &WsViewer::on_close, this);
+    return conn != nullptr;
+  }
+  void subscribe(const std::string& stream) {
+    const std::string m =
+        json{{"subscribe", stream.empty() ? json::array() : json::array({stream})}}.dump();
+    mg_websocket_client_write(conn, MG_WEBSOCKET_OPCODE_TEXT, m.data(), m.size());
+  }
+  size_t picture_count() {
+    std::lock_guard lock(mu);
+    return pictures.size();
+  }
+  ~WsViewer() {
+    if (conn)
+      mg_close_connection(conn);
+  }
+};
+
+} // namespace
+
+TEST(WebEndToEnd, TheAPIAddsListsAndRemovesTargetsAndNamesRefusals) {
+  const std::string id = "web-api-" + std::to_string(::getpid());
+  InProcessServer server(id);
+  web::GatewayConfig c = gateway_config();
+  web::Gateway gateway(c);
+  web::HttpServer http_server(c, gateway);
+  const int port = http_server.port();
+  ASSERT_TRUE(wait_for(
+      [&] {
+        const json j = json::parse(get(port, "/api/streams").body);
+        for (const auto& s : j["streams"])
+          if (s["id"] == id && s["state"] == "live")
+            return true;
+        return false;
+      },
+      15))
+      << "the stream never appeared live in GET /api/streams";
+
+  const HttpReply added = send_json(port, "POST", "/api/streams/" + id + "/targets",
+                                    R"({"x":100,"y":120,"w":60,"h":50,"label":"van"})");
+  ASSERT_EQ(added.status, 201) << added.body;
+  const int track = json::parse(added.body)["track_id"];
+  EXPECT_GT(track, 1); // the config's target is 1
+
+  bool listed = false;
+  std::string last;
+  ASSERT_TRUE(wait_for(
+      [&] {
+        const HttpReply l = get(port, "/api/streams/" + id + "/tracks");
+        last = l.body;
+        const json j = json::parse(l.body);
+        for (const auto& t : j["tracks"])
+          listed |= t["id"] == track && t["label"] == "van";
+        return listed;
+      },
+      5))
+      << last;
+
+  const HttpReply outside = send_json(port, "POST", "/api/streams/" + id + "/targets",
+                                      R"({"x":600,"y":400,"w":200,"h":200})");
+  EXPECT_EQ(outside.status, 422);
+  EXPECT_NE(json::parse(outside.body)["error"].get<std::string>().find("not inside"),
+            std::string::npos)
+      << outside.body;
+  const HttpReply unknown = send_json(port, "POST", "/api/streams/no-such-stream/targets",
+                                      R"({"x":1,"y":1,"w":5,"h":5})");
+  EXPECT_EQ(unknown.status, 404) << unknown.body;
+
+  EXPECT_EQ(
+      send_json(port, "DELETE", "/api/streams/" + id + "/targets/" + std::to_string(track), "")
+          .status,
+      200);
+  const HttpReply again =
+      send_json(port, "DELETE", "/api/streams/" + id + "/targets/" + std::to_string(track), "");
+  EXPECT_EQ(again.status, 404) << again.body;
+}
+
+TEST(WebEndToEnd, AViewerGetsPicturesWithTheirFramesTracksAndOnlyWhileWatching) {
+  const std::string id = "web-ws-" + std::to_string(::getpid());
+  InProcessServer server(id);
+  web::GatewayConfig c = gateway_config();
+  web::Gateway gateway(c);
+  web::HttpServer http_server(c, gateway);
+  ASSERT_TRUE(wait_for(
+      [&] {
+        for (const auto& s : gateway.streams())
+          if (s.stream_id == id && s.processed > 5)
+            return true;
+        return false;
+      },
+      15));
+  // Nobody watches yet: no picture is encoded.
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_EQ(server.previews->counters().published, 0u);
+
+  WsViewer viewer;
+  ASSERT_TRUE(viewer.open(http_server.port()));
+  viewer.subscribe(id);
+  ASSERT_TRUE(wait_for([&] { return viewer.picture_count() >= 10; }, 15))
+      << "pictures: " << viewer.picture_count();
+  {
+    std::lock_guard lock(viewer.mu);
+    EXPECT_GT(viewer.statuses, 0);
+    int matched = 0;
+    for (size_t i = 0; i < viewer.pictures.size(); ++i) {
+      const json& p = viewer.pictures[i];
+      EXPECT_EQ(p["stream"], id);
+      EXPECT_EQ(p["width"], 640);
+      EXPECT_EQ(p["source_width"], 640);
+      EXPECT_GT(viewer.jpeg_sizes[i], 1000u);
+      EXPECT_LE(p["capture_ms"].get<double>(), p["gateway_ms"].get<double>());
+      // The frame's own tracks came before its picture.
+      matched += viewer.tracks.count(p["seq"].get<int64_t>()) ? 1 : 0;
+    }
+    EXPECT_GE(matched, int(viewer.pictures.size()) - 1);
+    // About 10 pictures a second from a 25 fps source: most frames have none.
+    EXPECT_GT(viewer.tracks.size(), viewer.pictures.size());
+  }
+  // Unsubscribed: the reader goes, the server stops encoding.
+  viewer.subscribe("");
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  const uint64_t after = server.previews->counters().published;
+  std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+  EXPECT_EQ(server.previews->counters().published, after);
+}
+
+} // namespace motiontrack

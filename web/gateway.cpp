@@ -1,0 +1,166 @@
+#include "web/gateway.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "web/json_codec.h"
+
+namespace motiontrack::web {
+
+Gateway::Gateway(const GatewayConfig& config)
+    : cfg_(config), participant_(config.dds_config, uint32_t(config.dds_domain)) {
+  status_client_ = std::make_unique<net::Client>(participant_);
+  command_client_ = std::make_unique<net::Client>(participant_);
+  status_thread_ = std::thread([this] { run_status(); });
+  frames_listener_ = std::make_unique<net::FrameListener>(
+      participant_, net::QosParams{}, [this](const net::FrameData& f) { on_frame(f); });
+}
+
+Gateway::~Gateway() {
+  frames_listener_.reset(); // no more frames
+  std::map<std::string, PreviewRef> previews;
+  {
+    std::lock_guard lock(previews_mu_);
+    previews.swap(previews_);
+  }
+  previews.clear(); // no more pictures (each waits for a delivery in progress)
+  {
+    std::lock_guard lock(stop_mu_);
+    stopping_ = true;
+  }
+  stop_cv_.notify_all();
+  status_thread_.join();
+}
+
+std::vector<net::StatusData> Gateway::streams() const {
+  std::lock_guard lock(status_mu_);
+  return status_;
+}
+
+std::optional<net::ReplyData> Gateway::command(net::CommandData c) {
+  std::lock_guard lock(command_mu_);
+  return command_client_->call(std::move(c), cfg_.command_timeout_s);
+}
+
+void Gateway::run_status() {
+  std::unique_lock lock(stop_mu_);
+  while (!stopping_) {
+    lock.unlock();
+    std::vector<net::StatusData> s = status_client_->streams(0);
+    std::sort(s.begin(), s.end(),
+              [](const auto& a, const auto& b) { return a.stream_id < b.stream_id; });
+    const Message msg = std::make_shared<const std::string>(status_message(s));
+    {
+      std::lock_guard sl(status_mu_);
+      status_ = std::move(s);
+    }
+    {
+      std::lock_guard vl(viewers_mu_);
+      for (const auto& v : viewers_)
+        v->post_status(msg);
+    }
+    lock.lock();
+    stop_cv_.wait_for(lock, std::chrono::duration<double>(cfg_.status_interval_s),
+                      [&] { return stopping_; });
+  }
+}
+
+std::shared_ptr<Viewer> Gateway::add_viewer(Viewer::Send send) {
+  auto v = std::make_shared<Viewer>(std::move(send), cfg_.viewer_queue);
+  std::string status;
+  {
+    std::lock_guard sl(status_mu_);
+    status = status_message(status_);
+  }
+  v->post_status(std::make_shared<const std::string>(std::move(status)));
+  std::lock_guard lock(viewers_mu_);
+  viewers_.push_back(v);
+  return v;
+}
+
+void Gateway::remove_viewer(const std::shared_ptr<Viewer>& v) {
+  v->stop();
+  {
+    std::lock_guard lock(viewers_mu_);
+    viewers_.erase(std::remove(viewers_.begin(), viewers_.end(), v), viewers_.end());
+  }
+  retain_previews({}, v->streams());
+}
+
+int Gateway::viewers() const {
+  std::lock_guard lock(viewers_mu_);
+  return int(viewers_.size());
+}
+
+void Gateway::subscribe(const std::shared_ptr<Viewer>& v, std::set<std::string> streams) {
+  const std::set<std::string> before = v->streams();
+  std::set<std::string> add, drop;
+  std::set_difference(streams.begin(), streams.end(), before.begin(), before.end(),
+                      std::inserter(add, add.end()));
+  std::set_difference(before.begin(), before.end(), streams.begin(), streams.end(),
+                      std::inserter(drop, drop.end()));
+  v->set_streams(std::move(streams));
+  retain_previews(add, drop);
+}
+
+// A Preview reader per stream while anyone watches it: its match is what
+// makes the server encode that stream. Readers are created and deleted
+// with no lock held: deleting one waits for its listener, which may be in
+// on_preview() waiting for viewers_mu_.
+void Gateway::retain_previews(const std::set<std::string>& add, const std::set<std::string>& drop) {
+  std::vector<std::unique_ptr<net::PreviewSubscription>> gone;
+  std::vector<std::string> create;
+  {
+    std::lock_guard lock(previews_mu_);
+    for (const auto& id : add)
+      if (previews_[id].viewers++ == 0)
+        create.push_back(id);
+    for (const auto& id : drop) {
+      auto it = previews_.find(id);
+      if (it == previews_.end())
+        continue;
+      if (--it->second.viewers <= 0) {
+        gone.push_back(std::move(it->second.sub));
+        previews_.erase(it);
+      }
+    }
+  }
+  gone.clear();
+  for (const auto& id : create) {
+    auto sub = std::make_unique<net::PreviewSubscription>(
+        participant_, id, [this](net::PreviewData&& p) { on_preview(std::move(p)); });
+    std::lock_guard lock(previews_mu_);
+    auto it = previews_.find(id);
+    if (it != previews_.end() && !it->second.sub)
+      it->second.sub = std::move(sub);
+    // else: every viewer left meanwhile; sub is deleted here, lock held —
+    // a fresh reader that no stream delivered to yet, so nothing to wait for.
+  }
+}
+
+void Gateway::on_frame(const net::FrameData& f) {
+  frames_.fetch_add(1, std::memory_order_relaxed);
+  Message msg;
+  std::lock_guard lock(viewers_mu_);
+  for (const auto& v : viewers_)
+    if (v->wants(f.stream_id)) {
+      if (!msg)
+        msg = std::make_shared<const std::string>(tracks_message(f));
+      v->post_text(msg);
+    }
+}
+
+void Gateway::on_preview(net::PreviewData&& p) {
+  pictures_.fetch_add(1, std::memory_order_relaxed);
+  const Message msg = std::make_shared<const std::string>(preview_message(p));
+  std::lock_guard lock(viewers_mu_);
+  for (const auto& v : viewers_)
+    if (v->wants(p.stream_id))
+      v->post_picture(p.stream_id, msg);
+}
+
+Gateway::Counters Gateway::counters() const {
+  return {frames_.load(std::memory_order_relaxed), pictures_.load(std::memory_order_relaxed)};
+}
+
+} // namespace motiontrack::web

@@ -1,0 +1,367 @@
+#include "web/http_server.h"
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include <civetweb.h>
+#include <nlohmann/json.hpp>
+
+#include "web/json_codec.h"
+#include "web/static_files.h"
+
+namespace motiontrack::web {
+
+namespace {
+
+using nlohmann::json;
+
+const char* reason(int status) {
+  switch (status) {
+  case 200:
+    return "OK";
+  case 201:
+    return "Created";
+  case 400:
+    return "Bad Request";
+  case 401:
+    return "Unauthorized";
+  case 403:
+    return "Forbidden";
+  case 404:
+    return "Not Found";
+  case 405:
+    return "Method Not Allowed";
+  case 413:
+    return "Payload Too Large";
+  case 422:
+    return "Unprocessable Entity";
+  case 504:
+    return "Gateway Timeout";
+  default:
+    return "Error";
+  }
+}
+
+int send(mg_connection* conn, int status, const std::string& type, const std::string& body,
+         const std::string& extra_headers = {}) {
+  mg_printf(conn,
+            "HTTP/1.1 %d %s\r\nContent-Type: %s\r\nContent-Length: %zu\r\n"
+            "Cache-Control: no-store\r\nX-Content-Type-Options: nosniff\r\n%s"
+            "Connection: close\r\n\r\n",
+            status, reason(status), type.c_str(), body.size(), extra_headers.c_str());
+  if (std::strcmp(mg_get_request_info(conn)->request_method, "HEAD") != 0)
+    mg_write(conn, body.data(), body.size());
+  return status;
+}
+
+int send_json(mg_connection* conn, int status, const json& j, const std::string& extra = {}) {
+  return send(conn, status, "application/json", j.dump(), extra);
+}
+
+int send_error(mg_connection* conn, int status, const std::string& message,
+               const std::string& extra = {}) {
+  return send_json(conn, status, {{"ok", false}, {"error", message}}, extra);
+}
+
+std::vector<std::string> split_path(const std::string& p) {
+  std::vector<std::string> parts;
+  size_t start = 1;
+  while (start <= p.size()) {
+    const size_t end = std::min(p.find('/', start), p.size());
+    parts.push_back(p.substr(start, end - start));
+    start = end + 1;
+  }
+  while (!parts.empty() && parts.back().empty())
+    parts.pop_back();
+  return parts;
+}
+
+// Reads a request body of at most `limit` bytes; std::nullopt when longer.
+std::optional<std::string> read_body(mg_connection* conn, size_t limit) {
+  std::string body;
+  char buf[4096];
+  for (;;) {
+    const int n = mg_read(conn, buf, sizeof buf);
+    if (n <= 0)
+      break;
+    body.append(buf, size_t(n));
+    if (body.size() > limit)
+      return std::nullopt;
+  }
+  return body;
+}
+
+bool constant_time_equal(const std::string& a, const std::string& b) {
+  if (a.size() != b.size())
+    return false;
+  unsigned char diff = 0;
+  for (size_t i = 0; i < a.size(); ++i)
+    diff |= static_cast<unsigned char>(a[i] ^ b[i]);
+  return diff == 0;
+}
+
+// A reply that is not ok: 404 when no server has the stream or the track,
+// 422 for any other refusal.
+int send_refusal(mg_connection* conn, const net::ReplyData& r) {
+  const bool unknown = !r.has_stream || r.error.find("unknown stream") != std::string::npos ||
+                       r.error.find("has no target") != std::string::npos;
+  return send_error(conn, unknown ? 404 : 422, r.error);
+}
+
+// One WebSocket's viewer, kept as civetweb's user data of the connection.
+struct WsState {
+  std::shared_ptr<Viewer> viewer;
+};
+
+} // namespace
+
+std::string default_static_root() {
+  return std::string(MOTIONTRACK_SOURCE_DIR) + "/web/static";
+}
+
+HttpServer::HttpServer(const GatewayConfig& config, Gateway& gateway)
+    : cfg_(config), gateway_(gateway),
+      static_root_(config.static_root.empty() ? default_static_root() : config.static_root) {
+  if (!std::filesystem::is_regular_file(std::filesystem::path(static_root_) / "index.html"))
+    throw std::runtime_error("web: static_root " + static_root_ + " has no index.html");
+  mg_init_library(0);
+  const bool v6 = cfg_.address.find(':') != std::string::npos;
+  const std::string listen =
+      (v6 ? "[" + cfg_.address + "]" : cfg_.address) + ":" + std::to_string(cfg_.port);
+  // A thread per WebSocket (civetweb holds each one's read loop) and some
+  // for plain requests.
+  const std::string threads = std::to_string(cfg_.max_viewers + 8);
+  const char* options[] = {"listening_ports", listen.c_str(), "num_threads", threads.c_str(),
+                           "request_timeout_ms", "10000",
+                           // A viewer sends little: ping it instead of closing
+                           // the socket when it has been quiet this long.
+                           "websocket_timeout_ms", "5000", "enable_websocket_ping_pong", "yes",
+                           nullptr};
+  mg_callbacks callbacks{};
+  ctx_ = mg_start(&callbacks, this, options);
+  if (!ctx_)
+    throw std::runtime_error("web: cannot listen on " + listen +
+                             " (in use, or not an address of this machine)");
+  mg_server_port ports[1];
+  if (mg_get_server_ports(ctx_, 1, ports) >= 1)
+    port_ = ports[0].port;
+  mg_set_request_handler(ctx_, "/api/", &HttpServer::on_api, this);
+  mg_set_request_handler(ctx_, "/", &HttpServer::on_static, this);
+  mg_set_websocket_handler(ctx_, "/ws", &HttpServer::on_ws_connect, &HttpServer::on_ws_ready,
+                           &HttpServer::on_ws_data, &HttpServer::on_ws_close, this);
+}
+
+HttpServer::~HttpServer() {
+  if (ctx_)
+    mg_stop(ctx_); // closes every WebSocket (their close handlers run) and joins
+}
+
+bool HttpServer::authorised(mg_connection* conn) const {
+  if (!cfg_.require_token)
+    return true;
+  std::string given;
+  if (const char* h = mg_get_header(conn, "Authorization")) {
+    const std::string v = h;
+    if (v.rfind("Bearer ", 0) == 0)
+      given = v.substr(7);
+  } else if (const char* t = mg_get_header(conn, "X-MotionTrack-Token")) {
+    given = t;
+  }
+  return !given.empty() && constant_time_equal(given, cfg_.token);
+}
+
+int HttpServer::on_static(mg_connection* conn, void* self) {
+  auto* s = static_cast<HttpServer*>(self);
+  const mg_request_info* req = mg_get_request_info(conn);
+  const std::string method = req->request_method;
+  if (method != "GET" && method != "HEAD")
+    return send_error(conn, 405, "only GET and HEAD for files", "Allow: GET, HEAD\r\n");
+  const char* raw = req->local_uri_raw ? req->local_uri_raw : req->local_uri;
+  const StaticLookup found = find_static(s->static_root_, raw ? raw : "");
+  if (found.result == StaticLookup::BadPath)
+    return send(conn, 400, "text/plain; charset=utf-8", "bad path: " + found.why + "\n");
+  const std::string type = found.result == StaticLookup::Ok ? content_type(found.file) : "";
+  if (found.result != StaticLookup::Ok || type.empty())
+    return send(conn, 404, "text/plain; charset=utf-8", "not found\n");
+  std::ifstream in(found.file, std::ios::binary);
+  std::stringstream body;
+  body << in.rdbuf();
+  // The page talks only to this origin: its own WebSocket and API.
+  return send(conn, 200, type, body.str(),
+              "Content-Security-Policy: default-src 'self'; img-src 'self' blob: data:; "
+              "connect-src 'self'; frame-ancestors 'none'\r\n");
+}
+
+int HttpServer::on_api(mg_connection* conn, void* self) {
+  try {
+    return static_cast<HttpServer*>(self)->api(conn);
+  } catch (const std::exception& e) {
+    return send_error(conn, 500, std::string("gateway: ") + e.what());
+  }
+}
+
+int HttpServer::api(mg_connection* conn) {
+  const mg_request_info* req = mg_get_request_info(conn);
+  const std::string method = req->request_method;
+  const char* raw = req->local_uri_raw ? req->local_uri_raw : req->local_uri;
+  const std::vector<std::string> p = split_path(raw ? raw : "");
+  // p[0] == "api"
+  if (p.size() == 2 && p[1] == "gateway") {
+    if (method != "GET")
+      return send_error(conn, 405, "GET only", "Allow: GET\r\n");
+    const auto c = gateway_.counters();
+    return send_json(conn, 200,
+                     {{"viewers", gateway_.viewers()},
+                      {"frames", c.frames},
+                      {"pictures", c.pictures},
+                      {"dds_config", gateway_.dds_config()},
+                      {"token_required", cfg_.require_token}});
+  }
+  if (p.size() < 2 || p[1] != "streams")
+    return send_error(conn, 404, "no such API path: " + std::string(raw ? raw : ""));
+  if (p.size() == 2) {
+    if (method != "GET")
+      return send_error(conn, 405, "GET only", "Allow: GET\r\n");
+    json list = json::array();
+    for (const auto& s : gateway_.streams())
+      list.push_back(to_json(s));
+    return send_json(conn, 200, {{"streams", std::move(list)}});
+  }
+  const std::string stream = p[2];
+  if (p.size() == 4 && p[3] == "tracks") {
+    if (method != "GET")
+      return send_error(conn, 405, "GET only", "Allow: GET\r\n");
+    net::CommandData c;
+    c.kind = net::CommandKind::ListTargets;
+    c.stream_id = stream;
+    const auto r = gateway_.command(std::move(c));
+    if (!r)
+      return send_error(conn, 504, "no server answered within the command timeout");
+    if (!r->ok)
+      return send_refusal(conn, *r);
+    json tracks = json::array();
+    for (const auto& t : r->targets)
+      tracks.push_back(to_json(t));
+    return send_json(conn, 200, {{"ok", true}, {"stream", stream}, {"tracks", std::move(tracks)}});
+  }
+  if (p.size() == 4 && p[3] == "targets") {
+    if (method != "POST")
+      return send_error(conn, 405, "POST only", "Allow: POST\r\n");
+    if (!authorised(conn))
+      return send_error(conn, 401, "a valid token is required (Authorization: Bearer <token>)");
+    const char* type = mg_get_header(conn, "Content-Type");
+    if (!type || std::string(type).rfind("application/json", 0) != 0)
+      return send_error(conn, 400, "Content-Type must be application/json");
+    const auto body = read_body(conn, 64 * 1024);
+    if (!body)
+      return send_error(conn, 413, "body over 64 KiB");
+    json j;
+    try {
+      j = json::parse(*body);
+    } catch (const json::parse_error& e) {
+      return send_error(conn, 400, std::string("body is not JSON: ") + e.what());
+    }
+    if (!j.is_object())
+      return send_error(conn, 400, "body must be a JSON object");
+    net::CommandData c;
+    c.kind = net::CommandKind::AddTarget;
+    c.stream_id = stream;
+    float* fields[] = {&c.box.x, &c.box.y, &c.box.w, &c.box.h};
+    const char* names[] = {"x", "y", "w", "h"};
+    for (int i = 0; i < 4; ++i) {
+      if (!j.contains(names[i]))
+        return send_error(conn, 400, std::string("body: '") + names[i] + "' is missing");
+      if (!j[names[i]].is_number())
+        return send_error(conn, 400,
+                          std::string("body: '") + names[i] + "' must be a number, not " +
+                              j[names[i]].dump());
+      *fields[i] = j[names[i]].get<float>();
+    }
+    if (j.contains("label")) {
+      if (!j["label"].is_string())
+        return send_error(conn, 400, "body: 'label' must be a string");
+      c.label = j["label"].get<std::string>();
+    }
+    const auto r = gateway_.command(std::move(c));
+    if (!r)
+      return send_error(conn, 504, "no server answered within the command timeout");
+    if (!r->ok)
+      return send_refusal(conn, *r);
+    return send_json(conn, 201, {{"ok", true}, {"stream", stream}, {"track_id", r->track_id}});
+  }
+  if (p.size() == 5 && p[3] == "targets") {
+    if (method != "DELETE")
+      return send_error(conn, 405, "DELETE only", "Allow: DELETE\r\n");
+    if (!authorised(conn))
+      return send_error(conn, 401, "a valid token is required (Authorization: Bearer <token>)");
+    int track = 0;
+    size_t used = 0;
+    try {
+      track = std::stoi(p[4], &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != p[4].size())
+      return send_error(conn, 400, "track id '" + p[4] + "' is not an integer");
+    net::CommandData c;
+    c.kind = net::CommandKind::RemoveTarget;
+    c.stream_id = stream;
+    c.track_id = track;
+    const auto r = gateway_.command(std::move(c));
+    if (!r)
+      return send_error(conn, 504, "no server answered within the command timeout");
+    if (!r->ok)
+      return send_refusal(conn, *r);
+    return send_json(conn, 200, {{"ok", true}, {"stream", stream}, {"track_id", track}});
+  }
+  return send_error(conn, 404, "no such API path: " + std::string(raw ? raw : ""));
+}
+
+int HttpServer::on_ws_connect(const mg_connection*, void* self) {
+  auto* s = static_cast<HttpServer*>(self);
+  return s->gateway_.viewers() >= s->cfg_.max_viewers ? 1 : 0; // non-zero: refused
+}
+
+void HttpServer::on_ws_ready(mg_connection* conn, void* self) {
+  auto* s = static_cast<HttpServer*>(self);
+  auto* state = new WsState;
+  state->viewer = s->gateway_.add_viewer([conn](bool binary, const std::string& bytes) {
+    return mg_websocket_write(conn, binary ? MG_WEBSOCKET_OPCODE_BINARY : MG_WEBSOCKET_OPCODE_TEXT,
+                              bytes.data(), bytes.size()) > 0;
+  });
+  mg_set_user_connection_data(conn, state);
+}
+
+int HttpServer::on_ws_data(mg_connection* conn, int bits, char* data, size_t len, void* self) {
+  auto* s = static_cast<HttpServer*>(self);
+  const int opcode = bits & 0xf;
+  if (opcode == MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE)
+    return 0;
+  auto* state = static_cast<WsState*>(mg_get_user_connection_data(conn));
+  if (opcode != MG_WEBSOCKET_OPCODE_TEXT || !state)
+    return 1;
+  // {"subscribe": ["stream", ...]}: the streams this viewer shows now.
+  const json j = json::parse(std::string(data, len), nullptr, false);
+  if (j.is_object() && j.contains("subscribe") && j["subscribe"].is_array()) {
+    std::set<std::string> streams;
+    for (const auto& id : j["subscribe"])
+      if (id.is_string())
+        streams.insert(id.get<std::string>());
+    s->gateway_.subscribe(state->viewer, std::move(streams));
+  }
+  return 1;
+}
+
+void HttpServer::on_ws_close(const mg_connection* conn, void* self) {
+  auto* s = static_cast<HttpServer*>(self);
+  auto* state = static_cast<WsState*>(mg_get_user_connection_data(conn));
+  if (!state)
+    return;
+  s->gateway_.remove_viewer(state->viewer); // joins its sender thread
+  delete state;
+}
+
+} // namespace motiontrack::web

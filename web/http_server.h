@@ -1,0 +1,65 @@
+// The gateway's HTTP side (civetweb): the page's static files, the JSON
+// API, and the WebSocket endpoint /ws that streams previews, tracks and
+// statuses to each browser.
+//
+//   GET    /api/streams                        every stream's status
+//   GET    /api/streams/{id}/tracks            its targets (a LIST_TARGETS command)
+//   POST   /api/streams/{id}/targets           {"x","y","w","h","label"?} → 201 {"track_id"}
+//   DELETE /api/streams/{id}/targets/{track}   → 200
+//   GET    /api/gateway                        viewers and relay counters
+//
+// Errors are JSON {"ok": false, "error": "..."} with a status that says
+// who is wrong: 400 a malformed request, 401 a missing or wrong token, 404
+// an unknown stream or track, 405 a wrong method, 422 a target the server
+// refused (outside the frame, limits...), 504 no server answered.
+// Control actions need the token when the config requires it; POST needs
+// Content-Type application/json, so another site's page cannot send one
+// without a CORS preflight (which is never granted).
+//
+// civetweb's threads serve requests and hold each WebSocket's read loop;
+// writes to a WebSocket come from its Viewer's own thread.
+#pragma once
+
+#include <string>
+
+#include "web/gateway.h"
+#include "web/gateway_config.h"
+
+struct mg_context;
+struct mg_connection;
+
+namespace motiontrack::web {
+
+class HttpServer {
+public:
+  HttpServer(const GatewayConfig& config, Gateway& gateway);
+  ~HttpServer();
+  HttpServer(const HttpServer&) = delete;
+  HttpServer& operator=(const HttpServer&) = delete;
+
+  int port() const { return port_; }
+  const std::string& static_root() const { return static_root_; }
+
+private:
+  static int on_api(mg_connection* conn, void* self);
+  static int on_static(mg_connection* conn, void* self);
+  static int on_ws_connect(const mg_connection* conn, void* self);
+  static void on_ws_ready(mg_connection* conn, void* self);
+  static int on_ws_data(mg_connection* conn, int bits, char* data, size_t len, void* self);
+  static void on_ws_close(const mg_connection* conn, void* self);
+
+  int api(mg_connection* conn);
+  bool authorised(mg_connection* conn) const;
+
+  GatewayConfig cfg_;
+  Gateway& gateway_;
+  std::string static_root_;
+  mg_context* ctx_ = nullptr;
+  int port_ = 0;
+};
+
+// The source tree's web/static (where the page lives when no static_root is
+// configured).
+std::string default_static_root();
+
+} // namespace motiontrack::web

@@ -1,0 +1,106 @@
+#include "web/viewer.h"
+
+namespace motiontrack::web {
+
+Viewer::Viewer(Send send, int queue_limit)
+    : send_(std::move(send)), queue_limit_(size_t(queue_limit)) {
+  thread_ = std::thread([this] { run(); });
+}
+
+Viewer::~Viewer() {
+  stop();
+}
+
+void Viewer::stop() {
+  {
+    std::lock_guard lock(mu_);
+    stopping_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable())
+    thread_.join();
+}
+
+void Viewer::post_text(Message m) {
+  {
+    std::lock_guard lock(mu_);
+    if (texts_.size() >= queue_limit_) {
+      texts_.pop_front(); // drop the oldest: the page wants the newest tracks
+      ++counters_.texts_dropped;
+    }
+    texts_.push_back(std::move(m));
+  }
+  cv_.notify_one();
+}
+
+void Viewer::post_picture(const std::string& stream, Message m) {
+  {
+    std::lock_guard lock(mu_);
+    Message& slot = pictures_[stream];
+    if (slot)
+      ++counters_.pictures_replaced;
+    slot = std::move(m);
+  }
+  cv_.notify_one();
+}
+
+void Viewer::post_status(Message m) {
+  {
+    std::lock_guard lock(mu_);
+    status_ = std::move(m);
+  }
+  cv_.notify_one();
+}
+
+void Viewer::set_streams(std::set<std::string> streams) {
+  std::lock_guard lock(mu_);
+  streams_ = std::move(streams);
+  for (auto it = pictures_.begin(); it != pictures_.end();)
+    it = streams_.count(it->first) ? std::next(it) : pictures_.erase(it);
+}
+
+bool Viewer::wants(const std::string& stream) const {
+  std::lock_guard lock(mu_);
+  return streams_.count(stream) > 0;
+}
+
+std::set<std::string> Viewer::streams() const {
+  std::lock_guard lock(mu_);
+  return streams_;
+}
+
+Viewer::Counters Viewer::counters() const {
+  std::lock_guard lock(mu_);
+  return counters_;
+}
+
+void Viewer::run() {
+  std::unique_lock lock(mu_);
+  for (;;) {
+    cv_.wait(lock, [&] { return stopping_ || !texts_.empty() || !pictures_.empty() || status_; });
+    if (stopping_)
+      return;
+    // Take everything waiting, then write without the lock held.
+    std::deque<Message> texts;
+    texts.swap(texts_);
+    std::map<std::string, Message> pictures;
+    pictures.swap(pictures_);
+    Message status = std::move(status_);
+    status_.reset();
+    lock.unlock();
+    bool ok = true;
+    if (status)
+      ok = send_(false, *status);
+    for (const auto& t : texts)
+      ok = ok && send_(false, *t);
+    for (const auto& [stream, p] : pictures)
+      ok = ok && send_(true, *p);
+    lock.lock();
+    counters_.texts_sent += texts.size();
+    counters_.pictures_sent += pictures.size();
+    if (!ok)
+      stopping_ = true; // the socket is gone; the close handler cleans up
+  }
+}
+
+} // namespace motiontrack::web
