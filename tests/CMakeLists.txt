@@ -74,3 +74,18 @@ add_executable(test_web_gateway test_web_gateway.cpp)
 target_link_libraries(test_web_gateway PRIVATE motiontrack_web motiontrack_server_core
   motiontrack_civetweb GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_web_gateway DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "web;dds" TIMEOUT 120)
+
+# The page in a real browser: Debian's chromium through playwright-core
+# (web/package.json; scripts/install-deps.sh installs both). The test
+# starts its own server and gateway on 127.0.0.1 and a DDS domain of its
+# own, and skips with the reason when chromium or playwright-core is absent.
+find_program(NODE_EXECUTABLE node)
+if(NODE_EXECUTABLE)
+  add_test(NAME web_browser
+    COMMAND ${NODE_EXECUTABLE} --test --test-reporter=spec ${PROJECT_SOURCE_DIR}/web/tests/browser.test.mjs)
+  set_tests_properties(web_browser PROPERTIES
+    ENVIRONMENT "MOTIONTRACK_BUILD=${CMAKE_BINARY_DIR};MOTIONTRACK_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts"
+    LABELS "web;browser;dds" TIMEOUT 180 SKIP_REGULAR_EXPRESSION "skipped [1-9]")
+else()
+  message(STATUS "node not found: the browser test (web_browser) is not registered")
+endif()

@@ -1,0 +1,137 @@
+// Starts what a browser test or benchmark needs, all on 127.0.0.1 and on a
+// DDS domain of its own (loopback-only Cyclone DDS): a motiontrack-server
+// on a config written here, a motiontrack-web gateway on a free port, and
+// Debian's chromium through playwright-core (never a downloaded browser).
+import { spawn, execFile } from 'node:child_process';
+import { mkdtempSync, writeFileSync, existsSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join, resolve, dirname } from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+export const repo = resolve(dirname(fileURLToPath(import.meta.url)), '../..');
+export const build = resolve(process.env.MOTIONTRACK_BUILD || join(repo, 'build'));
+export const chromiumPath = process.env.MOTIONTRACK_CHROMIUM || '/usr/bin/chromium';
+const loopback = `file://${join(repo, 'configs/cyclonedds-loopback.xml')}`;
+
+export function env() {
+  return { ...process.env, CYCLONEDDS_URI: process.env.CYCLONEDDS_URI || loopback };
+}
+
+// Why the browser tests cannot run here, or null when they can.
+export function missing() {
+  for (const bin of ['server/motiontrack-server', 'web/motiontrack-web', 'server/motiontrack-client'])
+    if (!existsSync(join(build, bin))) return `${join(build, bin)} is not built`;
+  if (!existsSync(chromiumPath)) return `${chromiumPath} is missing (scripts/install-deps.sh installs chromium)`;
+  if (!existsSync(join(repo, 'web/node_modules/playwright-core')))
+    return 'web/node_modules/playwright-core is missing (scripts/install-deps.sh runs npm ci in web/)';
+  return null;
+}
+
+// A process whose output is kept, with a promise for a line matching re.
+function start(cmd, args, name) {
+  const child = spawn(cmd, args, { env: env(), stdio: ['ignore', 'pipe', 'pipe'] });
+  child.output = '';
+  const waiters = [];
+  const onData = (d) => {
+    child.output += d.toString();
+    for (const w of waiters) {
+      const m = child.output.match(w.re);
+      if (m) w.resolve(m);
+    }
+  };
+  child.stdout.on('data', onData);
+  child.stderr.on('data', onData);
+  child.waitFor = (re, ms = 30000) => new Promise((resolveFn, reject) => {
+    const m = child.output.match(re);
+    if (m) return resolveFn(m);
+    const t = setTimeout(() => reject(new Error(`${name}: no ${re} within ${ms} ms; output:\n${child.output}`)), ms);
+    waiters.push({ re, resolve: (v) => { clearTimeout(t); resolveFn(v); } });
+    child.on('exit', (code) => reject(new Error(`${name} exited (${code}) before ${re}; output:\n${child.output}`)));
+  });
+  return child;
+}
+
+export function stop(child) {
+  return new Promise((res) => {
+    if (!child || child.exitCode !== null) return res();
+    child.on('exit', () => res());
+    child.kill('SIGTERM');
+    setTimeout(() => child.kill('SIGKILL'), 5000);
+  });
+}
+
+// The server's config: one synthetic 640×480 stream paced at 25 fps,
+// looping, its scene targets tracked, previews at `previewFps`.
+export function serverConfig({ stream, domain, detector = 'ncc', targets = 2, previewFps = 10, extra = '' }) {
+  return `server:
+  log_interval_s: 0
+  exit_when_done: false
+metrics:
+  enabled: false
+dds:
+  domain: ${domain}
+  preview:
+    fps: ${previewFps}
+    max_width: 640
+    max_height: 480
+detector:
+  kind: ${detector}
+${extra}streams:
+  - id: ${stream}
+    uri: synthetic
+    realtime: true
+    loop: true
+    fps: 25
+    synthetic:
+      width: 640
+      height: 480
+      targets: ${targets}
+      frames: 100000
+      track_targets: true
+`;
+}
+
+export async function startStack(opts = {}) {
+  const domain = opts.domain ?? 100 + (process.pid % 100);
+  const stream = opts.stream ?? `web-${process.pid}`;
+  const dir = mkdtempSync(join(tmpdir(), 'motiontrack-web-'));
+  const cfg = join(dir, 'server.yaml');
+  writeFileSync(cfg, serverConfig({ stream, domain, ...opts }));
+  const server = start(join(build, 'server/motiontrack-server'), ['--config', cfg], 'motiontrack-server');
+  await server.waitFor(/starting 1 streams/);
+  const gwArgs = ['--port', '0', '--domain', String(domain), ...(opts.gatewayArgs || [])];
+  const gateway = start(join(build, 'web/motiontrack-web'), gwArgs, 'motiontrack-web');
+  const m = await gateway.waitFor(/listening on http:\/\/127\.0\.0\.1:(\d+)\//);
+  return { domain, stream, dir, server, gateway, url: `http://127.0.0.1:${m[1]}/`, port: Number(m[1]) };
+}
+
+export async function stopStack(stack) {
+  if (!stack) return;
+  await stop(stack.gateway);
+  await stop(stack.server);
+}
+
+export async function launchBrowser() {
+  const { chromium } = await import(join(repo, 'web/node_modules/playwright-core/index.mjs'));
+  const profile = mkdtempSync(join(tmpdir(), 'motiontrack-chromium-'));
+  return chromium.launchPersistentContext(profile, {
+    executablePath: chromiumPath,
+    headless: true,
+    viewport: { width: 1280, height: 900 },
+    args: ['--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
+           '--disable-sync', '--no-first-run', '--disable-quic'],
+  });
+}
+
+// motiontrack-client watch STREAM --json -n count: the frames it printed.
+export function watch(stack, count, timeoutS = 20) {
+  return new Promise((res, rej) => {
+    execFile(join(build, 'server/motiontrack-client'),
+      ['--domain', String(stack.domain), '--timeout', String(timeoutS), 'watch', stack.stream, '--json', '-n', String(count)],
+      { env: env(), timeout: (timeoutS + 10) * 1000, maxBuffer: 64 << 20 },
+      (err, stdout, stderr) => {
+        if (err) return rej(new Error(`motiontrack-client watch: ${err.message}\n${stderr}`));
+        res(stdout.trim().split('\n').filter(Boolean).map((l) => JSON.parse(l)));
+      });
+  });
+}
