@@ -15,3 +15,7 @@ target_compile_definitions(motiontrack_web PRIVATE MOTIONTRACK_SOURCE_DIR="${PRO
 
 add_executable(motiontrack-web main.cpp)
 target_link_libraries(motiontrack-web PRIVATE motiontrack_web CLI11::CLI11 spdlog::spdlog)
+
+# The viewer load of the web benchmark (scripts/benchmark-web.sh).
+add_executable(motiontrack-web-load load_viewers.cpp)
+target_link_libraries(motiontrack-web-load PRIVATE motiontrack_web motiontrack_civetweb CLI11::CLI11)

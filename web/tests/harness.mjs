@@ -62,23 +62,11 @@ export function stop(child) {
 
 // The server's config: one synthetic 640×480 stream paced at 25 fps,
 // looping, its scene targets tracked, previews at `previewFps`.
-export function serverConfig({ stream, domain, detector = 'ncc', targets = 2, previewFps = 10, extra = '' }) {
-  return `server:
-  log_interval_s: 0
-  exit_when_done: false
-metrics:
-  enabled: false
-dds:
-  domain: ${domain}
-  preview:
-    fps: ${previewFps}
-    max_width: 640
-    max_height: 480
-detector:
-  kind: ${detector}
-${extra}streams:
-  - id: ${stream}
-    uri: synthetic
+// `streamYaml` replaces the synthetic stream (indented as a list item's
+// keys, after "id"); `metrics` serves /metrics on a free port (logged).
+export function serverConfig({ stream, domain, detector = 'ncc', targets = 2, previewFps = 10, extra = '',
+                               streamYaml = null, metrics = false }) {
+  const source = streamYaml ?? `    uri: synthetic
     realtime: true
     loop: true
     fps: 25
@@ -89,6 +77,23 @@ ${extra}streams:
       frames: 100000
       track_targets: true
 `;
+  return `server:
+  log_interval_s: 0
+  exit_when_done: false
+metrics:
+  enabled: ${metrics}
+  port: 0
+dds:
+  domain: ${domain}
+  preview:
+    fps: ${previewFps}
+    max_width: 640
+    max_height: 480
+detector:
+  kind: ${detector}
+${extra}streams:
+  - id: ${stream}
+${source}`;
 }
 
 export async function startStack(opts = {}) {
@@ -99,10 +104,11 @@ export async function startStack(opts = {}) {
   writeFileSync(cfg, serverConfig({ stream, domain, ...opts }));
   const server = start(join(build, 'server/motiontrack-server'), ['--config', cfg], 'motiontrack-server');
   await server.waitFor(/starting 1 streams/);
+  const metricsPort = opts.metrics ? Number((await server.waitFor(/metrics: http:\/\/127\.0\.0\.1:(\d+)\//))[1]) : 0;
   const gwArgs = ['--port', '0', '--domain', String(domain), ...(opts.gatewayArgs || [])];
   const gateway = start(join(build, 'web/motiontrack-web'), gwArgs, 'motiontrack-web');
   const m = await gateway.waitFor(/listening on http:\/\/127\.0\.0\.1:(\d+)\//);
-  return { domain, stream, dir, server, gateway, url: `http://127.0.0.1:${m[1]}/`, port: Number(m[1]) };
+  return { domain, stream, dir, server, gateway, metricsPort, url: `http://127.0.0.1:${m[1]}/`, port: Number(m[1]) };
 }
 
 export async function stopStack(stack) {
