@@ -359,9 +359,11 @@ struct WsViewer {
                                        &WsViewer::on_data, &WsViewer::on_close, this);
     return conn != nullptr;
   }
-  void subscribe(const std::string& stream) {
-    const std::string m =
-        json{{"subscribe", stream.empty() ? json::array() : json::array({stream})}}.dump();
+  void subscribe(const std::string& stream, bool all_tracks = false) {
+    const std::string m = json{
+        {"subscribe", stream.empty() ? json::array() : json::array({stream})},
+        {"all_tracks",
+         all_tracks}}.dump();
     mg_websocket_client_write(conn, MG_WEBSOCKET_OPCODE_TEXT, m.data(), m.size());
   }
   size_t picture_count() {
@@ -471,8 +473,18 @@ TEST(WebEndToEnd, AViewerGetsPicturesWithTheirFramesTracksAndOnlyWhileWatching) 
       matched += viewer.tracks.count(p["seq"].get<int64_t>()) ? 1 : 0;
     }
     EXPECT_GE(matched, int(viewer.pictures.size()) - 1);
-    // About 10 pictures a second from a 25 fps source: most frames have none.
-    EXPECT_GT(viewer.tracks.size(), viewer.pictures.size());
+    // By default only the frames with a picture have their tracks sent.
+    EXPECT_LE(viewer.tracks.size(), viewer.pictures.size() + 2);
+    viewer.tracks.clear();
+    viewer.pictures.clear();
+  }
+  // all_tracks: every frame's (about 10 pictures a second from a 25 fps
+  // source: most frames have none).
+  viewer.subscribe(id, true);
+  ASSERT_TRUE(wait_for([&] { return viewer.picture_count() >= 10; }, 15));
+  {
+    std::lock_guard lock(viewer.mu);
+    EXPECT_GT(viewer.tracks.size(), viewer.pictures.size() * 3 / 2);
   }
   // Unsubscribed: the reader goes, the server stops encoding.
   viewer.subscribe("");

@@ -92,14 +92,15 @@ int Gateway::viewers() const {
   return int(viewers_.size());
 }
 
-void Gateway::subscribe(const std::shared_ptr<Viewer>& v, std::set<std::string> streams) {
+void Gateway::subscribe(const std::shared_ptr<Viewer>& v, std::set<std::string> streams,
+                        bool all_tracks) {
   const std::set<std::string> before = v->streams();
   std::set<std::string> add, drop;
   std::set_difference(streams.begin(), streams.end(), before.begin(), before.end(),
                       std::inserter(add, add.end()));
   std::set_difference(before.begin(), before.end(), streams.begin(), streams.end(),
                       std::inserter(drop, drop.end()));
-  v->set_streams(std::move(streams));
+  v->set_streams(std::move(streams), all_tracks);
   retain_previews(add, drop);
 }
 
@@ -140,23 +141,41 @@ void Gateway::retain_previews(const std::set<std::string>& add, const std::set<s
 
 void Gateway::on_frame(const net::FrameData& f) {
   frames_.fetch_add(1, std::memory_order_relaxed);
-  Message msg;
+  {
+    std::lock_guard lock(viewers_mu_);
+    if (std::none_of(viewers_.begin(), viewers_.end(),
+                     [&](const auto& v) { return v->wants(f.stream_id); }))
+      return; // nobody watches this stream: no JSON to make
+  }
+  const Message msg = std::make_shared<const std::string>(tracks_message(f));
+  {
+    std::lock_guard lock(recent_mu_);
+    auto& recent = recent_[f.stream_id];
+    recent[f.frame_seq] = msg;
+    while (recent.size() > 64) // 2.5 s at 25 fps: far more than a picture takes
+      recent.erase(recent.begin());
+  }
   std::lock_guard lock(viewers_mu_);
   for (const auto& v : viewers_)
-    if (v->wants(f.stream_id)) {
-      if (!msg)
-        msg = std::make_shared<const std::string>(tracks_message(f));
+    if (v->all_tracks() && v->wants(f.stream_id))
       v->post_text(msg);
-    }
 }
 
 void Gateway::on_preview(net::PreviewData&& p) {
   pictures_.fetch_add(1, std::memory_order_relaxed);
-  const Message msg = std::make_shared<const std::string>(preview_message(p));
+  const Message picture = std::make_shared<const std::string>(preview_message(p));
+  Message tracks;
+  {
+    std::lock_guard lock(recent_mu_);
+    auto& recent = recent_[p.stream_id];
+    const auto it = recent.find(p.frame_seq);
+    if (it != recent.end())
+      tracks = it->second;
+  }
   std::lock_guard lock(viewers_mu_);
   for (const auto& v : viewers_)
     if (v->wants(p.stream_id))
-      v->post_picture(p.stream_id, msg);
+      v->post_picture(p.stream_id, v->all_tracks() ? nullptr : tracks, picture);
 }
 
 Gateway::Counters Gateway::counters() const {

@@ -5,7 +5,8 @@
 // commands (add, remove, list targets) for the HTTP API.
 //
 // Threads: DDS's receive threads call on_frame()/on_preview() (they encode
-// each message once and post it to the viewers: never a wait on a socket);
+// each message once and post it to the viewers: never a wait on a socket;
+// a picture goes out with its own frame's tracks, see viewer.h);
 // a status thread polls statuses and pushes them every status_interval_s;
 // commands are serialised on one Client (net::Client is single-threaded),
 // called from civetweb's request threads.
@@ -43,7 +44,8 @@ public:
   // Preview reader exists while at least one viewer is subscribed to it.
   std::shared_ptr<Viewer> add_viewer(Viewer::Send send);
   void remove_viewer(const std::shared_ptr<Viewer>& v);
-  void subscribe(const std::shared_ptr<Viewer>& v, std::set<std::string> streams);
+  void subscribe(const std::shared_ptr<Viewer>& v, std::set<std::string> streams,
+                 bool all_tracks = false);
   int viewers() const;
 
   struct Counters {
@@ -76,6 +78,11 @@ private:
     int viewers = 0;
   };
   std::map<std::string, PreviewRef> previews_;
+
+  // Each stream's recent tracks messages by frame, waiting for their
+  // picture (which comes after its FrameTracks: it is encoded first).
+  std::mutex recent_mu_;
+  std::map<std::string, std::map<int64_t, Message>> recent_;
 
   std::atomic<uint64_t> frames_{0}, pictures_{0};
   std::mutex stop_mu_;

@@ -343,14 +343,18 @@ int HttpServer::on_ws_data(mg_connection* conn, int bits, char* data, size_t len
   auto* state = static_cast<WsState*>(mg_get_user_connection_data(conn));
   if (opcode != MG_WEBSOCKET_OPCODE_TEXT || !state)
     return 1;
-  // {"subscribe": ["stream", ...]}: the streams this viewer shows now.
+  // {"subscribe": ["stream", ...], "all_tracks": false}: the streams this
+  // viewer shows now; all_tracks: every frame's tracks, not only those of
+  // the frames with a picture.
   const json j = json::parse(std::string(data, len), nullptr, false);
   if (j.is_object() && j.contains("subscribe") && j["subscribe"].is_array()) {
     std::set<std::string> streams;
     for (const auto& id : j["subscribe"])
       if (id.is_string())
         streams.insert(id.get<std::string>());
-    s->gateway_.subscribe(state->viewer, std::move(streams));
+    const bool all =
+        j.contains("all_tracks") && j["all_tracks"].is_boolean() && j["all_tracks"].get<bool>();
+    s->gateway_.subscribe(state->viewer, std::move(streams), all);
   }
   return 1;
 }

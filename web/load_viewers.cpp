@@ -83,7 +83,8 @@ double cpu_seconds(int pid) {
 
 std::string http_get(int port, const std::string& path) {
   char err[256];
-  const std::string req = "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+  const std::string req =
+      "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
   mg_connection* c = mg_download("127.0.0.1", port, 0, err, sizeof err, "%s", req.c_str());
   if (!c)
     return {};
@@ -133,10 +134,12 @@ int main(int argc, char** argv) {
   std::vector<int> pids;
   app.add_option("--port", port, "the gateway's port (on 127.0.0.1)")->required();
   app.add_option("--stream", stream, "the stream to watch")->required();
-  app.add_option("-n,--viewers", viewers, "WebSocket viewers (0: none)")->check(CLI::Range(0, 1000));
+  app.add_option("-n,--viewers", viewers, "WebSocket viewers (0: none)")
+      ->check(CLI::Range(0, 1000));
   app.add_option("--seconds", seconds, "measured window");
   app.add_option("--warmup", warmup, "seconds after connecting, before the window");
-  app.add_option("--metrics-port", metrics_port, "the server's /metrics port (for the pipeline's fps)");
+  app.add_option("--metrics-port", metrics_port,
+                 "the server's /metrics port (for the pipeline's fps)");
   app.add_option("--pid", pids, "processes whose CPU time is measured over the window");
   CLI11_PARSE(app, argc, argv);
   mg_init_library(0);
@@ -152,7 +155,8 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "viewer %d: cannot connect: %s\n", i, err);
       return 1;
     }
-    mg_websocket_client_write(v->conn, MG_WEBSOCKET_OPCODE_TEXT, subscribe.data(), subscribe.size());
+    mg_websocket_client_write(v->conn, MG_WEBSOCKET_OPCODE_TEXT, subscribe.data(),
+                              subscribe.size());
     vs.push_back(std::move(v));
   }
   std::this_thread::sleep_for(std::chrono::duration<double>(warmup));
@@ -179,7 +183,8 @@ int main(int argc, char** argv) {
   out["pipeline_fps"] = p0 && p1 ? double(*p1 - *p0) / elapsed : 0.0;
   json cpu = json::array();
   for (size_t i = 0; i < pids.size(); ++i)
-    cpu.push_back({{"pid", pids[i]}, {"cpu_percent", 100 * (cpu_seconds(pids[i]) - cpu0[i]) / elapsed}});
+    cpu.push_back(
+        {{"pid", pids[i]}, {"cpu_percent", 100 * (cpu_seconds(pids[i]) - cpu0[i]) / elapsed}});
   out["cpu"] = cpu;
   std::vector<double> all_latency, per_viewer_fps;
   uint64_t bytes = 0, closed = 0;

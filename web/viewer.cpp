@@ -33,13 +33,13 @@ void Viewer::post_text(Message m) {
   cv_.notify_one();
 }
 
-void Viewer::post_picture(const std::string& stream, Message m) {
+void Viewer::post_picture(const std::string& stream, Message tracks, Message picture) {
   {
     std::lock_guard lock(mu_);
-    Message& slot = pictures_[stream];
-    if (slot)
+    auto& slot = pictures_[stream];
+    if (slot.second)
       ++counters_.pictures_replaced;
-    slot = std::move(m);
+    slot = {std::move(tracks), std::move(picture)};
   }
   cv_.notify_one();
 }
@@ -52,7 +52,8 @@ void Viewer::post_status(Message m) {
   cv_.notify_one();
 }
 
-void Viewer::set_streams(std::set<std::string> streams) {
+void Viewer::set_streams(std::set<std::string> streams, bool all_tracks) {
+  all_tracks_.store(all_tracks, std::memory_order_relaxed);
   std::lock_guard lock(mu_);
   streams_ = std::move(streams);
   for (auto it = pictures_.begin(); it != pictures_.end();)
@@ -83,7 +84,7 @@ void Viewer::run() {
     // Take everything waiting, then write without the lock held.
     std::deque<Message> texts;
     texts.swap(texts_);
-    std::map<std::string, Message> pictures;
+    std::map<std::string, std::pair<Message, Message>> pictures;
     pictures.swap(pictures_);
     Message status = std::move(status_);
     status_.reset();
@@ -93,8 +94,11 @@ void Viewer::run() {
       ok = send_(false, *status);
     for (const auto& t : texts)
       ok = ok && send_(false, *t);
-    for (const auto& [stream, p] : pictures)
-      ok = ok && send_(true, *p);
+    for (const auto& [stream, p] : pictures) {
+      if (p.first)
+        ok = ok && send_(false, *p.first);
+      ok = ok && send_(true, *p.second);
+    }
     lock.lock();
     counters_.texts_sent += texts.size();
     counters_.pictures_sent += pictures.size();

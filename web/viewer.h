@@ -5,9 +5,12 @@
 // for a viewer: each viewer has its own sender thread, which takes what is
 // waiting and writes it to the socket. A slow viewer therefore loses
 // pictures (one slot per stream: the newest wins) and, past viewer_queue,
-// its oldest track messages — never another viewer's time. Track messages
-// go out before pictures, so that the page has a frame's tracks when the
-// frame's picture arrives.
+// its oldest track messages — never another viewer's time.
+//
+// A picture travels with its own frame's tracks (tracks first, in one
+// wake-up of the sender): ten of each a second at 10 fps previews. A
+// viewer that asks for all_tracks also gets the tracks of the frames in
+// between (25 a second from a 25 fps stream).
 #pragma once
 
 #include <atomic>
@@ -34,12 +37,14 @@ public:
   Viewer(const Viewer&) = delete;
   Viewer& operator=(const Viewer&) = delete;
 
-  void post_text(Message m);                               // tracks, replies: in order
-  void post_picture(const std::string& stream, Message m); // newest per stream wins
-  void post_status(Message m);                             // the newest only
+  void post_text(Message m); // tracks, replies: in order
+  // A picture and its frame's tracks (may be null); the newest per stream wins.
+  void post_picture(const std::string& stream, Message tracks, Message picture);
+  void post_status(Message m); // the newest only
   void stop();
 
-  void set_streams(std::set<std::string> streams);
+  void set_streams(std::set<std::string> streams, bool all_tracks = false);
+  bool all_tracks() const { return all_tracks_.load(std::memory_order_relaxed); }
   bool wants(const std::string& stream) const;
   std::set<std::string> streams() const;
 
@@ -56,7 +61,8 @@ private:
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::deque<Message> texts_;
-  std::map<std::string, Message> pictures_;
+  std::map<std::string, std::pair<Message, Message>> pictures_; // stream → (tracks, picture)
+  std::atomic<bool> all_tracks_{false};
   Message status_;
   std::set<std::string> streams_;
   bool stopping_ = false;
