@@ -1,8 +1,9 @@
 // The web gateway benchmark (issue 5, section 5), run by
-// scripts/benchmark-web.sh. One server (a real 640×480 clip when the data
-// is found, else the synthetic scene; 25 fps, paced in real time; 3
-// targets, NCC detector so that the pipeline keeps real time on a small
-// machine and the gateway's share is visible) and one gateway, both on
+// scripts/benchmark-web.sh. One server (--source=synthetic: the built-in
+// scene with 3 targets; --source=clip: the real 640×480 clip with 2; 25
+// fps, paced in real time; NCC detector, so that the pipeline keeps real
+// time on a small machine and the gateway's share is visible) and one
+// gateway, both on
 // 127.0.0.1 and a DDS domain of their own; previews 640×480 at 10 fps.
 //  A. capture-to-browser latency: headless chromium draws the stream for
 //     `latencySeconds`; each drawn picture's latency is the time it was
@@ -29,19 +30,22 @@ function dataDir() {
   return null;
 }
 
-// The real clip as an image folder, looping, with its first three
-// pedestrians of frame 1 as targets (boxes clipped to the frame).
+// The real clip as an image folder, looping, with the two smallest
+// pedestrians of frame 1 as targets (NCC's cost grows with the box; on a
+// 2-core machine the clip's PNG decode already takes 17 ms a frame, and
+// the pipeline must keep real time with room to spare for the viewer
+// measurement to mean anything).
 function clipStream(data) {
   const dir = join(data, 'multi/tud_stadtmitte_a');
   const rows = readFileSync(join(dir, 'gt.txt'), 'utf8').trim().split('\n').map((l) => l.split(',').map(Number));
-  const first = rows.filter((r) => r[0] === 1).slice(0, 3);
+  const first = rows.filter((r) => r[0] === 1).sort((a, b) => a[4] * a[5] - b[4] * b[5]).slice(0, 2);
   const targets = first.map((r) => {
     const x = Math.max(0, r[2]), y = Math.max(0, r[3]);
     const w = Math.min(640 - x, r[4]), h = Math.min(480 - y, r[5]);
     return `      - box: [${x}, ${y}, ${w}, ${h}]\n        label: person-${r[1]}`;
   });
   return { yaml: `    uri: ${dir}\n    kind: folder\n    realtime: true\n    loop: true\n    fps: 25\n    targets:\n${targets.join('\n')}\n`,
-           name: 'tud_stadtmitte_a (real, 640x480 PNG frames)' };
+           name: 'tud_stadtmitte_a (real, 640x480 PNG frames)', targets: first.length };
 }
 
 const quantile = (v, q) => {
@@ -76,7 +80,8 @@ const data = dataDir();
 const clip = args.source === 'clip' ? (data ? clipStream(data) : null) : null;
 if (args.source === 'clip' && !clip) throw new Error('--source=clip: the data folder (MOTIONTRACK_DATA or ../shared/data) is missing');
 const stack = await startStack({ stream: `bench-${process.pid}`, targets: 3, metrics: true, streamYaml: clip ? clip.yaml : null });
-const result = { source: clip ? clip.name : 'synthetic 640x480 (the built-in scene)', detector: 'ncc', targets: 3,
+const result = { source: clip ? clip.name : 'synthetic 640x480 (the built-in scene)', detector: 'ncc',
+                 targets: clip ? clip.targets : 3,
                  preview: { width: 640, height: 480, fps: 10, quality: 70 } };
 try {
   // A: the browser.
