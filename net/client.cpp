@@ -58,9 +58,18 @@ std::vector<StatusData> Client::streams(double timeout_s) {
     dds_sample_info_t infos[64];
     const int n = dds_take(e_->status, samples, infos, 64, 64);
     for (int i = 0; i < n; ++i) {
-      if (!infos[i].valid_data)
-        continue;
       const auto* w = static_cast<const motiontrack_wire_StreamStatus*>(samples[i]);
+      if (!infos[i].valid_data) {
+        // No writer left for this stream (its server died or went away;
+        // only the key is valid): say so, unless it had already ended.
+        auto it = status_.find(wire::str(w->stream_id));
+        if (infos[i].instance_state != DDS_IST_ALIVE && it != status_.end() &&
+            it->second.state != "ended" && it->second.state != "failed") {
+          it->second.state = "server lost";
+          it->second.measured_fps = 0;
+        }
+        continue;
+      }
       StatusData s;
       s.stream_id = wire::str(w->stream_id);
       s.uri = wire::str(w->uri);

@@ -25,6 +25,9 @@ public:
   Client& operator=(const Client&) = delete;
 
   // Every stream's latest status, waiting up to timeout_s for at least one.
+  // A stream whose server is gone (no live writer of its status: killed,
+  // or silent past the liveliness lease) has state "server lost", unless
+  // it had ended or failed before.
   std::vector<StatusData> streams(double timeout_s);
   // The next frames (in order per stream), waiting up to timeout_s.
   std::vector<FrameData> frames(double timeout_s);

@@ -15,7 +15,10 @@ for path in sys.argv[1:]:
           f"{r['preview']['width']}x{r['preview']['height']} at {r['preview']['fps']} fps\n")
     print(f"Capture-to-browser (drawn in headless chromium, {b['pictures']} pictures in {b['seconds']} s, "
           f"{fmt(b['drawn_fps'])} drawn/s): p50 {fmt(b['latency_ms_p50'])} ms, p99 {fmt(b['latency_ms_p99'])} ms, "
-          f"max {fmt(b['latency_ms_max'])} ms; pipeline {fmt(b['pipeline_fps'])} fps meanwhile.\n")
+          f"max {fmt(b['latency_ms_max'])} ms; pipeline {fmt(b['pipeline_fps'])} fps meanwhile." +
+          (f" Legs (p50): capture → picture written {fmt(b['leg_ms_p50']['server'])} ms, → gateway "
+           f"{fmt(b['leg_ms_p50']['dds'])} ms, → drawn {fmt(b['leg_ms_p50']['gateway_to_drawn'])} ms."
+           if 'leg_ms_p50' in b else "") + "\n")
     print("| viewers | pipeline fps | vs 0 viewers | gateway CPU % | per viewer % | server CPU % | "
           "viewers' own CPU % | pictures/s per viewer (min) | receive p50 / p99 ms | MB/s out |")
     print("|---|---|---|---|---|---|---|---|---|---|")

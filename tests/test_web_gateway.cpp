@@ -5,7 +5,11 @@
 // domain of this process's own: the JSON API adds, lists and removes
 // targets and names refusals; a WebSocket viewer gets pictures and the
 // tracks of the same frames; pictures are encoded only while watched.
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <atomic>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -492,6 +496,46 @@ TEST(WebEndToEnd, AViewerGetsPicturesWithTheirFramesTracksAndOnlyWhileWatching) 
   const uint64_t after = server.previews->counters().published;
   std::this_thread::sleep_for(std::chrono::milliseconds(1200));
   EXPECT_EQ(server.previews->counters().published, after);
+}
+
+} // namespace motiontrack
+
+namespace motiontrack {
+
+TEST(WebEndToEnd, AStreamWhoseServerIsKilledIsShownAsServerLost) {
+  // The real server in its own process, killed without a chance to say
+  // goodbye: its status writer's liveliness lapses (1 s) and the gateway
+  // reports the stream's server lost instead of a stale "live".
+  const std::string id = "web-lost-" + std::to_string(::getpid());
+  const std::string cfg = (fs::temp_directory_path() / (id + ".yaml")).string();
+  std::ofstream(cfg) << "metrics:\n  enabled: false\ndetector:\n  kind: ncc\n"
+                        "dds:\n  liveliness_s: 1\n  domain: "
+                     << test_domain()
+                     << "\n  preview:\n    enabled: false\nserver:\n  log_interval_s: 0\n"
+                        "streams:\n  - id: "
+                     << id
+                     << "\n    uri: synthetic\n    realtime: true\n"
+                        "    loop: true\n    synthetic:\n      track_targets: true\n";
+  web::GatewayConfig c = gateway_config();
+  web::Gateway gateway(c);
+  const auto state = [&] {
+    for (const auto& s : gateway.streams())
+      if (s.stream_id == id)
+        return s.state;
+    return std::string("(not listed)");
+  };
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::freopen("/dev/null", "w", stdout);
+    ::execl(MOTIONTRACK_SERVER_BIN, MOTIONTRACK_SERVER_BIN, "--config", cfg.c_str(), nullptr);
+    std::_Exit(127);
+  }
+  const bool live = wait_for([&] { return state() == "live"; }, 30);
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, nullptr, 0);
+  fs::remove(cfg);
+  ASSERT_TRUE(live) << state();
+  EXPECT_TRUE(wait_for([&] { return state() == "server lost"; }, 10)) << state();
 }
 
 } // namespace motiontrack

@@ -32,7 +32,8 @@ function streamView(id) {
   if (!s) {
     s = {
       id, status: null, tracks: new Map(), latest: null, picture: null, pictureHeader: null,
-      drawnSeq: -1, drawnTracks: [], drawnTimes: [], latencies: [], pending: false, tile: null,
+      drawnSeq: -1, drawnTracks: [], drawnTimes: [], latencies: [], latencyParts: [], lastPictureAt: 0,
+      pending: false, tile: null,
       drawing: null,
     };
     state.streams.set(id, s);
@@ -116,8 +117,13 @@ async function onPicture(buf) {
   s.pictureHeader = header;
   draw(s);
   const now = Date.now();
+  s.lastPictureAt = now;
   s.latencies.push(now - header.capture_ms);
-  if (s.latencies.length > LATENCY_WINDOW) s.latencies.shift();
+  // Where the time went: capture → picture written (pipeline and JPEG
+  // encoding), → gateway (DDS), → drawn (WebSocket, decoding, drawing).
+  s.latencyParts.push([header.publish_ms - header.capture_ms, header.gateway_ms - header.publish_ms,
+                       now - header.gateway_ms]);
+  if (s.latencies.length > LATENCY_WINDOW) { s.latencies.shift(); s.latencyParts.shift(); }
   s.drawnTimes.push(now);
   while (s.drawnTimes.length && now - s.drawnTimes[0] > 2000) s.drawnTimes.shift();
 }
@@ -241,7 +247,7 @@ function renderStreamList() {
     const name = document.createElement('strong');
     name.textContent = s.id;
     const badge = document.createElement('span');
-    badge.className = `badge state-${st.state || 'connecting'}`;
+    badge.className = `badge state-${(st.state || 'connecting').replace(/\s+/g, '-')}`;
     badge.textContent = st.state || '?';
     const stats = document.createElement('span');
     stats.className = 'stats';
@@ -250,7 +256,13 @@ function renderStreamList() {
       (st.last_error ? ` · ${st.last_error}` : '');
     b.append(name, ' ', badge, stats);
     if (s.tile) {
-      s.tile.stats.textContent = `view ${fmt(shownFps, 1)} fps · latency p50 ${fmt(quantile(s.latencies.slice(-100), 0.5))} ms`;
+      // A view that stopped is said so at a glance, with how long ago.
+      const age = s.lastPictureAt ? (Date.now() - s.lastPictureAt) / 1000 : null;
+      const stale = age !== null && age > 2;
+      s.tile.stats.classList.toggle('stale', stale);
+      s.tile.stats.textContent = stale
+        ? `no picture for ${fmt(age, 0)} s (${st.state || 'unknown'})`
+        : `view ${fmt(shownFps, 1)} fps · latency p50 ${fmt(quantile(s.latencies.slice(-100), 0.5))} ms`;
     }
   }
 }
@@ -464,6 +476,7 @@ window.motiontrack = {
         drawnTracksSeq: s.drawnTracksSeq,
         drawnTracks: s.drawnTracks,
         latencies: [...s.latencies],
+        latencyParts: s.latencyParts.map((p) => [...p]),
         pictureHeader: s.pictureHeader,
         state: s.status && s.status.state,
       };

@@ -89,10 +89,14 @@ try {
   const page = await browser.newPage();
   await page.goto(stack.url);
   await page.waitForFunction((id) => (window.motiontrack.stats()[id] || {}).drawnSeq > 0, stack.stream, { timeout: 30000 });
-  await page.evaluate((id) => { window.motiontrack.state.streams.get(id).latencies.length = 0; }, stack.stream);
+  await page.evaluate((id) => {
+    const s = window.motiontrack.state.streams.get(id);
+    s.latencies.length = 0;
+    s.latencyParts.length = 0;
+  }, stack.stream);
   const during = load(stack, 0, latencySeconds); // the pipeline's fps and CPU meanwhile
   await page.waitForTimeout(latencySeconds * 1000);
-  const lat = await page.evaluate((id) => window.motiontrack.stats()[id].latencies, stack.stream);
+  const { latencies: lat, latencyParts: parts } = await page.evaluate((id) => window.motiontrack.stats()[id], stack.stream);
   const probe = await during;
   await browser.close();
   result.browser = {
@@ -102,6 +106,12 @@ try {
     latency_ms_p50: quantile(lat, 0.5),
     latency_ms_p99: quantile(lat, 0.99),
     latency_ms_max: quantile(lat, 1),
+    // p50 of each leg: capture → preview written (pipeline + JPEG), → gateway (DDS), → drawn
+    leg_ms_p50: {
+      server: quantile(parts.map((p) => p[0]), 0.5),
+      dds: quantile(parts.map((p) => p[1]), 0.5),
+      gateway_to_drawn: quantile(parts.map((p) => p[2]), 0.5),
+    },
     pipeline_fps: probe.pipeline_fps,
     gateway_cpu_percent: probe.gateway_cpu_percent,
   };

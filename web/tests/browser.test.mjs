@@ -189,3 +189,26 @@ test('a target is selected and removed with the keyboard', { skip: why || false 
   const frames = await watch(stack, 10);
   assert.ok(!frames.at(-1).tracks.some((t) => t.id === id), `track ${id} is still published`);
 });
+
+test('masks are decoded from COCO RLE, column-major, zeros first (as the server encodes them)', { skip: why || false }, async () => {
+  const alpha = await page.evaluate(async () => {
+    const m = await import('/overlay.js');
+    // 3 wide, 2 high: runs 1 off, 2 on, 3 off over (col 0: rows 0,1), (col 1: rows 0,1), ...
+    const img = m.decodeMask({ w: 3, h: 2, counts: [1, 2, 3] }, [255, 0, 0]);
+    return Array.from({ length: 6 }, (_, i) => img.data[i * 4 + 3]);
+  });
+  // On: column 0 row 1, column 1 row 0 (row-major indices 3 and 1).
+  assert.deepEqual(alpha.map((a) => a > 0), [false, true, false, true, false, false]);
+});
+
+test('the grid view is one keystroke away and keeps drawing', { skip: why || false }, async () => {
+  await page.locator('body').focus();
+  await page.keyboard.press('g');
+  assert.equal(await page.locator('#layout').getAttribute('aria-pressed'), 'true');
+  assert.match(await page.locator('#view').getAttribute('class'), /grid/);
+  const before = (await stats()).drawnSeq;
+  await page.waitForFunction(([id, seq]) => window.motiontrack.stats()[id].drawnSeq > seq, [stack.stream, before],
+    { timeout: 10000 });
+  await page.keyboard.press('g');
+  assert.equal(await page.locator('#layout').getAttribute('aria-pressed'), 'false');
+});
