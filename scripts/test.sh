@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The whole test suite (what .ci/run runs):
 # 1. a Release build with the tests, every test through ctest;
-# 2. a ThreadSanitizer build of the pipeline's concurrency tests (the
-#    rings, and the live pipeline with 4 streams × 4 targets through every
-#    stage), which fails on any race report.
+# 2. a ThreadSanitizer build of the concurrency tests (the rings, the live
+#    pipeline with 4 streams × 4 targets through every stage, and the web
+#    gateway with its viewers, DDS listeners and HTTP threads), which fails
+#    on any race report.
 # Tests that need NanoTrack models or the real sequences find them through
 # MOTIONTRACK_MODELS / MOTIONTRACK_DATA or ../shared, and skip with a
 # message when neither exists.
@@ -18,7 +19,7 @@ ctest --test-dir "$build" --output-on-failure -j "$(nproc)"
 tsan="$build-tsan"
 cmake -S . -B "$tsan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMOTIONTRACK_BUILD_TESTS=ON \
   -DMOTIONTRACK_TSAN=ON
-cmake --build "$tsan" --target test_spsc_ring test_live_pipeline
+cmake --build "$tsan" --target test_spsc_ring test_live_pipeline test_web_gateway
 export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 exitcode=66"
 # NCC rather than NanoTrack: MotionTrack's own code on both sides of every
 # hand-over, and a run TSan's slowdown keeps short. Left out: the drop test
@@ -28,4 +29,5 @@ export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 exitcode=
 export MOTIONTRACK_TEST_DETECTOR=ncc
 "$tsan/tests/test_spsc_ring"
 "$tsan/tests/test_live_pipeline" --gtest_filter='-*LiveSourceDrops*:*RealSequence'
+CYCLONEDDS_URI=${CYCLONEDDS_URI:-file://$PWD/configs/cyclonedds-loopback.xml} "$tsan/tests/test_web_gateway"
 echo "test.sh: ThreadSanitizer run clean"

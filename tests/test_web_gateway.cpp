@@ -210,9 +210,35 @@ TEST_F(WebHttp, ThePageIsServedWithItsTypesAndTraversalIsRefused) {
     EXPECT_EQ(r.body.find("root:"), std::string::npos) << path;
   }
   EXPECT_EQ(
-      http(port, "POST / HTTP/1.1\r\nHost: x\r\nContent-Length: 0\r\nConnection: close\r\n\r\n")
+      http(port,
+           "POST / HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 0\r\nConnection: close\r\n\r\n")
           .status,
       405);
+}
+
+TEST_F(WebHttp, OnLoopbackOnlyLoopbackNamesAndTheOwnOriginAreServed) {
+  start(gateway_config());
+  // DNS rebinding: another site's name resolved to 127.0.0.1.
+  const std::string rebinding =
+      "GET /api/streams HTTP/1.1\r\nHost: evil.example:8080\r\nConnection: close\r\n\r\n";
+  EXPECT_EQ(http(port, rebinding).status, 403);
+  EXPECT_EQ(http(port, "GET / HTTP/1.1\r\nHost: evil.example\r\nConnection: close\r\n\r\n").status,
+            403);
+  EXPECT_EQ(http(port, "GET / HTTP/1.1\r\nHost: localhost:1\r\nConnection: close\r\n\r\n").status,
+            200);
+  // A WebSocket from another site's page is refused; from the page's own
+  // origin, or from a client that is not a browser, it is accepted.
+  char err[256];
+  const auto ws = [&](const char* origin) {
+    mg_connection* c = mg_connect_websocket_client("127.0.0.1", port, 0, err, sizeof err, "/ws",
+                                                   origin, nullptr, nullptr, nullptr);
+    if (c)
+      mg_close_connection(c);
+    return c != nullptr;
+  };
+  EXPECT_FALSE(ws("http://evil.example"));
+  EXPECT_TRUE(ws(("http://127.0.0.1:" + std::to_string(port)).c_str()));
+  EXPECT_TRUE(ws(nullptr));
 }
 
 TEST_F(WebHttp, APIErrorsSayWhatIsWrong) {
@@ -235,8 +261,9 @@ TEST_F(WebHttp, APIErrorsSayWhatIsWrong) {
       send_json(port, "POST", "/api/streams/s/targets", R"({"x":1,"y":2,"w":"3","h":4})");
   EXPECT_EQ(wrongType.status, 400);
   // Not JSON by type: refused, so that another site's form cannot post one.
-  EXPECT_EQ(http(port, "POST /api/streams/s/targets HTTP/1.1\r\nHost: x\r\nConnection: close\r\n"
-                       "Content-Type: text/plain\r\nContent-Length: 2\r\n\r\n{}")
+  EXPECT_EQ(http(port,
+                 "POST /api/streams/s/targets HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n"
+                 "Content-Type: text/plain\r\nContent-Length: 2\r\n\r\n{}")
                 .status,
             400);
   EXPECT_EQ(send_json(port, "DELETE", "/api/streams/s/targets/abc", "").status, 400);
@@ -304,6 +331,7 @@ struct InProcessServer {
     pipeline->add_sink(previews);
     commands = std::make_unique<net::CommandServer>(
         *participant, [this](const net::CommandData& c) { return handle_command(*pipeline, c); });
+    pipeline->start(); // before status(): the captures exist from here
     status_thread = std::thread([this, publisher] {
       while (!stopping) {
         for (const auto& st : pipeline->status())
@@ -311,7 +339,6 @@ struct InProcessServer {
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
       }
     });
-    pipeline->start();
   }
   ~InProcessServer() {
     stopping = true;

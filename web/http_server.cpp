@@ -111,6 +111,16 @@ int send_refusal(mg_connection* conn, const net::ReplyData& r) {
   return send_error(conn, unknown ? 404 : 422, r.error);
 }
 
+// The host part of a Host header ("127.0.0.1:8080" → "127.0.0.1",
+// "[::1]:8080" → "::1").
+std::string host_name(const std::string& host) {
+  if (!host.empty() && host[0] == '[') {
+    const size_t end = host.find(']');
+    return end == std::string::npos ? host : host.substr(1, end - 1);
+  }
+  return host.substr(0, host.find(':'));
+}
+
 // One WebSocket's viewer, kept as civetweb's user data of the connection.
 struct WsState {
   std::shared_ptr<Viewer> viewer;
@@ -173,8 +183,43 @@ bool HttpServer::authorised(mg_connection* conn) const {
   return !given.empty() && constant_time_equal(given, cfg_.token);
 }
 
+// On loopback, a request must name a loopback host: a page of another site
+// whose name was made to resolve to 127.0.0.1 (DNS rebinding) is then
+// refused, although the browser thinks it same-origin.
+bool HttpServer::host_allowed(const mg_connection* conn) const {
+  if (!is_loopback_address(cfg_.address))
+    return true; // reachable from the network anyway; control needs the token
+  const char* host = mg_get_header(conn, "Host");
+  return host && is_loopback_address(host_name(host));
+}
+
+// A browser's WebSocket is not bound by the same-origin policy: without
+// this check any page the operator visits could watch the streams. A
+// client that sends no Origin (not a browser) is let through.
+bool HttpServer::origin_allowed(const mg_connection* conn) const {
+  const char* origin = mg_get_header(conn, "Origin");
+  const char* host = mg_get_header(conn, "Host");
+  if (!origin)
+    return true;
+  if (!host)
+    return false;
+  std::string o = origin;
+  for (const char* scheme : {"http://", "https://"})
+    if (o.rfind(scheme, 0) == 0)
+      o = o.substr(std::strlen(scheme));
+  const std::string h = host;
+  if (o == h)
+    return true;
+  // A Host without a port (some clients leave it out) names the host only.
+  return h.find(':') == std::string::npos || (!h.empty() && h[0] == '[' && h.back() == ']')
+             ? host_name(o) == host_name(h)
+             : false;
+}
+
 int HttpServer::on_static(mg_connection* conn, void* self) {
   auto* s = static_cast<HttpServer*>(self);
+  if (!s->host_allowed(conn))
+    return send(conn, 403, "text/plain; charset=utf-8", "Host not allowed\n");
   const mg_request_info* req = mg_get_request_info(conn);
   const std::string method = req->request_method;
   if (method != "GET" && method != "HEAD")
@@ -204,6 +249,8 @@ int HttpServer::on_api(mg_connection* conn, void* self) {
 }
 
 int HttpServer::api(mg_connection* conn) {
+  if (!host_allowed(conn))
+    return send_error(conn, 403, "Host not allowed (the gateway answers only to a loopback name)");
   const mg_request_info* req = mg_get_request_info(conn);
   const std::string method = req->request_method;
   const char* raw = req->local_uri_raw ? req->local_uri_raw : req->local_uri;
@@ -320,9 +367,11 @@ int HttpServer::api(mg_connection* conn) {
   return send_error(conn, 404, "no such API path: " + std::string(raw ? raw : ""));
 }
 
-int HttpServer::on_ws_connect(const mg_connection*, void* self) {
+int HttpServer::on_ws_connect(const mg_connection* conn, void* self) {
   auto* s = static_cast<HttpServer*>(self);
-  return s->gateway_.viewers() >= s->cfg_.max_viewers ? 1 : 0; // non-zero: refused
+  if (!s->host_allowed(conn) || !s->origin_allowed(conn))
+    return 1; // non-zero: refused
+  return s->gateway_.viewers() >= s->cfg_.max_viewers ? 1 : 0;
 }
 
 void HttpServer::on_ws_ready(mg_connection* conn, void* self) {

@@ -14,7 +14,9 @@
 // refused (outside the frame, limits...), 504 no server answered.
 // Control actions need the token when the config requires it; POST needs
 // Content-Type application/json, so another site's page cannot send one
-// without a CORS preflight (which is never granted).
+// without a CORS preflight (which is never granted). On loopback, the Host
+// header must name a loopback host (no DNS rebinding); a WebSocket from a
+// browser must come from the gateway's own origin.
 //
 // civetweb's threads serve requests and hold each WebSocket's read loop;
 // writes to a WebSocket come from its Viewer's own thread.
@@ -50,6 +52,8 @@ private:
 
   int api(mg_connection* conn);
   bool authorised(mg_connection* conn) const;
+  bool host_allowed(const mg_connection* conn) const;
+  bool origin_allowed(const mg_connection* conn) const;
 
   GatewayConfig cfg_;
   Gateway& gateway_;

@@ -96,6 +96,7 @@ public:
   // stream is unknown.
   bool list_targets(const std::string& stream, std::vector<TrackRecord>& out) const;
 
+  // After start() (from any thread).
   std::vector<StreamStatus> status() const;
   std::vector<StreamMetrics> metrics() const;
   int workers() const;
