@@ -30,6 +30,8 @@ dds:                       # tracks, masks, status and the control topic over DD
   deadline_s: 2.0          # a stream that publishes nothing this long misses its deadline
   liveliness_s: 2.0        # a server silent this long is reported not alive
   status_interval_s: 1.0   # StreamStatus republished this often (counters, fps)
+  wait_for_readers_s: 0    # wait up to this long at start for a FrameTracks reader (a client
+                           # started first then gets every frame of a file); 0: start at once
   domain: 0                # DDS domain id (0..232); clients and the web gateway use the same
   preview:                 # JPEG pictures for viewers (the web gateway), per stream, made only
                            # while some reader watches that stream (topic motiontrack/Preview/<id>)

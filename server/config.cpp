@@ -351,6 +351,7 @@ ServerConfig parse_config(const std::string& text, const std::string& name) {
     s.get("deadline_s", c.dds.qos.deadline_s, 0.01, 3600);
     s.get("liveliness_s", c.dds.qos.liveliness_s, 0.01, 3600);
     s.get("status_interval_s", c.dds.status_interval_s, 0.05, 3600);
+    s.get("wait_for_readers_s", c.dds.wait_for_readers_s, 0, 3600);
     s.get("domain", c.dds.domain, 0, 232); // the DDS spec's range with the default port mapping
     {
       Section ps = s.section("preview");

@@ -46,6 +46,10 @@ struct DdsConfig {
   std::string config; // Cyclone DDS XML; "": CYCLONEDDS_URI, else configs/cyclonedds-loopback.xml
   net::QosParams qos;
   double status_interval_s = 1; // status republished this often (counters, fps)
+  // Before starting, wait up to this long for a FrameTracks reader, so that
+  // a client started first gets every frame of a recorded file (a sample
+  // written before the match is lost); 0: start at once.
+  double wait_for_readers_s = 0;
   PreviewConfig preview;
 };
 

@@ -113,4 +113,19 @@ std::string status_line(const StreamMetrics& m) {
   return buf;
 }
 
+std::string preview_prometheus_text(uint64_t published, uint64_t replaced, double encode_ms_mean) {
+  std::ostringstream o;
+  o.precision(6);
+  header(o, "motiontrack_preview_pictures_total", "counter",
+         "Preview pictures encoded and published (only for watched streams).");
+  o << "motiontrack_preview_pictures_total " << published << '\n';
+  header(o, "motiontrack_preview_replaced_total", "counter",
+         "Preview pictures replaced by a newer one before they were encoded.");
+  o << "motiontrack_preview_replaced_total " << replaced << '\n';
+  header(o, "motiontrack_preview_encode_seconds_mean", "gauge",
+         "Mean time to downscale and JPEG-encode one preview picture.");
+  o << "motiontrack_preview_encode_seconds_mean " << encode_ms_mean / 1000 << '\n';
+  return o.str();
+}
+
 } // namespace motiontrack

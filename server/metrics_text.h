@@ -11,5 +11,7 @@ namespace motiontrack {
 
 std::string prometheus_text(const std::vector<StreamMetrics>& streams, int workers);
 std::string status_line(const StreamMetrics& m);
+// The Preview topic's counters (server/preview_sink.h), appended to /metrics.
+std::string preview_prometheus_text(uint64_t published, uint64_t replaced, double encode_ms_mean);
 
 } // namespace motiontrack

@@ -10,6 +10,7 @@
 #include <memory>
 #include <mutex>
 #include <set>
+#include <thread>
 
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
@@ -105,9 +106,21 @@ int run(const std::string& config_path, const std::string& models, double durati
   std::unique_ptr<mt::MetricsServer> metrics;
   if (cfg.metrics.enabled) {
     metrics = std::make_unique<mt::MetricsServer>(cfg.metrics.address, cfg.metrics.port, [&] {
-      return mt::prometheus_text(pipeline.metrics(), pipeline.workers());
+      std::string text = mt::prometheus_text(pipeline.metrics(), pipeline.workers());
+      if (previews) {
+        const auto c = previews->counters();
+        text += mt::preview_prometheus_text(c.published, c.replaced, c.encode_ms_mean);
+      }
+      return text;
     });
     spdlog::info("metrics: http://{}:{}/metrics", cfg.metrics.address, metrics->port());
+  }
+  if (publisher && cfg.dds.wait_for_readers_s > 0) {
+    const auto until = std::chrono::steady_clock::now() +
+                       std::chrono::duration<double>(cfg.dds.wait_for_readers_s);
+    while (publisher->frame_readers() == 0 && std::chrono::steady_clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    spdlog::info("dds: {} FrameTracks readers matched", publisher->frame_readers());
   }
   spdlog::info("starting {} streams, {} detection workers", cfg.streams.size(), pipeline.workers());
   pipeline.start();

@@ -279,6 +279,7 @@ TEST(Dds, OverlayDrawsEachFramesTracksOnTheSameVideo) {
   std::ofstream(cfg)
       << "metrics:\n  enabled: false\nserver:\n  log_interval_s: 0\n"
          "detector:\n  kind: ncc\ndds:\n  reliable_tracks: true\n  track_history: 64\n"
+         "  wait_for_readers_s: 20\n"
          "streams:\n  - id: "
       << id << "\n    uri: " << video << "\n    targets:\n      - box: [" << b.x << ", " << b.y
       << ", " << b.w << ", " << b.h << "]\n";
@@ -297,7 +298,8 @@ TEST(Dds, OverlayDrawsEachFramesTracksOnTheSameVideo) {
   };
   const pid_t client = spawn({MOTIONTRACK_CLIENT_BIN, "--timeout", "5", "overlay", id, "--source",
                               video, "--out", out, "--reliable"});
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500)); // the reader is matched first
+  // The server waits for the overlay's reader before it starts (a frame
+  // written before the match would be lost).
   const pid_t server = spawn({MOTIONTRACK_SERVER_BIN, "--config", cfg});
   int status = 0;
   ::waitpid(server, &status, 0);

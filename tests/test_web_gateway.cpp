@@ -504,6 +504,7 @@ TEST(WebEndToEnd, AViewerGetsPicturesWithTheirFramesTracksAndOnlyWhileWatching) 
       matched += viewer.tracks.count(p["seq"].get<int64_t>()) ? 1 : 0;
     }
     EXPECT_GE(matched, int(viewer.pictures.size()) - 1);
+    EXPECT_GE(gateway.counters().pictures_sent, viewer.pictures.size());
     // By default only the frames with a picture have their tracks sent.
     EXPECT_LE(viewer.tracks.size(), viewer.pictures.size() + 2);
     viewer.tracks.clear();

@@ -179,7 +179,17 @@ void Gateway::on_preview(net::PreviewData&& p) {
 }
 
 Gateway::Counters Gateway::counters() const {
-  return {frames_.load(std::memory_order_relaxed), pictures_.load(std::memory_order_relaxed)};
+  Counters c;
+  c.frames = frames_.load(std::memory_order_relaxed);
+  c.pictures = pictures_.load(std::memory_order_relaxed);
+  std::lock_guard lock(viewers_mu_);
+  for (const auto& v : viewers_) {
+    const Viewer::Counters vc = v->counters();
+    c.pictures_sent += vc.pictures_sent;
+    c.pictures_replaced += vc.pictures_replaced;
+    c.texts_dropped += vc.texts_dropped;
+  }
+  return c;
 }
 
 } // namespace motiontrack::web

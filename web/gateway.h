@@ -49,7 +49,10 @@ public:
   int viewers() const;
 
   struct Counters {
-    uint64_t frames = 0, pictures = 0;
+    uint64_t frames = 0, pictures = 0; // received from DDS
+    // Over the viewers connected now: pictures sent, and those a slow
+    // viewer lost (replaced before it took them), track messages dropped.
+    uint64_t pictures_sent = 0, pictures_replaced = 0, texts_dropped = 0;
   };
   Counters counters() const;
   const std::string& dds_config() const { return participant_.config(); }

@@ -264,6 +264,9 @@ int HttpServer::api(mg_connection* conn) {
                      {{"viewers", gateway_.viewers()},
                       {"frames", c.frames},
                       {"pictures", c.pictures},
+                      {"pictures_sent", c.pictures_sent},
+                      {"pictures_replaced", c.pictures_replaced},
+                      {"texts_dropped", c.texts_dropped},
                       {"dds_config", gateway_.dds_config()},
                       {"token_required", cfg_.require_token}});
   }
