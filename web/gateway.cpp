@@ -83,6 +83,10 @@ void Gateway::remove_viewer(const std::shared_ptr<Viewer>& v) {
   {
     std::lock_guard lock(viewers_mu_);
     viewers_.erase(std::remove(viewers_.begin(), viewers_.end(), v), viewers_.end());
+    const Viewer::Counters vc = v->counters();
+    departed_.pictures_sent += vc.pictures_sent;
+    departed_.pictures_replaced += vc.pictures_replaced;
+    departed_.texts_dropped += vc.texts_dropped;
   }
   retain_previews({}, v->streams());
 }
@@ -183,6 +187,9 @@ Gateway::Counters Gateway::counters() const {
   c.frames = frames_.load(std::memory_order_relaxed);
   c.pictures = pictures_.load(std::memory_order_relaxed);
   std::lock_guard lock(viewers_mu_);
+  c.pictures_sent = departed_.pictures_sent;
+  c.pictures_replaced = departed_.pictures_replaced;
+  c.texts_dropped = departed_.texts_dropped;
   for (const auto& v : viewers_) {
     const Viewer::Counters vc = v->counters();
     c.pictures_sent += vc.pictures_sent;

@@ -50,7 +50,7 @@ public:
 
   struct Counters {
     uint64_t frames = 0, pictures = 0; // received from DDS
-    // Over the viewers connected now: pictures sent, and those a slow
+    // Since start, over every viewer: pictures sent, and those a slow
     // viewer lost (replaced before it took them), track messages dropped.
     uint64_t pictures_sent = 0, pictures_replaced = 0, texts_dropped = 0;
   };
@@ -75,6 +75,7 @@ private:
 
   mutable std::mutex viewers_mu_;
   std::vector<std::shared_ptr<Viewer>> viewers_;
+  Viewer::Counters departed_; // the counters of viewers gone (with viewers_mu_)
   std::mutex previews_mu_; // previews_ (never held while a reader is created or deleted)
   struct PreviewRef {
     std::unique_ptr<net::PreviewSubscription> sub;
