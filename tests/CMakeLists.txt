@@ -73,7 +73,8 @@ gtest_discover_tests(test_mask_segmenter DISCOVERY_TIMEOUT 60)
 add_executable(test_web_gateway test_web_gateway.cpp)
 target_link_libraries(test_web_gateway PRIVATE motiontrack_web motiontrack_server_core
   motiontrack_civetweb GTest::gtest GTest::gtest_main)
-target_compile_definitions(test_web_gateway PRIVATE MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>")
+target_compile_definitions(test_web_gateway PRIVATE MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>"
+  MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_web_gateway motiontrack-server)
 gtest_discover_tests(test_web_gateway DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "web;dds" TIMEOUT 120)
 

@@ -40,6 +40,13 @@ TEST(Config, ShippedDefaultLoadsWithTheDocumentedValues) {
   EXPECT_DOUBLE_EQ(c.tracker.kalman.q_accel, d.kalman.q_accel);
   EXPECT_DOUBLE_EQ(c.tracker.motion.ransac_threshold, d.motion.ransac_threshold);
   EXPECT_EQ(c.pipeline.queue_capacity, LivePipelineParams{}.queue_capacity);
+  EXPECT_EQ(c.dds.domain, DdsConfig{}.domain);
+  EXPECT_EQ(c.dds.wait_for_readers_s, DdsConfig{}.wait_for_readers_s);
+  EXPECT_EQ(c.dds.preview.enabled, PreviewConfig{}.enabled);
+  EXPECT_EQ(c.dds.preview.max_width, PreviewConfig{}.max_width);
+  EXPECT_EQ(c.dds.preview.max_height, PreviewConfig{}.max_height);
+  EXPECT_EQ(c.dds.preview.quality, PreviewConfig{}.quality);
+  EXPECT_DOUBLE_EQ(c.dds.preview.fps, PreviewConfig{}.fps);
 }
 
 TEST(Config, MinimalFileTakesDefaults) {

@@ -145,6 +145,23 @@ TEST(WebConfig, BadValuesAreRefusedWithFileLineAndKey) {
   EXPECT_EQ(c.dds_domain, 7);
 }
 
+TEST(WebConfig, ShippedFileRepeatsTheDefaults) {
+  const auto c =
+      web::load_gateway_config(std::string(MOTIONTRACK_SOURCE_DIR) + "/configs/web.yaml");
+  const web::GatewayConfig d;
+  EXPECT_EQ(c.address, d.address);
+  EXPECT_EQ(c.port, d.port);
+  EXPECT_EQ(c.token, d.token);
+  EXPECT_EQ(c.require_token, d.require_token);
+  EXPECT_EQ(c.static_root, d.static_root);
+  EXPECT_EQ(c.max_viewers, d.max_viewers);
+  EXPECT_EQ(c.viewer_queue, d.viewer_queue);
+  EXPECT_DOUBLE_EQ(c.command_timeout_s, d.command_timeout_s);
+  EXPECT_DOUBLE_EQ(c.status_interval_s, d.status_interval_s);
+  EXPECT_EQ(c.dds_config, d.dds_config);
+  EXPECT_EQ(c.dds_domain, d.dds_domain);
+}
+
 TEST(WebConfig, OffLoopbackATokenIsRequired) {
   EXPECT_TRUE(web::is_loopback_address("127.0.0.1"));
   EXPECT_TRUE(web::is_loopback_address("127.1.2.3"));
