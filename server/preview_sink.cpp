@@ -42,8 +42,7 @@ void PreviewSink::on_frame(const FrameTracks& f) {
     return;
   // The rate, on capture times: a 25 fps source at 10 fps gives pictures
   // 2, 3, 2, 3... frames apart, 10 a second on average.
-  auto [it, first] = next_due_ns_.try_emplace(f.stream_id, f.capture_ns);
-  int64_t& due = it->second;
+  int64_t& due = next_due_ns_.try_emplace(f.stream_id, f.capture_ns).first->second;
   if (f.capture_ns < due)
     return;
   due = std::max(due + period_ns_, f.capture_ns - period_ns_);

@@ -33,7 +33,7 @@ function streamView(id) {
     s = {
       id, status: null, tracks: new Map(), latest: null, picture: null, pictureHeader: null,
       drawnSeq: -1, drawnTracks: [], drawnTimes: [], latencies: [], latencyParts: [], lastPictureAt: 0,
-      pending: false, tile: null,
+      tile: null,
       drawing: null,
     };
     state.streams.set(id, s);

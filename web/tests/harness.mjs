@@ -64,7 +64,7 @@ export function stop(child) {
 // looping, its scene targets tracked, previews at `previewFps`.
 // `streamYaml` replaces the synthetic stream (indented as a list item's
 // keys, after "id"); `metrics` serves /metrics on a free port (logged).
-export function serverConfig({ stream, domain, detector = 'ncc', targets = 2, previewFps = 10, extra = '',
+export function serverConfig({ stream, domain, detector = 'ncc', targets = 2, previewFps = 10,
                                streamYaml = null, metrics = false }) {
   const source = streamYaml ?? `    uri: synthetic
     realtime: true
@@ -91,7 +91,7 @@ dds:
     max_height: 480
 detector:
   kind: ${detector}
-${extra}streams:
+streams:
   - id: ${stream}
 ${source}`;
 }
