@@ -11,6 +11,7 @@ add_library(motiontrack_pipeline
   nanotrack_detector.cpp
   ncc_detector.cpp
   score_window.cpp
+  stream_motion.cpp
   stream_tracker.cpp
   synthetic_scene.cpp)
 target_link_libraries(motiontrack_pipeline
@@ -23,8 +24,10 @@ add_library(motiontrack_eval
   eval/eval_tracker.cpp
   eval/plot.cpp
   eval/protocol.cpp
+  eval/replay.cpp
   eval/sequence.cpp)
-target_link_libraries(motiontrack_eval PUBLIC motiontrack_pipeline nlohmann_json::nlohmann_json)
+target_link_libraries(motiontrack_eval
+  PUBLIC motiontrack_pipeline motiontrack_live nlohmann_json::nlohmann_json)
 
 # motiontrack_live: the live stage pipeline (sources, stages, worker pool).
 add_library(motiontrack_live

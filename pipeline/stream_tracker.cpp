@@ -53,29 +53,28 @@ const char* to_string(TrackState s) {
 StreamTracker::StreamTracker(const TrackerParams& params, std::shared_ptr<Detector> detector,
                              Motion motion)
     : params_(params), detector_(std::move(detector)), motion_source_(motion),
-      motion_(params.motion) {
+      motion_(params.motion, params.decouple, params.reference_interval) {
   if (!detector_)
     throw std::invalid_argument("StreamTracker needs a detector");
-  if (params_.reference_interval < 1)
-    throw std::invalid_argument("reference_interval must be >= 1");
 }
 
 int StreamTracker::add_target(const cv::Mat& bgr, const Box& box, double time) {
   if (!box.valid())
     throw std::invalid_argument("target box must have w > 0 and h > 0");
   if (frame_.bgr.data != bgr.data) {
-    // Not the frame last processed (e.g. the first frame of a stream): it
-    // becomes the reference as is.
-    frame_ = DetectorFrame::from(bgr);
-    time_ = time;
-  }
-  if (params_.decouple && motion_source_ == Motion::Internal && !motion_.has_reference()) {
-    std::vector<Box> boxes{box};
-    for (const auto& [id, t] : targets_)
-      boxes.push_back(to_frame(t.last_ref));
-    motion_.set_reference(bgr, boxes);
-    H_ = H_inv_ = cv::Matx33d::eye();
-    frames_in_slice_ = 0;
+    // Not the frame last processed: only before the first frame, which it
+    // then becomes (Internal: the first reference, this box excluded).
+    if (motion_source_ == Motion::Internal && frames_ == 0) {
+      auto initial = motion_.initial_targets();
+      initial.push_back(box);
+      motion_.set_initial_targets(initial);
+      const MotionEstimate est = begin_frame(bgr, time);
+      (void)est;
+      end_frame();
+    } else {
+      frame_ = DetectorFrame::from(bgr);
+      time_ = time;
+    }
   }
   Target t;
   t.tmpl = detector_->make_template(frame_, box);
@@ -99,6 +98,17 @@ std::vector<int> StreamTracker::target_ids() const {
   return ids;
 }
 
+std::vector<Box> StreamTracker::target_boxes() const {
+  std::vector<Box> boxes;
+  for (const auto& [id, t] : targets_)
+    boxes.push_back(t.last_frame_box);
+  return boxes;
+}
+
+void StreamTracker::set_initial_targets(std::vector<Box> boxes) {
+  motion_.set_initial_targets(std::move(boxes));
+}
+
 const TargetTemplate& StreamTracker::target_template(int id) const {
   return *targets_.at(id).tmpl;
 }
@@ -106,24 +116,24 @@ const TargetTemplate& StreamTracker::target_template(int id) const {
 MotionEstimate StreamTracker::begin_frame(const cv::Mat& bgr, double time) {
   if (motion_source_ != Motion::Internal)
     throw std::logic_error("begin_frame without an estimate needs Motion::Internal");
-  frame_ = DetectorFrame::from(bgr);
-  time_ = time;
-  MotionEstimate est;
-  if (params_.decouple) {
-    std::vector<Box> boxes;
-    for (const auto& [id, t] : targets_)
-      boxes.push_back(to_frame(t.last_ref));
-    est = motion_.estimate(bgr, boxes);
-    H_ = est.H;
-    H_inv_ = H_.inv();
-  }
-  ++frames_in_slice_;
+  // What the live pipeline's flow and homography stages do for frame k,
+  // with the same boxes: those after frame k−2 (StreamMotion's rule).
+  const int64_t k = frames_++;
+  if (k >= 1)
+    motion_.record(k - 1, target_boxes());
+  const std::vector<Box>& exclude = motion_.exclusion(k);
+  const MotionEstimate est = motion_.fit(motion_.correspond(bgr, exclude), exclude);
+  start_frame(bgr, time, est);
   return est;
 }
 
 void StreamTracker::begin_frame(const cv::Mat& bgr, double time, const MotionEstimate& est) {
   if (motion_source_ != Motion::External)
     throw std::logic_error("begin_frame with an estimate needs Motion::External");
+  start_frame(bgr, time, est);
+}
+
+void StreamTracker::start_frame(const cv::Mat& bgr, double time, const MotionEstimate& est) {
   frame_ = DetectorFrame::from(bgr);
   time_ = time;
   if (params_.decouple) {
@@ -131,6 +141,19 @@ void StreamTracker::begin_frame(const cv::Mat& bgr, double time, const MotionEst
     H_inv_ = H_.inv();
   }
   handover_pending_ = est.reference_after;
+}
+
+std::vector<std::pair<int, SearchRequest>> StreamTracker::plan_frame() {
+  std::map<int, SearchRequest> requests;
+  for (auto& [id, t] : targets_)
+    requests[id] = plan(id);
+  share_predictions(requests);
+  std::vector<std::pair<int, SearchRequest>> out;
+  for (auto& [id, q] : requests) {
+    targets_.at(id).pending.search = q;
+    out.emplace_back(id, std::move(q));
+  }
+  return out;
 }
 
 SearchRequest StreamTracker::plan(int id) {
@@ -242,20 +265,26 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
   return r;
 }
 
-void StreamTracker::end_frame() {
-  if (!params_.decouple)
-    return;
-  if (motion_source_ == Motion::External ? handover_pending_
-                                         : frames_in_slice_ >= params_.reference_interval)
+std::vector<int> StreamTracker::end_frame() {
+  if (params_.decouple && handover_pending_)
     hand_over();
   handover_pending_ = false;
+  // Lifecycle: a lost track is published once as lost, then removed.
+  std::vector<int> removed;
+  for (auto it = targets_.begin(); it != targets_.end();)
+    if (it->second.state == TrackState::Lost) {
+      removed.push_back(it->first);
+      it = targets_.erase(it);
+    } else {
+      ++it;
+    }
+  return removed;
 }
 
 void StreamTracker::hand_over() {
   // The current frame becomes the reference; every state is mapped into it:
   // centre by H, size from the mapped corners, velocity and covariance by
   // the Jacobian of H at the target.
-  std::vector<Box> boxes;
   for (auto& [id, t] : targets_) {
     const State s = t.kf.state();
     const Box ref_box = t.kf.box();
@@ -272,12 +301,8 @@ void StreamTracker::hand_over() {
         J(1, 0) * s(4) + J(1, 1) * s(5);
     t.kf.reset(s2, A * t.kf.covariance() * A.transpose());
     t.last_ref = to_frame(t.last_ref);
-    boxes.push_back(t.last_ref);
   }
-  if (motion_source_ == Motion::Internal)
-    motion_.promote_current(boxes);
   H_ = H_inv_ = cv::Matx33d::eye();
-  frames_in_slice_ = 0;
 }
 
 void StreamTracker::share_predictions(std::map<int, SearchRequest>& requests) const {
@@ -294,18 +319,13 @@ void StreamTracker::share_predictions(std::map<int, SearchRequest>& requests) co
 FrameResult StreamTracker::process(const cv::Mat& bgr, double time) {
   FrameResult out;
   out.motion = begin_frame(bgr, time);
-  std::map<int, SearchRequest> requests;
-  for (const int id : target_ids())
-    requests[id] = plan(id);
-  share_predictions(requests);
-  std::map<int, Detection> detections;
-  for (const auto& [id, q] : requests) {
-    targets_.at(id).pending.search = q;
-    detections[id] = detector_->detect(frame_, *targets_.at(id).tmpl, q);
-  }
-  for (const auto& [id, d] : detections)
-    out.targets.push_back(finish(id, d));
-  end_frame();
+  const auto requests = plan_frame();
+  std::vector<Detection> detections;
+  for (const auto& [id, q] : requests)
+    detections.push_back(detector_->detect(frame_, *targets_.at(id).tmpl, q));
+  for (size_t i = 0; i < requests.size(); ++i)
+    out.targets.push_back(finish(requests[i].first, detections[i]));
+  out.removed = end_frame();
   return out;
 }
 

@@ -13,9 +13,15 @@
 // off one by one; with all three off this is the plain detector searching
 // around the last position (upstream NanoTrack): the baseline.
 //
-// The steps are public (begin_frame / plan / finish / end_frame) so that a
-// stage pipeline can run detection for many targets on a worker pool;
-// process() runs them in order for callers that do not need that.
+// This is the one tracking loop of the project: the evaluator runs it
+// through process(), and the live pipeline runs the same steps
+// (begin_frame / plan_frame / finish / end_frame), each on the stage thread
+// that owns it, with detection spread over a worker pool. The camera-motion
+// half (the slice schedule and the background's excluded boxes) is
+// StreamMotion's, run here by process() and in the live pipeline by its flow
+// and homography stages. The track lifecycle (tracking → coasting → lost →
+// removed) is here too: end_frame() removes the tracks that were published
+// as lost on that frame.
 //
 // Threading: one thread at a time per StreamTracker (the stream's stage
 // threads hand it along); plan() and finish() of different targets may not
@@ -33,6 +39,7 @@
 #include "pipeline/detector.h"
 #include "pipeline/kalman_filter.h"
 #include "pipeline/search_region.h"
+#include "pipeline/stream_motion.h"
 
 namespace motiontrack {
 
@@ -109,22 +116,32 @@ struct TargetResult {
 struct FrameResult {
   MotionEstimate motion;
   std::vector<TargetResult> targets;
+  std::vector<int> removed; // lost on this frame (published once as lost), now gone
 };
 
 class StreamTracker {
 public:
-  // Camera motion is estimated inside (Internal: begin_frame(bgr, time)),
-  // or by the caller's stages and handed in (External: begin_frame(bgr,
-  // time, estimate)), with the reference hand-over flagged in the estimate.
+  // Camera motion is estimated inside (Internal: process(), begin_frame(bgr,
+  // time)), or by the caller's stages with their own StreamMotion and handed
+  // in (External: begin_frame(bgr, time, estimate)).
   enum class Motion { Internal, External };
   StreamTracker(const TrackerParams& params, std::shared_ptr<Detector> detector,
                 Motion motion = Motion::Internal);
 
-  // Adds a target on the frame last processed (or the first frame, before
-  // any process() call) and returns its id. Ids are never reused.
+  // Adds a target on the frame last processed and returns its id; it is
+  // tracked from the next frame on. Before any frame is processed, `bgr`
+  // becomes the stream's first frame (and, Internal, its first reference,
+  // with the box kept out of its background). Ids are never reused.
   int add_target(const cv::Mat& bgr, const Box& box, double time);
   bool remove_target(int id);
   std::vector<int> target_ids() const;
+  // Every target's last output in the frame last processed: what the next
+  // frames' backgrounds exclude (StreamMotion::record).
+  std::vector<Box> target_boxes() const;
+  // Internal: the targets that will be added on the first frame, so that
+  // the first frames' backgrounds exclude them, as the live pipeline does
+  // for a stream's configured targets.
+  void set_initial_targets(std::vector<Box> boxes);
 
   // All steps for one frame; `time` in nominal frame intervals. Every
   // target is planned before any is detected, so that each search knows
@@ -135,12 +152,17 @@ public:
   MotionEstimate begin_frame(const cv::Mat& bgr, double time);
   // With Motion::External: `est` is H from the stream's reference to `bgr`.
   void begin_frame(const cv::Mat& bgr, double time, const MotionEstimate& est);
+  // Plans every target's search (plan()), then shares the predictions
+  // (share_predictions()); the requests in id order.
+  std::vector<std::pair<int, SearchRequest>> plan_frame();
   SearchRequest plan(int id);
   // Adds the other targets' predictions (from plan()) to each request, when
   // avoid_other_targets is on; call after plan() for every target.
   void share_predictions(std::map<int, SearchRequest>& requests) const;
   TargetResult finish(int id, const Detection& detection);
-  void end_frame();
+  // The slice hand-over when due, and the lifecycle's last step: the
+  // targets lost on this frame are removed; returns their ids.
+  std::vector<int> end_frame();
 
   const TargetTemplate& target_template(int id) const;
   const DetectorFrame& detector_frame() const { return frame_; }
@@ -164,20 +186,21 @@ private:
   };
 
   void hand_over();
+  void start_frame(const cv::Mat& bgr, double time, const MotionEstimate& est);
   Box to_frame(const Box& ref_box) const { return map_box(H_, ref_box); }
   Box to_reference(const Box& frame_box) const { return map_box(H_inv_, frame_box); }
 
   TrackerParams params_;
   std::shared_ptr<Detector> detector_;
   Motion motion_source_;
-  CameraMotion motion_;           // Internal only
-  bool handover_pending_ = false; // External: est.reference_after of this frame
+  StreamMotion motion_;           // Internal only
+  int64_t frames_ = 0;            // Internal: frames whose motion has been estimated
+  bool handover_pending_ = false; // est.reference_after of this frame
   std::map<int, Target> targets_;
   int next_id_ = 1;
 
   DetectorFrame frame_;
   double time_ = 0;
-  int frames_in_slice_ = 0;
   cv::Matx33d H_ = cv::Matx33d::eye(), H_inv_ = cv::Matx33d::eye();
 };
 

@@ -19,6 +19,7 @@
 #include "pipeline/data_paths.h"
 #include "pipeline/eval/plot.h"
 #include "pipeline/eval/protocol.h"
+#include "pipeline/eval/replay.h"
 #include "pipeline/eval/sequence.h"
 
 namespace mt = motiontrack;
@@ -45,6 +46,8 @@ struct Options {
   int threads = 1;
   int repeat = 1;
   bool quiet = false, per_sequence = false;
+  bool live = false;
+  int workers = 1;
   int synthetic_targets = 3, synthetic_frames = 150;
   mt::TrackerParams tracker;
 };
@@ -151,6 +154,50 @@ void print_table(const nlohmann::json& variants, const std::vector<std::string>&
   }
 }
 
+// --live: each sequence through the real LivePipeline and through the
+// evaluator's path, targets of the first frame, no re-initialisation; the
+// one-pass scores of both and how far apart their boxes are.
+int run_live(const Options& o, const std::vector<ev::Sequence>& seqs, const mt::DetectorParams& dp,
+             const std::vector<std::string>& variants) {
+  nlohmann::json out = {{"mode", "live"}, {"workers", o.workers}, {"variants", nlohmann::json::object()}};
+  std::printf("%-22s %-9s %7s %9s %9s %7s %7s %10s %9s\n", "sequence", "variant", "frames",
+              "iou_live", "iou_eval", "zero_l", "zero_e", "max_diff", "mismatch");
+  bool agree = true;
+  for (const auto& v : variants) {
+    if (v == "csrt" || v == "kcf")
+      throw std::runtime_error("--live runs MotionTrack's variants only, not " + v);
+    const mt::TrackerParams tp = mt::TrackerParams::variant(v, o.tracker);
+    for (const auto& seq : seqs) {
+      const ev::Replay live = ev::replay_live(seq, tp, dp, o.workers);
+      const ev::Replay offline = ev::replay_offline(seq, tp, mt::Detector::create(dp));
+      const ev::ReplayScore sl = ev::score_replay(seq, live), so = ev::score_replay(seq, offline);
+      const ev::ReplayDiff d = ev::compare_replays(live, offline);
+      agree = agree && d.mismatched == 0 && d.max_px <= 1e-3;
+      std::printf("%-22s %-9s %7ld %9.4f %9.4f %7ld %7ld %10.2e %9ld\n", seq.name.c_str(),
+                  v.c_str(), sl.target_frames, sl.mean_iou, so.mean_iou, sl.zero_overlap,
+                  so.zero_overlap, d.max_px, d.mismatched);
+      out["variants"][v][seq.name] = {{"target_frames", sl.target_frames},
+                                      {"mean_iou_live", sl.mean_iou},
+                                      {"mean_iou_offline", so.mean_iou},
+                                      {"zero_overlap_live", sl.zero_overlap},
+                                      {"zero_overlap_offline", so.zero_overlap},
+                                      {"max_box_diff_px", d.max_px},
+                                      {"mismatched_target_frames", d.mismatched},
+                                      {"seconds_live", live.seconds},
+                                      {"seconds_offline", offline.seconds}};
+    }
+  }
+  out["paths_agree"] = agree;
+  std::printf("live and offline paths %s\n", agree ? "agree (every box within 1e-3 px)" : "DIFFER");
+  if (!o.json_file.empty()) {
+    std::ofstream f(o.json_file);
+    if (!f)
+      throw std::runtime_error("cannot write " + o.json_file);
+    f << out.dump(2) << "\n";
+  }
+  return agree ? 0 : 3;
+}
+
 int run(const Options& o) {
   cv::setNumThreads(o.threads);
   const std::string models = mt::resolve_models_dir(o.models);
@@ -199,6 +246,8 @@ int run(const Options& o) {
       seqs.push_back(ev::load_sequence(d));
   }
 
+  if (o.live)
+    return run_live(o, seqs, dp, variants);
   std::shared_ptr<mt::Detector> detector = mt::Detector::create(dp);
   nlohmann::json out = {
       {"stride", o.stride}, {"detector", detector_name}, {"variants", nlohmann::json::object()}};
@@ -347,6 +396,13 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(10, 5000))
       ->capture_default_str();
   app.add_flag("--quiet,-q", o.quiet, "no progress or per-sequence lines");
+  app.add_flag("--live", o.live,
+               "run each sequence through the real LivePipeline and the evaluator's path "
+               "(first-frame targets, no re-initialisation) and compare them; exit 3 when the "
+               "boxes differ");
+  app.add_option("--workers", o.workers, "--live: detection workers")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   add_method_options(app, o.tracker);
   CLI11_PARSE(app, argc, argv);
   try {

@@ -19,6 +19,11 @@ foreach(name IN LISTS MOTIONTRACK_TESTS)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
 
+# The one tracking loop: the live and the offline path on real sequences.
+add_executable(test_replay test_replay.cpp)
+target_link_libraries(test_replay PRIVATE motiontrack_eval GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_replay DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "pipeline;data" TIMEOUT 600)
+
 # End to end through the real binary.
 add_executable(test_eval_cli test_eval_cli.cpp)
 target_link_libraries(test_eval_cli PRIVATE motiontrack_pipeline nlohmann_json::nlohmann_json

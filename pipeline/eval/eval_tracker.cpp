@@ -16,6 +16,9 @@ public:
     return tracker_.add_target(frame, box, time);
   }
   void remove(int id) override { tracker_.remove_target(id); }
+  void set_initial_targets(const std::vector<Box>& boxes) override {
+    tracker_.set_initial_targets(boxes);
+  }
   std::map<int, StepOutput> step(const cv::Mat& frame, double time) override {
     std::map<int, StepOutput> out;
     for (const TargetResult& r : tracker_.process(frame, time).targets) {

@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -30,7 +31,12 @@ public:
   // Adds a target on `frame` (the frame last stepped, or the first).
   virtual int add(const cv::Mat& frame, const Box& box, double time) = 0;
   virtual void remove(int id) = 0;
+  // Every target still tracked; one the tracker gave up on (lost, then
+  // removed) is missing, and the protocol counts that as a failure.
   virtual std::map<int, StepOutput> step(const cv::Mat& frame, double time) = 0;
+  // Before the first step: the boxes of the targets that will be added on
+  // the first frame, as a live stream's config names them up front.
+  virtual void set_initial_targets(const std::vector<Box>&) {}
 };
 
 // MotionTrack with the given variant parameters; the detector is shared by

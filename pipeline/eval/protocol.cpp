@@ -9,6 +9,7 @@ namespace motiontrack::eval {
 void Metrics::merge(const Metrics& o) {
   frames += o.frames;
   failures += o.failures;
+  id_swaps += o.id_swaps;
   accuracy.merge(o.accuracy);
   pos_err.merge(o.pos_err);
   out_err.merge(o.out_err);
@@ -28,6 +29,7 @@ nlohmann::json Metrics::to_json() const {
   return {{"frames", frames},
           {"failures", failures},
           {"failures_per_100", frames ? 100.0 * failures / frames : 0.0},
+          {"id_swaps", id_swaps},
           {"accuracy", sequence_accuracy.n ? sequence_accuracy.value() : accuracy.value()},
           {"accuracy_pooled", accuracy.value()},
           {"eao", eao},
@@ -77,6 +79,13 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
   const int trace_id = seq.truth.begin()->first;
   const size_t stride = size_t(std::max(1, opts.stride));
   const size_t n = seq.frames.size();
+  {
+    std::vector<Box> first;
+    for (const auto& [id, boxes] : seq.truth)
+      if (!boxes.empty() && boxes[0])
+        first.push_back(*boxes[0]);
+    tracker.set_initial_targets(first);
+  }
 
   for (size_t f = 0; f < n; f += stride) {
     const cv::Mat img = seq.load_frame(f);
@@ -86,6 +95,7 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
     res.total.seconds += std::chrono::duration<double>(t1 - t0).count();
     res.total.target_frames += long(outs.size());
 
+    std::map<int, Box> scored; // this frame's outputs, by ground-truth id (for id_swaps)
     for (auto& [id, run] : runs) {
       Metrics& m = res.per_target[id];
       const auto [first, last] = life[id];
@@ -122,9 +132,20 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
         continue;
       }
 
+      const auto fail = [&] {
+        ++m.failures;
+        run.segment.overlaps.push_back(0);
+        run.segment.failed = true;
+        m.segments.push_back(std::move(run.segment));
+        tracker.remove(run.tracker_id);
+        run = TargetRun{};
+        run.wait = opts.reinit_gap;
+      };
       const auto it = outs.find(run.tracker_id);
-      if (it == outs.end())
+      if (it == outs.end()) { // the tracker gave it up
+        fail();
         continue;
+      }
       const StepOutput& out = it->second;
       ++run.since_init;
       if (!truth) { // unannotated frame (MOT): tracked, not scored
@@ -154,20 +175,27 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
         }
       }
       if (overlap <= 0) {
-        ++m.failures;
-        run.segment.overlaps.push_back(0);
-        run.segment.failed = true;
-        m.segments.push_back(std::move(run.segment));
-        tracker.remove(run.tracker_id);
-        run = TargetRun{};
-        run.wait = opts.reinit_gap;
+        fail();
         continue;
       }
+      scored[id] = out.box;
       run.segment.overlaps.push_back(overlap);
       if (run.since_init > opts.burn_in)
         m.accuracy.add(overlap);
       run.prev_out = out.box.centre();
       run.prev_truth = tc;
+    }
+    for (const auto& [id, box] : scored) {
+      const double own = iou(box, *seq.truth.at(id)[f]);
+      for (const auto& [other, boxes] : seq.truth) {
+        if (other == id || !boxes[f])
+          continue;
+        const double o = iou(box, *boxes[f]);
+        if (o >= 0.5 && o > own) {
+          ++res.per_target[id].id_swaps;
+          break;
+        }
+      }
     }
     if (progress)
       progress(f + 1, n);
@@ -181,7 +209,8 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
   Metrics total;
   for (auto& [id, m] : res.per_target) {
     m.sequence_accuracy = Mean{};
-    m.sequence_accuracy.add(m.accuracy.value());
+    if (m.accuracy.n > 0)
+      m.sequence_accuracy.add(m.accuracy.value());
     total.merge(m);
   }
   // A single-target sequence counts once; a many-target clip once per target.

@@ -1,11 +1,15 @@
 // The VOT supervised protocol and the paper's motion metrics.
 //
 // Each target is initialised on its first annotated frame; a frame where the
-// output's IoU with the ground truth is 0 is a failure, and the target is
+// output's IoU with the ground truth is 0, or where the tracker has given
+// the target up (removed it as lost), is a failure, and the target is
 // re-initialised 5 processed frames later. Accuracy is the mean IoU over a
 // sequence's frames, leaving out the 10 frames after each
 // (re)initialisation, and a summary averages it over sequences (per target
-// for a MOT clip), as VOT does. With
+// for a MOT clip), as VOT does; a target with no frame left to score is
+// left out of that mean rather than counted 0. For many targets the
+// frame-pooled accuracy (every scored target-frame alike) is the one to
+// judge by: a short track then weighs what its frames weigh. With
 // --stride N only every Nth frame is processed and every count above is in
 // processed frames.
 //
@@ -15,6 +19,10 @@
 // centre − true centre|; velocity error compares the predicted displacement
 // (predicted − previous output) with the true one (Euclidean, cosine,
 // magnitude difference).
+//
+// id_swaps (many targets): a scored target-frame whose output overlaps
+// another annotated target better than its own (IoU >= 0.5 with the other,
+// and more than with its own): the tracker is following a look-alike.
 #pragma once
 
 #include <functional>
@@ -45,12 +53,13 @@ struct Mean {
 struct Metrics {
   long frames = 0; // annotated processed frames within each target's life
   long failures = 0;
+  long id_swaps = 0;
   Mean accuracy, pos_err, out_err, pos_err_zero_velocity, vel_err, vel_cos, vel_mag;
   double seconds = 0;     // time inside the tracker
   long target_frames = 0; // target updates inside that time
   std::vector<Segment> segments;
   // Per-sequence (or per-target) accuracies, averaged for a summary as VOT
-  // does; a sequence with no frame left to score counts 0.
+  // does; a target with no frame left to score is not in it.
   Mean sequence_accuracy;
 
   void merge(const Metrics& o);

@@ -79,11 +79,14 @@ struct Stream {
       : params(p), index(i), kind(resolve_kind(p.source)),
         live(kind == SourceKind::Rtsp || kind == SourceKind::V4l2 || p.source.realtime),
         use_slot(live && lp.drop_policy == DropPolicy::Newest), captured(size_t(lp.capture_queue)),
-        flowed(size_t(lp.queue_capacity)), fitted(size_t(lp.queue_capacity)), motion(tp.motion),
+        flowed(size_t(lp.queue_capacity)), fitted(size_t(lp.queue_capacity)),
+        motion(tp.motion, tp.decouple, tp.reference_interval),
         tracker(std::make_unique<StreamTracker>(tp, std::move(template_detector),
                                                 StreamTracker::Motion::External)) {
+    std::vector<Box> initial;
     for (const auto& t : p.targets)
-      initial_boxes.push_back(t.box);
+      initial.push_back(t.box);
+    motion.set_initial_targets(std::move(initial));
   }
 
   const StreamParams params;
@@ -91,7 +94,6 @@ struct Stream {
   const SourceKind kind;
   const bool live;     // frames arrive on their own clock
   const bool use_slot; // live with DropPolicy::Newest: the LatestSlot, not the ring
-  std::vector<Box> initial_boxes;
   std::unique_ptr<StreamCapture> capture;
 
   // capture → flow: the newest frame (live) or a ring (recorded).
@@ -101,9 +103,10 @@ struct Stream {
   SpscRing<PacketPtr> flowed; // flow → homography
   SpscRing<PacketPtr> fitted; // homography → prediction
 
-  // Flow and homography stages (one thread at a time: flow(k) waits for fit(k−1)).
-  CameraMotion motion;
-  int frames_in_slice = 0;
+  // Flow and homography stages (one thread at a time: flow(k) waits for
+  // fit(k−1)); the update stage records each frame's boxes into it
+  // (StreamMotion's contract: record(k) before exclusion(k+2)).
+  StreamMotion motion;
   int64_t next_index = 0; // flow stage only
   double nominal_fps = 25;
 
@@ -111,7 +114,6 @@ struct Stream {
   std::unique_ptr<StreamTracker> tracker;
   PacketPtr in_flight;
   std::map<int, std::string> labels;
-  std::array<std::vector<Box>, 4> boxes_after; // update(j) writes [j % 4]; flow(j + 2) reads it
 
   // Progress, published with release by the stage that made it and read
   // with acquire by the stage that waits on it.
@@ -259,9 +261,8 @@ struct LivePipeline::Impl {
     }
     p->index = k;
     p->time = p->frame.media_s * s.nominal_fps;
-    p->exclude = k < 2 ? s.initial_boxes : s.boxes_after[(k - 2) % 4];
-    if (tracker_params.decouple)
-      p->corr = s.motion.correspond(p->frame.bgr, p->exclude);
+    p->exclude = s.motion.exclusion(k);
+    p->corr = s.motion.correspond(p->frame.bgr, p->exclude);
     ++s.next_index;
     s.stage_time[int(Stage::Flow)].record_ns(elapsed_since(t0));
     s.flowed.try_push(p); // room checked above; this thread is the only producer
@@ -284,17 +285,7 @@ struct LivePipeline::Impl {
     }
     PacketPtr p = std::move(*q);
     const int64_t t0 = steady_now_ns();
-    if (tracker_params.decouple) {
-      p->motion = s.motion.fit(p->corr);
-      // The slice hand-over: every n frames this frame becomes the reference.
-      if (p->corr.is_reference) {
-        s.frames_in_slice = 0;
-      } else if (++s.frames_in_slice >= tracker_params.reference_interval) {
-        s.motion.promote_current(p->exclude);
-        p->motion.reference_after = true;
-        s.frames_in_slice = 0;
-      }
-    }
+    p->motion = s.motion.fit(p->corr, p->exclude);
     s.stage_time[int(Stage::Homography)].record_ns(elapsed_since(t0));
     // release: flow(k+1) reads the CameraMotion this thread just changed.
     s.fitted_upto.store(p->index, std::memory_order_release);
@@ -323,11 +314,7 @@ struct LivePipeline::Impl {
     const int64_t t0 = steady_now_ns();
     StreamTracker& tr = *s.tracker;
     tr.begin_frame(p->frame.bgr, p->time, p->motion);
-    std::map<int, SearchRequest> requests;
-    for (const int id : tr.target_ids())
-      requests[id] = tr.plan(id);
-    tr.share_predictions(requests);
-    for (auto& [id, req] : requests) {
+    for (auto& [id, req] : tr.plan_frame()) {
       p->ids.push_back(id);
       p->requests.push_back(std::move(req));
     }
@@ -432,34 +419,24 @@ struct LivePipeline::Impl {
       rec.id = p->ids[i];
       rec.label = s.labels[rec.id];
       rec.result = tr.finish(rec.id, p->detections[i]);
-      rec.result.search = p->requests[i];
       // The mask belongs to the detection: published when the output is it.
       if (rec.result.updated && !tracker_params.output_posterior)
         rec.mask = p->detections[i].mask;
       out->tracks.push_back(std::move(rec));
     }
-    tr.end_frame();
-    // Lifecycle: a lost track is published once as lost, then removed.
-    for (const auto& rec : out->tracks)
-      if (rec.result.state == TrackState::Lost) {
-        tr.remove_target(rec.id);
-        s.labels.erase(rec.id);
-        out->removed.push_back(rec.id);
-        s.target_count.fetch_sub(1, std::memory_order_relaxed);
-        total_targets.fetch_sub(1, std::memory_order_relaxed);
-      }
+    // The tracker's lifecycle: tracks lost on this frame are gone now.
+    for (const int id : tr.end_frame()) {
+      s.labels.erase(id);
+      out->removed.push_back(id);
+      s.target_count.fetch_sub(1, std::memory_order_relaxed);
+      total_targets.fetch_sub(1, std::memory_order_relaxed);
+    }
     std::vector<TrackRecord> added;
     apply_commands(s, *p, out->removed, added);
-    std::vector<Box>& boxes = s.boxes_after[p->index % 4];
-    boxes.clear();
-    for (const auto& rec : out->tracks)
-      if (rec.result.state != TrackState::Lost &&
-          std::find(out->removed.begin(), out->removed.end(), rec.id) == out->removed.end())
-        boxes.push_back(rec.result.box);
-    for (auto& rec : added) {
-      boxes.push_back(rec.result.box);
+    // What flow(k+2) keeps out of its background: every target as it now stands.
+    s.motion.record(p->index, tr.target_boxes());
+    for (auto& rec : added)
       out->tracks.push_back(std::move(rec));
-    }
     out->frame = std::move(p->frame.bgr);
     s.stage_time[int(Stage::Update)].record_ns(elapsed_since(t0));
     while (!to_publish.try_push(out)) {
@@ -469,7 +446,7 @@ struct LivePipeline::Impl {
       std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
     publish_bell.ring();
-    // release: boxes_after and the tracker's state are complete before
+    // release: the recorded boxes and the tracker's state are complete before
     // flow(k+2) and prediction(k+1) may start.
     s.updated_upto.store(p->index, std::memory_order_release);
     s.busy.store(false, std::memory_order_release);

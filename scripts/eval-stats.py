@@ -1,0 +1,83 @@
+#!/usr/bin/env python3
+"""Is a variant's gain over the baseline more than noise? From motiontrack-eval JSON.
+
+For every variant against the baseline, over the sequences of the file
+(single-target clips; a MOT clip counts once, its per-target rows are left
+out): the difference of accuracy and of failures per 100 frames, per
+sequence, with a 90 % bootstrap interval over sequences (10 000 resamples,
+seeded, so the figures repeat). A gain is claimed only where the interval
+excludes 0. Also the ratio of predicted-centre error to zero velocity.
+
+    scripts/eval-stats.py benchmarks/stride1.json [--baseline baseline] [--json OUT]
+"""
+import argparse
+import json
+import random
+
+
+def bootstrap(deltas, reps=10000, level=0.90, seed=1):
+    """Percentile interval of the mean of deltas, resampling sequences."""
+    rng = random.Random(seed)
+    n = len(deltas)
+    means = sorted(sum(rng.choice(deltas) for _ in range(n)) / n for _ in range(reps))
+    lo = means[int((1 - level) / 2 * reps)]
+    hi = means[int((1 + level) / 2 * reps) - 1]
+    return sum(deltas) / n, lo, hi
+
+
+def sequences(doc, variant):
+    return {k: v for k, v in doc["variants"][variant]["sequences"].items() if "/id" not in k}
+
+
+def verdict(mean, lo, hi, better_is_higher=True):
+    if lo > 0:
+        return "gain" if better_is_higher else "loss"
+    if hi < 0:
+        return "loss" if better_is_higher else "gain"
+    return "within noise"
+
+
+def compare(doc, base, variant):
+    a, b = sequences(doc, base), sequences(doc, variant)
+    names = sorted(set(a) & set(b))
+    d_acc = [b[n]["accuracy"] - a[n]["accuracy"] for n in names]
+    d_fail = [b[n]["failures_per_100"] - a[n]["failures_per_100"] for n in names]
+    acc = bootstrap(d_acc)
+    fail = bootstrap(d_fail)
+    s = doc["variants"][variant]["summary"]
+    zv = s["pos_err_zero_velocity"]
+    return {
+        "variant": variant, "sequences": len(names),
+        "accuracy_delta": acc[0], "accuracy_ci90": [acc[1], acc[2]],
+        "accuracy_verdict": verdict(*acc),
+        "fail100_delta": fail[0], "fail100_ci90": [fail[1], fail[2]],
+        "fail100_verdict": verdict(*fail, better_is_higher=False),
+        "failures": s["failures"],
+        "failures_baseline": doc["variants"][base]["summary"]["failures"],
+        "pred_over_zero_velocity": s["pos_err"] / zv if zv else None,
+    }
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("json_file")
+    ap.add_argument("--baseline", default="baseline")
+    ap.add_argument("--json", help="write the comparisons here")
+    args = ap.parse_args()
+    doc = json.load(open(args.json_file))
+    rows = [compare(doc, args.baseline, v) for v in doc["variants"] if v != args.baseline]
+    print(f"| variant vs {args.baseline} | failures | Δ accuracy [90 % CI] | | Δ fail/100 [90 % CI] | | pred / zero-vel |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        ratio = f"{r['pred_over_zero_velocity']:.3f}" if r["pred_over_zero_velocity"] else "—"
+        print(f"| {r['variant']} | {r['failures_baseline']} → {r['failures']} | "
+              f"{r['accuracy_delta']:+.4f} [{r['accuracy_ci90'][0]:+.4f}, {r['accuracy_ci90'][1]:+.4f}] | "
+              f"{r['accuracy_verdict']} | "
+              f"{r['fail100_delta']:+.3f} [{r['fail100_ci90'][0]:+.3f}, {r['fail100_ci90'][1]:+.3f}] | "
+              f"{r['fail100_verdict']} | {ratio} |")
+    if args.json:
+        json.dump(rows, open(args.json, "w"), indent=2)
+
+
+if __name__ == "__main__":
+    main()
