@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -113,6 +115,102 @@ TEST(Protocol, ExpectedAverageOverlapKnownAnswers) {
   std::vector<Segment> shortest{{std::vector<double>(40, 0.8), false}};
   EXPECT_NEAR(expected_average_overlap(shortest, 100, 356, &used), 0.8, 1e-12);
   EXPECT_EQ(used, std::make_pair(1, 40));
+}
+
+// A tracker whose every output comes from a function of (tracker id, frame);
+// nullopt: the tracker has given the target up (it is missing from step()).
+class FunctionTracker final : public EvalTracker {
+public:
+  using Fn = std::function<std::optional<Box>(int id, int frame)>;
+  explicit FunctionTracker(Fn fn) : fn_(std::move(fn)) {}
+  int add(const cv::Mat&, const Box&, double) override {
+    live_.insert(next_);
+    return next_++;
+  }
+  void remove(int id) override { live_.erase(id); }
+  std::map<int, StepOutput> step(const cv::Mat&, double time) override {
+    std::map<int, StepOutput> out;
+    for (const int id : live_)
+      if (const auto b = fn_(id, int(time)))
+        out[id] = {*b, std::nullopt, 1.0};
+    return out;
+  }
+
+private:
+  Fn fn_;
+  std::set<int> live_;
+  int next_ = 1;
+};
+
+TEST(Protocol, ATargetTheTrackerGaveUpIsAFailure) {
+  const Sequence seq = straight_line(40);
+  // Present until frame 15, then removed by the tracker (lost) for good.
+  FunctionTracker tracker([&](int id, int f) -> std::optional<Box> {
+    if (id == 1 && f >= 15)
+      return std::nullopt;
+    return seq.truth.at(1)[f];
+  });
+  const SequenceResult r = run_sequence(seq, tracker, {});
+  EXPECT_EQ(r.total.failures, 1);
+  ASSERT_EQ(r.total.segments.size(), 2u);
+  EXPECT_TRUE(r.total.segments[0].failed);
+}
+
+TEST(Protocol, AFailedFrameIsNotAnIdSwap) {
+  // Two targets 100 px apart; on frames 20..24 target 1's output sits on
+  // target 2: no overlap with its own, so a failure, not a swap.
+  Sequence seq = straight_line(40);
+  for (int i = 0; i < 40; ++i)
+    seq.truth[2].push_back(Box{10.0 + 2 * i, 150, 20, 20});
+  seq.multi_target = true;
+  FunctionTracker tracker([&](int id, int f) -> std::optional<Box> {
+    // Tracker ids 1 and 2 start on frame 0 for ground-truth ids 1 and 2;
+    // target 1's re-initialisation gets id 3.
+    const int gt = id == 2 ? 2 : 1;
+    if (gt == 1 && f >= 20 && f < 25)
+      return seq.truth.at(2)[f];
+    return seq.truth.at(gt)[f];
+  });
+  const SequenceResult r = run_sequence(seq, tracker, {});
+  EXPECT_EQ(r.per_target.at(1).failures, 1);
+  EXPECT_EQ(r.per_target.at(2).failures, 0);
+  EXPECT_EQ(r.total.id_swaps, 0);
+  // Target 2 is scored on frames 11..39; target 1 before its failure
+  // (11..19) and after its re-initialisation on frame 26 (37..39).
+  EXPECT_EQ(r.per_target.at(2).accuracy.n, 29);
+  EXPECT_EQ(r.per_target.at(1).accuracy.n, 9 + 3);
+}
+
+TEST(Protocol, IdSwapIsCountedWhenTheOutputCoversAnotherTarget) {
+  Sequence seq = straight_line(30);
+  for (int i = 0; i < 30; ++i)
+    seq.truth[2].push_back(Box{14.0 + 2 * i, 50, 20, 20}); // 4 px to the right of target 1
+  seq.multi_target = true;
+  FunctionTracker tracker([&](int id, int f) -> std::optional<Box> {
+    if (id == 1 && f >= 12 && f < 16)
+      return seq.truth.at(2)[f]; // on the other target, still overlapping its own
+    return seq.truth.at(id)[f];
+  });
+  const SequenceResult r = run_sequence(seq, tracker, {});
+  EXPECT_EQ(r.total.failures, 0);
+  EXPECT_EQ(r.per_target.at(1).id_swaps, 4);
+  EXPECT_EQ(r.per_target.at(2).id_swaps, 0);
+  EXPECT_EQ(r.total.to_json()["id_swaps"], 4);
+}
+
+TEST(Protocol, ATargetWithNoScoredFrameIsLeftOutOfThePerTargetMean) {
+  // Target 2 lives 8 frames (shorter than the burn-in): nothing to score.
+  Sequence seq = straight_line(30);
+  seq.multi_target = true;
+  for (int i = 0; i < 30; ++i)
+    seq.truth[2].push_back(i < 8 ? std::optional<Box>(Box{300, 300, 20, 20}) : std::nullopt);
+  FunctionTracker tracker([&](int id, int f) -> std::optional<Box> {
+    return seq.truth.at(id == 2 ? 2 : 1)[f];
+  });
+  const SequenceResult r = run_sequence(seq, tracker, {});
+  EXPECT_EQ(r.per_target.at(2).accuracy.n, 0);
+  // Target 1's IoU is 1 on every scored frame; target 2 must not pull it to 0.5.
+  EXPECT_DOUBLE_EQ(r.total.to_json()["accuracy"].get<double>(), 1.0);
 }
 
 TEST(Protocol, SmokeRunOnShortRealSequence) {
