@@ -31,7 +31,13 @@ target_link_libraries(motiontrack_eval
 
 # motiontrack_live: the live stage pipeline (sources, stages, worker pool).
 add_library(motiontrack_live
+  live/detection_worker.cpp
+  live/flow_stage.cpp
   live/frame_source.cpp
+  live/homography_stage.cpp
   live/live_pipeline.cpp
-  live/stream_capture.cpp)
+  live/prediction_stage.cpp
+  live/publish_stage.cpp
+  live/stream_capture.cpp
+  live/update_stage.cpp)
 target_link_libraries(motiontrack_live PUBLIC motiontrack_pipeline Threads::Threads)

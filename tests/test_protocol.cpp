@@ -198,19 +198,24 @@ TEST(Protocol, IdSwapIsCountedWhenTheOutputCoversAnotherTarget) {
   EXPECT_EQ(r.total.to_json()["id_swaps"], 4);
 }
 
-TEST(Protocol, ATargetWithNoScoredFrameIsLeftOutOfThePerTargetMean) {
+TEST(Protocol, ATargetShorterThanTheBurnInIsJudgedOnItsTrackedFrames) {
   // Target 2 lives 8 frames (shorter than the burn-in): nothing to score.
   Sequence seq = straight_line(30);
   seq.multi_target = true;
   for (int i = 0; i < 30; ++i)
     seq.truth[2].push_back(i < 8 ? std::optional<Box>(Box{300, 300, 20, 20}) : std::nullopt);
   FunctionTracker tracker([&](int id, int f) -> std::optional<Box> {
-    return seq.truth.at(id == 2 ? 2 : 1)[f];
+    if (id != 2)
+      return seq.truth.at(1)[f];
+    Box b = *seq.truth.at(2)[f];
+    b.x += 10; // IoU 1/3
+    return b;
   });
   const SequenceResult r = run_sequence(seq, tracker, {});
   EXPECT_EQ(r.per_target.at(2).accuracy.n, 0);
-  // Target 1's IoU is 1 on every scored frame; target 2 must not pull it to 0.5.
-  EXPECT_DOUBLE_EQ(r.total.to_json()["accuracy"].get<double>(), 1.0);
+  // Target 1's IoU is 1 on every scored frame, target 2's 1/3 on the frames
+  // it was tracked; a zero for target 2 would give 0.5.
+  EXPECT_NEAR(r.total.to_json()["accuracy"].get<double>(), (1 + 1.0 / 3) / 2, 1e-12);
 }
 
 TEST(Protocol, SmokeRunOnShortRealSequence) {

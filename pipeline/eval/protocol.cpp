@@ -21,6 +21,7 @@ void Metrics::merge(const Metrics& o) {
   target_frames += o.target_frames;
   segments.insert(segments.end(), o.segments.begin(), o.segments.end());
   sequence_accuracy.merge(o.sequence_accuracy);
+  tracked_overlap.merge(o.tracked_overlap);
 }
 
 nlohmann::json Metrics::to_json() const {
@@ -180,6 +181,7 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
       }
       scored[id] = out.box;
       run.segment.overlaps.push_back(overlap);
+      m.tracked_overlap.add(overlap);
       if (run.since_init > opts.burn_in)
         m.accuracy.add(overlap);
       run.prev_out = out.box.centre();
@@ -208,9 +210,14 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
   const long tf = res.total.target_frames;
   Metrics total;
   for (auto& [id, m] : res.per_target) {
+    // A target whose every scored stretch was shorter than the burn-in
+    // (a short track, or a large stride) is judged on the frames it was
+    // tracked, burn-in included: one failure must not make it a zero.
     m.sequence_accuracy = Mean{};
     if (m.accuracy.n > 0)
       m.sequence_accuracy.add(m.accuracy.value());
+    else if (m.tracked_overlap.n > 0)
+      m.sequence_accuracy.add(m.tracked_overlap.value());
     total.merge(m);
   }
   // A single-target sequence counts once; a many-target clip once per target.

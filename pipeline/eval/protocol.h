@@ -6,8 +6,8 @@
 // re-initialised 5 processed frames later. Accuracy is the mean IoU over a
 // sequence's frames, leaving out the 10 frames after each
 // (re)initialisation, and a summary averages it over sequences (per target
-// for a MOT clip), as VOT does; a target with no frame left to score is
-// left out of that mean rather than counted 0. For many targets the
+// for a MOT clip), as VOT does; a target with no frame left after the
+// burn-in counts with its tracked frames' mean overlap rather than 0. For many targets the
 // frame-pooled accuracy (every scored target-frame alike) is the one to
 // judge by: a short track then weighs what its frames weigh. With
 // --stride N only every Nth frame is processed and every count above is in
@@ -59,8 +59,11 @@ struct Metrics {
   long target_frames = 0; // target updates inside that time
   std::vector<Segment> segments;
   // Per-sequence (or per-target) accuracies, averaged for a summary as VOT
-  // does; a target with no frame left to score is not in it.
+  // does. A target with no frame left after the burn-ins counts with the
+  // mean overlap of the frames it was tracked (burn-in included), and one
+  // never tracked at all is not in it.
   Mean sequence_accuracy;
+  Mean tracked_overlap; // every tracked frame's overlap, burn-in included
 
   void merge(const Metrics& o);
   nlohmann::json to_json() const;

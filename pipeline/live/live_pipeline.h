@@ -28,6 +28,13 @@
 //
 // The runtime API (add/remove/list targets, status) may be called from any
 // thread; commands are applied by the update stage between two frames.
+//
+// Each stage is a unit of its own, with its threading contract at its top:
+// flow_stage, homography_stage, prediction_stage, detection_worker,
+// update_stage, publish_stage (what they share: live_stream.h). What a
+// frame goes through is StreamTracker's and StreamMotion's, the same code
+// the evaluator runs; this class only decides when and on which thread
+// each step runs, and wires the stages, the capture threads and the API.
 #pragma once
 
 #include <atomic>

@@ -1,0 +1,157 @@
+// What the live pipeline's stages share: the packet a frame travels in, a
+// stream's state (split by the stage that owns each part), and the
+// pipeline-wide queues and doorbells. Internal to pipeline/live/: the
+// stages and live_pipeline.cpp include it, nothing else does.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <future>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <concurrentqueue/blockingconcurrentqueue.h>
+#include <concurrentqueue/concurrentqueue.h>
+
+#include "pipeline/live/latency_histogram.h"
+#include "pipeline/live/live_pipeline.h"
+#include "pipeline/live/spsc_ring.h"
+#include "pipeline/live/stream_capture.h"
+#include "pipeline/stream_motion.h"
+#include "pipeline/stream_tracker.h"
+
+namespace motiontrack::live {
+
+// One frame of one stream on its way through the stages. Owned by exactly
+// one stage at a time (it moves through the rings as a unique_ptr); while
+// its targets are being detected it stays owned by its stream's in_flight
+// and the workers write only their own detection slot.
+struct FramePacket {
+  CapturedFrame frame;
+  int64_t index = 0; // processed frames of the stream before this one
+  double time = 0;   // in nominal frame intervals, for the motion model
+  std::vector<Box> exclude;
+  Correspondences corr;
+  MotionEstimate motion;
+  std::vector<int> ids;
+  std::vector<SearchRequest> requests;
+  std::vector<Detection> detections;
+  std::atomic<int> pending{0}; // detection jobs not finished
+  int64_t detect_start_ns = 0;
+};
+using PacketPtr = std::unique_ptr<FramePacket>;
+
+// A runtime API call, applied by the update stage between two frames.
+struct Command {
+  enum class Kind { Add, Remove } kind = Kind::Add;
+  Box box;
+  std::string label;
+  int id = 0;
+  std::shared_ptr<std::promise<AddTargetResult>> reply;
+};
+void reply(Command& c, bool ok, int id, const std::string& error);
+
+int64_t elapsed_since(int64_t start_ns);
+
+// One stream. Each part says which stage owns it; the atomics at the end
+// are how one stage tells another that its part of frame k is complete.
+struct LiveStream {
+  LiveStream(const StreamParams& p, int i, const LivePipelineParams& lp, const TrackerParams& tp,
+             std::shared_ptr<Detector> template_detector);
+
+  // Set at construction, read by everyone.
+  const StreamParams params;
+  const int index;
+  const SourceKind kind;
+  const bool live;     // frames arrive on their own clock
+  const bool use_slot; // live with DropPolicy::Newest: the LatestSlot, not the ring
+  std::unique_ptr<StreamCapture> capture;
+
+  // capture → flow: the newest frame (live) or a ring (recorded).
+  LatestSlot<FramePacket> slot;
+  SpscRing<PacketPtr> captured;
+  Doorbell room_for_capture;  // rung by the flow stage when it takes from `captured`
+  SpscRing<PacketPtr> flowed; // flow → homography
+  SpscRing<PacketPtr> fitted; // homography → prediction
+
+  // Flow and homography stages (one thread at a time: flow(k) waits for
+  // fit(k−1)); the update stage records each frame's boxes into it
+  // (StreamMotion's contract: record(k) before exclusion(k+2)).
+  StreamMotion motion;
+  int64_t next_index = 0; // flow stage only
+  double nominal_fps = 25;
+
+  // Prediction and update stages (one thread at a time: `busy`).
+  std::unique_ptr<StreamTracker> tracker;
+  PacketPtr in_flight;
+  std::map<int, std::string> labels;
+
+  // Progress, published with release by the stage that made it and read
+  // with acquire by the stage that waits on it.
+  std::atomic<int64_t> fitted_upto{-1}, updated_upto{-1};
+  std::atomic<bool> busy{false}; // a frame is between prediction and update
+  std::atomic<bool> flow_done{false}, fit_done{false}, predict_done{false}, update_done{false};
+
+  moodycamel::ConcurrentQueue<Command> commands; // any API thread → update stage
+  std::atomic<int> target_count{0};              // tracked + adds not yet applied
+  std::atomic<int> frame_w{0}, frame_h{0};
+
+  std::atomic<uint64_t> n_captured{0}, n_processed{0}, n_dropped{0}, n_skipped{0};
+  std::array<LatencyHistogram, kStageCount> stage_time;
+  LatencyHistogram capture_to_publish;
+
+  mutable std::mutex status_mu; // the non-counter part of the status; not on the hot path
+  StreamState state = StreamState::Connecting;
+  std::string last_error;
+  std::vector<TrackRecord> last_tracks;
+  std::vector<int64_t> recent_publish_ns; // publish stage: for measured fps
+  double measured_fps = 0;
+  double nominal_fps_for_status = 0;
+};
+
+// The pipeline-wide hand-offs: who produces and who consumes each.
+struct PipelineContext {
+  LivePipelineParams params;
+  TrackerParams tracker_params;
+  std::vector<std::unique_ptr<LiveStream>> streams;
+  std::vector<std::shared_ptr<TrackSink>> sinks;
+
+  struct Job {
+    LiveStream* stream = nullptr; // nullptr: the worker exits
+    FramePacket* packet = nullptr;
+    int slot = 0;
+  };
+  moodycamel::BlockingConcurrentQueue<Job> jobs;          // prediction → workers
+  moodycamel::ConcurrentQueue<LiveStream*> detected;      // workers → update (frame complete)
+  SpscRing<std::unique_ptr<FrameTracks>> to_publish{256}; // update → publish (all streams)
+  Doorbell flow_bell, fit_bell, predict_bell, update_bell, publish_bell;
+
+  std::atomic<int> total_targets{0};
+  std::atomic<bool> stopping{false}, publish_finished{false};
+
+  size_t index_of(const std::string& id) const;
+};
+
+// The loop of a stage thread that serves every stream: scans them for
+// work, sleeps on the stage's doorbell when a whole scan found none, and
+// returns when every stream is done for the stage.
+template <typename Stage> void serve_streams(PipelineContext& ctx, Doorbell& bell, Stage& stage) {
+  for (;;) {
+    const uint32_t seen = bell.epoch();
+    bool worked = false, all_done = true;
+    for (auto& s : ctx.streams) {
+      while (stage.process(*s))
+        worked = true;
+      all_done = all_done && stage.done(*s);
+    }
+    if (all_done)
+      return;
+    if (!worked)
+      bell.wait(seen);
+  }
+}
+
+} // namespace motiontrack::live

@@ -1,0 +1,133 @@
+#include "pipeline/live/update_stage.h"
+
+#include <chrono>
+#include <thread>
+
+namespace motiontrack::live {
+
+void UpdateStage::apply_commands(LiveStream& s, FramePacket& p, std::vector<int>& removed,
+                                 std::vector<TrackRecord>& added) {
+  StreamTracker& tr = *s.tracker;
+  const auto add = [&](const Box& box, const std::string& label) {
+    const int id = tr.add_target(p.frame.bgr, box, p.time);
+    s.labels[id] = label;
+    TrackRecord rec;
+    rec.id = id;
+    rec.label = label;
+    rec.result.id = id;
+    rec.result.box = rec.result.predicted = box;
+    rec.result.confidence = 1;
+    added.push_back(rec);
+    return id;
+  };
+  if (p.index == 0)
+    for (const auto& t : s.params.targets)
+      add(t.box, t.label);
+  Command c;
+  while (s.commands.try_dequeue(c)) {
+    if (c.kind == Command::Kind::Add) {
+      reply(c, true, add(c.box, c.label), {});
+    } else if (tr.remove_target(c.id)) {
+      s.labels.erase(c.id);
+      removed.push_back(c.id);
+      s.target_count.fetch_sub(1, std::memory_order_relaxed);
+      ctx_.total_targets.fetch_sub(1, std::memory_order_relaxed);
+      reply(c, true, c.id, {});
+    } else {
+      reply(c, false, c.id, "stream '" + s.params.id + "' has no target " + std::to_string(c.id));
+    }
+  }
+}
+
+void UpdateStage::update(LiveStream& s) {
+  PacketPtr p = std::move(s.in_flight);
+  s.stage_time[int(Stage::Detection)].record_ns(elapsed_since(p->detect_start_ns));
+  const int64_t t0 = steady_now_ns();
+  StreamTracker& tr = *s.tracker;
+  auto out = std::make_unique<FrameTracks>();
+  out->stream_id = s.params.id;
+  out->sequence = p->frame.number;
+  out->index = p->index;
+  out->capture_ns = p->frame.capture_ns;
+  out->media_s = p->frame.media_s;
+  out->frame_size = p->frame.bgr.size();
+  out->motion = p->motion;
+  for (size_t i = 0; i < p->ids.size(); ++i) {
+    TrackRecord rec;
+    rec.id = p->ids[i];
+    rec.label = s.labels[rec.id];
+    rec.result = tr.finish(rec.id, p->detections[i]);
+    // The mask belongs to the detection: published when the output is it.
+    if (rec.result.updated && !ctx_.tracker_params.output_posterior)
+      rec.mask = p->detections[i].mask;
+    out->tracks.push_back(std::move(rec));
+  }
+  // The tracker's lifecycle: tracks lost on this frame are gone now.
+  for (const int id : tr.end_frame()) {
+    s.labels.erase(id);
+    out->removed.push_back(id);
+    s.target_count.fetch_sub(1, std::memory_order_relaxed);
+    ctx_.total_targets.fetch_sub(1, std::memory_order_relaxed);
+  }
+  std::vector<TrackRecord> added;
+  apply_commands(s, *p, out->removed, added);
+  // What flow(k+2) keeps out of its background: every target as it now stands.
+  s.motion.record(p->index, tr.target_boxes());
+  for (auto& rec : added)
+    out->tracks.push_back(std::move(rec));
+  out->frame = std::move(p->frame.bgr);
+  s.stage_time[int(Stage::Update)].record_ns(elapsed_since(t0));
+  while (!ctx_.to_publish.try_push(out)) {
+    // Full (256 frames): the publish stage is cheap and only ever briefly
+    // behind, so a short sleep rather than a doorbell of its own.
+    ctx_.publish_bell.ring();
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  ctx_.publish_bell.ring();
+  // release: the recorded boxes and the tracker's state are complete before
+  // flow(k+2) and prediction(k+1) may start.
+  s.updated_upto.store(p->index, std::memory_order_release);
+  s.busy.store(false, std::memory_order_release);
+  ctx_.flow_bell.ring();
+  ctx_.predict_bell.ring();
+}
+
+void UpdateStage::refuse_commands(LiveStream& s) {
+  Command c;
+  while (s.commands.try_dequeue(c)) {
+    if (c.kind == Command::Kind::Add) {
+      s.target_count.fetch_sub(1, std::memory_order_relaxed);
+      ctx_.total_targets.fetch_sub(1, std::memory_order_relaxed);
+    }
+    reply(c, false, c.id, "stream '" + s.params.id + "' has ended");
+  }
+}
+
+void UpdateStage::run() {
+  for (;;) {
+    const uint32_t seen = ctx_.update_bell.epoch();
+    bool worked = false;
+    LiveStream* s = nullptr;
+    while (ctx_.detected.try_dequeue(s)) {
+      update(*s);
+      worked = true;
+    }
+    bool all_done = true;
+    for (auto& st : ctx_.streams) {
+      if (!st->update_done.load(std::memory_order_relaxed) &&
+          st->predict_done.load(std::memory_order_acquire) &&
+          !st->busy.load(std::memory_order_acquire)) {
+        refuse_commands(*st);
+        st->update_done.store(true, std::memory_order_release);
+        ctx_.publish_bell.ring();
+      }
+      all_done = all_done && st->update_done.load(std::memory_order_relaxed);
+    }
+    if (all_done)
+      return;
+    if (!worked)
+      ctx_.update_bell.wait(seen);
+  }
+}
+
+} // namespace motiontrack::live

@@ -1,0 +1,35 @@
+// The update stage: finishes a stream's frame once every detection is in.
+// The tracker's finish() per target (Kalman update or coasting), its
+// end_frame() (slice hand-over, lost tracks removed), then the runtime
+// API's commands (adds start on this frame, removals), the boxes the flow
+// of frame k+2 will exclude, and the frame's FrameTracks to the publish
+// stage.
+//
+// Reads: the `detected` queue, the stream's in_flight packet and commands;
+// writes: the tracker, labels, counters, StreamMotion::record(k), and
+// publishes updated_upto and clears `busy` (release).
+// Threading: one thread for every stream; it is also the one that decides
+// that a stream is finished and answers its remaining commands.
+#pragma once
+
+#include "pipeline/live/live_stream.h"
+
+namespace motiontrack::live {
+
+class UpdateStage {
+public:
+  explicit UpdateStage(PipelineContext& ctx) : ctx_(ctx) {}
+  // The stage thread's loop; returns when every stream is done.
+  void run();
+
+private:
+  void update(LiveStream& s);
+  void apply_commands(LiveStream& s, FramePacket& p, std::vector<int>& removed,
+                      std::vector<TrackRecord>& added);
+  // Commands for streams that will see no more frames are answered now.
+  void refuse_commands(LiveStream& s);
+
+  PipelineContext& ctx_;
+};
+
+} // namespace motiontrack::live

@@ -1,0 +1,150 @@
+#!/usr/bin/env python3
+"""Chooses MotionTrack's tuned values by leave-one-clip-out cross-validation.
+
+Every clip of the developer set (the 20 single-target sequences and the MOT
+crowd clip, which counts as one clip) is run once per candidate value with
+motiontrack-eval (variant full, NanoTrack v2, strides 1 and 3), one
+parameter at a time with the others at their defaults. A clip's score is
+VOT's accuracy-robustness product A·exp(-30·F/N) (A: accuracy, frame-pooled
+for the MOT clip; F failures over N processed frames; 30 is VOT's
+robustness sensitivity), averaged over the two strides.
+
+Leave one clip out: for each clip, the value with the best mean score on
+the other clips is chosen (ties go to the reference value) and scored on
+the held-out clip. The cross-validated gain of tuning is the mean held-out
+score minus the held-out score of the reference value (the paper's or
+upstream's where there is one, else the earlier default), with a 90 %
+bootstrap interval over clips. Only where that interval excludes 0 does the
+tuned value stay; otherwise the reference value is kept.
+
+    scripts/cross-validate.py [--build build] [--out benchmarks/cv] [--params a,b] [--jobs 2]
+
+Results: OUT/<param>=<value>-s<stride>.json (motiontrack-eval output, reused
+when present) and OUT/cv.json, OUT/cv.md (the decisions).
+"""
+import argparse
+import concurrent.futures as cf
+import glob
+import json
+import math
+import os
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(__file__))
+from importlib import import_module
+
+stats = import_module("eval-stats")
+
+# name: (motiontrack-eval flag, candidates, reference value, why the reference)
+PARAMS = {
+    "theta_d": ("--theta-d", [0.2, 0.35, 0.5], 0.35, "earlier default (no value in the paper)"),
+    "velocity_damping": ("--velocity-damping", [0.5, 0.75, 1.0], 1.0, "paper: constant velocity"),
+    "mix_static": ("--mix-static", [True, False], False, "paper: Kalman prediction alone"),
+    "avoid_others": ("--avoid-others", [True, False], False, "paper/upstream: no discount"),
+    "region_sigmas": ("--region-sigmas", [0.0, 3.0], 0.0, "paper: S from the speed alone"),
+    "theta_v": ("--theta-v", [2.0, 4.0, 8.0], 4.0, "earlier default"),
+    "q_accel": ("--q-accel", [0.05, 0.1, 0.2], 0.1, "fitted to ground-truth acceleration"),
+    "r_pos": ("--r-pos", [0.01, 0.02, 0.05], 0.02, "fitted to NanoTrack's centre error"),
+    "static_ratio": ("--static-ratio", [0.0, 0.9], 0.0, "paper: H always fitted"),
+    "max_outlier_ratio": ("--max-outlier-ratio", [0.5, 0.8], 0.5, "earlier 30 % → widened; 0.5 a common RANSAC bound"),
+}
+STRIDES = [1, 3]
+SENSITIVITY = 30.0
+
+
+def flag_args(flag, value):
+    if isinstance(value, bool):
+        return [flag if value else "--no-" + flag[2:]]
+    return [flag, str(value)]
+
+
+def run_point(build, data, out, name, value, stride):
+    path = os.path.join(out, f"{name}={value}-s{stride}.json")
+    if os.path.exists(path):
+        return path
+    flag = PARAMS[name][0]
+    seqs = sorted(glob.glob(os.path.join(data, "sequences", "*/")))
+    mot = os.path.join(data, "multi", "tud_stadtmitte_a")
+    cmd = [os.path.join(build, "server", "motiontrack-eval"), *seqs, mot, "--detector",
+           "nanotrack-v2", "--threads", "1", "--variants", "full", "--stride", str(stride), "-q",
+           "--json", path + ".tmp", *flag_args(flag, value)]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    os.replace(path + ".tmp", path)
+    return path
+
+
+def clip_scores(path):
+    doc = json.load(open(path))
+    out = {}
+    for clip, m in doc["variants"]["full"]["sequences"].items():
+        if "/id" in clip:
+            continue
+        acc = m["accuracy_pooled"] if m.get("frames", 0) and "tud" in clip else m["accuracy"]
+        n = max(1, m["frames"])
+        out[clip] = acc * math.exp(-SENSITIVITY * m["failures"] / n)
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--build", default="build")
+    ap.add_argument("--data", default=os.environ.get("MOTIONTRACK_DATA",
+                                                      os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data")))
+    ap.add_argument("--out", default="benchmarks/cv")
+    ap.add_argument("--params", default=",".join(PARAMS))
+    ap.add_argument("--jobs", type=int, default=2)
+    args = ap.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    names = [p for p in args.params.split(",") if p]
+    for n in names:
+        if n not in PARAMS:
+            sys.exit(f"unknown parameter {n} (known: {', '.join(PARAMS)})")
+
+    jobs = [(n, v, s) for n in names for v in PARAMS[n][1] for s in STRIDES]
+    with cf.ThreadPoolExecutor(args.jobs) as ex:
+        paths = dict(zip(jobs, ex.map(lambda j: run_point(args.build, args.data, args.out, *j), jobs)))
+
+    results, lines = [], []
+    lines.append("| parameter | reference | candidates | chosen on all clips | LOO choices | CV gain vs reference [90 % CI] | decision |")
+    lines.append("|---|---|---|---|---|---|---|")
+    for n in names:
+        flag, cands, ref, why = PARAMS[n]
+        # score[value][clip], averaged over strides
+        score = {}
+        for v in cands:
+            per = [clip_scores(paths[(n, v, s)]) for s in STRIDES]
+            score[v] = {c: sum(p[c] for p in per) / len(per) for c in per[0]}
+        clips = sorted(score[ref])
+
+        def best(exclude):
+            def mean(v):
+                cs = [c for c in clips if c != exclude]
+                return sum(score[v][c] for c in cs) / len(cs)
+            top = max(mean(v) for v in cands)
+            # ties (within 1e-9) go to the reference
+            return ref if mean(ref) >= top - 1e-9 else max(cands, key=mean)
+
+        chosen_all = best(None)
+        choices = {c: best(c) for c in clips}
+        deltas = [score[choices[c]][c] - score[ref][c] for c in clips]
+        mean, lo, hi = stats.bootstrap(deltas)
+        keep = lo > 0
+        decision = chosen_all if keep else ref
+        counts = {}
+        for c in clips:
+            counts[str(choices[c])] = counts.get(str(choices[c]), 0) + 1
+        results.append({"parameter": n, "reference": ref, "reference_why": why,
+                        "candidates": cands, "chosen_all": chosen_all, "loo_choices": choices,
+                        "cv_gain": mean, "cv_gain_ci90": [lo, hi], "decision": decision,
+                        "in_sample_scores": {str(v): sum(score[v].values()) / len(clips) for v in cands}})
+        lines.append(f"| {n} | {ref} ({why}) | {', '.join(map(str, cands))} | {chosen_all} | "
+                     f"{', '.join(f'{k}×{v}' for k, v in counts.items())} | "
+                     f"{mean:+.4f} [{lo:+.4f}, {hi:+.4f}] | {decision} |")
+    json.dump(results, open(os.path.join(args.out, "cv.json"), "w"), indent=2)
+    open(os.path.join(args.out, "cv.md"), "w").write("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
