@@ -73,6 +73,11 @@ tracker:
   max_crop_growth: 1.0     # ASR may widen the crop up to this × the standard crop
   mix_static: true         # mix the Kalman prediction with "still in image/world" hypotheses
   mix_memory: 0.3          # weight of the newest error in those hypotheses' running means
+  mix_power: 1.0           # hypothesis weight 1/error^power (1: inverse variance; larger: lean on the best)
+  predict_scale: false     # with MP, the size prior from a filter of the side and its growth rate
+  scale_alpha: 0.5         # that filter's side gain
+  scale_beta: 0.1          # and its growth-rate gain
+  max_growth: 0.3          # growth rate bound (log side per frame)
   predict_size: false      # size prior from the Kalman state (true) or the last output (false)
   avoid_other_targets: true # discount candidates inside other targets' predictions
   output_posterior: false  # output the Kalman posterior instead of the detection

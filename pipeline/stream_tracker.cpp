@@ -1,5 +1,6 @@
 #include "pipeline/stream_tracker.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -82,6 +83,7 @@ int StreamTracker::add_target(const cv::Mat& bgr, const Box& box, double time) {
   t.kf = KalmanFilter(params_.kalman, t.last_ref);
   t.last_time = time;
   t.last_frame_box = box;
+  t.log_side = 0.5 * std::log(box.area());
   const int id = next_id_++;
   targets_.emplace(id, std::move(t));
   return id;
@@ -177,15 +179,30 @@ SearchRequest StreamTracker::plan(int id) {
     t.hypothesis_count = params_.decouple && gap.dot(gap) > 0.25 ? 3 : 2;
     cv::Point2d c(0, 0);
     double total = 0;
+    // Relative to the best hypothesis, so a large power cannot underflow.
+    const double best = *std::min_element(t.errors.begin(), t.errors.begin() + t.hypothesis_count);
     for (int i = 0; i < t.hypothesis_count; ++i) {
-      c += t.hypotheses[i] * (1 / t.errors[i]);
-      total += 1 / t.errors[i];
+      const double w = std::pow(best / t.errors[i], params_.mix_power);
+      c += t.hypotheses[i] * w;
+      total += w;
     }
     c *= 1 / total;
     prior = Box::from_centre(c.x, c.y, prior.w, prior.h);
   }
-  if (!params_.predict_size)
-    prior = Box::from_centre(prior.cx(), prior.cy(), t.last_frame_box.w, t.last_frame_box.h);
+  if (!params_.predict_size) {
+    // The last output's size, or (predict_scale) the side the scale filter
+    // predicts for this step with the last output's aspect.
+    double g = 1.0;
+    if (params_.predict && params_.predict_scale) {
+      const double side = std::sqrt(t.last_frame_box.area());
+      g = std::exp(t.log_side + t.growth * dt) / side;
+      // Never more than a factor 2 from the last output in one step, and
+      // never a degenerate box.
+      g = std::isfinite(g) ? std::clamp(g, 0.5, 2.0) : 1.0;
+    }
+    prior = Box::from_centre(prior.cx(), prior.cy(), t.last_frame_box.w * g,
+                             t.last_frame_box.h * g);
+  }
   r.predicted = prior;
   const cv::Matx22d J = jacobian_at(H_, t.kf.box().centre());
   const cv::Vec2d v = J * cv::Vec2d(t.kf.velocity().x, t.kf.velocity().y);
@@ -223,6 +240,7 @@ SearchRequest StreamTracker::plan(int id) {
 TargetResult StreamTracker::finish(int id, const Detection& det) {
   Target& t = targets_.at(id);
   TargetResult& r = t.pending;
+  const double dt = std::max(1e-3, time_ - t.last_time);
   r.confidence = det.confidence;
   t.last_time = time_;
   const bool confident = det.confidence > params_.theta_d;
@@ -236,12 +254,21 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
         t.errors[i] = (1 - b) * t.errors[i] + b * (d.dot(d) / s2 + 1e-6);
       }
     }
+    if (params_.predict && params_.predict_scale && det.raw.valid()) {
+      // α-β filter on the log side: r = log side(raw) − predicted log side.
+      const double predicted = t.log_side + t.growth * dt;
+      const double r = 0.5 * std::log(det.raw.area()) - predicted;
+      t.log_side = predicted + params_.scale_alpha * r;
+      t.growth = std::clamp(t.growth + params_.scale_beta * r / dt, -params_.max_growth,
+                            params_.max_growth);
+    }
     t.kf.update(to_reference(det.box));
     r.updated = true;
     r.box = params_.output_posterior && params_.predict ? to_frame(t.kf.box()) : det.box;
     r.state = TrackState::Tracking;
     t.coast_since = -1;
   } else {
+    t.log_side += t.growth * dt; // the scale filter coasts too
     // Coasting: the filter's prediction carries the target through.
     r.box = to_frame(t.kf.box());
     if (t.coast_since < 0)

@@ -67,11 +67,29 @@ struct TrackerParams {
   // Kalman prediction alone.
   bool mix_static = true;
   double mix_memory = 0.3; // weight of the newest error in the running mean
+  // Each hypothesis weighs 1 / error^mix_power: 1 is inverse-variance
+  // weighting, larger values lean harder on the best one (→ winner takes all).
+  double mix_power = 1.0;
   // Where the detector's size prior comes from: the Kalman state carried
   // through H (true), or the last output's size in the image (false), so
   // that the size is smoothed once, by the detector, and a homography that
   // fits the background's depth rather than the target's cannot rescale it.
   bool predict_size = false;
+  // With MP: predict the size as well as the position. An alpha-beta
+  // filter on the log of the target's side, fed by the detector's raw
+  // (unsmoothed) boxes, gives the side and its growth rate; the size prior
+  // is the side it predicts for this frame (aspect from the last output).
+  // The detector smooths its size towards that prior (upstream NanoTrack's
+  // lr·penalty·score), and anchored on the last size alone that smoothing
+  // lags a fast-growing target for good. The raw boxes, not the outputs,
+  // feed it: an output is already pulled towards the prior, and a rate
+  // learnt from outputs would feed on itself.
+  // Off by default: measured, it wins on fast-growing targets and loses on
+  // the rest, pedestrians of a crowd most (BENCHMARKS.md).
+  bool predict_scale = false;
+  double scale_alpha = 0.5; // side gain
+  double scale_beta = 0.1;  // growth-rate gain
+  double max_growth = 0.3; // |rate| bound, log side per frame interval
   // With MP: tell the detector where the stream's other targets are
   // predicted, so that it does not take one of them (a look-alike, or an
   // occluder passing in front) for this one; the target coasts instead.
@@ -183,6 +201,8 @@ private:
     std::array<cv::Point2d, 3> hypotheses;
     std::array<double, 3> errors{1, 1, 1};
     int hypothesis_count = 0;
+    double log_side = 0; // predict_scale: filtered log side
+    double growth = 0;   // and its rate, per frame interval
   };
 
   void hand_over();

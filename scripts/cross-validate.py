@@ -44,11 +44,19 @@ PARAMS = {
     "avoid_others": ("--avoid-others", [True, False], False, "paper/upstream: no discount"),
     "region_sigmas": ("--region-sigmas", [0.0, 3.0], 0.0, "paper: S from the speed alone"),
     "theta_v": ("--theta-v", [2.0, 4.0, 8.0], 4.0, "earlier default"),
+    "mix_power": ("--mix-power", [1.0, 3.0], 1.0, "inverse-variance weighting"),
+    "predict_scale": ("--predict-scale", [True, False], False, "upstream: size prior = last size"),
     "q_accel": ("--q-accel", [0.05, 0.1, 0.2], 0.1, "fitted to ground-truth acceleration"),
     "r_pos": ("--r-pos", [0.01, 0.02, 0.05], 0.02, "fitted to NanoTrack's centre error"),
     "static_ratio": ("--static-ratio", [0.0, 0.9], 0.0, "paper: H always fitted"),
     "max_outlier_ratio": ("--max-outlier-ratio", [0.5, 0.8], 0.5, "earlier 30 % → widened; 0.5 a common RANSAC bound"),
 }
+# The tracker's current defaults (pipeline/stream_tracker.h): a candidate
+# equal to its default is the one shared "default" run.
+DEFAULTS = {"theta_d": 0.35, "velocity_damping": 0.75, "mix_static": True, "avoid_others": True,
+            "region_sigmas": 3.0, "theta_v": 4.0, "q_accel": 0.1, "r_pos": 0.02,
+            "static_ratio": 0.9, "max_outlier_ratio": 0.8, "mix_power": 1.0,
+            "predict_scale": False}
 STRIDES = [1, 3]
 SENSITIVITY = 30.0
 
@@ -60,7 +68,8 @@ def flag_args(flag, value):
 
 
 def run_point(build, data, out, name, value, stride):
-    path = os.path.join(out, f"{name}={value}-s{stride}.json")
+    is_default = DEFAULTS.get(name) == value
+    path = os.path.join(out, f"default-s{stride}.json" if is_default else f"{name}={value}-s{stride}.json")
     if os.path.exists(path):
         return path
     flag = PARAMS[name][0]
@@ -68,7 +77,7 @@ def run_point(build, data, out, name, value, stride):
     mot = os.path.join(data, "multi", "tud_stadtmitte_a")
     cmd = [os.path.join(build, "server", "motiontrack-eval"), *seqs, mot, "--detector",
            "nanotrack-v2", "--threads", "1", "--variants", "full", "--stride", str(stride), "-q",
-           "--json", path + ".tmp", *flag_args(flag, value)]
+           "--json", path + ".tmp", *([] if is_default else flag_args(flag, value))]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     os.replace(path + ".tmp", path)
     return path
@@ -77,10 +86,13 @@ def run_point(build, data, out, name, value, stride):
 def clip_scores(path):
     doc = json.load(open(path))
     out = {}
-    for clip, m in doc["variants"]["full"]["sequences"].items():
+    rows = doc["variants"]["full"]["sequences"]
+    for clip, m in rows.items():
         if "/id" in clip:
             continue
-        acc = m["accuracy_pooled"] if m.get("frames", 0) and "tud" in clip else m["accuracy"]
+        multi = any(k.startswith(clip + "/id") for k in rows)
+        # Many targets: every target-frame alike (frame-pooled), as the issue asks.
+        acc = m["accuracy_pooled"] if multi else m["accuracy"]
         n = max(1, m["frames"])
         out[clip] = acc * math.exp(-SENSITIVITY * m["failures"] / n)
     return out
@@ -102,6 +114,9 @@ def main():
             sys.exit(f"unknown parameter {n} (known: {', '.join(PARAMS)})")
 
     jobs = [(n, v, s) for n in names for v in PARAMS[n][1] for s in STRIDES]
+    # The shared default runs first, alone per stride, so no two jobs write it.
+    for s in STRIDES:
+        run_point(args.build, args.data, args.out, names[0], DEFAULTS[names[0]], s)
     with cf.ThreadPoolExecutor(args.jobs) as ex:
         paths = dict(zip(jobs, ex.map(lambda j: run_point(args.build, args.data, args.out, *j), jobs)))
 

@@ -194,6 +194,11 @@ void read_tracker(Section s, TrackerParams& t) {
   s.get("max_crop_growth", t.max_crop_growth, 1, 8);
   s.get("mix_static", t.mix_static);
   s.get("mix_memory", t.mix_memory, 1e-3, 1);
+  s.get("mix_power", t.mix_power, 0, 16);
+  s.get("predict_scale", t.predict_scale);
+  s.get("scale_alpha", t.scale_alpha, 0, 1);
+  s.get("scale_beta", t.scale_beta, 0, 1);
+  s.get("max_growth", t.max_growth, 0, 2);
   s.get("predict_size", t.predict_size);
   s.get("avoid_other_targets", t.avoid_other_targets);
   s.get("output_posterior", t.output_posterior);

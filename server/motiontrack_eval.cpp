@@ -82,6 +82,25 @@ void add_method_options(CLI::App& app, mt::TrackerParams& p) {
   app.add_flag("--mix-static,!--no-mix-static", p.mix_static,
                "mix the prediction with 'stays put in the image', by recent error")
       ->group(g);
+  app.add_option("--mix-memory", p.mix_memory, "weight of the newest error in the mixing's running mean")
+      ->check(CLI::Range(0.01, 1.0))
+      ->group(g)
+      ->capture_default_str();
+  app.add_option("--mix-power", p.mix_power, "hypothesis weight 1/error^power (1: inverse variance)")
+      ->check(CLI::Range(0.0, 16.0))
+      ->group(g)
+      ->capture_default_str();
+  app.add_flag("--predict-scale,!--no-predict-scale", p.predict_scale,
+               "with MP, grow the size prior at the target's recent growth rate")
+      ->group(g);
+  app.add_option("--scale-alpha", p.scale_alpha, "scale filter: side gain")
+      ->check(CLI::Range(0.0, 1.0))
+      ->group(g)
+      ->capture_default_str();
+  app.add_option("--scale-beta", p.scale_beta, "scale filter: growth-rate gain")
+      ->check(CLI::Range(0.0, 1.0))
+      ->group(g)
+      ->capture_default_str();
   app.add_flag("--predict-size,!--no-predict-size", p.predict_size,
                "size prior from the Kalman state through H (default: the last output's size)")
       ->group(g);

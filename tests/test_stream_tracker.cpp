@@ -84,6 +84,52 @@ TEST(StreamTracker, CoastsWhenConfidenceIsLow) {
   EXPECT_FALSE(r.targets[0].updated);
 }
 
+// A detector (a mock, for the tracker's logic only) that sees a target at
+// a fixed centre whose side grows 10 % per frame, and smooths its output
+// towards the prior as NanoTrack does (lr 0.3).
+class GrowingTargetDetector final : public Detector {
+public:
+  std::string name() const override { return "growing"; }
+  double standard_crop_side(cv::Size2d t) const override { return 2 * std::max(t.width, t.height); }
+  std::unique_ptr<TargetTemplate> make_template(const DetectorFrame&, const Box&) override {
+    return std::make_unique<TargetTemplate>();
+  }
+  Detection detect(const DetectorFrame&, const TargetTemplate&, const SearchRequest& q) override {
+    side *= 1.1;
+    priors.push_back(q.prior.width);
+    Detection d;
+    d.raw = Box::from_centre(100, 100, side, side);
+    const double w = q.prior.width * 0.7 + side * 0.3;
+    d.box = Box::from_centre(100, 100, w, w);
+    d.confidence = 1;
+    return d;
+  }
+  double side = 20;
+  std::vector<double> priors;
+};
+
+TEST(StreamTracker, SizePriorFollowsAFastGrowingTarget) {
+  const cv::Mat f(200, 200, CV_8UC3, cv::Scalar::all(90));
+  double lag_on = 0, lag_off = 0;
+  for (const bool predict_scale : {true, false}) {
+    auto det = std::make_shared<GrowingTargetDetector>();
+    TrackerParams p = TrackerParams::variant("mp");
+    p.predict_scale = predict_scale;
+    StreamTracker tracker(p, det);
+    tracker.add_target(f, Box::from_centre(100, 100, 20, 20), 0);
+    Box last;
+    for (int i = 1; i <= 25; ++i)
+      last = tracker.process(f, i).targets.at(0).box;
+    (predict_scale ? lag_on : lag_off) = last.w / det->side;
+  }
+  // Anchored on the last size the output settles well below the target
+  // (about 0.82 of it at 10 % per frame and lr 0.3); the predicted prior
+  // catches up.
+  EXPECT_LT(lag_off, 0.85);
+  EXPECT_GT(lag_on, 0.95);
+  EXPECT_LT(lag_on, 1.1);
+}
+
 TEST(StreamTracker, VariantNames) {
   const TrackerParams b = TrackerParams::variant("baseline");
   EXPECT_FALSE(b.decouple || b.predict || b.adaptive_region);
