@@ -68,7 +68,7 @@ tracker:
   reference_interval: 3    # n: a new reference frame every n frames
   theta_d: 0.35            # θd: Kalman update only above this detector confidence
   theta_v: 4.0             # θv: speed (px per frame) at which the search scale k = 2
-  region_sigmas: 3.0       # the search window covers this many σ of the predicted centre
+  region_sigmas: 0.0       # the search window covers this many σ of the predicted centre
   min_window_scale: 0.0    # the window is never narrower than this × the detector's own
   max_crop_growth: 1.0     # ASR may widen the crop up to this × the standard crop
   mix_static: true         # mix the Kalman prediction with "still in image/world" hypotheses
@@ -79,7 +79,7 @@ tracker:
   scale_beta: 0.1          # and its growth-rate gain
   max_growth: 0.3          # growth rate bound (log side per frame)
   predict_size: false      # size prior from the Kalman state (true) or the last output (false)
-  avoid_other_targets: true # discount candidates inside other targets' predictions
+  avoid_other_targets: false # discount candidates inside other targets' predictions
   output_posterior: false  # output the Kalman posterior instead of the detection
   lost_after: 50           # frames of coasting before a track is lost (then removed)
   kalman:                  # noise, relative to the target's scale
@@ -88,7 +88,7 @@ tracker:
     r_pos: 0.02            # measurement: centre std
     r_size: 0.01           # measurement: size std
     init_vel: 0.10         # initial velocity std per frame
-    velocity_damping: 0.75 # velocity kept per frame (1: constant velocity)
+    velocity_damping: 1.0  # velocity kept per frame (1: constant velocity)
   camera_motion:
     work_width: 256        # frames are downscaled to this width for the fit
     use_features: true     # ORB matches
@@ -100,9 +100,9 @@ tracker:
     flow_levels: 3
     ransac_threshold: 1.5  # reprojection error, work pixels
     min_correspondences: 16 # fewer: decoupling not applied to the frame
-    max_outlier_ratio: 0.8 # more rejected: not applied (the last H stands)
+    max_outlier_ratio: 0.5 # more rejected: not applied (the last H stands)
     box_margin: 0.3        # target boxes (grown by this) are not background
-    static_ratio: 0.9      # identity chosen when it explains this share of the inliers
+    static_ratio: 0.0      # identity chosen when it explains this share of the inliers (0: never)
 
 streams:
   - id: synthetic

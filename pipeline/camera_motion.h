@@ -33,12 +33,15 @@ struct CameraMotionParams {
   int flow_levels = 3;            // LK pyramid levels
   double ransac_threshold = 1.5;  // reprojection error, work-image pixels
   int min_correspondences = 16;   // fewer: decoupling not applied
-  double max_outlier_ratio = 0.8; // more rejected by RANSAC: not applied
+  // More rejected by RANSAC: not applied. 0.5 by cross-validation over
+  // clips: 0.8 wins in sample (vot_car1) and loses on held-out clips.
+  double max_outlier_ratio = 0.5;
   double box_margin = 0.3;        // target boxes grow by this fraction per side
   // Model choice: when the identity (a camera that has not moved since the
   // reference) explains this fraction of H's inliers, H = I exactly, so a
   // static camera adds no fitting noise. 0: never.
-  double static_ratio = 0.9;
+  // 0 by cross-validation over clips: 0.9 made no difference held out.
+  double static_ratio = 0.0;
 };
 
 struct MotionEstimate {

@@ -28,8 +28,10 @@ struct KalmanParams {
   // Velocity kept per frame interval (1 = the paper's constant velocity). A
   // value under 1 makes velocity decay between measurements (v ← ρ^dt v,
   // x += v·(1 + ρ + … + ρ^(dt−1))), which predicts better when velocity is
-  // estimated from noisy detections of erratic targets.
-  double velocity_damping = 0.75;
+  // estimated from noisy detections of erratic targets. 1 by
+  // cross-validation over clips (BENCHMARKS.md): the 0.75 that wins in
+  // sample wins on a few clips and loses on the held-out ones.
+  double velocity_damping = 1.0;
 };
 
 class KalmanFilter {

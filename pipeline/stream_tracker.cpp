@@ -6,6 +6,12 @@
 
 namespace motiontrack {
 
+namespace {
+bool finite(const Box& b) {
+  return std::isfinite(b.x) && std::isfinite(b.y) && std::isfinite(b.w) && std::isfinite(b.h);
+}
+} // namespace
+
 TrackerParams TrackerParams::variant(const std::string& name, const TrackerParams& base) {
   TrackerParams p = base;
   const auto set = [&](bool md, bool mp, bool asr) {
@@ -177,6 +183,13 @@ SearchRequest StreamTracker::plan(int id) {
     // is "still in the image": count it once, not twice.
     const cv::Point2d gap = t.hypotheses[2] - t.hypotheses[1];
     t.hypothesis_count = params_.decouple && gap.dot(gap) > 0.25 ? 3 : 2;
+    // A hypothesis that is not finite (a homography that sends the point to
+    // infinity) and its error are forgotten, not mixed: 0·∞ would poison
+    // the prediction.
+    for (int i = 0; i < t.hypothesis_count; ++i)
+      if (!std::isfinite(t.hypotheses[i].x) || !std::isfinite(t.hypotheses[i].y) ||
+          !std::isfinite(t.errors[i]))
+        t.hypotheses[i] = t.hypotheses[1], t.errors[i] = 1;
     cv::Point2d c(0, 0);
     double total = 0;
     // Relative to the best hypothesis, so a large power cannot underflow.
@@ -189,6 +202,9 @@ SearchRequest StreamTracker::plan(int id) {
     c *= 1 / total;
     prior = Box::from_centre(c.x, c.y, prior.w, prior.h);
   }
+  // Whatever went wrong upstream, the search never goes to a non-finite place.
+  if (!finite(prior))
+    prior = t.last_frame_box;
   if (!params_.predict_size) {
     // The last output's size, or (predict_scale) the side the scale filter
     // predicts for this step with the last output's aspect.
@@ -262,7 +278,11 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
       t.growth = std::clamp(t.growth + params_.scale_beta * r / dt, -params_.max_growth,
                             params_.max_growth);
     }
-    t.kf.update(to_reference(det.box));
+    // A homography degenerate at the target (it sends it towards infinity)
+    // must not poison the filter: that frame's measurement is skipped.
+    const Box measured = to_reference(det.box);
+    if (finite(measured))
+      t.kf.update(measured);
     r.updated = true;
     r.box = params_.output_posterior && params_.predict ? to_frame(t.kf.box()) : det.box;
     r.state = TrackState::Tracking;
@@ -271,6 +291,8 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
     t.log_side += t.growth * dt; // the scale filter coasts too
     // Coasting: the filter's prediction carries the target through.
     r.box = to_frame(t.kf.box());
+    if (!finite(r.box))
+      r.box = t.last_frame_box;
     if (t.coast_since < 0)
       t.coast_since = time_;
     r.state = time_ - t.coast_since >= params_.lost_after ? TrackState::Lost : TrackState::Coasting;

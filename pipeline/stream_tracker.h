@@ -51,7 +51,9 @@ struct TrackerParams {
   double theta_d = 0.35;       // θd: update only above this confidence
   // ASR's window half-width is at least this many standard deviations of
   // the predicted centre, so the region follows the prediction's uncertainty.
-  double region_sigmas = 3.0;
+  // 0 (the paper's S from the speed alone) by cross-validation over clips:
+  // 3 made no difference held out.
+  double region_sigmas = 0.0;
   // ASR's window is never narrower than this fraction of the detector's
   // standard one (0: the paper's k down to 1, half the standard width).
   double min_window_scale = 0.0;
@@ -93,7 +95,9 @@ struct TrackerParams {
   // With MP: tell the detector where the stream's other targets are
   // predicted, so that it does not take one of them (a look-alike, or an
   // occluder passing in front) for this one; the target coasts instead.
-  bool avoid_other_targets = true;
+  // Off (upstream) by default: one crowd clip cannot cross-validate it; on
+  // it halves id swaps there and costs failures and accuracy (BENCHMARKS.md).
+  bool avoid_other_targets = false;
   // Output the Kalman posterior (true) or the detection itself (false).
   bool output_posterior = false;
   // Frames (nominal intervals) of coasting after which a track is lost.

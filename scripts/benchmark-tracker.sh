@@ -3,8 +3,10 @@
 # side by side in one run per setting, NanoTrack v2, one thread. Writes
 # JSON, tables and plots into benchmarks/ with the machine and date.
 #   scripts/benchmark-tracker.sh [BUILD_DIR [SETTING...]]
-# SETTING: stride1, stride3, mot-tud (default: all three). REPEAT=N sets the
-# timing repeats (default 3).
+# SETTING: stride1, stride3 (the 20 developer clips), mot-s1, mot-s3 (the
+# crowd clip), live (the live path checked against the evaluator's); default
+# all five. REPEAT=N sets the timing repeats (default 3). Each stride's
+# bootstrap comparison against the baseline goes to <setting>.stats.md.
 # Needs the models and data: MOTIONTRACK_MODELS / MOTIONTRACK_DATA, or
 # ../shared next to the checkout.
 set -euo pipefail
@@ -34,13 +36,23 @@ run() {  # name, extra args...
   "$eval_bin" "$@" --detector nanotrack-v2 --threads 1 --variants "$variants" --repeat "${REPEAT:-3}" -q \
     --json "$out/$name.json" | tee -a "$out/$name.txt"
 }
+stats() {  # name: the bootstrap comparison against the baseline
+  python3 scripts/eval-stats.py "$out/$1.json" --json "$out/$1.stats.json" > "$out/$1.stats.md"
+  cat "$out/$1.stats.md"
+}
 settings=("${@:2}")
-((${#settings[@]})) || settings=(stride1 stride3 mot-tud)
+((${#settings[@]})) || settings=(stride1 stride3 mot-s1 mot-s3 live)
 for s in "${settings[@]}"; do
   case $s in
-    stride1) run stride1 "${seqs[@]}" --stride 1 --plot "$out/stride1-vot_car1.png" --plot-sequence vot_car1 ;;
-    stride3) run stride3 "${seqs[@]}" --stride 3 --plot "$out/stride3-vot_car1.png" --plot-sequence vot_car1 ;;
-    mot-tud) run mot-tud "$data"/multi/tud_stadtmitte_a --stride 1 ;;
-    *) echo "unknown setting $s (stride1, stride3, mot-tud)" >&2; exit 1 ;;
+    stride1) run stride1 "${seqs[@]}" --stride 1 --plot "$out/stride1-vot_car1.png" --plot-sequence vot_car1 && stats stride1 ;;
+    stride3) run stride3 "${seqs[@]}" --stride 3 --plot "$out/stride3-vot_car1.png" --plot-sequence vot_car1 && stats stride3 ;;
+    mot-s1) run mot-s1 "$data"/multi/tud_stadtmitte_a --stride 1 ;;
+    mot-s3) run mot-s3 "$data"/multi/tud_stadtmitte_a --stride 3 ;;
+    live)  # the live path against the evaluator's, box for box
+      machine_info > "$out/live-check.txt"
+      "$eval_bin" --live "$data"/sequences/vot_book "$data"/sequences/davis_soapbox \
+        "$data"/multi/tud_stadtmitte_a --detector nanotrack-v2 --variants baseline,full \
+        --workers 3 --json "$out/live-check.json" | tee -a "$out/live-check.txt" ;;
+    *) echo "unknown setting $s (stride1, stride3, mot-s1, mot-s3, live)" >&2; exit 1 ;;
   esac
 done

@@ -9,13 +9,19 @@ VOT's accuracy-robustness product A·exp(-30·F/N) (A: accuracy, frame-pooled
 for the MOT clip; F failures over N processed frames; 30 is VOT's
 robustness sensitivity), averaged over the two strides.
 
+A second score judges the motion prediction: 1 − pos_err / zero-velocity
+error per clip (the predicted centre before detection against the previous
+output taken as the prediction), averaged over the two strides.
+
 Leave one clip out: for each clip, the value with the best mean score on
 the other clips is chosen (ties go to the reference value) and scored on
 the held-out clip. The cross-validated gain of tuning is the mean held-out
 score minus the held-out score of the reference value (the paper's or
 upstream's where there is one, else the earlier default), with a 90 %
-bootstrap interval over clips. Only where that interval excludes 0 does the
-tuned value stay; otherwise the reference value is kept.
+bootstrap interval over clips. The tuned value stays only where that
+interval excludes 0: on the tracking score, or on the prediction score
+while tracking loses nothing (its mean gain is not negative). Otherwise
+the reference value is kept.
 
     scripts/cross-validate.py [--build build] [--out benchmarks/cv] [--params a,b] [--jobs 2]
 
@@ -51,9 +57,12 @@ PARAMS = {
     "static_ratio": ("--static-ratio", [0.0, 0.9], 0.0, "paper: H always fitted"),
     "max_outlier_ratio": ("--max-outlier-ratio", [0.5, 0.8], 0.5, "earlier 30 % → widened; 0.5 a common RANSAC bound"),
 }
-# The tracker's current defaults (pipeline/stream_tracker.h): a candidate
-# equal to its default is the one shared "default" run.
-DEFAULTS = {"theta_d": 0.35, "velocity_damping": 0.75, "mix_static": True, "avoid_others": True,
+# The centre of the one-at-a-time search: every run passes all of these,
+# with the one parameter under test replaced, so the results do not depend
+# on the binary's defaults. They are the tracker's defaults before this
+# cross-validation (commit 63f6b00 plus the one tracking loop); a candidate
+# equal to its centre value is the one shared "default" run.
+HELD = {"theta_d": 0.35, "velocity_damping": 0.75, "mix_static": True, "avoid_others": True,
             "region_sigmas": 3.0, "theta_v": 4.0, "q_accel": 0.1, "r_pos": 0.02,
             "static_ratio": 0.9, "max_outlier_ratio": 0.8, "mix_power": 1.0,
             "predict_scale": False}
@@ -68,7 +77,7 @@ def flag_args(flag, value):
 
 
 def run_point(build, data, out, name, value, stride):
-    is_default = DEFAULTS.get(name) == value
+    is_default = HELD.get(name) == value
     path = os.path.join(out, f"default-s{stride}.json" if is_default else f"{name}={value}-s{stride}.json")
     if os.path.exists(path):
         return path
@@ -77,13 +86,18 @@ def run_point(build, data, out, name, value, stride):
     mot = os.path.join(data, "multi", "tud_stadtmitte_a")
     cmd = [os.path.join(build, "server", "motiontrack-eval"), *seqs, mot, "--detector",
            "nanotrack-v2", "--threads", "1", "--variants", "full", "--stride", str(stride), "-q",
-           "--json", path + ".tmp", *([] if is_default else flag_args(flag, value))]
+           "--json", path + ".tmp"]
+    for other, held in HELD.items():
+        cmd += flag_args(PARAMS[other][0], value if other == name else held)
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     os.replace(path + ".tmp", path)
     return path
 
 
-def clip_scores(path):
+def clip_scores(path, kind="track"):
+    """Per clip: the tracking score (kind "track"), or the prediction score
+    1 − pos_err / pos_err_zero_velocity (kind "predict"; 0 is as good as
+    zero velocity, higher is better)."""
     doc = json.load(open(path))
     out = {}
     rows = doc["variants"]["full"]["sequences"]
@@ -94,7 +108,12 @@ def clip_scores(path):
         # Many targets: every target-frame alike (frame-pooled), as the issue asks.
         acc = m["accuracy_pooled"] if multi else m["accuracy"]
         n = max(1, m["frames"])
-        out[clip] = acc * math.exp(-SENSITIVITY * m["failures"] / n)
+        if kind == "predict":
+            zv = m["pos_err_zero_velocity"]
+            # a clip whose prediction broke down (NaN) counts as no better than zero velocity
+            out[clip] = 1 - m["pos_err"] / zv if zv and m["pos_err"] is not None else 0.0
+        else:
+            out[clip] = acc * math.exp(-SENSITIVITY * m["failures"] / n)
     return out
 
 
@@ -116,46 +135,59 @@ def main():
     jobs = [(n, v, s) for n in names for v in PARAMS[n][1] for s in STRIDES]
     # The shared default runs first, alone per stride, so no two jobs write it.
     for s in STRIDES:
-        run_point(args.build, args.data, args.out, names[0], DEFAULTS[names[0]], s)
+        run_point(args.build, args.data, args.out, names[0], HELD[names[0]], s)
     with cf.ThreadPoolExecutor(args.jobs) as ex:
         paths = dict(zip(jobs, ex.map(lambda j: run_point(args.build, args.data, args.out, *j), jobs)))
 
     results, lines = [], []
-    lines.append("| parameter | reference | candidates | chosen on all clips | LOO choices | CV gain vs reference [90 % CI] | decision |")
-    lines.append("|---|---|---|---|---|---|---|")
+    lines.append("| parameter | reference | candidates | chosen on all clips | LOO choices | CV gain, tracking [90 % CI] | CV gain, prediction [90 % CI] | decision |")
+    lines.append("|---|---|---|---|---|---|---|---|")
     for n in names:
         flag, cands, ref, why = PARAMS[n]
-        # score[value][clip], averaged over strides
-        score = {}
-        for v in cands:
-            per = [clip_scores(paths[(n, v, s)]) for s in STRIDES]
-            score[v] = {c: sum(p[c] for p in per) / len(per) for c in per[0]}
-        clips = sorted(score[ref])
+        row = {"parameter": n, "reference": ref, "reference_why": why, "candidates": cands}
+        cells = []
+        for kind in ("track", "predict"):
+            # score[value][clip], averaged over strides
+            score = {}
+            for v in cands:
+                per = [clip_scores(paths[(n, v, s)], kind) for s in STRIDES]
+                score[v] = {c: sum(p[c] for p in per) / len(per) for c in per[0]}
+            clips = sorted(score[ref])
 
-        def best(exclude):
-            def mean(v):
-                cs = [c for c in clips if c != exclude]
-                return sum(score[v][c] for c in cs) / len(cs)
-            top = max(mean(v) for v in cands)
-            # ties (within 1e-9) go to the reference
-            return ref if mean(ref) >= top - 1e-9 else max(cands, key=mean)
+            def best(exclude):
+                def mean(v):
+                    cs = [c for c in clips if c != exclude]
+                    return sum(score[v][c] for c in cs) / len(cs)
+                top = max(mean(v) for v in cands)
+                # ties (within 1e-9) go to the reference
+                return ref if mean(ref) >= top - 1e-9 else max(cands, key=mean)
 
-        chosen_all = best(None)
-        choices = {c: best(c) for c in clips}
-        deltas = [score[choices[c]][c] - score[ref][c] for c in clips]
-        mean, lo, hi = stats.bootstrap(deltas)
-        keep = lo > 0
-        decision = chosen_all if keep else ref
-        counts = {}
-        for c in clips:
-            counts[str(choices[c])] = counts.get(str(choices[c]), 0) + 1
-        results.append({"parameter": n, "reference": ref, "reference_why": why,
-                        "candidates": cands, "chosen_all": chosen_all, "loo_choices": choices,
-                        "cv_gain": mean, "cv_gain_ci90": [lo, hi], "decision": decision,
-                        "in_sample_scores": {str(v): sum(score[v].values()) / len(clips) for v in cands}})
-        lines.append(f"| {n} | {ref} ({why}) | {', '.join(map(str, cands))} | {chosen_all} | "
-                     f"{', '.join(f'{k}×{v}' for k, v in counts.items())} | "
-                     f"{mean:+.4f} [{lo:+.4f}, {hi:+.4f}] | {decision} |")
+            chosen_all = best(None)
+            choices = {c: best(c) for c in clips}
+            deltas = [score[choices[c]][c] - score[ref][c] for c in clips]
+            mean, lo, hi = stats.bootstrap(deltas)
+            counts = {}
+            for c in clips:
+                counts[str(choices[c])] = counts.get(str(choices[c]), 0) + 1
+            row[kind] = {"chosen_all": chosen_all, "loo_choices": choices, "cv_gain": mean,
+                         "cv_gain_ci90": [lo, hi],
+                         "in_sample": {str(v): sum(score[v].values()) / len(clips) for v in cands}}
+            cells.append((chosen_all, counts, mean, lo, hi))
+        t, p = row["track"], row["predict"]
+        # The tuned value stays where its cross-validated gain excludes 0: on
+        # tracking, or on prediction without a significant tracking loss.
+        if t["cv_gain_ci90"][0] > 0:
+            decision = t["chosen_all"]
+        elif p["cv_gain_ci90"][0] > 0 and t["cv_gain"] >= 0 and t["cv_gain_ci90"][1] >= 0:
+            decision = p["chosen_all"]
+        else:
+            decision = ref
+        row["decision"] = decision
+        results.append(row)
+        (tc, tn, tm, tl, th), (pc, pn, pm, pl, ph) = cells
+        lines.append(f"| {n} | {ref} ({why}) | {', '.join(map(str, cands))} | {tc} / {pc} | "
+                     f"{', '.join(f'{k}×{v}' for k, v in tn.items())} / {', '.join(f'{k}×{v}' for k, v in pn.items())} | "
+                     f"{tm:+.4f} [{tl:+.4f}, {th:+.4f}] | {pm:+.4f} [{pl:+.4f}, {ph:+.4f}] | {decision} |")
     json.dump(results, open(os.path.join(args.out, "cv.json"), "w"), indent=2)
     open(os.path.join(args.out, "cv.md"), "w").write("\n".join(lines) + "\n")
     print("\n".join(lines))
