@@ -8,6 +8,7 @@ import sys
 
 COLUMNS = [("frames", "frames", "{}"), ("failures", "failures", "{}"),
            ("failures_per_100", "fail/100", "{:.2f}"), ("accuracy", "accuracy", "{:.3f}"),
+           ("accuracy_pooled", "pooled acc", "{:.3f}"), ("id_swaps", "id swaps", "{}"),
            ("eao", "EAO", "{:.3f}"), ("pos_err", "pos_err px", "{:.2f}"),
            ("out_err", "out_err px", "{:.2f}"), ("pos_err_zero_velocity", "zero-vel px", "{:.2f}"),
            ("vel_err", "vel_err", "{:.2f}"), ("vel_cos", "vel_cos", "{:.3f}"),
@@ -36,6 +37,8 @@ def per_sequence_table(doc, a="baseline", b="full"):
     rows = [f"| sequence | failures {a} / {b} | accuracy {a} / {b} | zero-vel px | pos_err {b} px | out_err {b} px |",
             "|---|---|---|---|---|---|"]
     for name in va:
+        if "/id" in name and "--targets" not in sys.argv:
+            continue
         x, y = va[name], vb[name]
         rows.append(f"| {name} | {x['failures']} / {y['failures']} | {x['accuracy']:.3f} / {y['accuracy']:.3f} | "
                     f"{y['pos_err_zero_velocity']:.1f} | {y['pos_err']:.1f} | {y['out_err']:.1f} |")

@@ -44,7 +44,7 @@ stats = import_module("eval-stats")
 
 # name: (motiontrack-eval flag, candidates, reference value, why the reference)
 PARAMS = {
-    "theta_d": ("--theta-d", [0.2, 0.35, 0.5], 0.35, "earlier default (no value in the paper)"),
+    "theta_d": ("--theta-d", [0.2, 0.35, 0.5], 0.35, "earlier default; no value in the paper"),
     "velocity_damping": ("--velocity-damping", [0.5, 0.75, 1.0], 1.0, "paper: constant velocity"),
     "mix_static": ("--mix-static", [True, False], False, "paper: Kalman prediction alone"),
     "avoid_others": ("--avoid-others", [True, False], False, "paper/upstream: no discount"),
@@ -55,7 +55,7 @@ PARAMS = {
     "q_accel": ("--q-accel", [0.05, 0.1, 0.2], 0.1, "fitted to ground-truth acceleration"),
     "r_pos": ("--r-pos", [0.01, 0.02, 0.05], 0.02, "fitted to NanoTrack's centre error"),
     "static_ratio": ("--static-ratio", [0.0, 0.9], 0.0, "paper: H always fitted"),
-    "max_outlier_ratio": ("--max-outlier-ratio", [0.5, 0.8], 0.5, "earlier 30 % → widened; 0.5 a common RANSAC bound"),
+    "max_outlier_ratio": ("--max-outlier-ratio", [0.5, 0.8], 0.5, "between the first value, 0.3, and the tuned 0.8; no value in the paper"),
 }
 # The centre of the one-at-a-time search: every run passes all of these,
 # with the one parameter under test replaced, so the results do not depend
