@@ -34,6 +34,12 @@ Client::Client(Participant& p, const QosParams& qos, const std::string& stream_f
   dds_qset_history(tq.q, DDS_HISTORY_KEEP_LAST, std::max(qos.track_history, 256));
   e_->frames =
       check(dds_create_reader(p.handle(), t.frames, tq.q, nullptr), "create FrameTracks reader");
+  // frames() sleeps on this until a sample is there (the read condition is
+  // the reader's child and goes with it).
+  e_->frames_waitset = check(dds_create_waitset(p.handle()), "create FrameTracks waitset");
+  const dds_entity_t has_data =
+      check(dds_create_readcondition(e_->frames, DDS_ANY_STATE), "create FrameTracks condition");
+  check(dds_waitset_attach(e_->frames_waitset, has_data, 0), "attach FrameTracks condition");
   Qos sq;
   status_qos(sq.q, qos);
   e_->status =

@@ -1,5 +1,7 @@
 #include "server/config.h"
 
+#include "net/limits.h"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -244,6 +246,10 @@ StreamParams read_stream(Section s, const fs::path& base) {
   s.get("id", p.id);
   if (p.id.empty())
     s.fail(id, "id", "must not be empty");
+  if (p.id.size() > net::kMaxStreamIdLength)
+    s.fail(id, "id",
+           "is " + std::to_string(p.id.size()) + " characters long, more than the " +
+               std::to_string(net::kMaxStreamIdLength) + " allowed");
   const YAML::Node uri = s.child("uri");
   if (!uri)
     s.fail(s.node(), "missing the required key 'uri' (a path, rtsp://..., /dev/videoN or "

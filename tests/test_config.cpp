@@ -96,6 +96,12 @@ TEST(Config, RefusesOutOfRange) {
   EXPECT_NE(k.find("tracker.kalman.velocity_damping: 0 is out of range"), std::string::npos) << k;
 }
 
+TEST(Config, RefusesAStreamIdLongerThanTheBound) {
+  const std::string e =
+      refusal("streams:\n  - id: " + std::string(200, 'c') + "\n    uri: synthetic\n");
+  EXPECT_NE(e.find("is 200 characters long, more than the 128 allowed"), std::string::npos) << e;
+}
+
 TEST(Config, RefusesBadEnumValue) {
   const std::string e = refusal(std::string("detector:\n  backend: tpu\n") + kStream);
   EXPECT_NE(e.find("detector.backend: 'tpu' is not one of cpu, opencl, cuda"), std::string::npos)

@@ -14,6 +14,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <sys/resource.h>
+
 #include <gtest/gtest.h>
 
 #include "net/client.h"
@@ -204,6 +206,23 @@ TEST(Dds, WithTwoServersTheOneThatHasTheStreamAnswers) {
   const auto ok = client.call(c, 10);
   ASSERT_TRUE(ok.has_value());
   EXPECT_TRUE(ok->ok) << ok->error;
+}
+
+// Waiting for frames that do not come sleeps; it does not spin a core.
+TEST(Dds, WaitingForFramesSleeps) {
+  net::Participant p;
+  net::Client client(p, {}, "no-such-stream");
+  rusage before{}, after{};
+  getrusage(RUSAGE_SELF, &before);
+  const auto frames = client.frames(1.0);
+  getrusage(RUSAGE_SELF, &after);
+  EXPECT_TRUE(frames.empty());
+  const auto cpu_s = [](const rusage& r) {
+    return double(r.ru_utime.tv_sec + r.ru_stime.tv_sec) +
+           1e-6 * double(r.ru_utime.tv_usec + r.ru_stime.tv_usec);
+  };
+  // The whole process (DDS's own threads included) over one second of waiting.
+  EXPECT_LT(cpu_s(after) - cpu_s(before), 0.3);
 }
 
 TEST(Dds, AClientThatComesAndGoesAHundredTimesLeaksNothing) {

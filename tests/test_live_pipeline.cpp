@@ -349,6 +349,32 @@ TEST(LivePipeline, CorruptImageInAFolderIsSkipped) {
   fs::remove_all(dir);
 }
 
+// A stream that ends must let the pipeline drain every time: the capture
+// thread marks itself finished before the state change wakes the flow
+// stage (the other order lost that wake-up in 2 runs of 3 of the server).
+TEST(LivePipeline, AnEndedStreamAlwaysDrains) {
+  const fs::path dir = fs::temp_directory_path() / "motiontrack_test_drain";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const cv::Mat img(48, 64, CV_8UC3, cv::Scalar(40, 80, 120));
+  for (int i = 0; i < 4; ++i)
+    cv::imwrite((dir / ("0000000" + std::to_string(i + 1) + ".png")).string(), img);
+  std::ofstream(dir / "00000005.png") << "not an image";
+  StreamParams s;
+  s.id = "drain";
+  s.source.uri = dir.string();
+  LivePipelineParams lp;
+  lp.workers = 1;
+  for (int run = 0; run < 20; ++run) {
+    LivePipeline p(lp, TrackerParams::variant("full"), detector_for_tests(false), {s});
+    p.start();
+    ASSERT_TRUE(p.wait_until_done(10)) << "run " << run << ": the pipeline did not drain";
+    p.stop();
+    EXPECT_EQ(p.status()[0].processed, 4u);
+  }
+  fs::remove_all(dir);
+}
+
 TEST(LivePipeline, TruncatedVideoFileEndsTheStreamWithoutHarm) {
   const fs::path file = fs::temp_directory_path() / "motiontrack_test_truncated.avi";
   SyntheticSceneParams sp;

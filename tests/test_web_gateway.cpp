@@ -426,6 +426,28 @@ struct WsViewer {
 
 } // namespace
 
+// Hostile subscriptions are bounded where they enter: a 100 000-character
+// stream id, or 20 000 ids in one message, are ignored, and the gateway
+// goes on serving (they crashed it before: a DDS topic name too long, and
+// 20 000 readers).
+TEST(WebHostile, OversizedSubscriptionsAreIgnored) {
+  web::GatewayConfig c = gateway_config();
+  web::Gateway gateway(c);
+  web::HttpServer http_server(c, gateway);
+  WsViewer viewer;
+  ASSERT_TRUE(viewer.open(http_server.port()));
+  viewer.subscribe(std::string(100000, 'x'));
+  json many = json::array();
+  for (int i = 0; i < 20000; ++i)
+    many.push_back("id" + std::to_string(i));
+  const std::string m = json{{"subscribe", many}}.dump();
+  mg_websocket_client_write(viewer.conn, MG_WEBSOCKET_OPCODE_TEXT, m.data(), m.size());
+  viewer.subscribe("a-fine-id"); // a fair one after them still works
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const HttpReply r = get(http_server.port(), "/api/gateway");
+  EXPECT_EQ(r.status, 200) << r.body;
+}
+
 TEST(WebEndToEnd, TheAPIAddsListsAndRemovesTargetsAndNamesRefusals) {
   const std::string id = "web-api-" + std::to_string(::getpid());
   InProcessServer server(id);

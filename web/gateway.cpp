@@ -132,8 +132,17 @@ void Gateway::retain_previews(const std::set<std::string>& add, const std::set<s
   }
   gone.clear();
   for (const auto& id : create) {
-    auto sub = std::make_unique<net::PreviewSubscription>(
-        participant_, id, [this](net::PreviewData&& p) { on_preview(std::move(p)); });
+    std::unique_ptr<net::PreviewSubscription> sub;
+    try {
+      sub = std::make_unique<net::PreviewSubscription>(
+          participant_, id, [this](net::PreviewData&& p) { on_preview(std::move(p)); });
+    } catch (const std::exception&) {
+      // DDS refused the reader (a name it cannot take, resources): this
+      // viewer gets no pictures of that stream; nothing else is affected.
+      std::lock_guard lock(previews_mu_);
+      previews_.erase(id);
+      continue;
+    }
     std::lock_guard lock(previews_mu_);
     auto it = previews_.find(id);
     if (it != previews_.end() && !it->second.sub)

@@ -1,5 +1,7 @@
 #include "web/http_server.h"
 
+#include "net/limits.h"
+
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -400,10 +402,17 @@ int HttpServer::on_ws_data(mg_connection* conn, int bits, char* data, size_t len
   // the frames with a picture.
   const json j = json::parse(std::string(data, len), nullptr, false);
   if (j.is_object() && j.contains("subscribe") && j["subscribe"].is_array()) {
+    // Bounded where it enters: a message past the limits is ignored whole.
+    if (j["subscribe"].size() > net::kMaxViewerStreams)
+      return 1;
     std::set<std::string> streams;
-    for (const auto& id : j["subscribe"])
-      if (id.is_string())
-        streams.insert(id.get<std::string>());
+    for (const auto& id : j["subscribe"]) {
+      if (!id.is_string())
+        continue;
+      if (id.get_ref<const std::string&>().size() > net::kMaxStreamIdLength)
+        return 1;
+      streams.insert(id.get<std::string>());
+    }
     const bool all =
         j.contains("all_tracks") && j["all_tracks"].is_boolean() && j["all_tracks"].get<bool>();
     s->gateway_.subscribe(state->viewer, std::move(streams), all);

@@ -55,8 +55,9 @@ void StreamCapture::run() {
       // A recorded source that is not there will not appear by retrying.
       const int max = params_.reconnect.max_attempts;
       if (!network || (max > 0 && attempt >= max)) {
-        on_state_(StreamState::Failed, error);
-        break;
+        source_->close();
+        finish(StreamState::Failed, error);
+        return;
       }
       on_state_(ever_opened ? StreamState::Reconnecting : StreamState::Connecting, error);
       if (!sleep_interruptible(next_delay(attempt++)))
@@ -88,8 +89,7 @@ void StreamCapture::run() {
     if (stop_.load(std::memory_order_relaxed))
       break;
     if (status == ReadStatus::End && !network) {
-      on_state_(StreamState::Ended, {});
-      finished_.store(true, std::memory_order_release);
+      finish(StreamState::Ended, {});
       return;
     }
     // A lost live source: try again after a delay.
@@ -98,9 +98,16 @@ void StreamCapture::run() {
       break;
   }
   source_->close();
-  if (stop_.load(std::memory_order_relaxed))
-    on_state_(StreamState::Ended, "stopped");
+  finish(StreamState::Ended, "stopped"); // the loop ends only when asked to stop
+}
+
+void StreamCapture::finish(StreamState final_state, const std::string& error) {
+  // finished_ before the state callback: the callback wakes the pipeline's
+  // flow stage, which must then see the capture finished, or it sleeps on
+  // a doorbell that nobody rings again (a stream that ended would hang the
+  // pipeline's drain).
   finished_.store(true, std::memory_order_release);
+  on_state_(final_state, error);
 }
 
 } // namespace motiontrack

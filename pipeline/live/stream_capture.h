@@ -46,6 +46,8 @@ public:
 
 private:
   void run();
+  // The thread's last act: marks it finished, then reports the final state.
+  void finish(StreamState final_state, const std::string& error);
   bool sleep_interruptible(double seconds);
   double next_delay(int attempt);
 
