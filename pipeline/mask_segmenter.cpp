@@ -38,7 +38,9 @@ cv::Mat segment_in_box(const cv::Mat& bgr, const Box& box, const MaskParams& p) 
   // GrabCut seeds its colour models with k-means on OpenCV's per-thread
   // RNG: reseeded here, so that a mask does not depend on which worker
   // computed it, or on what that worker computed before.
-  cv::theRNG().state = 0x9E3779B97F4A7C15ull ^ uint64_t(target.x * 73856093 ^ target.y * 19349663);
+  // (Unsigned arithmetic: the hash of a far-off box must not overflow an int.)
+  cv::theRNG().state = 0x9E3779B97F4A7C15ull ^ (uint64_t(uint32_t(target.x)) * 73856093u ^
+                                                uint64_t(uint32_t(target.y)) * 19349663u);
   cv::grabCut(patch, labels, inner, bgd, fgd, p.iterations, cv::GC_INIT_WITH_RECT);
   cv::Mat fg = (labels == cv::GC_FGD) | (labels == cv::GC_PR_FGD);
   cv::Mat up;

@@ -2,9 +2,12 @@
 
 #include "net/limits.h"
 
+#include <arpa/inet.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -42,6 +45,19 @@ public:
       : node_(node), path_(std::move(path)), file_(file) {
     if (node_ && !node_.IsNull() && !node_.IsMap())
       fail(node_, "expected a map, found " + show(node_));
+    // yaml-cpp keeps both of two equal keys and lookups find the first, so
+    // a repeated key would silently lose its second value: refused.
+    if (node_ && node_.IsMap()) {
+      std::map<std::string, YAML::Mark> seen;
+      for (const auto& kv : node_) {
+        const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : show(kv.first);
+        const auto [it, fresh] = seen.emplace(k, kv.first.Mark());
+        if (!fresh)
+          throw ConfigError(where(file_, kv.first.Mark()) + ": " + key_path(k) +
+                            ": duplicate key (first at line " +
+                            std::to_string(it->second.line + 1) + ")");
+      }
+    }
   }
 
   [[noreturn]] void fail(const YAML::Node& at, const std::string& key,
@@ -255,6 +271,16 @@ StreamParams read_stream(Section s, const fs::path& base) {
     s.fail(s.node(), "missing the required key 'uri' (a path, rtsp://..., /dev/videoN or "
                      "synthetic)");
   s.get("uri", p.source.uri);
+  if (p.source.uri.empty())
+    s.fail(uri, "uri", "must not be empty (a path, rtsp://..., /dev/videoN or synthetic)");
+  if (const auto sep = p.source.uri.find("://"); sep != std::string::npos) {
+    // Only RTSP comes over a network; anything else would be read as a
+    // mangled local path and fail at run time, not here.
+    const std::string scheme = p.source.uri.substr(0, sep);
+    if (scheme != "rtsp" && scheme != "rtsps")
+      s.fail(uri, "uri",
+             "scheme '" + scheme.substr(0, 16) + "' is not supported (rtsp://, a path, /dev/videoN or synthetic)");
+  }
   std::string kind = "auto";
   s.get("kind", kind, {"auto", "file", "rtsp", "v4l2", "folder", "synthetic"});
   p.source.kind = source_kind_from_string(kind);
@@ -350,6 +376,11 @@ ServerConfig parse_config(const std::string& text, const std::string& name) {
     Section s = top.section("metrics");
     s.get("enabled", c.metrics.enabled);
     s.get("address", c.metrics.address);
+    // civetweb binds something else when given an address that does not
+    // parse, so it is checked here: a dotted IPv4 address.
+    if (in_addr a{}; inet_pton(AF_INET, c.metrics.address.c_str(), &a) != 1)
+      s.fail(s.child("address"), "address",
+             "'" + c.metrics.address.substr(0, 64) + "' is not an IPv4 address (e.g. 127.0.0.1)");
     s.get("port", c.metrics.port, 0, 65535);
     s.finish();
   }

@@ -96,6 +96,29 @@ TEST(Config, RefusesOutOfRange) {
   EXPECT_NE(k.find("tracker.kalman.velocity_damping: 0 is out of range"), std::string::npos) << k;
 }
 
+TEST(Config, RefusesADuplicateKeyAtAnyLevel) {
+  const std::string top = refusal(std::string("tracker:\n  theta_d: 0.3\ntracker:\n  theta_d: 0.5\n") + kStream);
+  EXPECT_NE(top.find("bad.yaml:3:1: tracker: duplicate key (first at line 1)"), std::string::npos) << top;
+  const std::string nested = refusal(std::string("tracker:\n  theta_d: 0.3\n  theta_d: 0.5\n") + kStream);
+  EXPECT_NE(nested.find("bad.yaml:3:3: tracker.theta_d: duplicate key (first at line 2)"), std::string::npos) << nested;
+}
+
+TEST(Config, RefusesAnEmptyUriAndSchemesThatAreNotRtsp) {
+  const std::string empty = refusal("streams:\n  - id: a\n    uri: \"\"\n");
+  EXPECT_NE(empty.find("streams[0].uri: must not be empty"), std::string::npos) << empty;
+  for (const char* scheme : {"http", "ftp", "file"}) {
+    const std::string e =
+        refusal(std::string("streams:\n  - id: a\n    uri: ") + scheme + "://host/x\n");
+    EXPECT_NE(e.find(std::string("scheme '") + scheme + "' is not supported"), std::string::npos)
+        << e;
+  }
+}
+
+TEST(Config, RefusesAMetricsAddressThatIsNotOne) {
+  const std::string e = refusal(std::string("metrics:\n  address: 999.1.1.1\n") + kStream);
+  EXPECT_NE(e.find("metrics.address: '999.1.1.1' is not an IPv4 address"), std::string::npos) << e;
+}
+
 TEST(Config, RefusesAStreamIdLongerThanTheBound) {
   const std::string e =
       refusal("streams:\n  - id: " + std::string(200, 'c') + "\n    uri: synthetic\n");

@@ -270,6 +270,10 @@ TEST_F(WebHttp, APIErrorsSayWhatIsWrong) {
   EXPECT_EQ(notJson.status, 400);
   EXPECT_NE(json::parse(notJson.body)["error"].get<std::string>().find("not JSON"),
             std::string::npos);
+  // A number past a double is bad input (400), not a gateway fault (500).
+  EXPECT_EQ(send_json(port, "POST", "/api/streams/s/targets", R"({"x":1e400,"y":2,"w":3,"h":4})")
+                .status,
+            400);
   const HttpReply missing =
       send_json(port, "POST", "/api/streams/s/targets", R"({"x":1,"y":2,"w":3})");
   EXPECT_EQ(missing.status, 400);

@@ -313,7 +313,8 @@ int HttpServer::api(mg_connection* conn) {
     json j;
     try {
       j = json::parse(*body);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {
+      // parse_error, and out_of_range for a number past a double (1e400)
       return send_error(conn, 400, std::string("body is not JSON: ") + e.what());
     }
     if (!j.is_object())
