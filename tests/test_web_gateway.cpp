@@ -346,7 +346,10 @@ struct InProcessServer {
     auto publisher = std::make_shared<net::Publisher>(*participant);
     pipeline->add_sink(std::make_shared<DdsTrackSink>(publisher));
     PreviewConfig pc;
-    pc.fps = 10;
+    // 5 pictures a second: under ThreadSanitizer the pipeline itself may
+    // publish only about 10 frames a second, and the all_tracks check needs
+    // frames that have no picture.
+    pc.fps = 5;
     previews =
         std::make_shared<PreviewSink>(std::make_shared<net::PreviewPublisher>(*participant), pc);
     pipeline->add_sink(previews);
@@ -553,7 +556,7 @@ TEST(WebEndToEnd, AViewerGetsPicturesWithTheirFramesTracksAndOnlyWhileWatching) 
     viewer.tracks.clear();
     viewer.pictures.clear();
   }
-  // all_tracks: every frame's (about 10 pictures a second from a 25 fps
+  // all_tracks: every frame's (about 5 pictures a second from a 25 fps
   // source: most frames have none).
   viewer.subscribe(id, true);
   ASSERT_TRUE(wait_for([&] { return viewer.picture_count() >= 10; }, 15));
