@@ -23,20 +23,20 @@
 namespace motiontrack {
 
 struct CameraMotionParams {
-  int work_width = 256;           // frames are downscaled to this width (never up)
-  bool use_features = true;       // ORB matches
-  bool use_flow = true;           // LK flow vectors
-  int orb_features = 100;         // ORB keypoints per frame
-  int orb_levels = 2;             // ORB pyramid levels
-  double match_ratio = 0.8;       // Lowe ratio test on Hamming distances
-  int flow_corners = 100;         // Shi-Tomasi corners of the reference for LK
-  int flow_levels = 3;            // LK pyramid levels
-  double ransac_threshold = 1.5;  // reprojection error, work-image pixels
-  int min_correspondences = 16;   // fewer: decoupling not applied
+  int work_width = 256;          // frames are downscaled to this width (never up)
+  bool use_features = true;      // ORB matches
+  bool use_flow = true;          // LK flow vectors
+  int orb_features = 100;        // ORB keypoints per frame
+  int orb_levels = 2;            // ORB pyramid levels
+  double match_ratio = 0.8;      // Lowe ratio test on Hamming distances
+  int flow_corners = 100;        // Shi-Tomasi corners of the reference for LK
+  int flow_levels = 3;           // LK pyramid levels
+  double ransac_threshold = 1.5; // reprojection error, work-image pixels
+  int min_correspondences = 16;  // fewer: decoupling not applied
   // More rejected by RANSAC: not applied. 0.5 by cross-validation over
   // clips: 0.8 wins in sample (vot_car1) and loses on held-out clips.
   double max_outlier_ratio = 0.5;
-  double box_margin = 0.3;        // target boxes grow by this fraction per side
+  double box_margin = 0.3; // target boxes grow by this fraction per side
   // Model choice: when the identity (a camera that has not moved since the
   // reference) explains this fraction of H's inliers, H = I exactly, so a
   // static camera adds no fitting noise. 0: never.

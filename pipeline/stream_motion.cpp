@@ -4,8 +4,7 @@
 
 namespace motiontrack {
 
-StreamMotion::StreamMotion(const CameraMotionParams& params, bool decouple,
-                           int reference_interval)
+StreamMotion::StreamMotion(const CameraMotionParams& params, bool decouple, int reference_interval)
     : motion_(params), decouple_(decouple), interval_(reference_interval) {
   if (interval_ < 1)
     throw std::invalid_argument("reference_interval must be >= 1");

@@ -216,8 +216,8 @@ SearchRequest StreamTracker::plan(int id) {
       // never a degenerate box.
       g = std::isfinite(g) ? std::clamp(g, 0.5, 2.0) : 1.0;
     }
-    prior = Box::from_centre(prior.cx(), prior.cy(), t.last_frame_box.w * g,
-                             t.last_frame_box.h * g);
+    prior =
+        Box::from_centre(prior.cx(), prior.cy(), t.last_frame_box.w * g, t.last_frame_box.h * g);
   }
   r.predicted = prior;
   const cv::Matx22d J = jacobian_at(H_, t.kf.box().centre());

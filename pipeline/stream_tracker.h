@@ -91,7 +91,7 @@ struct TrackerParams {
   bool predict_scale = false;
   double scale_alpha = 0.5; // side gain
   double scale_beta = 0.1;  // growth-rate gain
-  double max_growth = 0.3; // |rate| bound, log side per frame interval
+  double max_growth = 0.3;  // |rate| bound, log side per frame interval
   // With MP: tell the detector where the stream's other targets are
   // predicted, so that it does not take one of them (a look-alike, or an
   // occluder passing in front) for this one; the target coasts instead.

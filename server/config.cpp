@@ -279,7 +279,8 @@ StreamParams read_stream(Section s, const fs::path& base) {
     const std::string scheme = p.source.uri.substr(0, sep);
     if (scheme != "rtsp" && scheme != "rtsps")
       s.fail(uri, "uri",
-             "scheme '" + scheme.substr(0, 16) + "' is not supported (rtsp://, a path, /dev/videoN or synthetic)");
+             "scheme '" + scheme.substr(0, 16) +
+                 "' is not supported (rtsp://, a path, /dev/videoN or synthetic)");
   }
   std::string kind = "auto";
   s.get("kind", kind, {"auto", "file", "rtsp", "v4l2", "folder", "synthetic"});

@@ -156,7 +156,13 @@ int main(int argc, char** argv) {
                       "stop after this many frames (0: when the stream stops)");
   overlay->add_flag("--reliable", reliable,
                     "reliable reader (needs a server with dds.reliable_tracks)");
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help is 0; every usage error is 2, as the README says (CLI11's own
+    // codes are 100 and up).
+    return app.exit(e) == 0 ? 0 : 2;
+  }
 
   try {
     net::Participant participant(dds_config, uint32_t(domain));

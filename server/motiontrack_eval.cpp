@@ -82,11 +82,13 @@ void add_method_options(CLI::App& app, mt::TrackerParams& p) {
   app.add_flag("--mix-static,!--no-mix-static", p.mix_static,
                "mix the prediction with 'stays put in the image', by recent error")
       ->group(g);
-  app.add_option("--mix-memory", p.mix_memory, "weight of the newest error in the mixing's running mean")
+  app.add_option("--mix-memory", p.mix_memory,
+                 "weight of the newest error in the mixing's running mean")
       ->check(CLI::Range(0.01, 1.0))
       ->group(g)
       ->capture_default_str();
-  app.add_option("--mix-power", p.mix_power, "hypothesis weight 1/error^power (1: inverse variance)")
+  app.add_option("--mix-power", p.mix_power,
+                 "hypothesis weight 1/error^power (1: inverse variance)")
       ->check(CLI::Range(0.0, 16.0))
       ->group(g)
       ->capture_default_str();
@@ -178,7 +180,8 @@ void print_table(const nlohmann::json& variants, const std::vector<std::string>&
 // one-pass scores of both and how far apart their boxes are.
 int run_live(const Options& o, const std::vector<ev::Sequence>& seqs, const mt::DetectorParams& dp,
              const std::vector<std::string>& variants) {
-  nlohmann::json out = {{"mode", "live"}, {"workers", o.workers}, {"variants", nlohmann::json::object()}};
+  nlohmann::json out = {
+      {"mode", "live"}, {"workers", o.workers}, {"variants", nlohmann::json::object()}};
   std::printf("%-22s %-9s %7s %9s %9s %7s %7s %10s %9s\n", "sequence", "variant", "frames",
               "iou_live", "iou_eval", "zero_l", "zero_e", "max_diff", "mismatch");
   bool agree = true;
@@ -195,15 +198,12 @@ int run_live(const Options& o, const std::vector<ev::Sequence>& seqs, const mt::
       std::printf("%-22s %-9s %7ld %9.4f %9.4f %7ld %7ld %10.2e %9ld\n", seq.name.c_str(),
                   v.c_str(), sl.target_frames, sl.mean_iou, so.mean_iou, sl.zero_overlap,
                   so.zero_overlap, d.max_px, d.mismatched);
-      out["variants"][v][seq.name] = {{"target_frames", sl.target_frames},
-                                      {"mean_iou_live", sl.mean_iou},
-                                      {"mean_iou_offline", so.mean_iou},
-                                      {"zero_overlap_live", sl.zero_overlap},
-                                      {"zero_overlap_offline", so.zero_overlap},
-                                      {"max_box_diff_px", d.max_px},
-                                      {"mismatched_target_frames", d.mismatched},
-                                      {"seconds_live", live.seconds},
-                                      {"seconds_offline", offline.seconds}};
+      out["variants"][v][seq.name] = {
+          {"target_frames", sl.target_frames},        {"mean_iou_live", sl.mean_iou},
+          {"mean_iou_offline", so.mean_iou},          {"zero_overlap_live", sl.zero_overlap},
+          {"zero_overlap_offline", so.zero_overlap},  {"max_box_diff_px", d.max_px},
+          {"mismatched_target_frames", d.mismatched}, {"seconds_live", live.seconds},
+          {"seconds_offline", offline.seconds}};
     }
   }
   out["paths_agree"] = agree;

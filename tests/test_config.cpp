@@ -97,10 +97,15 @@ TEST(Config, RefusesOutOfRange) {
 }
 
 TEST(Config, RefusesADuplicateKeyAtAnyLevel) {
-  const std::string top = refusal(std::string("tracker:\n  theta_d: 0.3\ntracker:\n  theta_d: 0.5\n") + kStream);
-  EXPECT_NE(top.find("bad.yaml:3:1: tracker: duplicate key (first at line 1)"), std::string::npos) << top;
-  const std::string nested = refusal(std::string("tracker:\n  theta_d: 0.3\n  theta_d: 0.5\n") + kStream);
-  EXPECT_NE(nested.find("bad.yaml:3:3: tracker.theta_d: duplicate key (first at line 2)"), std::string::npos) << nested;
+  const std::string top =
+      refusal(std::string("tracker:\n  theta_d: 0.3\ntracker:\n  theta_d: 0.5\n") + kStream);
+  EXPECT_NE(top.find("bad.yaml:3:1: tracker: duplicate key (first at line 1)"), std::string::npos)
+      << top;
+  const std::string nested =
+      refusal(std::string("tracker:\n  theta_d: 0.3\n  theta_d: 0.5\n") + kStream);
+  EXPECT_NE(nested.find("bad.yaml:3:3: tracker.theta_d: duplicate key (first at line 2)"),
+            std::string::npos)
+      << nested;
 }
 
 TEST(Config, RefusesAnEmptyUriAndSchemesThatAreNotRtsp) {

@@ -14,6 +14,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <sys/resource.h>
 
 #include <gtest/gtest.h>
@@ -206,6 +207,19 @@ TEST(Dds, WithTwoServersTheOneThatHasTheStreamAnswers) {
   const auto ok = client.call(c, 10);
   ASSERT_TRUE(ok.has_value());
   EXPECT_TRUE(ok->ok) << ok->error;
+}
+
+// A usage error of the client exits with 2, as the README says.
+TEST(Dds, ClientUsageErrorsExitWithTwo) {
+  for (const char* args : {"remove synthetic abc", "watch", "no-such-command"}) {
+    const std::string cmd = std::string(MOTIONTRACK_CLIENT_BIN) + " " + args + " > /dev/null 2>&1";
+    const int rc = std::system(cmd.c_str());
+    ASSERT_TRUE(WIFEXITED(rc)) << args;
+    EXPECT_EQ(WEXITSTATUS(rc), 2) << args;
+  }
+  const int help =
+      std::system((std::string(MOTIONTRACK_CLIENT_BIN) + " --help > /dev/null").c_str());
+  EXPECT_EQ(WEXITSTATUS(help), 0);
 }
 
 // Waiting for frames that do not come sleeps; it does not spin a core.

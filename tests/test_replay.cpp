@@ -66,8 +66,8 @@ TEST(Replay, RefusesASequenceWithNoTargetOnItsFirstFrame) {
   seq.name = "empty";
   seq.frames = {"/nonexistent/00000001.jpg"};
   seq.truth[1] = {std::nullopt};
-  EXPECT_THROW(replay_offline(seq, TrackerParams{}, Detector::create(DetectorParams{
-                                                        DetectorKind::Ncc, {}, "cpu"})),
+  EXPECT_THROW(replay_offline(seq, TrackerParams{},
+                              Detector::create(DetectorParams{DetectorKind::Ncc, {}, "cpu"})),
                std::runtime_error);
 }
 

@@ -271,9 +271,9 @@ TEST_F(WebHttp, APIErrorsSayWhatIsWrong) {
   EXPECT_NE(json::parse(notJson.body)["error"].get<std::string>().find("not JSON"),
             std::string::npos);
   // A number past a double is bad input (400), not a gateway fault (500).
-  EXPECT_EQ(send_json(port, "POST", "/api/streams/s/targets", R"({"x":1e400,"y":2,"w":3,"h":4})")
-                .status,
-            400);
+  EXPECT_EQ(
+      send_json(port, "POST", "/api/streams/s/targets", R"({"x":1e400,"y":2,"w":3,"h":4})").status,
+      400);
   const HttpReply missing =
       send_json(port, "POST", "/api/streams/s/targets", R"({"x":1,"y":2,"w":3})");
   EXPECT_EQ(missing.status, 400);
@@ -292,6 +292,25 @@ TEST_F(WebHttp, APIErrorsSayWhatIsWrong) {
   const HttpReply noServer =
       send_json(port, "POST", "/api/streams/s/targets", R"({"x":1,"y":2,"w":3,"h":4})");
   EXPECT_EQ(noServer.status, 504);
+}
+
+// Another site's page may not command the gateway: its preflight gets no
+// CORS grant, and a post carrying its Origin is refused before it reaches
+// any server.
+TEST_F(WebHttp, CrossOriginControlIsRefused) {
+  start(gateway_config());
+  const HttpReply pre =
+      http(port, "OPTIONS /api/streams/s/targets HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+                 "Origin: http://evil.example\r\nAccess-Control-Request-Method: POST\r\n"
+                 "Connection: close\r\n\r\n");
+  EXPECT_EQ(header(pre, "Access-Control-Allow-Origin"), "") << pre.status;
+  const std::string body = R"({"x":1,"y":2,"w":3,"h":4})";
+  const HttpReply post = http(
+      port, "POST /api/streams/s/targets HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n"
+            "Origin: http://evil.example\r\nContent-Type: application/json\r\nContent-Length: " +
+                std::to_string(body.size()) + "\r\n\r\n" + body);
+  EXPECT_EQ(post.status, 403) << post.body;
+  EXPECT_EQ(header(post, "Access-Control-Allow-Origin"), "");
 }
 
 TEST_F(WebHttp, WhenATokenIsRequiredControlWithoutItIsRefused) {

@@ -151,7 +151,11 @@ HttpServer::HttpServer(const GatewayConfig& config, Gateway& gateway)
                            // A viewer sends little: ping it instead of closing
                            // the socket when it has been quiet this long.
                            "websocket_timeout_ms", "5000", "enable_websocket_ping_pong", "yes",
-                           nullptr};
+                           // No CORS grant, ever: civetweb's defaults ("*")
+                           // would answer another site's preflight with
+                           // permission to post here.
+                           "access_control_allow_origin", "", "access_control_allow_methods", "",
+                           "access_control_allow_headers", "", nullptr};
   mg_callbacks callbacks{};
   ctx_ = mg_start(&callbacks, this, options);
   if (!ctx_)
@@ -255,6 +259,11 @@ int HttpServer::api(mg_connection* conn) {
     return send_error(conn, 403, "Host not allowed (the gateway answers only to a loopback name)");
   const mg_request_info* req = mg_get_request_info(conn);
   const std::string method = req->request_method;
+  // A request that changes something must come from the page's own origin
+  // (or from a client that is no browser and sends none): another site's
+  // page the operator has open cannot add or remove targets.
+  if (method != "GET" && method != "HEAD" && !origin_allowed(conn))
+    return send_error(conn, 403, "cross-origin request refused (Origin is not this gateway)");
   const char* raw = req->local_uri_raw ? req->local_uri_raw : req->local_uri;
   const std::vector<std::string> p = split_path(raw ? raw : "");
   // p[0] == "api"

@@ -52,8 +52,8 @@ private:
 
 } // namespace
 
-Replay replay_live(const Sequence& seq, const TrackerParams& tracker, const DetectorParams& detector,
-                   int workers) {
+Replay replay_live(const Sequence& seq, const TrackerParams& tracker,
+                   const DetectorParams& detector, int workers) {
   const std::vector<int> ids = first_targets(seq);
   StreamParams sp;
   sp.id = seq.name;

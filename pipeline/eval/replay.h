@@ -27,8 +27,8 @@ struct Replay {
 };
 
 // Throws when the sequence has no target on its first frame.
-Replay replay_live(const Sequence& seq, const TrackerParams& tracker, const DetectorParams& detector,
-                   int workers);
+Replay replay_live(const Sequence& seq, const TrackerParams& tracker,
+                   const DetectorParams& detector, int workers);
 Replay replay_offline(const Sequence& seq, const TrackerParams& tracker,
                       std::shared_ptr<Detector> detector);
 

@@ -155,7 +155,6 @@ struct LivePipeline::Impl : live::PipelineContext {
     }
     flow_bell.ring();
   }
-
 };
 
 LivePipeline::LivePipeline(const LivePipelineParams& params, const TrackerParams& tracker,
