@@ -1,5 +1,7 @@
 #include "pipeline/synthetic_scene.h"
 
+#include <stdexcept>
+
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
@@ -47,10 +49,24 @@ int pan_phase(int index) {
 }
 } // namespace
 
+namespace {
+double world_margin(const SyntheticSceneParams& p) {
+  return p.shake_px * 4 + p.pan_px * std::min(p.frames, kPanFrames) + 64;
+}
+} // namespace
+
+double SyntheticScene::world_pixels(const SyntheticSceneParams& p) {
+  const double m = world_margin(p);
+  return (p.width + 2 * m) * (p.height + 2 * m);
+}
+
 SyntheticScene::SyntheticScene(const SyntheticSceneParams& params) : params_(params) {
+  if (world_pixels(params_) > kMaxWorldPixels)
+    throw std::invalid_argument("synthetic scene: the world would be " +
+                                std::to_string(int(world_pixels(params_) / 1e6)) +
+                                " Mpx (at most 64): lower pan_px, shake_px or frames");
   cv::RNG rng(params_.seed);
-  const int pan_frames = std::min(params_.frames, kPanFrames);
-  const int margin = int(params_.shake_px * 4 + params_.pan_px * pan_frames) + 64;
+  const int margin = int(world_margin(params_));
   world_ = make_texture(rng, {params_.width + 2 * margin, params_.height + 2 * margin}, 400);
   for (int i = 0; i < params_.targets; ++i) {
     Mover m;

@@ -27,6 +27,11 @@ struct SyntheticSceneParams {
 class SyntheticScene {
 public:
   explicit SyntheticScene(const SyntheticSceneParams& params);
+  // The pixels of the background the scene allocates for these parameters
+  // (the view plus room for the pan and shake): what a config must bound.
+  static double world_pixels(const SyntheticSceneParams& params);
+  // Its bound: 64 Mpx, about 190 MB of BGR.
+  static constexpr double kMaxWorldPixels = 64e6;
   const SyntheticSceneParams& params() const { return params_; }
   // Frame `index` (BGR) and the targets' true boxes in it.
   cv::Mat frame(int index) const;

@@ -1,6 +1,7 @@
 #include "server/config.h"
 
 #include "net/limits.h"
+#include "pipeline/synthetic_scene.h"
 
 #include <arpa/inet.h>
 
@@ -326,6 +327,15 @@ StreamParams read_stream(Section s, const fs::path& base) {
     y.get("target_speed", sp.target_speed, 0, 1000);
     y.get("track_targets", track_scene_targets);
     y.finish();
+    // The scene allocates its whole world up front: bounded here, not at run
+    // time in the capture thread.
+    if (SyntheticScene::world_pixels(sp) > SyntheticScene::kMaxWorldPixels) {
+      const YAML::Node at = y.child("pan_px") ? y.child("pan_px") : y.node();
+      y.fail(at, "pan_px",
+             "with shake_px and frames this needs a world of " +
+                 std::to_string(int(SyntheticScene::world_pixels(sp) / 1e6)) +
+                 " Mpx, more than the 64 allowed");
+    }
   }
   const YAML::Node targets = s.child("targets");
   if (targets) {

@@ -124,6 +124,14 @@ TEST(Config, RefusesAMetricsAddressThatIsNotOne) {
   EXPECT_NE(e.find("metrics.address: '999.1.1.1' is not an IPv4 address"), std::string::npos) << e;
 }
 
+TEST(Config, RefusesASyntheticSceneTooLargeToAllocate) {
+  const std::string e = refusal(
+      "streams:\n  - id: a\n    uri: synthetic\n    synthetic:\n      pan_px: 900\n");
+  EXPECT_NE(e.find("synthetic.pan_px: with shake_px and frames this needs a world of"),
+            std::string::npos)
+      << e;
+}
+
 TEST(Config, RefusesAStreamIdLongerThanTheBound) {
   const std::string e =
       refusal("streams:\n  - id: " + std::string(200, 'c') + "\n    uri: synthetic\n");

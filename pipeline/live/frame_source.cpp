@@ -269,9 +269,15 @@ class SyntheticSource final : public FrameSource {
 public:
   explicit SyntheticSource(const SourceParams& p) : p_(p) {}
 
-  bool open(std::string&) override {
-    if (!scene_)
-      scene_ = std::make_unique<SyntheticScene>(p_.synthetic);
+  bool open(std::string& error) override {
+    if (!scene_) {
+      try {
+        scene_ = std::make_unique<SyntheticScene>(p_.synthetic);
+      } catch (const std::exception& e) { // too large to allocate: the stream fails alone
+        error = e.what();
+        return false;
+      }
+    }
     info_.size = {p_.synthetic.width, p_.synthetic.height};
     info_.fps = p_.fps > 0 ? p_.fps : 25;
     info_.live = p_.realtime;
