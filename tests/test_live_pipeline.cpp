@@ -251,7 +251,8 @@ TEST(LivePipeline, RuntimeTargetApiAddsRemovesAndRefuses) {
   p.add_sink(sink);
   p.start();
   // Refused before the first frame: its size is not known yet, or at once.
-  for (int i = 0; i < 200 && p.status()[0].size.width == 0; ++i)
+  // (Up to 30 s: on a loaded 2-core machine the first frame can take seconds.)
+  for (int i = 0; i < 1500 && p.status()[0].size.width == 0; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   ASSERT_EQ(p.status()[0].size, cv::Size(640, 480));
 
