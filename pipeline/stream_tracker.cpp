@@ -75,8 +75,7 @@ int StreamTracker::add_target(const cv::Mat& bgr, const Box& box, double time) {
       auto initial = motion_.initial_targets();
       initial.push_back(box);
       motion_.set_initial_targets(initial);
-      const MotionEstimate est = begin_frame(bgr, time);
-      (void)est;
+      begin_frame(bgr, time);
       end_frame();
     } else {
       frame_ = DetectorFrame::from(bgr);

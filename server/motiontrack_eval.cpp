@@ -185,13 +185,16 @@ int run_live(const Options& o, const std::vector<ev::Sequence>& seqs, const mt::
   std::printf("%-22s %-9s %7s %9s %9s %7s %7s %10s %9s\n", "sequence", "variant", "frames",
               "iou_live", "iou_eval", "zero_l", "zero_e", "max_diff", "mismatch");
   bool agree = true;
+  // One network for the evaluator's path, loaded once (the live path loads
+  // its own per worker, as the server does).
+  const std::shared_ptr<mt::Detector> offline_detector = mt::Detector::create(dp);
   for (const auto& v : variants) {
     if (v == "csrt" || v == "kcf")
       throw std::runtime_error("--live runs MotionTrack's variants only, not " + v);
     const mt::TrackerParams tp = mt::TrackerParams::variant(v, o.tracker);
     for (const auto& seq : seqs) {
       const ev::Replay live = ev::replay_live(seq, tp, dp, o.workers);
-      const ev::Replay offline = ev::replay_offline(seq, tp, mt::Detector::create(dp));
+      const ev::Replay offline = ev::replay_offline(seq, tp, offline_detector);
       const ev::ReplayScore sl = ev::score_replay(seq, live), so = ev::score_replay(seq, offline);
       const ev::ReplayDiff d = ev::compare_replays(live, offline);
       agree = agree && d.mismatched == 0 && d.max_px <= 1e-3;

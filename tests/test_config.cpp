@@ -125,8 +125,8 @@ TEST(Config, RefusesAMetricsAddressThatIsNotOne) {
 }
 
 TEST(Config, RefusesASyntheticSceneTooLargeToAllocate) {
-  const std::string e = refusal(
-      "streams:\n  - id: a\n    uri: synthetic\n    synthetic:\n      pan_px: 900\n");
+  const std::string e =
+      refusal("streams:\n  - id: a\n    uri: synthetic\n    synthetic:\n      pan_px: 900\n");
   EXPECT_NE(e.find("synthetic.pan_px: with shake_px and frames this needs a world of"),
             std::string::npos)
       << e;
@@ -136,6 +136,16 @@ TEST(Config, RefusesAStreamIdLongerThanTheBound) {
   const std::string e =
       refusal("streams:\n  - id: " + std::string(200, 'c') + "\n    uri: synthetic\n");
   EXPECT_NE(e.find("is 200 characters long, more than the 128 allowed"), std::string::npos) << e;
+}
+
+TEST(Config, RefusesHostileValuesOfTheNewTrackerKeys) {
+  for (const char* bad : {"mix_power: 99", "mix_power: -1", "scale_alpha: 2", "scale_beta: -0.5",
+                          "max_growth: 1e300", "predict_scale: sometimes"}) {
+    const std::string e = refusal(std::string("tracker:\n  ") + bad + "\n" + kStream);
+    const std::string key =
+        std::string("tracker.") + std::string(bad).substr(0, std::string(bad).find(':'));
+    EXPECT_NE(e.find(key + ": "), std::string::npos) << bad << " → " << e;
+  }
 }
 
 TEST(Config, RefusesBadEnumValue) {
