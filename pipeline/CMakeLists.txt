@@ -8,8 +8,10 @@ add_library(motiontrack_pipeline
   geometry.cpp
   kalman_filter.cpp
   mask_segmenter.cpp
+  model_files.cpp
   nanotrack_detector.cpp
   ncc_detector.cpp
+  onnx_clip_rewrite.cpp
   score_window.cpp
   stream_motion.cpp
   stream_tracker.cpp

@@ -1,6 +1,7 @@
 // Where models and data come from: an explicit option first, then the
-// environment (MOTIONTRACK_MODELS, MOTIONTRACK_DATA), then the workplace's
-// ../shared folder next to the source tree. Returns "" when none exists.
+// environment (MOTIONTRACK_MODELS, MOTIONTRACK_DATA), then, for models, the
+// repository's own models/ folder, then the workplace's ../shared folder
+// next to the source tree. Returns "" when none exists.
 #pragma once
 
 #include <string>

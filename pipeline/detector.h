@@ -59,7 +59,7 @@ enum class DetectorKind { NanoTrackV2, NanoTrackV3, Ncc };
 
 struct DetectorParams {
   DetectorKind kind = DetectorKind::NanoTrackV2;
-  std::string model_dir;       // folder with backbone.onnx and head.onnx (NanoTrack only)
+  std::string model_dir;       // backbone.onnx and (upstream-)head.onnx (NanoTrack only)
   std::string backend = "cpu"; // cpu | opencl | cuda (OpenCV DNN backend/target)
   // NanoTrack post-processing; negative = the model's upstream value.
   double window_influence = -1, penalty_k = -1, lr = -1;

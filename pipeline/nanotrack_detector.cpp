@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "pipeline/crop.h"
+#include "pipeline/model_files.h"
 #include "pipeline/score_window.h"
 #include "pipeline/search_region.h"
 
@@ -48,7 +49,8 @@ public:
     if (params.model_dir.empty())
       throw std::runtime_error("NanoTrack: no model folder given (--models or MOTIONTRACK_MODELS)");
     backbone_ = load(dir / "backbone.onnx");
-    head_ = load(dir / "head.onnx");
+    const fs::path head = nanotrack_head_file(dir);
+    head_ = load(head.empty() ? dir / "upstream-head.onnx" : head);
     for (cv::dnn::Net* net : {&backbone_, &head_})
       set_backend(*net, params.backend);
 
@@ -157,7 +159,8 @@ private:
     if (!std::filesystem::is_regular_file(file))
       throw std::runtime_error("NanoTrack: model file not found: " + file.string());
     try {
-      cv::dnn::Net net = cv::dnn::readNetFromONNX(file.string());
+      const std::string bytes = read_onnx_for_opencv(file);
+      cv::dnn::Net net = cv::dnn::readNetFromONNX(bytes.data(), bytes.size());
       if (net.empty())
         throw std::runtime_error("empty network");
       return net;

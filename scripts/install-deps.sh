@@ -16,6 +16,7 @@ packages=(
   libbenchmark-dev                      # micro-benchmarks
   libconcurrentqueue-dev                # moodycamel MPMC queue: the detection worker pool
   libcivetweb-dev                       # HTTP for /metrics (and the web gateway)
+  libssl-dev                            # SHA-256 of the shipped models (their test)
   cyclonedds-dev cyclonedds-tools       # Eclipse Cyclone DDS (C API, idlc; ddsperf for the benchmark)
   # Video decode through OpenCV's FFmpeg and GStreamer backends, and a real
   # RTSP server (GStreamer's, driven from Python) for the RTSP tests.

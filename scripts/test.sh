@@ -28,6 +28,6 @@ export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 exitcode=
 # as the synthetic one, on data that is slow to track under TSan).
 export MOTIONTRACK_TEST_DETECTOR=ncc
 "$tsan/tests/test_spsc_ring"
-"$tsan/tests/test_live_pipeline" --gtest_filter='-*LiveSourceDrops*:*RealSequence'
+"$tsan/tests/test_live_pipeline" --gtest_filter='-*LiveSourceDrops*:*LivePipelineOn*'
 CYCLONEDDS_URI=${CYCLONEDDS_URI:-file://$PWD/configs/cyclonedds-loopback.xml} "$tsan/tests/test_web_gateway"
 echo "test.sh: ThreadSanitizer run clean"

@@ -15,6 +15,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "pipeline/data_paths.h"
+#include "pipeline/model_files.h"
 
 namespace motiontrack {
 
@@ -483,12 +484,12 @@ std::string resolve_detector(ServerConfig& c) {
   std::string kind = c.detector_kind;
   std::string why;
   const auto has = [&](const std::string& k) {
-    return !models.empty() && fs::exists(fs::path(models) / k / "head.onnx");
+    return !models.empty() && has_nanotrack_model(fs::path(models) / k);
   };
   if (kind == "auto") {
     kind = has("nanotrack-v2") ? "nanotrack-v2" : "ncc";
     why = kind == "ncc" ? "no NanoTrack models found (detector.models, MOTIONTRACK_MODELS or "
-                          "../shared/models); using the model-free NCC detector"
+                          "the repository's models/); using the model-free NCC detector"
                         : "NanoTrack models found in " + models;
   } else {
     why = "chosen by " + c.file + " (detector.kind)";
@@ -496,7 +497,8 @@ std::string resolve_detector(ServerConfig& c) {
       throw ConfigError(c.file + ": detector.kind: " + kind + " needs " +
                         (models.empty() ? std::string("a models folder (detector.models or "
                                                       "MOTIONTRACK_MODELS)")
-                                        : (fs::path(models) / kind / "head.onnx").string()) +
+                                        : (fs::path(models) / kind).string() +
+                                              " with backbone.onnx and upstream-head.onnx") +
                         ", which is not there");
   }
   c.detector.kind = parse_detector_kind(kind);

@@ -21,6 +21,7 @@
 #include "pipeline/eval/protocol.h"
 #include "pipeline/eval/replay.h"
 #include "pipeline/eval/sequence.h"
+#include "pipeline/model_files.h"
 
 namespace mt = motiontrack;
 namespace ev = motiontrack::eval;
@@ -225,14 +226,14 @@ int run(const Options& o) {
   const std::string models = mt::resolve_models_dir(o.models);
   std::string detector_name = o.detector;
   if (detector_name.empty()) {
-    const bool found = !models.empty() && std::filesystem::exists(std::filesystem::path(models) /
-                                                                  "nanotrack-v2" / "head.onnx");
+    const bool found =
+        !models.empty() && mt::has_nanotrack_model(std::filesystem::path(models) / "nanotrack-v2");
     detector_name = found ? "nanotrack-v2" : "ncc";
-    spdlog::info(
-        "detector: {} ({})", detector_name,
-        found ? "NanoTrack models found in " + models
-              : "no NanoTrack models found (--models, MOTIONTRACK_MODELS or ../shared/models); "
-                "using the model-free NCC detector");
+    spdlog::info("detector: {} ({})", detector_name,
+                 found ? "NanoTrack models found in " + models
+                       : "no NanoTrack models found (--models, MOTIONTRACK_MODELS or the "
+                         "repository's models/); "
+                         "using the model-free NCC detector");
   } else {
     spdlog::info("detector: {} (chosen by --detector)", detector_name);
   }

@@ -1,8 +1,11 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# One test_<unit>.cpp per unit. Tests that need ../shared (models, real
-# sequences) skip with a message when it is absent.
+# One test_<unit>.cpp per unit. Every test runs on a fresh clone: the
+# models are in models/, and footage is the synthetic scene written at test
+# time (tests/synthetic_footage.h). Where a real clip of ../shared (or
+# MOTIONTRACK_DATA) is present, the same tests also run on it, as test
+# cases of their own (".../vot_book"); without it they are not listed.
 set(MOTIONTRACK_TESTS
   test_camera_motion
   test_detector
@@ -26,7 +29,7 @@ gtest_discover_tests(test_replay DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "pipelin
 
 # End to end through the real binary.
 add_executable(test_eval_cli test_eval_cli.cpp)
-target_link_libraries(test_eval_cli PRIVATE motiontrack_pipeline nlohmann_json::nlohmann_json
+target_link_libraries(test_eval_cli PRIVATE motiontrack_eval nlohmann_json::nlohmann_json
   GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_eval_cli PRIVATE MOTIONTRACK_EVAL_BIN="$<TARGET_FILE:motiontrack-eval>")
 add_dependencies(test_eval_cli motiontrack-eval)
@@ -39,6 +42,13 @@ foreach(name test_spsc_ring test_live_pipeline)
   target_link_libraries(${name} PRIVATE motiontrack_live GTest::gtest GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "pipeline")
 endforeach()
+# The shipped models: checksums, the Clip rewrite, loading.
+find_package(OpenSSL REQUIRED)
+add_executable(test_models test_models.cpp)
+target_link_libraries(test_models PRIVATE motiontrack_pipeline OpenSSL::Crypto GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_models PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(test_models DISCOVERY_TIMEOUT 60)
+
 add_executable(test_config test_config.cpp)
 target_link_libraries(test_config PRIVATE motiontrack_server_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_config PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

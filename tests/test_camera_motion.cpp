@@ -6,7 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "tests/test_support.h"
+#include "tests/synthetic_footage.h"
 
 namespace motiontrack {
 namespace {
@@ -33,9 +33,20 @@ cv::Mat warp(const cv::Mat& img, const cv::Matx33d& H) {
   return out;
 }
 
-TEST(CameraMotion, RecoversKnownWarpOfRealFrame) {
-  MT_REQUIRE_DATA(dir, "vot_book");
-  const cv::Mat ref = cv::imread(dir + "/00000001.jpg");
+// Known warps of one frame of footage: the synthetic scene's first frame,
+// and a real frame of vot_book when ../shared has it.
+class CameraMotionOn : public ::testing::TestWithParam<std::string> {
+protected:
+  cv::Mat first_frame() const {
+    const std::string dir = test::footage_dir(GetParam(), 1, 2);
+    const cv::Mat img = cv::imread(dir + "/00000001.jpg");
+    EXPECT_FALSE(img.empty()) << dir;
+    return img;
+  }
+};
+
+TEST_P(CameraMotionOn, RecoversKnownWarp) {
+  const cv::Mat ref = first_frame();
   ASSERT_FALSE(ref.empty());
   // Small rotation, zoom, shift and a little perspective: a hand-held camera.
   const double a = 0.01;
@@ -67,9 +78,9 @@ TEST(CameraMotion, RecoversKnownWarpOfRealFrame) {
   }
 }
 
-TEST(CameraMotion, IgnoresAMovingTargetInsideItsBox) {
-  MT_REQUIRE_DATA(dir, "vot_book");
-  const cv::Mat ref = cv::imread(dir + "/00000001.jpg");
+TEST_P(CameraMotionOn, IgnoresAMovingTargetInsideItsBox) {
+  const cv::Mat ref = first_frame();
+  ASSERT_FALSE(ref.empty());
   const cv::Matx33d H(1, 0, 5, 0, 1, 3, 0, 0, 1);
   cv::Mat cur = warp(ref, H);
   // A large patch that moves on its own, against the camera.
@@ -92,9 +103,9 @@ TEST(CameraMotion, FallsBackOnFeaturelessFrame) {
   EXPECT_EQ(est.H, cv::Matx33d::eye()); // the last accepted H (none yet: identity) stands
 }
 
-TEST(CameraMotion, KeepsLastAcceptedHomographyWhenFitIsPoor) {
-  MT_REQUIRE_DATA(dir, "vot_book");
-  const cv::Mat ref = cv::imread(dir + "/00000001.jpg");
+TEST_P(CameraMotionOn, KeepsLastAcceptedHomographyWhenFitIsPoor) {
+  const cv::Mat ref = first_frame();
+  ASSERT_FALSE(ref.empty());
   const cv::Matx33d H(1, 0, 4, 0, 1, -2, 0, 0, 1);
   CameraMotion cm(CameraMotionParams{});
   cm.set_reference(ref, {});
@@ -103,6 +114,8 @@ TEST(CameraMotion, KeepsLastAcceptedHomographyWhenFitIsPoor) {
   EXPECT_FALSE(blank.applied);
   EXPECT_LT(max_grid_error(blank.H, H, ref.size()), 0.5);
 }
+
+MT_FOOTAGE_SUITE(CameraMotionOn, "vot_book");
 
 } // namespace
 } // namespace motiontrack

@@ -7,7 +7,7 @@
 
 #include "pipeline/eval/sequence.h"
 #include "pipeline/synthetic_scene.h"
-#include "tests/test_support.h"
+#include "tests/synthetic_footage.h"
 
 namespace motiontrack {
 namespace {
@@ -32,29 +32,30 @@ void expect_refinds_target(Detector& det, const std::function<cv::Mat(int)>& fra
   }
 }
 
-TEST(Detector, NanoTrackV2RefindsTargetOnRealSequence) {
-  MT_REQUIRE_MODEL(models, "nanotrack-v2");
-  MT_REQUIRE_DATA(dir, "vot_car1");
-  const eval::Sequence seq = eval::load_sequence(dir);
+// NanoTrack on footage: the synthetic scene, and a real clip when present.
+void expect_nanotrack_refinds(DetectorKind kind, const std::string& footage) {
+  MT_REQUIRE_MODEL(models, to_string(kind));
+  const eval::Sequence seq = eval::load_sequence(test::footage_dir(footage, 1, 31));
   DetectorParams p;
+  p.kind = kind;
   p.model_dir = models;
   auto det = Detector::create(p);
-  EXPECT_EQ(det->name(), "nanotrack-v2");
+  EXPECT_EQ(det->name(), to_string(kind));
   expect_refinds_target(
       *det, [&](int i) { return seq.load_frame(i); }, [&](int i) { return *seq.truth.at(1)[i]; });
 }
 
-TEST(Detector, NanoTrackV3RefindsTargetOnRealSequence) {
-  MT_REQUIRE_MODEL(models, "nanotrack-v3");
-  MT_REQUIRE_DATA(dir, "otb_crossing");
-  const eval::Sequence seq = eval::load_sequence(dir);
-  DetectorParams p;
-  p.kind = DetectorKind::NanoTrackV3;
-  p.model_dir = models;
-  auto det = Detector::create(p);
-  expect_refinds_target(
-      *det, [&](int i) { return seq.load_frame(i); }, [&](int i) { return *seq.truth.at(1)[i]; });
+class NanoTrackV2On : public ::testing::TestWithParam<std::string> {};
+TEST_P(NanoTrackV2On, RefindsTarget) {
+  expect_nanotrack_refinds(DetectorKind::NanoTrackV2, GetParam());
 }
+MT_FOOTAGE_SUITE(NanoTrackV2On, "vot_car1");
+
+class NanoTrackV3On : public ::testing::TestWithParam<std::string> {};
+TEST_P(NanoTrackV3On, RefindsTarget) {
+  expect_nanotrack_refinds(DetectorKind::NanoTrackV3, GetParam());
+}
+MT_FOOTAGE_SUITE(NanoTrackV3On, "otb_crossing");
 
 TEST(Detector, NccRefindsTargetInSyntheticScene) {
   SyntheticSceneParams sp;

@@ -1,5 +1,6 @@
-// motiontrack-eval end to end: the built-in synthetic job and one real
-// sequence, through the real binary, checking its JSON.
+// motiontrack-eval end to end: the built-in synthetic job and a folder of
+// footage (synthetic, and a real sequence when present), through the real
+// binary, checking its JSON.
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -7,8 +8,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "tests/test_support.h"
+#include "pipeline/eval/sequence.h"
+#include "tests/synthetic_footage.h"
 
+namespace motiontrack {
 namespace {
 
 namespace fs = std::filesystem;
@@ -39,20 +42,28 @@ TEST(EvalCli, SyntheticDefaultNeedsNoFiles) {
   }
 }
 
-TEST(EvalCli, RealSequenceWithPeersAndPlot) {
-  MT_REQUIRE_DATA(dir, "davis_drift-chicane");
-  const fs::path out = fs::temp_directory_path() / "motiontrack-eval-real.json";
-  const fs::path png = fs::temp_directory_path() / "motiontrack-eval-real.png";
+// A folder of footage with peers and a plot: the synthetic scene's 40
+// frames, and davis_drift-chicane (52) when present.
+class EvalCliOn : public ::testing::TestWithParam<std::string> {};
+TEST_P(EvalCliOn, FolderWithPeersAndPlot) {
+  const std::string dir = test::footage_dir(GetParam(), 1, 40);
+  const eval::Sequence seq = eval::load_sequence(dir);
+  const std::string name = test::footage_test_name(GetParam());
+  const fs::path out = fs::temp_directory_path() / ("motiontrack-eval-" + name + ".json");
+  const fs::path png = fs::temp_directory_path() / ("motiontrack-eval-" + name + ".png");
   fs::remove(png);
   ASSERT_EQ(run(dir + " --detector ncc --stride 2 --variants baseline,full,kcf --json " +
                 out.string() + " --plot " + png.string()),
             0);
   const auto j = read_json(out);
   EXPECT_EQ(j["stride"], 2);
-  EXPECT_EQ(j["variants"]["kcf"]["summary"]["frames"], 26);
-  EXPECT_TRUE(j["variants"]["full"]["sequences"].contains("davis_drift-chicane"));
+  EXPECT_EQ(j["variants"]["kcf"]["summary"]["frames"], int(seq.frames.size()) / 2);
+  EXPECT_TRUE(j["variants"]["full"]["sequences"].contains(seq.name));
   EXPECT_GT(fs::file_size(png), 1000u);
+  fs::remove(out);
+  fs::remove(png);
 }
+MT_FOOTAGE_SUITE(EvalCliOn, "davis_drift-chicane");
 
 TEST(EvalCli, BadArgumentsAreRefused) {
   EXPECT_NE(run("--variants warp"), 0);
@@ -62,3 +73,4 @@ TEST(EvalCli, BadArgumentsAreRefused) {
 }
 
 } // namespace
+} // namespace motiontrack

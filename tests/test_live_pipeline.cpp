@@ -13,7 +13,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "pipeline/live/live_pipeline.h"
-#include "test_support.h"
+#include "tests/synthetic_footage.h"
 
 namespace motiontrack {
 
@@ -172,24 +172,30 @@ TEST(LivePipeline, SameTracksThroughOneWorkerAndThree) {
   }
 }
 
-TEST(LivePipeline, SameTracksThroughOneWorkerAndThreeOnARealSequence) {
-  MT_REQUIRE_DATA(dir, "otb_crossing");
+// A folder of footage (the synthetic scene, and otb_crossing when present)
+// through one worker and through three: the same boxes on every frame.
+class LivePipelineOn : public ::testing::TestWithParam<std::string> {};
+TEST_P(LivePipelineOn, SameTracksThroughOneWorkerAndThree) {
+  const std::string dir = test::footage_dir(GetParam(), 1, 60);
   StreamParams s;
-  s.id = "crossing";
+  s.id = "footage";
   s.source.uri = dir;
   std::ifstream gt(fs::path(dir) / "groundtruth.txt");
   Box b;
   char comma;
   ASSERT_TRUE(gt >> b.x >> comma >> b.y >> comma >> b.w >> comma >> b.h);
   s.targets.push_back({b, "pedestrian"});
+  size_t frames = 1;
+  for (std::string line; std::getline(gt >> std::ws, line);)
+    ++frames;
   LivePipelineParams one, three;
   one.workers = 1;
   three.workers = 3;
   PipelineRun r1 = run_to_end(one, {s}, detector_for_tests());
   PipelineRun r3 = run_to_end(three, {s}, detector_for_tests());
-  const auto f1 = r1.sink->frames("crossing"), f3 = r3.sink->frames("crossing");
-  ASSERT_EQ(f1.size(), 120u);
-  ASSERT_EQ(f3.size(), 120u);
+  const auto f1 = r1.sink->frames("footage"), f3 = r3.sink->frames("footage");
+  ASSERT_EQ(f1.size(), frames);
+  ASSERT_EQ(f3.size(), frames);
   for (size_t i = 0; i < f1.size(); ++i) {
     ASSERT_EQ(f1[i].tracks.size(), 1u);
     ASSERT_EQ(f3[i].tracks.size(), 1u);
@@ -197,6 +203,7 @@ TEST(LivePipeline, SameTracksThroughOneWorkerAndThreeOnARealSequence) {
     EXPECT_TRUE(x.x == y.x && x.y == y.y && x.w == y.w && x.h == y.h) << "frame " << i;
   }
 }
+MT_FOOTAGE_SUITE(LivePipelineOn, "otb_crossing");
 
 // Four streams of four targets through every stage at once; the TSan build
 // of this test is what checks the pipeline for races (NCC keeps it quick).

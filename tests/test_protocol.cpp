@@ -10,7 +10,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
-#include "tests/test_support.h"
+#include "tests/synthetic_footage.h"
 
 namespace motiontrack::eval {
 namespace {
@@ -218,18 +218,21 @@ TEST(Protocol, ATargetShorterThanTheBurnInIsJudgedOnItsTrackedFrames) {
   EXPECT_NEAR(r.total.to_json()["accuracy"].get<double>(), (1 + 1.0 / 3) / 2, 1e-12);
 }
 
-TEST(Protocol, SmokeRunOnShortRealSequence) {
-  MT_REQUIRE_DATA(dir, "davis_drift-chicane");
-  const Sequence seq = load_sequence(dir);
+// The protocol on a folder of footage: the synthetic scene (40 frames) and
+// davis_drift-chicane (52) when present.
+class ProtocolOn : public ::testing::TestWithParam<std::string> {};
+TEST_P(ProtocolOn, SmokeRunOnAShortFolder) {
+  const Sequence seq = load_sequence(test::footage_dir(GetParam(), 1, 40));
+  const int n = int(seq.frames.size());
   DetectorParams p;
   p.kind = DetectorKind::Ncc;
   std::shared_ptr<Detector> det = Detector::create(p);
   for (const std::string v : {"baseline", "full"}) {
     auto tracker = make_motiontrack(TrackerParams::variant(v), det);
     const SequenceResult r = run_sequence(seq, *tracker, {});
-    EXPECT_EQ(r.total.frames, 52) << v;
-    EXPECT_GT(r.total.target_frames, 40) << v;
-    EXPECT_GT(r.total.pos_err.n, 30) << v;
+    EXPECT_EQ(r.total.frames, n) << v;
+    EXPECT_GT(r.total.target_frames, n * 3 / 4) << v;
+    EXPECT_GT(r.total.pos_err.n, n / 2) << v;
     const auto j = r.total.to_json();
     for (const char* key :
          {"frames", "failures", "failures_per_100", "accuracy", "eao", "pos_err", "out_err",
@@ -237,6 +240,7 @@ TEST(Protocol, SmokeRunOnShortRealSequence) {
       EXPECT_TRUE(j.contains(key)) << key;
   }
 }
+MT_FOOTAGE_SUITE(ProtocolOn, "davis_drift-chicane");
 
 } // namespace
 } // namespace motiontrack::eval

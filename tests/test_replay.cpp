@@ -1,15 +1,14 @@
-// The one tracking loop: a real sequence through the real LivePipeline
-// (folder source, backpressure, every stage on its own thread, 1 and 3
-// detection workers) gives the same boxes on every frame as the
-// evaluator's path (StreamTracker::process on one thread). This is what
-// makes the evaluator's figures the server's.
+// The one tracking loop: footage (synthetic, and real clips when present) through the real
+// LivePipeline (folder source, backpressure, every stage on its own thread, 1 and 3 detection
+// workers) gives the same boxes on every frame as the evaluator's path (StreamTracker::process on
+// one thread). This is what makes the evaluator's figures the server's.
 #include "pipeline/eval/replay.h"
 
 #include <filesystem>
 
 #include <gtest/gtest.h>
 
-#include "test_support.h"
+#include "tests/synthetic_footage.h"
 
 namespace motiontrack::eval {
 namespace {
@@ -43,23 +42,40 @@ void expect_same_boxes_on_both_paths(const Sequence& seq, const TrackerParams& t
   EXPECT_GT(score_replay(seq, offline).mean_iou, 0.3) << seq.name;
 }
 
-TEST(Replay, LiveAndOfflinePathsAgreeOnADeveloperClip) {
-  MT_REQUIRE_DATA(dir, "vot_book"); // hand-held camera: every stage of MD is exercised
-  const Sequence seq = load_sequence(dir);
+// One target under a shaking, panning camera: the synthetic scene, and
+// vot_book (a hand-held camera) when present. Every stage of MD acts.
+class ReplayOneTarget : public ::testing::TestWithParam<std::string> {};
+TEST_P(ReplayOneTarget, LiveAndOfflinePathsAgree) {
+  const Sequence seq = load_sequence(test::footage_dir(GetParam(), 1, 60));
   expect_same_boxes_on_both_paths(seq, TrackerParams::variant("full"));
 }
+MT_FOOTAGE_SUITE(ReplayOneTarget, "vot_book");
 
-TEST(Replay, LiveAndOfflinePathsAgreeOnTheCrowdClip) {
+// Several targets at once: the other-target discount, shared camera motion
+// and the k−2 background mask all act. The synthetic scene's four targets,
+// and the crowd clip when present.
+std::vector<std::string> crowd_footage() {
+  std::vector<std::string> names{test::kSynthetic};
   const std::string data = resolve_data_dir();
-  const auto dir = std::filesystem::path(data) / "multi" / "tud_stadtmitte_a";
-  if (data.empty() || !std::filesystem::is_directory(dir))
-    GTEST_SKIP() << "multi/tud_stadtmitte_a not found: set MOTIONTRACK_DATA or provide "
-                    "../shared/data";
-  const Sequence seq = load_sequence(dir.string());
-  // Several targets at once: the other-target discount, shared camera
-  // motion and the k−2 background mask all act.
+  if (!data.empty() &&
+      std::filesystem::is_directory(std::filesystem::path(data) / "multi" / "tud_stadtmitte_a"))
+    names.push_back("tud_stadtmitte_a");
+  return names;
+}
+class ReplayCrowd : public ::testing::TestWithParam<std::string> {};
+TEST_P(ReplayCrowd, LiveAndOfflinePathsAgree) {
+  const std::string dir =
+      GetParam() == test::kSynthetic
+          ? test::synthetic_footage(4, 60)
+          : (std::filesystem::path(resolve_data_dir()) / "multi" / GetParam()).string();
+  const Sequence seq = load_sequence(dir);
+  ASSERT_TRUE(seq.multi_target);
   expect_same_boxes_on_both_paths(seq, TrackerParams::variant("full"));
 }
+INSTANTIATE_TEST_SUITE_P(Footage, ReplayCrowd, ::testing::ValuesIn(crowd_footage()),
+                         [](const ::testing::TestParamInfo<std::string>& info) {
+                           return test::footage_test_name(info.param);
+                         });
 
 TEST(Replay, RefusesASequenceWithNoTargetOnItsFirstFrame) {
   Sequence seq;

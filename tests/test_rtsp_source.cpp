@@ -1,6 +1,8 @@
 // RTSP end to end with real components: GStreamer's RTSP server on
-// 127.0.0.1 streams an H.264 encoding of a real sequence; the live pipeline
-// reads it through OpenCV's FFmpeg backend, as it would a camera.
+// 127.0.0.1 encodes a folder of footage to H.264 as it streams it (the
+// synthetic scene written at test time, and otb_crossing when ../shared
+// has it); the live pipeline reads it through OpenCV's FFmpeg backend, as it
+// would a camera.
 #include <cmath>
 #include <thread>
 
@@ -9,7 +11,7 @@
 #include "pipeline/eval/sequence.h"
 #include "pipeline/live/live_pipeline.h"
 #include "rtsp_test_server.h"
-#include "test_support.h"
+#include "tests/synthetic_footage.h"
 
 namespace motiontrack {
 
@@ -58,10 +60,12 @@ StreamParams rtsp_stream(const std::string& url, const Box& box) {
   return s;
 }
 
+class RtspSource : public ::testing::TestWithParam<std::string> {};
+
 } // namespace
 
-TEST(RtspSource, TracksOverRtspAgreeWithTheOfflineTracker) {
-  MT_REQUIRE_DATA(dir, "otb_crossing");
+TEST_P(RtspSource, TracksOverRtspAgreeWithTheOfflineTracker) {
+  const std::string dir = test::footage_dir(GetParam(), 1, 120);
   MT_REQUIRE_MODEL(model, "nanotrack-v2");
   const eval::Sequence seq = eval::load_sequence(dir);
   test::RtspTestServer rtsp(dir, test::free_port());
@@ -75,8 +79,9 @@ TEST(RtspSource, TracksOverRtspAgreeWithTheOfflineTracker) {
   auto log = std::make_shared<FrameLog>();
   p.add_sink(log);
   p.start();
-  // The sequence is 120 frames at 25 fps; then the server ends the stream.
-  wait_for([&] { return !log->frames().empty() && log->frames().back().sequence >= 119; }, 30);
+  // The footage is 120 frames at 25 fps; then the server ends the stream.
+  const int64_t last = int64_t(seq.frames.size()) - 1;
+  wait_for([&] { return !log->frames().empty() && log->frames().back().sequence >= last; }, 30);
   p.stop();
   const auto frames = log->frames();
   ASSERT_GT(frames.size(), 80u) << "most frames arrive (live: a few may be dropped)";
@@ -118,8 +123,8 @@ TEST(RtspSource, TracksOverRtspAgreeWithTheOfflineTracker) {
               iou_sum / n, n, size_t(p.status()[0].dropped), truth_sum / n);
 }
 
-TEST(RtspSource, UdpTransportDeliversFramesToo) {
-  MT_REQUIRE_DATA(dir, "otb_crossing");
+TEST_P(RtspSource, UdpTransportDeliversFramesToo) {
+  const std::string dir = test::footage_dir(GetParam(), 1, 120);
   MT_REQUIRE_MODEL(model, "nanotrack-v2");
   const eval::Sequence seq = eval::load_sequence(dir);
   test::RtspTestServer rtsp(dir, test::free_port());
@@ -148,8 +153,8 @@ TEST(RtspSource, UdpTransportDeliversFramesToo) {
   EXPECT_GT(truth / n, 0.5) << "mean IoU against the ground truth over RTP/UDP";
 }
 
-TEST(RtspSource, ReconnectsAfterTheServerDiesAndKeepsTrackIds) {
-  MT_REQUIRE_DATA(dir, "otb_crossing");
+TEST_P(RtspSource, ReconnectsAfterTheServerDiesAndKeepsTrackIds) {
+  const std::string dir = test::footage_dir(GetParam(), 1, 120);
   MT_REQUIRE_MODEL(model, "nanotrack-v2");
   const eval::Sequence seq = eval::load_sequence(dir);
   const int port = test::free_port();
@@ -200,5 +205,7 @@ TEST(RtspSource, ReconnectsAfterTheServerDiesAndKeepsTrackIds) {
     longest = std::max(longest, frames[i].media_s - frames[i - 1].media_s);
   EXPECT_GT(longest, 0.5);
 }
+
+MT_FOOTAGE_SUITE(RtspSource, "otb_crossing");
 
 } // namespace motiontrack

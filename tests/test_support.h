@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "pipeline/data_paths.h"
+#include "pipeline/model_files.h"
 
 namespace motiontrack::test {
 
@@ -26,7 +27,7 @@ inline std::string model_dir(const std::string& name) {
   if (models.empty())
     return {};
   const auto p = std::filesystem::path(models) / name;
-  return std::filesystem::exists(p / "head.onnx") ? p.string() : std::string{};
+  return has_nanotrack_model(p) ? p.string() : std::string{};
 }
 
 // Polls pred every 10 ms until it holds (true) or seconds pass (false).
