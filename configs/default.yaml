@@ -56,7 +56,7 @@ detector:
   kind: auto               # auto (nanotrack-v2 when its models are found, else ncc)
                            # | nanotrack-v2 | nanotrack-v3 | ncc (model-free)
   models: ""               # folder holding nanotrack-v2/ and nanotrack-v3/;
-                           # "": MOTIONTRACK_MODELS, then ../shared/models
+                           # "": MOTIONTRACK_MODELS, then the repository's models/
   backend: cpu             # cpu | opencl | cuda (OpenCV DNN; cuda needs a CUDA build of OpenCV)
   window_influence: -1     # NanoTrack post-processing; -1: the model's own value
   penalty_k: -1
@@ -109,8 +109,9 @@ streams:
     uri: synthetic         # a path (file or image folder, relative to this file), rtsp://...,
                            # /dev/videoN, or synthetic
     kind: auto             # auto (from the uri) | file | rtsp | v4l2 | folder | synthetic
-    realtime: true         # pace recorded sources at fps (they then drop like live ones)
-    fps: 25                # folders and synthetic: their rate; others: 0 = the source's own
+    realtime: true         # pace recorded sources at fps (they then drop like live ones);
+                           # default true for synthetic, false for files and folders
+    fps: 0                 # frames per second; 0: the source's own (folders, synthetic: 25)
     loop: false            # recorded sources: start again at the end
     rtsp_transport: tcp    # tcp | udp
     open_timeout_s: 5      # live sources
@@ -132,6 +133,7 @@ streams:
       pan_px: 2.0
       target_speed: 5.0
       track_targets: true  # track every scene target from the first frame
+                           # (default: true unless the entry gives targets)
     # targets:             # initial targets (added on the first frame)
     #   - box: [x, y, w, h]
     #     label: person

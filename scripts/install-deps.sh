@@ -18,6 +18,7 @@ packages=(
   libcivetweb-dev                       # HTTP for /metrics (and the web gateway)
   libssl-dev                            # SHA-256 of the shipped models (their test)
   cyclonedds-dev cyclonedds-tools       # Eclipse Cyclone DDS (C API, idlc; ddsperf for the benchmark)
+  fastddsgen                            # a second vendor's IDL generator: the IDL's portability test
   # Video decode through OpenCV's FFmpeg and GStreamer backends, and a real
   # RTSP server (GStreamer's, driven from Python) for the RTSP tests.
   gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good

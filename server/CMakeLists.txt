@@ -19,9 +19,14 @@ add_executable(motiontrack-bench motiontrack_bench.cpp)
 target_link_libraries(motiontrack-bench PRIVATE motiontrack_live motiontrack_eval CLI11::CLI11
   spdlog::spdlog nlohmann_json::nlohmann_json)
 
+# The client's output formats (JSON lines, MOT lines, recordings).
+add_library(motiontrack_track_formats track_formats.cpp)
+target_link_libraries(motiontrack_track_formats
+  PUBLIC motiontrack_net motiontrack_eval nlohmann_json::nlohmann_json)
+
 add_executable(motiontrack-client motiontrack_client.cpp)
-target_link_libraries(motiontrack-client PRIVATE motiontrack_net CLI11::CLI11
-  nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+target_link_libraries(motiontrack-client PRIVATE motiontrack_track_formats CLI11::CLI11
+  ${OpenCV_LIBS})
 
 add_executable(motiontrack-dds-bench motiontrack_dds_bench.cpp)
 target_link_libraries(motiontrack-dds-bench PRIVATE motiontrack_net CLI11::CLI11 nlohmann_json::nlohmann_json)

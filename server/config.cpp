@@ -256,6 +256,8 @@ Box read_box(const Section& parent, const YAML::Node& n, const std::string& key)
   return {v[0], v[1], v[2], v[3]};
 }
 
+constexpr int kSyntheticStreamFrames = 250;
+
 StreamParams read_stream(Section s, const fs::path& base) {
   StreamParams p;
   const YAML::Node id = s.child("id");
@@ -289,6 +291,13 @@ StreamParams read_stream(Section s, const fs::path& base) {
   p.source.kind = source_kind_from_string(kind);
   s.get("rtsp_transport", p.source.rtsp_transport, {"tcp", "udp"});
   s.get("fps", p.source.fps, 0, 1000);
+  // A stream entry's defaults are the ones configs/default.yaml shows: the
+  // synthetic scene is a demo camera (paced, 250 frames, its targets
+  // tracked unless targets are given); files and folders run as fast as
+  // the pipeline goes, every frame processed.
+  const bool synthetic = resolve_kind(p.source) == SourceKind::Synthetic;
+  p.source.realtime = synthetic;
+  p.source.synthetic.frames = kSyntheticStreamFrames;
   s.get("realtime", p.source.realtime);
   s.get("loop", p.source.loop);
   s.get("open_timeout_s", p.source.open_timeout_s, 0.1, 600);
@@ -314,7 +323,7 @@ StreamParams read_stream(Section s, const fs::path& base) {
     if (p.reconnect.max_s < p.reconnect.initial_s)
       r.fail(r.child("max_s"), "max_s", "must be >= initial_s");
   }
-  bool track_scene_targets = false;
+  bool track_scene_targets = synthetic && !s.child("targets");
   {
     Section y = s.section("synthetic");
     auto& sp = p.source.synthetic;

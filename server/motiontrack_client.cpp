@@ -1,15 +1,21 @@
 // motiontrack-client: the command-line DDS client.
 //   motiontrack-client streams                       one line per stream, its id first
-//   motiontrack-client watch STREAM [--json] [-n N]  one line (or JSON line) per frame
+//   motiontrack-client watch STREAM [--format text|json|mot] [--out FILE] [-n N]
+//                                    every frame's tracks: a line, a JSON line, or MOT
+//                                    lines; --out records to a file (JSON lines)
 //   motiontrack-client add STREAM x,y,w,h [--label L]
 //   motiontrack-client remove STREAM ID
 //   motiontrack-client list STREAM
-//   motiontrack-client overlay STREAM --source URI --out FILE.mp4 [-n N]
-//                                    draws each frame's tracks on the same video
+//   motiontrack-client overlay STREAM --source URI --out FILE.mp4 [--tracks FILE] [-n N]
+//                                    draws each frame's tracks on the same video, live
+//                                    from DDS or replayed from a `watch --out` recording
 // Exit status: 0 on success, 1 when the server refused (its reason on
 // stderr), 2 on a usage error, 3 when no server answered in time.
 #include <cstdio>
+#include <functional>
 #include <iostream>
+#include <memory>
+#include <optional>
 #include <sstream>
 
 #include <CLI/CLI.hpp>
@@ -20,36 +26,12 @@
 
 #include "net/client.h"
 #include "net/participant.h"
+#include "server/track_formats.h"
 
 namespace net = motiontrack::net;
-using json = nlohmann::json;
+namespace mt = motiontrack;
 
 namespace {
-
-json box_json(const net::BoxF& b) {
-  return {b.x, b.y, b.w, b.h};
-}
-
-json frame_json(const net::FrameData& f) {
-  json j{{"stream", f.stream_id},
-         {"frame", f.frame_seq},
-         {"capture_ns", f.capture_ns},
-         {"publish_ns", f.publish_ns},
-         {"width", f.width},
-         {"height", f.height},
-         {"ended", f.ended}};
-  j["tracks"] = json::array();
-  for (const auto& t : f.tracks)
-    j["tracks"].push_back({{"id", t.track_id},
-                           {"label", t.label},
-                           {"box", box_json(t.box)},
-                           {"confidence", t.confidence},
-                           {"state", net::to_string(t.state)},
-                           {"velocity", {t.vx, t.vy}},
-                           {"predicted", box_json(t.predicted)},
-                           {"search_region", box_json(t.search_region)}});
-  return j;
-}
 
 cv::Scalar colour_of(int id) {
   static const cv::Scalar palette[] = {{255, 80, 80}, {80, 200, 80}, {80, 80, 255}, {0, 200, 255},
@@ -107,6 +89,54 @@ void draw_frame(cv::Mat& img, const net::FrameData& f) {
   }
 }
 
+// Frames for the overlay: a batch, or nullopt once there are no more (the
+// recording ended, or the server went quiet for the timeout).
+using FrameFeed = std::function<std::optional<std::vector<net::FrameData>>()>;
+
+// Draws each frame's tracks onto the source frame with the same number.
+int run_overlay(const std::string& stream, const std::string& source, const std::string& out_file,
+                int count, const FrameFeed& next) {
+  cv::VideoCapture cap(source);
+  if (!cap.isOpened()) {
+    std::cerr << "cannot open the source " << source << "\n";
+    return 2;
+  }
+  const double fps = cap.get(cv::CAP_PROP_FPS) > 0 ? cap.get(cv::CAP_PROP_FPS) : 25;
+  cv::VideoWriter writer;
+  cv::Mat img;
+  int64_t next_index = 0; // index of the next source frame to read
+  int written = 0;
+  while (const auto frames = next()) {
+    for (const auto& f : *frames) {
+      // The source frame with the same number as the tracks' frame.
+      while (next_index <= f.frame_seq && cap.read(img))
+        ++next_index;
+      if (next_index != f.frame_seq + 1 || img.empty())
+        continue; // the source has no such frame (it ended, or the numbering differs)
+      if (!writer.isOpened()) {
+        writer.open(out_file, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, img.size());
+        if (!writer.isOpened()) {
+          std::cerr << "cannot write " << out_file << "\n";
+          return 2;
+        }
+      }
+      cv::Mat drawn = img.clone();
+      draw_frame(drawn, f);
+      writer.write(drawn);
+      if (++written == count)
+        break;
+    }
+    if (count > 0 && written >= count)
+      break;
+  }
+  if (written == 0) {
+    std::cerr << "no frames of stream '" << stream << "' to draw\n";
+    return 3;
+  }
+  std::printf("wrote %d frames to %s\n", written, out_file.c_str());
+  return 0;
+}
+
 bool parse_box(const std::string& s, net::BoxF& b) {
   std::stringstream ss(s);
   char c1, c2, c3;
@@ -130,10 +160,18 @@ int main(int argc, char** argv) {
   auto* streams = app.add_subcommand("streams", "list the streams, one line each");
   std::string stream, box, label;
   bool as_json = false, reliable = false;
+  std::string format = "text", record_file, tracks_file;
   int count = 0, id = 0;
   auto* watch = app.add_subcommand("watch", "print every frame's tracks");
   watch->add_option("stream", stream)->required();
-  watch->add_flag("--json", as_json, "one JSON object per line");
+  auto* format_opt = watch->add_option("--format", format,
+                                       "text | json (one object per frame, masks included) | "
+                                       "mot (MOTChallenge lines frame,id,x,y,w,h,conf,-1,-1,-1)");
+  format_opt->check(CLI::IsMember({"text", "json", "mot"}));
+  watch->add_flag("--json", as_json, "the same as --format json");
+  watch->add_option("--out", record_file,
+                    "write the lines to this file instead of stdout (JSON lines unless --format "
+                    "says otherwise: a recording that overlay --tracks replays)");
   watch->add_option("-n,--count", count, "stop after this many frames (0: never)");
   watch->add_flag("--reliable", reliable,
                   "reliable reader (needs a server with dds.reliable_tracks)");
@@ -152,6 +190,8 @@ int main(int argc, char** argv) {
   overlay->add_option("--source", source, "the video the server reads (file, folder pattern, rtsp)")
       ->required();
   overlay->add_option("--out", out_file, "the video to write (.mp4)")->required();
+  overlay->add_option("--tracks", tracks_file,
+                      "replay a recording (watch --out) instead of listening on DDS");
   overlay->add_option("-n,--count", count,
                       "stop after this many frames (0: when the stream stops)");
   overlay->add_flag("--reliable", reliable,
@@ -164,60 +204,41 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
 
+  if (as_json)
+    format = "json";
+  else if (!record_file.empty() && format_opt->count() == 0)
+    format = "json"; // a recording, unless asked otherwise
+
   try {
+    if (*overlay && !tracks_file.empty()) {
+      // A recording needs no server: frames in batches of one, to the end.
+      mt::RecordingReader recording(tracks_file);
+      return run_overlay(stream, source, out_file, count,
+                         [&]() -> std::optional<std::vector<net::FrameData>> {
+                           net::FrameData f;
+                           if (!recording.next(f, stream))
+                             return std::nullopt;
+                           return std::vector<net::FrameData>{std::move(f)};
+                         });
+    }
     net::Participant participant(dds_config, uint32_t(domain));
     net::QosParams qos;
     qos.reliable_tracks = reliable;
     net::Client client(participant, qos, *watch || *overlay ? stream : std::string());
     if (*overlay) {
-      cv::VideoCapture cap(source);
-      if (!cap.isOpened()) {
-        std::cerr << "cannot open the source " << source << "\n";
-        return 2;
-      }
-      const double fps = cap.get(cv::CAP_PROP_FPS) > 0 ? cap.get(cv::CAP_PROP_FPS) : 25;
-      cv::VideoWriter writer;
-      cv::Mat img;
-      int64_t next_index = 0; // index of the next source frame to read
-      int written = 0;
       auto last = std::chrono::steady_clock::now();
-      for (;;) {
-        const auto frames = client.frames(0.5);
-        if (frames.empty()) {
-          if (std::chrono::steady_clock::now() - last > std::chrono::duration<double>(timeout))
-            break;
-          continue;
-        }
-        last = std::chrono::steady_clock::now();
-        for (const auto& f : frames) {
-          // The source frame with the same number as the tracks' frame.
-          while (next_index <= f.frame_seq && cap.read(img))
-            ++next_index;
-          if (next_index != f.frame_seq + 1 || img.empty())
-            continue; // the source has no such frame (it ended, or the numbering differs)
-          if (!writer.isOpened()) {
-            writer.open(out_file, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, img.size());
-            if (!writer.isOpened()) {
-              std::cerr << "cannot write " << out_file << "\n";
-              return 2;
+      return run_overlay(
+          stream, source, out_file, count, [&]() -> std::optional<std::vector<net::FrameData>> {
+            for (;;) {
+              auto frames = client.frames(0.5);
+              if (!frames.empty()) {
+                last = std::chrono::steady_clock::now();
+                return frames;
+              }
+              if (std::chrono::steady_clock::now() - last > std::chrono::duration<double>(timeout))
+                return std::nullopt;
             }
-          }
-          cv::Mat drawn = img.clone();
-          draw_frame(drawn, f);
-          writer.write(drawn);
-          ++written;
-          if (count > 0 && written >= count) {
-            std::printf("wrote %d frames to %s\n", written, out_file.c_str());
-            return 0;
-          }
-        }
-      }
-      if (written == 0) {
-        std::cerr << "no frames of stream '" << stream << "' arrived within " << timeout << " s\n";
-        return 3;
-      }
-      std::printf("wrote %d frames to %s\n", written, out_file.c_str());
-      return 0;
+          });
     }
     if (*streams) {
       const auto all = client.streams(timeout);
@@ -236,6 +257,16 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*watch) {
+      std::FILE* out = stdout;
+      std::unique_ptr<std::FILE, int (*)(std::FILE*)> record(nullptr, std::fclose);
+      if (!record_file.empty()) {
+        record.reset(std::fopen(record_file.c_str(), "w"));
+        if (!record) {
+          std::cerr << "cannot write " << record_file << "\n";
+          return 2;
+        }
+        out = record.get();
+      }
       int seen = 0;
       auto last = std::chrono::steady_clock::now();
       for (;;) {
@@ -249,16 +280,19 @@ int main(int argc, char** argv) {
         }
         last = std::chrono::steady_clock::now();
         for (const auto& f : frames) {
-          if (as_json) {
-            std::printf("%s\n", frame_json(f).dump().c_str());
+          if (format == "json") {
+            std::fprintf(out, "%s\n", mt::frame_to_json(f).dump().c_str());
+          } else if (format == "mot") {
+            std::fputs(mt::frame_to_mot(f).c_str(), out);
           } else {
-            std::printf("%s frame %lld:", f.stream_id.c_str(), (long long)f.frame_seq);
+            std::fprintf(out, "%s frame %lld:", f.stream_id.c_str(), (long long)f.frame_seq);
             for (const auto& t : f.tracks)
-              std::printf(" [%d %s %.0f,%.0f,%.0fx%.0f %.2f]", t.track_id, net::to_string(t.state),
-                          t.box.x, t.box.y, t.box.w, t.box.h, t.confidence);
-            std::printf("\n");
+              std::fprintf(out, " [%d %s %.0f,%.0f,%.0fx%.0f %.2f]", t.track_id,
+                           net::to_string(t.state), t.box.x, t.box.y, t.box.w, t.box.h,
+                           t.confidence);
+            std::fprintf(out, "\n");
           }
-          std::fflush(stdout);
+          std::fflush(out);
           if (count > 0 && ++seen >= count)
             return 0;
         }

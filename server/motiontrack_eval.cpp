@@ -49,6 +49,7 @@ struct Options {
   bool quiet = false, per_sequence = false;
   bool live = false;
   int workers = 1;
+  std::string export_mot;
   int synthetic_targets = 3, synthetic_frames = 150;
   mt::TrackerParams tracker;
 };
@@ -221,6 +222,44 @@ int run_live(const Options& o, const std::vector<ev::Sequence>& seqs, const mt::
   return agree ? 0 : 3;
 }
 
+// --export-mot DIR: each sequence tracked in one pass from its first-frame
+// targets (the server's view, no re-initialisation), written as MOTChallenge
+// files DIR/<variant>/<sequence>.txt, with the ground truth in
+// DIR/gt/<sequence>.txt, so that TrackEval or py-motmetrics score them.
+int export_mot(const Options& o, const std::vector<ev::Sequence>& seqs,
+               const std::shared_ptr<mt::Detector>& detector,
+               const std::vector<std::string>& variants) {
+  namespace fs = std::filesystem;
+  const auto write = [](const fs::path& file, const auto& each_line) {
+    fs::create_directories(file.parent_path());
+    std::ofstream f(file);
+    if (!f)
+      throw std::runtime_error("cannot write " + file.string());
+    each_line(f);
+    spdlog::info("wrote {}", file.string());
+  };
+  for (const ev::Sequence& seq : seqs) {
+    write(fs::path(o.export_mot) / "gt" / (seq.name + ".txt"), [&](std::ofstream& f) {
+      for (size_t i = 0; i < seq.frames.size(); ++i)
+        for (const auto& [id, track] : seq.truth)
+          if (i < track.size() && track[i])
+            f << ev::mot_line(int(i) + 1, id, *track[i], 1.0) << '\n';
+    });
+    for (const auto& v : variants) {
+      if (v == "csrt" || v == "kcf")
+        throw std::runtime_error("--export-mot writes MotionTrack's variants only, not " + v);
+      const ev::Replay r =
+          ev::replay_offline(seq, mt::TrackerParams::variant(v, o.tracker), detector);
+      write(fs::path(o.export_mot) / v / (seq.name + ".txt"), [&](std::ofstream& f) {
+        for (size_t i = 0; i < r.boxes.size(); ++i)
+          for (const auto& [id, box] : r.boxes[i])
+            f << ev::mot_line(int(i) + 1, id, box, 1.0) << '\n';
+      });
+    }
+  }
+  return 0;
+}
+
 int run(const Options& o) {
   cv::setNumThreads(o.threads);
   const std::string models = mt::resolve_models_dir(o.models);
@@ -272,6 +311,8 @@ int run(const Options& o) {
   if (o.live)
     return run_live(o, seqs, dp, variants);
   std::shared_ptr<mt::Detector> detector = mt::Detector::create(dp);
+  if (!o.export_mot.empty())
+    return export_mot(o, seqs, detector, variants);
   nlohmann::json out = {
       {"stride", o.stride}, {"detector", detector_name}, {"variants", nlohmann::json::object()}};
   std::map<std::string, ev::Metrics> totals;
@@ -406,6 +447,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 50))
       ->capture_default_str();
   app.add_option("--json", o.json_file, "write the results as JSON");
+  app.add_option("--export-mot", o.export_mot,
+                 "instead of scoring: track each sequence in one pass from its first-frame "
+                 "targets and write MOTChallenge files DIR/<variant>/<sequence>.txt (and the "
+                 "ground truth, DIR/gt/<sequence>.txt)");
   app.add_option("--trace", o.trace_file,
                  "write every scored frame as CSV (sequence, variant, "
                  "frame, target, truth, output, predicted centre)");

@@ -73,11 +73,18 @@ gtest_discover_tests(test_server_cli DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli
 # DDS on real Cyclone DDS, loopback only. Serial: the tests of one process
 # must not see another test process's servers on the same domain.
 add_executable(test_dds test_dds.cpp)
-target_link_libraries(test_dds PRIVATE motiontrack_server_core GTest::gtest GTest::gtest_main)
+target_link_libraries(test_dds PRIVATE motiontrack_server_core motiontrack_track_formats GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_dds PRIVATE MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>"
   MOTIONTRACK_CLIENT_BIN="$<TARGET_FILE:motiontrack-client>")
 add_dependencies(test_dds motiontrack-server motiontrack-client)
 gtest_discover_tests(test_dds DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "dds" RUN_SERIAL TRUE TIMEOUT 120)
+
+# The IDL through a second vendor's generator (fastddsgen), skipped with the
+# reason when it is not installed.
+add_test(NAME Idl.FastDdsGenAcceptsIt
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/tools/idl_second_generator.sh
+    ${PROJECT_SOURCE_DIR}/net/motiontrack.idl)
+set_tests_properties(Idl.FastDdsGenAcceptsIt PROPERTIES SKIP_RETURN_CODE 77 LABELS "dds")
 
 add_executable(test_mask_segmenter test_mask_segmenter.cpp)
 target_link_libraries(test_mask_segmenter PRIVATE motiontrack_server_core GTest::gtest GTest::gtest_main)

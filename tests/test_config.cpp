@@ -49,6 +49,48 @@ TEST(Config, ShippedDefaultLoadsWithTheDocumentedValues) {
   EXPECT_DOUBLE_EQ(c.dds.preview.fps, PreviewConfig{}.fps);
 }
 
+// A stream entry with only id and uri gets what the shipped file shows for
+// its stream, key by key.
+TEST(Config, AStreamEntryTakesTheDefaultsTheShippedFileShows) {
+  const auto path = std::filesystem::path(MOTIONTRACK_SOURCE_DIR) / "configs" / "default.yaml";
+  const StreamParams shipped = load_config(path.string()).streams.at(0);
+  const StreamParams bare =
+      parse_config("streams:\n  - id: synthetic\n    uri: synthetic\n", "bare.yaml").streams.at(0);
+  EXPECT_EQ(bare.source.kind, shipped.source.kind);
+  EXPECT_EQ(bare.source.realtime, shipped.source.realtime);
+  EXPECT_TRUE(bare.source.realtime) << "the synthetic camera is paced";
+  EXPECT_EQ(bare.source.fps, shipped.source.fps);
+  EXPECT_EQ(bare.source.loop, shipped.source.loop);
+  EXPECT_EQ(bare.source.rtsp_transport, shipped.source.rtsp_transport);
+  EXPECT_EQ(bare.source.open_timeout_s, shipped.source.open_timeout_s);
+  EXPECT_EQ(bare.source.read_timeout_s, shipped.source.read_timeout_s);
+  EXPECT_EQ(bare.masks, shipped.masks);
+  EXPECT_EQ(bare.reconnect.initial_s, shipped.reconnect.initial_s);
+  EXPECT_EQ(bare.reconnect.max_s, shipped.reconnect.max_s);
+  EXPECT_EQ(bare.reconnect.factor, shipped.reconnect.factor);
+  EXPECT_EQ(bare.reconnect.jitter, shipped.reconnect.jitter);
+  EXPECT_EQ(bare.reconnect.max_attempts, shipped.reconnect.max_attempts);
+  const auto &a = bare.source.synthetic, &b = shipped.source.synthetic;
+  EXPECT_EQ(a.width, b.width);
+  EXPECT_EQ(a.height, b.height);
+  EXPECT_EQ(a.targets, b.targets);
+  EXPECT_EQ(a.frames, b.frames);
+  EXPECT_EQ(a.frames, 250);
+  EXPECT_EQ(a.seed, b.seed);
+  EXPECT_EQ(a.shake_px, b.shake_px);
+  EXPECT_EQ(a.pan_px, b.pan_px);
+  EXPECT_EQ(a.target_speed, b.target_speed);
+  ASSERT_EQ(bare.targets.size(), shipped.targets.size());
+  EXPECT_EQ(bare.targets.size(), 3u) << "the scene's targets are tracked";
+  // A file is not paced, and given targets replace the scene's own.
+  const ServerConfig f = parse_config("streams:\n  - id: f\n    uri: /tmp/x.mp4\n  - id: s\n"
+                                      "    uri: synthetic\n    targets:\n      - box: [1, 2, 30, "
+                                      "40]\n",
+                                      "f.yaml");
+  EXPECT_FALSE(f.streams[0].source.realtime);
+  EXPECT_EQ(f.streams[1].targets.size(), 1u);
+}
+
 TEST(Config, MinimalFileTakesDefaults) {
   const ServerConfig c = parse_config(kStream, "min.yaml");
   EXPECT_EQ(c.pipeline.workers, 0);

@@ -23,8 +23,10 @@
 #include "net/command_server.h"
 #include "net/participant.h"
 #include "net/publisher.h"
+#include "pipeline/eval/sequence.h"
 #include "pipeline/live/live_pipeline.h"
 #include "server/dds_bridge.h"
+#include "server/track_formats.h"
 #include "test_support.h"
 
 namespace motiontrack {
@@ -80,6 +82,32 @@ struct InProcessServer {
   std::shared_ptr<net::Publisher> publisher;
   std::unique_ptr<net::CommandServer> commands;
 };
+
+// Runs a program with its stdout discarded; returns its pid.
+pid_t spawn(std::vector<std::string> args) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::freopen("/dev/null", "w", stdout);
+    std::vector<char*> argv;
+    for (auto& a : args)
+      argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    std::_Exit(127);
+  }
+  return pid;
+}
+
+// The scene's first `frames` frames as an MJPEG AVI at 25 fps.
+bool write_video(const std::string& path, const SyntheticScene& scene, int frames) {
+  cv::VideoWriter w(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25,
+                    {scene.params().width, scene.params().height});
+  if (!w.isOpened())
+    return false;
+  for (int i = 0; i < frames; ++i)
+    w.write(scene.frame(i));
+  return true;
+}
 
 long rss_kib() {
   std::ifstream in("/proc/self/statm");
@@ -300,13 +328,7 @@ TEST(Dds, OverlayDrawsEachFramesTracksOnTheSameVideo) {
   sp.frames = 30;
   const SyntheticScene scene(sp);
   const std::string video = dir + "/in.avi", out = dir + "/out.mp4", cfg = dir + "/server.yaml";
-  {
-    cv::VideoWriter w(video, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25,
-                      {sp.width, sp.height});
-    ASSERT_TRUE(w.isOpened());
-    for (int i = 0; i < 30; ++i)
-      w.write(scene.frame(i));
-  }
+  ASSERT_TRUE(write_video(video, scene, 30));
   const std::string id = unique("overlay");
   const Box b = scene.truth(0)[0];
   std::ofstream(cfg)
@@ -316,19 +338,6 @@ TEST(Dds, OverlayDrawsEachFramesTracksOnTheSameVideo) {
          "streams:\n  - id: "
       << id << "\n    uri: " << video << "\n    targets:\n      - box: [" << b.x << ", " << b.y
       << ", " << b.w << ", " << b.h << "]\n";
-  const auto spawn = [](std::vector<std::string> args) {
-    const pid_t pid = ::fork();
-    if (pid == 0) {
-      ::freopen("/dev/null", "w", stdout);
-      std::vector<char*> argv;
-      for (auto& a : args)
-        argv.push_back(a.data());
-      argv.push_back(nullptr);
-      ::execv(argv[0], argv.data());
-      std::_Exit(127);
-    }
-    return pid;
-  };
   const pid_t client = spawn({MOTIONTRACK_CLIENT_BIN, "--timeout", "5", "overlay", id, "--source",
                               video, "--out", out, "--reliable"});
   // The server waits for the overlay's reader before it starts (a frame
@@ -361,6 +370,101 @@ TEST(Dds, OverlayDrawsEachFramesTracksOnTheSameVideo) {
   EXPECT_EQ(frames, 30) << "one output frame per source frame";
   EXPECT_GT(edge, 3 * elsewhere + 30) << "the box is drawn where the track is";
   std::filesystem::remove_all(dir);
+}
+
+TEST(Dds, WatchWritesMotAndARecordingThatReadBackToTheSameBoxes) {
+  // A 30-frame video tracked by a server; one client records JSON lines,
+  // another writes MOT lines; both read back (the MOT file with the
+  // evaluator's own MOT reader) to the same boxes; the recording is then
+  // replayed by overlay with no server running.
+  const std::string dir = "/tmp/motiontrack_formats_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  SyntheticSceneParams sp;
+  sp.frames = 30;
+  const SyntheticScene scene(sp);
+  const std::string video = dir + "/in.avi", cfg = dir + "/server.yaml";
+  const std::string rec = dir + "/tracks.jsonl", mot = dir + "/tracks.txt";
+  ASSERT_TRUE(write_video(video, scene, 30));
+  const std::string id = unique("formats");
+  std::ofstream(cfg) << "metrics:\n  enabled: false\nserver:\n  log_interval_s: 0\n"
+                        "detector:\n  kind: ncc\ndds:\n  reliable_tracks: true\n"
+                        "  track_history: 64\n  wait_for_readers_s: 20\n"
+                        "streams:\n  - id: "
+                     << id << "\n    uri: " << video << "\n    targets:\n";
+  {
+    std::ofstream c(cfg, std::ios::app);
+    for (const Box& b : scene.truth(0))
+      c << "      - box: [" << b.x << ", " << b.y << ", " << b.w << ", " << b.h << "]\n";
+  }
+  const std::string bin = MOTIONTRACK_CLIENT_BIN;
+  const pid_t recorder =
+      spawn({bin, "--timeout", "5", "watch", id, "--reliable", "--out", rec, "-n", "30"});
+  const pid_t mot_writer = spawn({bin, "--timeout", "5", "watch", id, "--reliable", "--format",
+                                  "mot", "--out", mot, "-n", "30"});
+  std::this_thread::sleep_for(std::chrono::seconds(1)); // both readers matched (loopback)
+  const pid_t server = spawn({MOTIONTRACK_SERVER_BIN, "--config", cfg});
+  int status = 0;
+  for (const pid_t p : {server, recorder, mot_writer}) {
+    ::waitpid(p, &status, 0);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "pid " << p;
+  }
+
+  std::map<int64_t, std::map<int, net::BoxF>> from_json; // frame_seq -> id -> box
+  RecordingReader reader(rec);
+  for (net::FrameData f; reader.next(f, id);)
+    for (const auto& t : f.tracks)
+      if (t.state != net::TrackState::Lost)
+        from_json[f.frame_seq][t.track_id] = t.box;
+  std::map<int64_t, std::map<int, Box>> from_mot;
+  for (const eval::MotRecord& r : eval::read_mot_file(mot))
+    from_mot[r.frame - 1][r.id] = r.box;
+  ASSERT_GE(from_json.size(), 20u);
+  ASSERT_GE(from_mot.size(), 20u);
+  int compared = 0;
+  for (const auto& [frame, tracks] : from_mot) {
+    if (!from_json.count(frame))
+      continue; // one reader joined a little later
+    const auto& j = from_json.at(frame);
+    ASSERT_EQ(tracks.size(), j.size()) << "frame " << frame;
+    for (const auto& [tid, b] : tracks) {
+      ASSERT_TRUE(j.count(tid)) << "frame " << frame << " id " << tid;
+      const net::BoxF& o = j.at(tid);
+      EXPECT_NEAR(b.x, o.x, 1e-3);
+      EXPECT_NEAR(b.y, o.y, 1e-3);
+      EXPECT_NEAR(b.w, o.w, 1e-3);
+      EXPECT_NEAR(b.h, o.h, 1e-3);
+      ++compared;
+    }
+  }
+  EXPECT_GE(compared, 20 * int(scene.truth(0).size()));
+
+  // The recording replays onto the video with no server (and no DDS).
+  const std::string out = dir + "/replayed.mp4";
+  const pid_t overlay =
+      spawn({bin, "overlay", id, "--source", video, "--tracks", rec, "--out", out});
+  ::waitpid(overlay, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "overlay --tracks failed";
+  cv::VideoCapture drawn(out);
+  int frames = 0;
+  for (cv::Mat m; drawn.read(m);)
+    ++frames;
+  EXPECT_EQ(frames, int(from_json.size()));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Dds, ARecordingThatIsNotOneIsRefusedWithItsLine) {
+  const std::string file = "/tmp/motiontrack_badrec_" + std::to_string(::getpid()) + ".jsonl";
+  std::ofstream(file) << "\n{\"stream\": \"s\"}\n";
+  RecordingReader reader(file);
+  net::FrameData f;
+  try {
+    reader.next(f);
+    FAIL() << "read a frame from a line that is not one";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(file + ":2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("frame"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(file);
 }
 
 } // namespace motiontrack

@@ -1,6 +1,8 @@
 // motiontrack-eval end to end: the built-in synthetic job and a folder of
 // footage (synthetic, and a real sequence when present), through the real
 // binary, checking its JSON.
+#include <unistd.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -64,6 +66,35 @@ TEST_P(EvalCliOn, FolderWithPeersAndPlot) {
   fs::remove(png);
 }
 MT_FOOTAGE_SUITE(EvalCliOn, "davis_drift-chicane");
+
+TEST(EvalCli, ExportMotWritesTracksAndTruthThatReadBack) {
+  const std::string dir = test::synthetic_footage(3, 30);
+  const eval::Sequence seq = eval::load_sequence(dir);
+  const fs::path out = fs::temp_directory_path() / ("motiontrack-mot-" + std::to_string(getpid()));
+  ASSERT_EQ(run(dir + " --detector ncc --variants baseline,full --export-mot " + out.string()), 0);
+  // The truth reads back exactly (to the printed precision).
+  const auto gt = eval::read_mot_file((out / "gt" / (seq.name + ".txt")).string());
+  ASSERT_EQ(gt.size(), 3u * 30u);
+  for (const eval::MotRecord& r : gt) {
+    const Box& t = *seq.truth.at(r.id)[size_t(r.frame) - 1];
+    EXPECT_NEAR(r.box.x, t.x, 1e-3);
+    EXPECT_NEAR(r.box.w, t.w, 1e-3);
+  }
+  for (const char* v : {"baseline", "full"}) {
+    const auto tracks = eval::read_mot_file((out / v / (seq.name + ".txt")).string());
+    ASSERT_FALSE(tracks.empty()) << v;
+    double sum = 0;
+    for (const eval::MotRecord& r : tracks) {
+      ASSERT_TRUE(seq.truth.count(r.id)) << "ids are the ground truth's first-frame ids";
+      ASSERT_GE(r.frame, 1);
+      ASSERT_LE(r.frame, 30);
+      sum += iou(r.box, *seq.truth.at(r.id)[size_t(r.frame) - 1]);
+    }
+    EXPECT_GT(sum / double(tracks.size()), 0.5) << v << ": the boxes follow the targets";
+  }
+  fs::remove_all(out);
+  EXPECT_NE(run(dir + " --detector ncc --variants kcf --export-mot " + out.string()), 0);
+}
 
 TEST(EvalCli, BadArgumentsAreRefused) {
   EXPECT_NE(run("--variants warp"), 0);

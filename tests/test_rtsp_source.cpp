@@ -93,9 +93,12 @@ TEST_P(RtspSource, TracksOverRtspAgreeWithTheOfflineTracker) {
   auto detector = std::shared_ptr<Detector>(Detector::create(nanotrack(model)));
   StreamTracker offline(tp, detector);
   const double fps = 25;
+  // A live source may drop the first frame or two while the first template
+  // is made; the server then starts its target on the first frame it
+  // processed, with the configured box, and so does the offline tracker.
   const int64_t first = frames[0].sequence;
-  ASSERT_EQ(first, 0) << "the RTSP stream starts at the sequence's first image";
-  offline.add_target(seq.load_frame(0), *seq.truth.at(1)[0], frames[0].media_s * fps);
+  ASSERT_LE(first, 5) << "the RTSP stream starts at the sequence's first images";
+  offline.add_target(seq.load_frame(size_t(first)), *seq.truth.at(1)[0], frames[0].media_s * fps);
   double iou_sum = 0, truth_sum = 0;
   int n = 0;
   for (size_t i = 1; i < frames.size(); ++i) {

@@ -95,8 +95,8 @@ TEST(ServerCli, BadConfigIsRefusedWithFileLineAndKey) {
 TEST(ServerCli, RecordedSourceRunsToItsEndAndExitsZero) {
   const std::string cfg = write_config(
       "end", std::string(kQuiet) + "metrics:\n  enabled: false\ndetector:\n  kind: ncc\n"
-                                   "streams:\n  - id: s\n    uri: synthetic\n    synthetic:\n"
-                                   "      frames: 40\n      track_targets: true\n");
+                                   "streams:\n  - id: s\n    uri: synthetic\n    realtime: false\n"
+                                   "    synthetic:\n      frames: 40\n");
   const Child c = start({"--config", cfg});
   EXPECT_EQ(wait_exit(c, 60), 0);
   const std::string log = read_file(c.log);

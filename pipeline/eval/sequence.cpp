@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -56,7 +57,7 @@ std::vector<double> parse_numbers(const std::string& line, const std::string& wh
   return v;
 }
 
-// Calls fn(numbers, "file:line") for every non-empty line of a
+// Calls fn(numbers, "file:line", line) for every non-empty line of a
 // comma-separated annotation file; a malformed value throws, naming the line.
 template <typename Fn> void for_each_record(const fs::path& file, Fn&& fn) {
   std::ifstream in(file);
@@ -67,7 +68,7 @@ template <typename Fn> void for_each_record(const fs::path& file, Fn&& fn) {
     if (line.empty() || line == "\r")
       continue;
     const std::string where = file.string() + ":" + std::to_string(number);
-    fn(parse_numbers(line, where), where);
+    fn(parse_numbers(line, where), where, number);
   }
 }
 
@@ -125,7 +126,7 @@ Sequence load_sequence(const std::string& dir_str) {
     mot = dir / "gt" / "gt.txt";
   if (fs::exists(single)) {
     std::vector<std::optional<Box>> boxes;
-    for_each_record(single, [&](const std::vector<double>& v, const std::string& where) {
+    for_each_record(single, [&](const std::vector<double>& v, const std::string& where, int) {
       if (v.size() != 4)
         throw std::runtime_error(where + ": expected 4 numbers x,y,w,h, got " +
                                  std::to_string(v.size()));
@@ -139,27 +140,51 @@ Sequence load_sequence(const std::string& dir_str) {
     seq.truth[1] = std::move(boxes);
   } else if (fs::exists(mot)) {
     seq.multi_target = true;
-    for_each_record(mot, [&](const std::vector<double>& v, const std::string& where) {
-      if (v.size() < 6)
-        throw std::runtime_error(where + ": expected frame,id,x,y,w,h[,conf,class,visibility]");
-      const int frame = int(v[0]), id = int(v[1]);
-      if (frame < 1 || size_t(frame) > n)
-        throw std::runtime_error(where + ": frame " + std::to_string(frame) + " outside 1.." +
+    for (const MotRecord& r : read_mot_file(mot.string())) {
+      const std::string where = mot.string() + ":" + std::to_string(r.line);
+      if (size_t(r.frame) > n)
+        throw std::runtime_error(where + ": frame " + std::to_string(r.frame) + " outside 1.." +
                                  std::to_string(n));
-      if (v.size() >= 7 && v[6] == 0)
-        return; // MOT: conf 0 marks an entry to ignore
-      const Box b{v[2], v[3], v[4], v[5]};
-      check_box(b, seq.frame_size, where);
-      auto& track = seq.truth[id];
+      if (r.confidence == 0)
+        continue; // MOT: conf 0 marks an entry to ignore
+      check_box(r.box, seq.frame_size, where);
+      auto& track = seq.truth[r.id];
       track.resize(n);
-      track[frame - 1] = b;
-    });
+      track[size_t(r.frame) - 1] = r.box;
+    }
     if (seq.truth.empty())
       throw std::runtime_error(mot.string() + ": no targets");
   } else {
     throw std::runtime_error(dir_str + ": no groundtruth.txt (x,y,w,h per frame) or gt.txt (MOT)");
   }
   return seq;
+}
+
+std::vector<MotRecord> read_mot_file(const std::string& path) {
+  if (!fs::is_regular_file(path))
+    throw std::runtime_error(path + ": no such MOT file");
+  std::vector<MotRecord> records;
+  for_each_record(path, [&](const std::vector<double>& v, const std::string& where, int line) {
+    if (v.size() < 6)
+      throw std::runtime_error(where + ": expected frame,id,x,y,w,h[,conf,class,visibility]");
+    if (v[0] < 1 || v[0] > 1e9 || v[1] < 0 || v[1] > 2e9)
+      throw std::runtime_error(where + ": frame must be 1 or more and id 0 or more");
+    MotRecord r;
+    r.frame = int(v[0]);
+    r.id = int(v[1]);
+    r.box = {v[2], v[3], v[4], v[5]};
+    r.confidence = v.size() >= 7 ? v[6] : 1.0;
+    r.line = line;
+    records.push_back(r);
+  });
+  return records;
+}
+
+std::string mot_line(int frame, int id, const Box& b, double confidence) {
+  char line[160];
+  std::snprintf(line, sizeof line, "%d,%d,%.3f,%.3f,%.3f,%.3f,%.4f,-1,-1,-1", frame, id, b.x, b.y,
+                b.w, b.h, confidence);
+  return line;
 }
 
 Sequence synthetic_sequence(const std::string& cache_dir, int targets, int frames, unsigned seed) {

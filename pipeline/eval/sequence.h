@@ -39,6 +39,24 @@ private:
 // match the frames, an empty box, a box wholly outside the image.
 Sequence load_sequence(const std::string& dir);
 
+// One line of a MOTChallenge file.
+struct MotRecord {
+  int frame = 0; // 1-based
+  int id = 0;
+  Box box;
+  double confidence = 1; // 1 when the line has no 7th column
+  int line = 0;          // its line in the file
+};
+
+// Every line of a MOTChallenge file ("frame,id,x,y,w,h[,conf,...]"), in
+// file order. Throws std::runtime_error naming file:line for a malformed
+// value, fewer than six columns, a frame below 1 or an id below 0.
+std::vector<MotRecord> read_mot_file(const std::string& path);
+
+// "frame,id,x,y,w,h,conf,-1,-1,-1": a line of tracker output as MOTChallenge
+// evaluators (TrackEval, py-motmetrics) read it. frame is 1-based.
+std::string mot_line(int frame, int id, const Box& b, double confidence);
+
 // A synthetic sequence (see pipeline/synthetic_scene.h), frames rendered
 // into `cache_dir`, so that the evaluator's main job needs no data.
 Sequence synthetic_sequence(const std::string& cache_dir, int targets, int frames, unsigned seed);
