@@ -1,8 +1,9 @@
 #include "pipeline/synthetic_scene.h"
 
-#include <stdexcept>
-
 #include <cmath>
+#include <mutex>
+#include <stdexcept>
+#include <unordered_map>
 
 #include <opencv2/imgproc.hpp>
 
@@ -11,6 +12,7 @@ namespace {
 
 // Multi-scale blurred noise plus random shapes: enough corners and texture
 // for features, flow and the detector to have something real to work with.
+// Used for the targets' own small textures.
 cv::Mat make_texture(cv::RNG& rng, cv::Size size, int shapes) {
   cv::Mat acc(size, CV_32FC3, cv::Scalar::all(0));
   for (int octave = 0; octave < 4; ++octave) {
@@ -35,7 +37,107 @@ cv::Mat make_texture(cv::RNG& rng, cv::Size size, int shapes) {
   return out;
 }
 
+uint64_t mix(uint64_t x) { // splitmix64's finaliser
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+uint64_t hash_of(uint64_t seed, uint64_t a, int64_t x, int64_t y) {
+  return mix(mix(mix(mix(seed) ^ a) ^ uint64_t(x)) ^ uint64_t(y));
+}
+
 } // namespace
+
+// The background as a function of world position: four octaves of cubic
+// value noise on lattices of 4, 8, 16 and 32 px, whose lattice values are
+// hashes of (seed, octave, cell), plus filled circles and rectangles
+// scattered per 256 px block. Any tile can thus be rendered on its own and
+// matches its neighbours. Tiles are cached once rendered.
+class SyntheticScene::Background {
+public:
+  static constexpr int kTile = 128, kBlock = 256, kMaxShapeSide = 120;
+
+  Background(uint32_t seed, cv::Size size) : seed_(seed), size_(size) {}
+  cv::Size size() const { return size_; }
+
+  // The pixels of `r` (inside the world).
+  cv::Mat region(const cv::Rect& r) const {
+    cv::Mat out(r.size(), CV_8UC3);
+    const int tx0 = r.x / kTile, ty0 = r.y / kTile;
+    const int tx1 = (r.br().x - 1) / kTile, ty1 = (r.br().y - 1) / kTile;
+    for (int ty = ty0; ty <= ty1; ++ty)
+      for (int tx = tx0; tx <= tx1; ++tx) {
+        const cv::Rect tile_rect(tx * kTile, ty * kTile, kTile, kTile);
+        const cv::Rect part = tile_rect & r;
+        tile(tx, ty)(part - tile_rect.tl()).copyTo(out(part - r.tl()));
+      }
+    return out;
+  }
+
+private:
+  const cv::Mat& tile(int tx, int ty) const {
+    const int64_t key = int64_t(ty) << 32 | uint32_t(tx);
+    {
+      std::lock_guard lock(mu_);
+      if (const auto it = tiles_.find(key); it != tiles_.end())
+        return it->second;
+    }
+    cv::Mat t = render(cv::Rect(tx * kTile, ty * kTile, kTile, kTile));
+    std::lock_guard lock(mu_);
+    return tiles_.emplace(key, std::move(t)).first->second; // a racing twin is identical
+  }
+
+  cv::Mat render(const cv::Rect& r) const {
+    cv::Mat acc(r.size(), CV_32FC3, cv::Scalar::all(0));
+    for (int octave = 0; octave < 4; ++octave) {
+      // Lattice point i sits at world x = (i + 0.5) · cell, which is where
+      // cv::resize by the factor `cell` puts a source pixel's centre; two
+      // cells of margin keep the cubic kernel's edge effects out of r.
+      const int cell = 4 << octave;
+      const int i0 = r.x / cell - 2, j0 = r.y / cell - 2;
+      const int ni = r.width / cell + 5, nj = r.height / cell + 5;
+      cv::Mat lattice(nj, ni, CV_32FC3);
+      for (int j = 0; j < nj; ++j)
+        for (int i = 0; i < ni; ++i) {
+          const uint64_t h = hash_of(seed_, uint64_t(octave), i0 + i, j0 + j);
+          lattice.at<cv::Vec3f>(j, i) =
+              cv::Vec3f(float(h & 0xff), float((h >> 8) & 0xff), float((h >> 16) & 0xff));
+        }
+      cv::Mat up;
+      cv::resize(lattice, up, {}, cell, cell, cv::INTER_CUBIC);
+      acc += up(cv::Rect(r.x - i0 * cell, r.y - j0 * cell, r.width, r.height)) * 0.25;
+    }
+    cv::Mat out;
+    acc.convertTo(out, CV_8UC3);
+    // Shapes of this block and its neighbours, in one global order, drawn
+    // shifted into the tile: the same pixels as drawing them on the whole.
+    const int bx0 = (r.x - kMaxShapeSide) / kBlock - 1, bx1 = (r.br().x + kMaxShapeSide) / kBlock;
+    const int by0 = (r.y - kMaxShapeSide) / kBlock - 1, by1 = (r.br().y + kMaxShapeSide) / kBlock;
+    for (int by = by0; by <= by1; ++by)
+      for (int bx = bx0; bx <= bx1; ++bx) {
+        cv::RNG rng(hash_of(seed_, 0x5ba9e5, bx, by));
+        const int n = rng.uniform(8, 17);
+        for (int k = 0; k < n; ++k) {
+          const cv::Point p(bx * kBlock + rng.uniform(0, kBlock) - r.x,
+                            by * kBlock + rng.uniform(0, kBlock) - r.y);
+          const cv::Scalar colour(rng.uniform(0, 255), rng.uniform(0, 255), rng.uniform(0, 255));
+          const int radius = rng.uniform(3, kMaxShapeSide / 2);
+          if (k % 2)
+            cv::circle(out, p, radius, colour, cv::FILLED, cv::LINE_AA);
+          else
+            cv::rectangle(out, cv::Rect(p.x, p.y, radius * 2, radius), colour, cv::FILLED);
+        }
+      }
+    return out;
+  }
+
+  const uint64_t seed_;
+  const cv::Size size_;
+  mutable std::mutex mu_;
+  mutable std::unordered_map<int64_t, cv::Mat> tiles_;
+};
 
 namespace {
 // The camera pans one way for at most this many frames, then back (a
@@ -67,7 +169,8 @@ SyntheticScene::SyntheticScene(const SyntheticSceneParams& params) : params_(par
                                 " Mpx (at most 64): lower pan_px, shake_px or frames");
   cv::RNG rng(params_.seed);
   const int margin = int(world_margin(params_));
-  world_ = make_texture(rng, {params_.width + 2 * margin, params_.height + 2 * margin}, 400);
+  world_ = std::make_shared<const Background>(
+      params_.seed, cv::Size(params_.width + 2 * margin, params_.height + 2 * margin));
   for (int i = 0; i < params_.targets; ++i) {
     Mover m;
     // Each target moves in a horizontal lane of its own, so that none is
@@ -122,16 +225,16 @@ cv::Point2d SyntheticScene::world_position(const Mover& m, int index) const {
 }
 
 cv::Mat SyntheticScene::frame(int index) const {
-  const int margin = (world_.cols - params_.width) / 2;
+  const int margin = (world_->size().width - params_.width) / 2;
   const cv::Point2d cam = camera_offset(index) + cv::Point2d(margin, margin);
   // Only the part of the world the view samples (plus 2 px for the
   // interpolation) is copied and drawn on: the same pixels as warping the
   // whole world, at a fraction of the memory traffic.
-  const cv::Rect world_rect({}, world_.size());
+  const cv::Rect world_rect({}, world_->size());
   const cv::Rect view = cv::Rect(int(std::floor(cam.x)) - 2, int(std::floor(cam.y)) - 2,
                                  params_.width + 5, params_.height + 5) &
                         world_rect;
-  cv::Mat canvas = world_(view).clone();
+  cv::Mat canvas = world_->region(view);
   for (const Mover& m : movers_) {
     const cv::Point2d p = world_position(m, index) + cv::Point2d(margin, margin);
     const cv::Rect r(cv::Point(int(std::lround(p.x)), int(std::lround(p.y))), m.size);

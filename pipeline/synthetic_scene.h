@@ -2,10 +2,14 @@
 // textured background under a shaking, panning camera, seeded, with exact
 // ground truth. It lets the main job, the server's default config and the
 // tests run on any machine with no files. Pure: frames are computed from
-// (seed, index) with no I/O.
+// (seed, index) with no I/O. The background is rendered lazily, tile by tile
+// as the camera first sees it, so that a scene of any length is ready at
+// once (a frame costs a few milliseconds more where the view reaches new
+// tiles). frame() may be called from several threads.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -49,7 +53,8 @@ private:
   cv::Point2d world_position(const Mover& m, int index) const;
 
   SyntheticSceneParams params_;
-  cv::Mat world_; // background, larger than the view
+  class Background;                         // the world's tiles, rendered on first use
+  std::shared_ptr<const Background> world_; // larger than the view; copies share it
   std::vector<Mover> movers_;
   std::vector<cv::Point2d> shake_;
 };
