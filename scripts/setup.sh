@@ -3,9 +3,9 @@
 # run the main job on its built-in default: motiontrack-server with
 # configs/default.yaml, the synthetic scene (three targets under camera
 # shake and pan) paced at 25 fps like a camera, for 10 s, with /metrics on
-# 127.0.0.1:9464. Needs no files from anywhere; uses NanoTrack when its
-# models are found (MOTIONTRACK_MODELS or ../shared/models), the
-# model-free NCC detector otherwise, and says which.
+# 127.0.0.1:9464. Needs no files from anywhere: NanoTrack's models are in
+# models/ (MOTIONTRACK_MODELS names another folder); the log says which
+# detector runs and why.
 #   scripts/setup.sh [BUILD_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."

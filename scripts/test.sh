@@ -5,9 +5,9 @@
 #    pipeline with 4 streams × 4 targets through every stage, and the web
 #    gateway with its viewers, DDS listeners and HTTP threads), which fails
 #    on any race report.
-# Tests that need NanoTrack models or the real sequences find them through
-# MOTIONTRACK_MODELS / MOTIONTRACK_DATA or ../shared, and skip with a
-# message when neither exists.
+# Every test runs on a fresh clone (models in models/, footage written by
+# the tests). Where real clips are found (MOTIONTRACK_DATA or ../shared),
+# the footage tests are also listed and run on them.
 #   scripts/test.sh [BUILD_DIR]        (TSan build: BUILD_DIR-tsan)
 set -euo pipefail
 cd "$(dirname "$0")/.."
