@@ -24,6 +24,11 @@ add_library(motiontrack_track_formats track_formats.cpp)
 target_link_libraries(motiontrack_track_formats
   PUBLIC motiontrack_net motiontrack_eval nlohmann_json::nlohmann_json)
 
+find_package(benchmark REQUIRED)
+add_executable(motiontrack-microbench motiontrack_microbench.cpp)
+target_link_libraries(motiontrack-microbench PRIVATE motiontrack_pipeline benchmark::benchmark)
+target_compile_definitions(motiontrack-microbench PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 add_executable(motiontrack-client motiontrack_client.cpp)
 target_link_libraries(motiontrack-client PRIVATE motiontrack_track_formats CLI11::CLI11
   ${OpenCV_LIBS})

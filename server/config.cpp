@@ -238,6 +238,8 @@ void read_detector(Section s, ServerConfig& c) {
   s.finish();
 }
 
+constexpr double kMaxFrameSide = 16384; // far beyond surveillance video (8K is 7680 wide)
+
 Box read_box(const Section& parent, const YAML::Node& n, const std::string& key) {
   if (!n.IsSequence() || n.size() != 4)
     parent.fail(n, key, "expected [x, y, w, h], found " + show(n));
@@ -253,6 +255,13 @@ Box read_box(const Section& parent, const YAML::Node& n, const std::string& key)
   }
   if (v[2] <= 0 || v[3] <= 0)
     parent.fail(n, key, "w and h must be > 0");
+  // Frame coordinates: never negative, and no frame is larger than the
+  // biggest a source may have (the frame itself is checked on its first frame).
+  if (v[0] < 0 || v[1] < 0)
+    parent.fail(n, key, "x and y must be >= 0 (frame pixels)");
+  if (v[0] + v[2] > kMaxFrameSide || v[1] + v[3] > kMaxFrameSide)
+    parent.fail(n, key,
+                "lies beyond " + std::to_string(int(kMaxFrameSide)) + " px, larger than any frame");
   return {v[0], v[1], v[2], v[3]};
 }
 
@@ -266,10 +275,8 @@ StreamParams read_stream(Section s, const fs::path& base) {
   s.get("id", p.id);
   if (p.id.empty())
     s.fail(id, "id", "must not be empty");
-  if (p.id.size() > net::kMaxStreamIdLength)
-    s.fail(id, "id",
-           "is " + std::to_string(p.id.size()) + " characters long, more than the " +
-               std::to_string(net::kMaxStreamIdLength) + " allowed");
+  if (const std::string why = net::text_problem(p.id, net::kMaxStreamIdLength); !why.empty())
+    s.fail(id, "id", why);
   const YAML::Node uri = s.child("uri");
   if (!uri)
     s.fail(s.node(), "missing the required key 'uri' (a path, rtsp://..., /dev/videoN or "
@@ -358,7 +365,18 @@ StreamParams read_stream(Section s, const fs::path& base) {
         t.fail(targets[i], "missing the required key 'box'");
       InitialTarget it;
       it.box = read_box(t, box, "box");
+      if (synthetic) {
+        // The synthetic scene's frame size is known now; others are checked
+        // on their first frame.
+        const auto& sp = p.source.synthetic;
+        if (it.box.x + it.box.w > sp.width || it.box.y + it.box.h > sp.height)
+          t.fail(box, "box",
+                 "is not inside the " + std::to_string(sp.width) + "x" + std::to_string(sp.height) +
+                     " frame of the synthetic scene");
+      }
       t.get("label", it.label);
+      if (const std::string why = net::text_problem(it.label, net::kMaxLabelLength); !why.empty())
+        t.fail(t.child("label"), "label", why);
       t.finish();
       p.targets.push_back(it);
     }

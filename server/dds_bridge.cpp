@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 
+#include "net/limits.h"
+
 namespace motiontrack {
 
 std::vector<uint32_t> rle_encode(const cv::Mat& mask) {
@@ -145,6 +147,17 @@ void DdsTrackSink::on_status(const StreamStatus& s) {
 
 net::ReplyData handle_command(LivePipeline& pipeline, const net::CommandData& c) {
   net::ReplyData r;
+  // Checked where commands enter: from any DDS participant on the domain.
+  if (std::string why = net::text_problem(c.stream_id, net::kMaxStreamIdLength); !why.empty()) {
+    r.ok = false;
+    r.error = "stream_id " + why;
+    return r;
+  }
+  if (std::string why = net::text_problem(c.label, net::kMaxLabelLength); !why.empty()) {
+    r.ok = false;
+    r.error = "label " + why;
+    return r;
+  }
   const auto& ids = pipeline.stream_ids();
   r.has_stream = std::find(ids.begin(), ids.end(), c.stream_id) != ids.end();
   const auto wait = [](std::future<AddTargetResult> f) {

@@ -17,6 +17,7 @@
 #include <spdlog/spdlog.h>
 
 #include "net/command_server.h"
+#include "net/limits.h"
 #include "net/participant.h"
 #include "net/publisher.h"
 #include "pipeline/live/live_pipeline.h"
@@ -27,6 +28,7 @@
 #include "server/preview_sink.h"
 
 namespace mt = motiontrack;
+namespace net = motiontrack::net;
 
 namespace {
 
@@ -39,8 +41,8 @@ public:
     for (const auto& t : f.tracks)
       if (known.insert(t.id).second)
         spdlog::info("stream {}: track {}{} starts at {:.0f},{:.0f} {:.0f}x{:.0f} (frame {})",
-                     f.stream_id, t.id, t.label.empty() ? "" : " (" + t.label + ")", t.result.box.x,
-                     t.result.box.y, t.result.box.w, t.result.box.h, f.sequence);
+                     f.stream_id, t.id, t.label.empty() ? "" : " (" + net::printable(t.label) + ")",
+                     t.result.box.x, t.result.box.y, t.result.box.w, t.result.box.h, f.sequence);
     for (const int id : f.removed) {
       spdlog::info("stream {}: track {} ended (frame {})", f.stream_id, id, f.sequence);
       known.erase(id);
@@ -170,8 +172,9 @@ int run(const std::string& config_path, const std::string& models, double durati
     pipeline.list_targets(m.status.id, tracks);
     for (const auto& t : tracks)
       spdlog::info("final: stream {} track {}{}: {} at {:.0f},{:.0f} {:.0f}x{:.0f}", m.status.id,
-                   t.id, t.label.empty() ? "" : " (" + t.label + ")", mt::to_string(t.result.state),
-                   t.result.box.x, t.result.box.y, t.result.box.w, t.result.box.h);
+                   t.id, t.label.empty() ? "" : " (" + net::printable(t.label) + ")",
+                   mt::to_string(t.result.state), t.result.box.x, t.result.box.y, t.result.box.w,
+                   t.result.box.h);
   }
   return 0;
 }

@@ -177,7 +177,7 @@ TEST(Config, RefusesASyntheticSceneTooLargeToAllocate) {
 TEST(Config, RefusesAStreamIdLongerThanTheBound) {
   const std::string e =
       refusal("streams:\n  - id: " + std::string(200, 'c') + "\n    uri: synthetic\n");
-  EXPECT_NE(e.find("is 200 characters long, more than the 128 allowed"), std::string::npos) << e;
+  EXPECT_NE(e.find("is 200 bytes long, more than the 128 allowed"), std::string::npos) << e;
 }
 
 TEST(Config, RefusesHostileValuesOfTheNewTrackerKeys) {
@@ -222,6 +222,47 @@ TEST(Config, RefusesBadStreams) {
   EXPECT_NE(transport.find("streams[0].rtsp_transport: 'http' is not one of tcp, udp"),
             std::string::npos)
       << transport;
+}
+
+// Initial boxes: never negative or beyond any frame; for the synthetic
+// scene (whose size is known) inside its frame. Other sources' boxes are
+// checked against their first frame (LivePipeline tests).
+TEST(Config, RefusesInitialBoxesOutsideTheFrame) {
+  const auto with_box = [](const std::string& uri, const std::string& box) {
+    return refusal("streams:\n  - id: a\n    uri: " + uri + "\n    targets:\n      - box: " + box +
+                   "\n");
+  };
+  const std::string neg = with_box("/tmp/x.mp4", "[-5, 10, 20, 20]");
+  EXPECT_NE(neg.find("bad.yaml:5:14: streams[0].targets[0].box: x and y must be >= 0"),
+            std::string::npos)
+      << neg;
+  const std::string huge = with_box("/tmp/x.mp4", "[8906, 8957, 100000, 20]");
+  EXPECT_NE(huge.find("streams[0].targets[0].box: lies beyond 16384 px"), std::string::npos)
+      << huge;
+  const std::string scene = with_box("synthetic", "[8906, 8957, 40, 40]");
+  EXPECT_NE(scene.find("streams[0].targets[0].box: is not inside the 640x480 frame"),
+            std::string::npos)
+      << scene;
+  EXPECT_NO_THROW(parse_config(
+      "streams:\n  - id: a\n    uri: synthetic\n    targets:\n      - box: [600, 440, 40, 40]\n",
+      "ok.yaml"));
+}
+
+TEST(Config, RefusesLabelsAndIdsThatWouldForgeLogLines) {
+  const std::string esc = refusal("streams:\n  - id: a\n    uri: synthetic\n    targets:\n"
+                                  "      - box: [1, 2, 30, 40]\n        label: \"x\\e[2J\"\n");
+  EXPECT_NE(esc.find("streams[0].targets[0].label: holds a control character (byte 1)"),
+            std::string::npos)
+      << esc;
+  const std::string id = refusal("streams:\n  - id: \"cam\\nfake\"\n    uri: synthetic\n");
+  EXPECT_NE(id.find("streams[0].id: holds a control character"), std::string::npos) << id;
+  const std::string long_label =
+      refusal("streams:\n  - id: a\n    uri: synthetic\n    targets:\n      - box: [1, 2, 30, "
+              "40]\n        label: " +
+              std::string(100, 'x') + "\n");
+  EXPECT_NE(long_label.find("label: is 100 bytes long, more than the 64 allowed"),
+            std::string::npos)
+      << long_label;
 }
 
 TEST(Config, RefusesTooManyTargets) {

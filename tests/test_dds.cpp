@@ -21,6 +21,7 @@
 
 #include "net/client.h"
 #include "net/command_server.h"
+#include "net/limits.h"
 #include "net/participant.h"
 #include "net/publisher.h"
 #include "pipeline/eval/sequence.h"
@@ -183,12 +184,13 @@ TEST(Dds, BadCommandsAreRefusedWithTheProblemNamedAndChangeNothing) {
   net::Participant p;
   net::Client client(p);
   const auto call = [&](net::CommandKind kind, const std::string& stream, net::BoxF box,
-                        int track = 0) {
+                        int track = 0, const std::string& label = {}) {
     net::CommandData c;
     c.kind = kind;
     c.stream_id = stream;
     c.box = box;
     c.track_id = track;
+    c.label = label;
     const auto r = client.call(c, 10);
     EXPECT_TRUE(r.has_value()) << "no reply";
     return r.value_or(net::ReplyData{});
@@ -202,6 +204,13 @@ TEST(Dds, BadCommandsAreRefusedWithTheProblemNamedAndChangeNothing) {
   refused(call(K::AddTarget, id, {630, 10, 50, 50}), "not inside the 640x480 frame");
   refused(call(K::AddTarget, id, {NAN, 10, 50, 50}), "non-finite");
   refused(call(K::RemoveTarget, id, {}, 99), "has no target 99");
+  // Text that would forge log lines or grow every sample is refused, named.
+  refused(call(K::AddTarget, id, {300, 200, 40, 40}, 0, "\x1b[2Jowned\nfake log line"),
+          "label holds a control character (byte 0)");
+  refused(call(K::AddTarget, id, {300, 200, 40, 40}, 0, std::string(100 * 1024, 'a')),
+          "label is 102400 bytes long, more than the 64 allowed");
+  refused(call(K::AddTarget, id, {300, 200, 40, 40}, 0, "\xff\xfe"), "label is not UTF-8");
+  refused(call(K::ListTargets, id + "\n", {}), "stream_id holds a control character");
   const net::ReplyData ok = call(K::AddTarget, id, {300, 200, 40, 40});
   ASSERT_TRUE(ok.ok) << ok.error;
   EXPECT_EQ(ok.track_id, 3);
@@ -211,6 +220,17 @@ TEST(Dds, BadCommandsAreRefusedWithTheProblemNamedAndChangeNothing) {
   ASSERT_TRUE(list.ok);
   ASSERT_EQ(list.targets.size(), 3u);
   EXPECT_EQ(list.targets[2].track_id, 3);
+}
+
+TEST(NetLimits, TextIsCheckedAndMadePrintable) {
+  EXPECT_EQ(net::text_problem("cam-1 entrée", 64), "");
+  EXPECT_NE(net::text_problem("a\tb", 64), "");
+  EXPECT_NE(net::text_problem("\x7f", 64), "");
+  EXPECT_NE(net::text_problem("\xc3", 64), ""); // a cut UTF-8 sequence
+  EXPECT_NE(net::text_problem(std::string(65, 'x'), 64), "");
+  EXPECT_EQ(net::printable("ok é"), "ok é");
+  EXPECT_EQ(net::printable("a\nb\x1b\\"), "a\\x0ab\\x1b\\x5c");
+  EXPECT_EQ(net::printable(std::string(100, 'z'), 10), std::string(10, 'z') + "... (100 bytes)");
 }
 
 TEST(Dds, WithTwoServersTheOneThatHasTheStreamAnswers) {

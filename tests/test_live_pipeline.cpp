@@ -2,6 +2,7 @@
 // image folders and video files written here): order, backpressure, drops,
 // determinism across worker counts, many streams at once, the runtime
 // target API with its refusals, and faults that must not stop the others.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -326,20 +327,21 @@ TEST(LivePipeline, BrokenStreamFailsAloneWhileTheOthersGoOn) {
   EXPECT_EQ(r.sink->frames("good").size(), 30u);
 }
 
-TEST(LivePipeline, CorruptImageInAFolderIsSkipped) {
-  const fs::path dir = fs::temp_directory_path() / "motiontrack_test_folder";
+// A folder of six frames with the given ones corrupt, through the pipeline.
+StreamStatus run_folder_with_corrupt(const std::string& name, std::initializer_list<int> corrupt) {
+  const fs::path dir = fs::temp_directory_path() / ("motiontrack_test_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   SyntheticSceneParams sp;
   sp.frames = 6;
   const SyntheticScene scene(sp);
   for (int i = 0; i < 6; ++i) {
-    char name[32];
-    std::snprintf(name, sizeof name, "%08d.jpg", i + 1);
-    if (i == 2)
-      std::ofstream(dir / name) << "this is not a JPEG";
+    char file[32];
+    std::snprintf(file, sizeof file, "%08d.jpg", i + 1);
+    if (std::find(corrupt.begin(), corrupt.end(), i) != corrupt.end())
+      std::ofstream(dir / file) << "this is not a JPEG";
     else
-      cv::imwrite((dir / name).string(), scene.frame(i));
+      cv::imwrite((dir / file).string(), scene.frame(i));
   }
   StreamParams s;
   s.id = "folder";
@@ -349,12 +351,56 @@ TEST(LivePipeline, CorruptImageInAFolderIsSkipped) {
   lp.workers = 1;
   PipelineRun r = run_to_end(lp, {s}, detector_for_tests(false));
   const StreamStatus st = r.pipeline->status()[0];
+  fs::remove_all(dir);
+  return st;
+}
+
+TEST(LivePipeline, CorruptImageInAFolderIsSkipped) {
+  const StreamStatus st = run_folder_with_corrupt("folder", {2});
   EXPECT_EQ(st.kind, SourceKind::Folder);
   EXPECT_EQ(st.skipped, 1u);
   EXPECT_EQ(st.processed, 5u);
   EXPECT_NE(st.last_error.find("00000003.jpg"), std::string::npos) << st.last_error;
   EXPECT_EQ(st.state, StreamState::Ended);
-  fs::remove_all(dir);
+}
+
+// An initial target that the config could not check (a folder's frame size
+// is known only once read) and that lies outside the first frame is refused
+// alone: the stream runs with the others and says why.
+TEST(LivePipeline, InitialTargetOutsideTheFirstFrameIsRefusedAlone) {
+  const std::string dir = test::synthetic_footage(1, 10);
+  StreamParams s;
+  s.id = "folder";
+  s.source.uri = dir;
+  SyntheticSceneParams sp; // the footage's own scene
+  sp.targets = 1;
+  sp.frames = 10;
+  const Box inside = SyntheticScene(sp).truth(0)[0];
+  s.targets.push_back({inside, "ok"});
+  s.targets.push_back({Box{8906, 8957, 40, 40}, "far"});
+  LivePipelineParams lp;
+  lp.workers = 1;
+  PipelineRun r = run_to_end(lp, {s}, detector_for_tests(false));
+  const StreamStatus st = r.pipeline->status()[0];
+  EXPECT_EQ(st.state, StreamState::Ended);
+  EXPECT_EQ(st.processed, 10u);
+  EXPECT_EQ(st.targets, 1);
+  EXPECT_NE(st.last_error.find("initial target 8906"), std::string::npos) << st.last_error;
+  EXPECT_NE(st.last_error.find("not inside the 640x480 frame"), std::string::npos);
+  for (const auto& f : r.sink->frames("folder")) {
+    ASSERT_EQ(f.tracks.size(), 1u);
+    EXPECT_EQ(f.tracks[0].label, "ok");
+  }
+}
+
+// The frame size comes from the first image that decodes: corrupt first
+// images are skipped like any other, not a failure of the stream.
+TEST(LivePipeline, CorruptFirstImagesOfAFolderAreSkippedToo) {
+  const StreamStatus st = run_folder_with_corrupt("folder_first", {0, 1});
+  EXPECT_EQ(st.state, StreamState::Ended) << st.last_error;
+  EXPECT_EQ(st.skipped, 2u);
+  EXPECT_EQ(st.processed, 4u);
+  EXPECT_EQ(st.size.width, 640);
 }
 
 // A stream that ends must let the pipeline drain every time: the capture

@@ -288,6 +288,16 @@ TEST_F(WebHttp, APIErrorsSayWhatIsWrong) {
                 .status,
             400);
   EXPECT_EQ(send_json(port, "DELETE", "/api/streams/s/targets/abc", "").status, 400);
+  // Labels and stream ids that would forge log lines or grow every sample.
+  const HttpReply escape = send_json(port, "POST", "/api/streams/s/targets",
+                                     R"({"x":1,"y":2,"w":3,"h":4,"label":"a\u001b[2Jb"})");
+  EXPECT_EQ(escape.status, 400);
+  EXPECT_EQ(json::parse(escape.body)["error"], "body: 'label' holds a control character (byte 1)");
+  const HttpReply longLabel =
+      send_json(port, "POST", "/api/streams/s/targets",
+                R"({"x":1,"y":2,"w":3,"h":4,"label":")" + std::string(5000, 'x') + "\"}");
+  EXPECT_EQ(longLabel.status, 400);
+  EXPECT_EQ(get(port, "/api/streams/a%0Ab/tracks").status, 400);
   // A valid command with no server on this domain: a timeout, said as such.
   const HttpReply noServer =
       send_json(port, "POST", "/api/streams/s/targets", R"({"x":1,"y":2,"w":3,"h":4})");

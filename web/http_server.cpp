@@ -292,6 +292,8 @@ int HttpServer::api(mg_connection* conn) {
     return send_json(conn, 200, {{"streams", std::move(list)}});
   }
   const std::string stream = p[2];
+  if (const std::string why = net::text_problem(stream, net::kMaxStreamIdLength); !why.empty())
+    return send_error(conn, 400, "stream id " + why);
   if (p.size() == 4 && p[3] == "tracks") {
     if (method != "GET")
       return send_error(conn, 405, "GET only", "Allow: GET\r\n");
@@ -346,6 +348,8 @@ int HttpServer::api(mg_connection* conn) {
       if (!j["label"].is_string())
         return send_error(conn, 400, "body: 'label' must be a string");
       c.label = j["label"].get<std::string>();
+      if (const std::string why = net::text_problem(c.label, net::kMaxLabelLength); !why.empty())
+        return send_error(conn, 400, "body: 'label' " + why);
     }
     const auto r = gateway_.command(std::move(c));
     if (!r)
@@ -419,7 +423,7 @@ int HttpServer::on_ws_data(mg_connection* conn, int bits, char* data, size_t len
     for (const auto& id : j["subscribe"]) {
       if (!id.is_string())
         continue;
-      if (id.get_ref<const std::string&>().size() > net::kMaxStreamIdLength)
+      if (!net::text_problem(id.get_ref<const std::string&>(), net::kMaxStreamIdLength).empty())
         return 1;
       streams.insert(id.get<std::string>());
     }

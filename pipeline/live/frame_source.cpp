@@ -193,6 +193,7 @@ private:
 // does not decode is skipped and reported; the sequence goes on.
 class FolderSource final : public FrameSource {
 public:
+  static constexpr size_t kProbeImages = 16;
   explicit FolderSource(const SourceParams& p) : p_(p) {}
 
   bool open(std::string& error) override {
@@ -213,9 +214,15 @@ public:
       return false;
     }
     std::sort(files_.begin(), files_.end());
-    const cv::Mat first = cv::imread(files_.front(), cv::IMREAD_COLOR);
+    // The frame size from the first image that decodes; those before it are
+    // skipped when read, as any corrupt image is. A folder where none of the
+    // first kProbeImages decodes is not a video.
+    cv::Mat first;
+    for (size_t i = 0; i < std::min(files_.size(), kProbeImages) && first.empty(); ++i)
+      first = cv::imread(files_[i], cv::IMREAD_COLOR);
     if (first.empty()) {
-      error = "cannot decode " + files_.front();
+      error = "none of the first " + std::to_string(std::min(files_.size(), kProbeImages)) +
+              " images of " + p_.uri + " decodes (" + files_.front() + ", ...)";
       return false;
     }
     info_.size = first.size();

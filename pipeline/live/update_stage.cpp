@@ -20,9 +20,26 @@ void UpdateStage::apply_commands(LiveStream& s, FramePacket& p, std::vector<int>
     added.push_back(rec);
     return id;
   };
-  if (p.index == 0)
-    for (const auto& t : s.params.targets)
-      add(t.box, t.label);
+  if (p.index == 0) {
+    // The config cannot know a file's or camera's frame size: an initial
+    // box is checked here, against the first frame, by the runtime API's
+    // rule (inside the frame), and one that fails is refused alone.
+    const cv::Size size = p.frame.bgr.size();
+    for (const auto& t : s.params.targets) {
+      const Box& b = t.box;
+      if (b.x >= 0 && b.y >= 0 && b.x + b.w <= size.width && b.y + b.h <= size.height) {
+        add(b, t.label);
+        continue;
+      }
+      s.target_count.fetch_sub(1, std::memory_order_relaxed);
+      ctx_.total_targets.fetch_sub(1, std::memory_order_relaxed);
+      std::lock_guard lock(s.status_mu);
+      s.last_error = "initial target " + std::to_string(b.x) + "," + std::to_string(b.y) + "," +
+                     std::to_string(b.w) + "," + std::to_string(b.h) + " is not inside the " +
+                     std::to_string(size.width) + "x" + std::to_string(size.height) +
+                     " frame (refused)";
+    }
+  }
   Command c;
   while (s.commands.try_dequeue(c)) {
     if (c.kind == Command::Kind::Add) {
