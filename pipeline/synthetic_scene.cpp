@@ -51,13 +51,14 @@ uint64_t hash_of(uint64_t seed, uint64_t a, int64_t x, int64_t y) {
 } // namespace
 
 // The background as a function of world position: four octaves of cubic
-// value noise on lattices of 4, 8, 16 and 32 px, whose lattice values are
+// value noise on lattices of 4, 8, 16 and 32 px (the coarse ones weighing
+// more), whose lattice values are
 // hashes of (seed, octave, cell), plus filled circles and rectangles
 // scattered per 256 px block. Any tile can thus be rendered on its own and
 // matches its neighbours. Tiles are cached once rendered.
 class SyntheticScene::Background {
 public:
-  static constexpr int kTile = 128, kBlock = 256, kMaxShapeSide = 120;
+  static constexpr int kTile = 128, kBlock = 256, kMaxShapeSide = 160;
 
   Background(uint32_t seed, cv::Size size) : seed_(seed), size_(size) {}
   cv::Size size() const { return size_; }
@@ -107,7 +108,10 @@ private:
         }
       cv::Mat up;
       cv::resize(lattice, up, {}, cell, cell, cv::INTER_CUBIC);
-      acc += up(cv::Rect(r.x - i0 * cell, r.y - j0 * cell, r.width, r.height)) * 0.25;
+      // Coarse octaves weigh more: a texture a camera's encoder keeps (an
+      // even weight would fill the view with 4 px noise that H.264 smears).
+      acc +=
+          up(cv::Rect(r.x - i0 * cell, r.y - j0 * cell, r.width, r.height)) * kOctaveWeight[octave];
     }
     cv::Mat out;
     acc.convertTo(out, CV_8UC3);
@@ -118,7 +122,7 @@ private:
     for (int by = by0; by <= by1; ++by)
       for (int bx = bx0; bx <= bx1; ++bx) {
         cv::RNG rng(hash_of(seed_, 0x5ba9e5, bx, by));
-        const int n = rng.uniform(8, 17);
+        const int n = rng.uniform(5, 11);
         for (int k = 0; k < n; ++k) {
           const cv::Point p(bx * kBlock + rng.uniform(0, kBlock) - r.x,
                             by * kBlock + rng.uniform(0, kBlock) - r.y);
@@ -133,6 +137,7 @@ private:
     return out;
   }
 
+  static constexpr float kOctaveWeight[4] = {0.1f, 0.2f, 0.3f, 0.4f};
   const uint64_t seed_;
   const cv::Size size_;
   mutable std::mutex mu_;

@@ -42,7 +42,8 @@ inline FootageCleanup& footage_cleanup() {
 // groundtruth.txt (one target: x,y,w,h per line) or gt.txt (several, MOT
 // lines frame,id,x,y,w,h,1,-1,-1,-1). Written once per process and
 // parameter set under the temporary folder, and removed at exit.
-inline std::string synthetic_footage(int targets, int frames, unsigned seed = 7) {
+inline std::string synthetic_footage(int targets, int frames, unsigned seed = 7,
+                                     double target_speed = 5.0) {
   namespace fs = std::filesystem;
   const fs::path dir =
       fs::temp_directory_path() /
@@ -56,6 +57,7 @@ inline std::string synthetic_footage(int targets, int frames, unsigned seed = 7)
   p.targets = targets;
   p.frames = frames;
   p.seed = seed;
+  p.target_speed = target_speed;
   const SyntheticScene scene(p);
   std::ofstream gt(dir / (targets == 1 ? "groundtruth.txt" : "gt.txt"));
   for (int i = 0; i < frames; ++i) {
@@ -89,8 +91,10 @@ inline std::vector<std::string> footage_with(const std::string& real_clip) {
 
 // The folder of a footage name: synthetic_footage(targets, frames) for
 // "synthetic", else the real clip's folder.
-inline std::string footage_dir(const std::string& name, int targets = 1, int frames = 60) {
-  return name == kSynthetic ? synthetic_footage(targets, frames) : sequence_dir(name);
+inline std::string footage_dir(const std::string& name, int targets = 1, int frames = 60,
+                               double target_speed = 5.0) {
+  return name == kSynthetic ? synthetic_footage(targets, frames, 7, target_speed)
+                            : sequence_dir(name);
 }
 
 // A gtest name for a footage name ("davis_drift-chicane" → "davis_drift_chicane").

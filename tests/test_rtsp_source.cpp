@@ -62,10 +62,16 @@ StreamParams rtsp_stream(const std::string& url, const Box& box) {
 
 class RtspSource : public ::testing::TestWithParam<std::string> {};
 
+// The synthetic targets move at a walker's 3 px per frame here (otb_crossing's
+// pedestrians move about 1), not the scene's default 5: a live source drops
+// frames while the first detections warm up, and the test compares the
+// server with an offline run, which should not hinge on one long jump.
+constexpr double kWalkingSpeed = 3.0;
+
 } // namespace
 
 TEST_P(RtspSource, TracksOverRtspAgreeWithTheOfflineTracker) {
-  const std::string dir = test::footage_dir(GetParam(), 1, 120);
+  const std::string dir = test::footage_dir(GetParam(), 1, 120, kWalkingSpeed);
   MT_REQUIRE_MODEL(model, "nanotrack-v2");
   const eval::Sequence seq = eval::load_sequence(dir);
   test::RtspTestServer rtsp(dir, test::free_port());
@@ -127,7 +133,7 @@ TEST_P(RtspSource, TracksOverRtspAgreeWithTheOfflineTracker) {
 }
 
 TEST_P(RtspSource, UdpTransportDeliversFramesToo) {
-  const std::string dir = test::footage_dir(GetParam(), 1, 120);
+  const std::string dir = test::footage_dir(GetParam(), 1, 120, kWalkingSpeed);
   MT_REQUIRE_MODEL(model, "nanotrack-v2");
   const eval::Sequence seq = eval::load_sequence(dir);
   test::RtspTestServer rtsp(dir, test::free_port());
@@ -157,7 +163,7 @@ TEST_P(RtspSource, UdpTransportDeliversFramesToo) {
 }
 
 TEST_P(RtspSource, ReconnectsAfterTheServerDiesAndKeepsTrackIds) {
-  const std::string dir = test::footage_dir(GetParam(), 1, 120);
+  const std::string dir = test::footage_dir(GetParam(), 1, 120, kWalkingSpeed);
   MT_REQUIRE_MODEL(model, "nanotrack-v2");
   const eval::Sequence seq = eval::load_sequence(dir);
   const int port = test::free_port();
