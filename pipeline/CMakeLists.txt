@@ -34,6 +34,7 @@ target_link_libraries(motiontrack_eval
 # motiontrack_live: the live stage pipeline (sources, stages, worker pool).
 add_library(motiontrack_live
   live/detection_worker.cpp
+  live/fault_log.cpp
   live/flow_stage.cpp
   live/frame_source.cpp
   live/homography_stage.cpp

@@ -120,29 +120,23 @@ net::StatusData to_net(const StreamStatus& s) {
   return d;
 }
 
+// A DDS error throws: the publish stage contains it (counted in /metrics as
+// a fault of "sink dds", reported with a rate limit), and the next frame
+// tries again.
 void DdsTrackSink::on_frame(const FrameTracks& f) {
-  // Publishing must not stop the pipeline: a DDS error is logged by the
-  // caller's sink wrapper, never thrown across the stage boundary.
-  try {
-    pub_->publish_frame(to_net(f));
-    net::MotionData m;
-    m.stream_id = f.stream_id;
-    m.frame_seq = f.sequence;
-    for (int i = 0; i < 9; ++i)
-      m.h[size_t(i)] = f.motion.H(i / 3, i % 3);
-    m.applied = f.motion.applied;
-    m.static_camera = f.motion.static_camera;
-    pub_->publish_motion(m);
-  } catch (const std::exception&) {
-    // counted nowhere yet; the next frame tries again
-  }
+  pub_->publish_frame(to_net(f));
+  net::MotionData m;
+  m.stream_id = f.stream_id;
+  m.frame_seq = f.sequence;
+  for (int i = 0; i < 9; ++i)
+    m.h[size_t(i)] = f.motion.H(i / 3, i % 3);
+  m.applied = f.motion.applied;
+  m.static_camera = f.motion.static_camera;
+  pub_->publish_motion(m);
 }
 
 void DdsTrackSink::on_status(const StreamStatus& s) {
-  try {
-    pub_->publish_status(to_net(s));
-  } catch (const std::exception&) {
-  }
+  pub_->publish_status(to_net(s));
 }
 
 net::ReplyData handle_command(LivePipeline& pipeline, const net::CommandData& c) {

@@ -23,6 +23,7 @@ net::StatusData to_net(const StreamStatus& s);
 class DdsTrackSink final : public TrackSink {
 public:
   explicit DdsTrackSink(std::shared_ptr<net::Publisher> publisher) : pub_(std::move(publisher)) {}
+  std::string name() const override { return "dds"; }
   void on_frame(const FrameTracks& f) override;
   void on_status(const StreamStatus& s) override;
 

@@ -128,4 +128,14 @@ std::string preview_prometheus_text(uint64_t published, uint64_t replaced, doubl
   return o.str();
 }
 
+std::string faults_prometheus_text(const std::map<std::string, uint64_t>& faults) {
+  std::ostringstream o;
+  header(o, "motiontrack_faults_total", "counter",
+         "Exceptions contained where they happened (a sink, a detector call, a mask), by where; "
+         "the frame went on.");
+  for (const auto& [where, n] : faults)
+    o << "motiontrack_faults_total{where=\"" << where << "\"} " << n << '\n';
+  return o.str();
+}
+
 } // namespace motiontrack

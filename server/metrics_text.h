@@ -2,6 +2,7 @@
 // /metrics) and as the periodic one-line-per-stream log summary.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -13,5 +14,7 @@ std::string prometheus_text(const std::vector<StreamMetrics>& streams, int worke
 std::string status_line(const StreamMetrics& m);
 // The Preview topic's counters (server/preview_sink.h), appended to /metrics.
 std::string preview_prometheus_text(uint64_t published, uint64_t replaced, double encode_ms_mean);
+// Faults contained by the pipeline (LivePipeline::faults()), by where.
+std::string faults_prometheus_text(const std::map<std::string, uint64_t>& faults);
 
 } // namespace motiontrack

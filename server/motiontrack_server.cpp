@@ -36,6 +36,7 @@ namespace {
 // lost or are removed, and stream state changes.
 class LogSink final : public mt::TrackSink {
 public:
+  std::string name() const override { return "log"; }
   void on_frame(const mt::FrameTracks& f) override {
     auto& known = seen_[f.stream_id];
     for (const auto& t : f.tracks)
@@ -84,6 +85,11 @@ int run(const std::string& config_path, const std::string& models, double durati
 
   mt::LivePipeline pipeline(cfg.pipeline, cfg.tracker, cfg.detector, cfg.streams);
   pipeline.add_sink(std::make_shared<LogSink>());
+  pipeline.set_fault_reporter([](const std::string& where, const std::string& what, uint64_t n) {
+    spdlog::warn("fault in {} (contained, the frame went on): {}{}", where,
+                 net::printable(what, 200),
+                 n > 1 ? " (" + std::to_string(n) + " since the last report)" : std::string());
+  });
   // DDS: the participant outlives the pipeline's threads (declared before
   // them is not enough: stop() is called explicitly below, before these go).
   std::unique_ptr<mt::net::Participant> dds;
@@ -113,6 +119,7 @@ int run(const std::string& config_path, const std::string& models, double durati
         const auto c = previews->counters();
         text += mt::preview_prometheus_text(c.published, c.replaced, c.encode_ms_mean);
       }
+      text += mt::faults_prometheus_text(pipeline.faults());
       return text;
     });
     spdlog::info("metrics: http://{}:{}/metrics", cfg.metrics.address, metrics->port());
@@ -127,6 +134,15 @@ int run(const std::string& config_path, const std::string& models, double durati
   spdlog::info("starting {} streams, {} detection workers", cfg.streams.size(), pipeline.workers());
   pipeline.start();
 
+  // A DDS error here is logged and the loop goes on (the next round retries).
+  const auto publish_statuses = [&] {
+    try {
+      for (const auto& st : pipeline.status())
+        publisher->publish_status(mt::to_net(st));
+    } catch (const std::exception& e) {
+      spdlog::warn("dds: status not published: {}", e.what());
+    }
+  };
   const auto start = std::chrono::steady_clock::now();
   auto next_log = start + std::chrono::duration<double>(cfg.log_interval_s);
   auto next_status = start;
@@ -148,8 +164,7 @@ int run(const std::string& config_path, const std::string& models, double durati
     }
     if (publisher && now >= next_status) {
       // Counters and fps change without a state change: republish them.
-      for (const auto& st : pipeline.status())
-        publisher->publish_status(mt::to_net(st));
+      publish_statuses();
       next_status = now + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                               std::chrono::duration<double>(cfg.dds.status_interval_s));
     }
@@ -164,8 +179,7 @@ int run(const std::string& config_path, const std::string& models, double durati
   if (previews)
     previews->stop(); // before the participant goes
   if (publisher)
-    for (const auto& st : pipeline.status())
-      publisher->publish_status(mt::to_net(st)); // the final states
+    publish_statuses(); // the final states
   for (const auto& m : pipeline.metrics()) {
     spdlog::info("final: {}", mt::status_line(m));
     std::vector<mt::TrackRecord> tracks;

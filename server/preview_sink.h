@@ -27,6 +27,7 @@ class PreviewSink final : public TrackSink {
 public:
   PreviewSink(std::shared_ptr<net::PreviewPublisher> publisher, const PreviewConfig& config);
   ~PreviewSink() override;
+  std::string name() const override { return "preview"; }
   void on_frame(const FrameTracks& frame) override;
   void stop(); // drains nothing: pending pictures are dropped
 

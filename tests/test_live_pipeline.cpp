@@ -8,6 +8,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -391,6 +392,72 @@ TEST(LivePipeline, InitialTargetOutsideTheFirstFrameIsRefusedAlone) {
     ASSERT_EQ(f.tracks.size(), 1u);
     EXPECT_EQ(f.tracks[0].label, "ok");
   }
+}
+
+// A sink that fails on everything, as a full disk or a dead network would.
+class BrokenSink final : public TrackSink {
+public:
+  std::string name() const override { return "broken"; }
+  void on_frame(const FrameTracks&) override { throw std::runtime_error("disk full"); }
+  void on_status(const StreamStatus&) override { throw std::runtime_error("disk full"); }
+};
+
+// A detector (NCC inside) whose every third detection throws, as a bad
+// crop or a backend error would; templates are made normally.
+class FlakyDetector final : public Detector {
+public:
+  explicit FlakyDetector(std::unique_ptr<Detector> inner) : inner_(std::move(inner)) {}
+  std::string name() const override { return "flaky"; }
+  double standard_crop_side(cv::Size2d t) const override { return inner_->standard_crop_side(t); }
+  std::unique_ptr<TargetTemplate> make_template(const DetectorFrame& f, const Box& b) override {
+    return inner_->make_template(f, b);
+  }
+  Detection detect(const DetectorFrame& f, const TargetTemplate& t,
+                   const SearchRequest& q) override {
+    if (++calls_ % 3 == 0)
+      throw std::runtime_error("bad crop");
+    return inner_->detect(f, t, q);
+  }
+
+private:
+  std::unique_ptr<Detector> inner_;
+  int calls_ = 0;
+};
+
+TEST(LivePipeline, FaultsOfASinkAndOfTheDetectorAreContainedCountedAndReportedOnce) {
+  LivePipelineParams lp;
+  lp.workers = 2;
+  lp.detector_factory = [](const DetectorParams& p) -> std::unique_ptr<Detector> {
+    return std::make_unique<FlakyDetector>(Detector::create(p));
+  };
+  const StreamParams sp = synthetic_stream("s", 30, 2, 5);
+  auto pipeline = std::make_unique<LivePipeline>(
+      lp, TrackerParams::variant("full"), detector_for_tests(false), std::vector<StreamParams>{sp});
+  std::mutex mu;
+  std::map<std::string, int> reports;
+  pipeline->set_fault_reporter([&](const std::string& where, const std::string& what, uint64_t) {
+    std::lock_guard lock(mu);
+    ++reports[where + ": " + what];
+  });
+  auto collected = std::make_shared<CollectingSink>();
+  pipeline->add_sink(std::make_shared<BrokenSink>()); // first: it must not starve the next
+  pipeline->add_sink(collected);
+  pipeline->start();
+  ASSERT_TRUE(pipeline->wait_until_done(60));
+  pipeline->stop();
+
+  const auto frames = collected->frames("s");
+  ASSERT_EQ(frames.size(), 30u) << "every frame reaches the sink after the broken one";
+  for (const auto& f : frames)
+    EXPECT_EQ(f.tracks.size(), 2u) << "a failed detection coasts; the target stays";
+  EXPECT_EQ(pipeline->status()[0].state, StreamState::Ended);
+  const auto faults = pipeline->faults();
+  EXPECT_GE(faults.at("sink broken"), 30u); // every frame, and the status changes
+  EXPECT_GE(faults.at("detector"), 10u);    // a third of ~60 detections, over 2 workers
+  // Reported once each within the rate-limit window, not once per fault.
+  std::lock_guard lock(mu);
+  EXPECT_EQ(reports["sink broken: disk full"], 1);
+  EXPECT_EQ(reports["detector: bad crop"], 1);
 }
 
 // The frame size comes from the first image that decodes: corrupt first

@@ -123,6 +123,8 @@ TEST(ServerCli, SigtermDrainsPublishesFinalStatesAndExitsZero) {
   }
   EXPECT_NE(metrics.find("HTTP/1.1 200 OK"), std::string::npos) << metrics;
   EXPECT_NE(metrics.find("text/plain; version=0.0.4"), std::string::npos);
+  // Contained faults are a metric of their own (none here).
+  EXPECT_NE(metrics.find("# TYPE motiontrack_faults_total counter"), std::string::npos) << metrics;
   EXPECT_NE(metrics.find("# TYPE motiontrack_frames_dropped_total counter"), std::string::npos);
   EXPECT_NE(metrics.find(
                 "motiontrack_stage_seconds{stream=\"cam\",stage=\"detection\",quantile=\"0.99\"}"),

@@ -13,10 +13,26 @@ void DetectionWorker::run() {
     FramePacket& p = *job.packet;
     const StreamTracker& tr = *job.stream->tracker;
     Detection& det = p.detections[size_t(job.slot)];
-    det = detector_.detect(tr.detector_frame(), tr.target_template(p.ids[size_t(job.slot)]),
-                           p.requests[size_t(job.slot)]);
-    if (job.stream->params.masks && det.mask.empty())
-      det.mask = segment_in_box(tr.detector_frame().bgr, det.box);
+    // A detection or a mask that throws is contained here: counted, and
+    // the target coasts on its prediction this frame (confidence 0 is
+    // below every θd) or goes without a mask.
+    bool detected = true;
+    try {
+      det = detector_.detect(tr.detector_frame(), tr.target_template(p.ids[size_t(job.slot)]),
+                             p.requests[size_t(job.slot)]);
+    } catch (const std::exception& e) {
+      det = Detection{};
+      detected = false;
+      ctx_.faults.record("detector", e.what());
+    }
+    if (job.stream->params.masks && det.mask.empty() && detected) {
+      try {
+        det.mask = segment_in_box(tr.detector_frame().bgr, det.box);
+      } catch (const std::exception& e) {
+        det.mask = cv::Mat();
+        ctx_.faults.record("mask", e.what());
+      }
+    }
     // acq_rel: this slot's write is visible to whoever sees the count reach
     // 0, and the last worker sees every other slot.
     if (p.pending.fetch_sub(1, std::memory_order_acq_rel) == 1) {

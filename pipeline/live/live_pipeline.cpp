@@ -101,8 +101,15 @@ struct LivePipeline::Impl : live::PipelineContext {
         s.last_error = error;
     }
     const StreamStatus status = status_of(s);
-    for (auto& sink : sinks)
-      sink->on_status(status);
+    for (auto& sink : sinks) {
+      try {
+        sink->on_status(status);
+      } catch (const std::exception& e) {
+        faults.record("sink " + sink->name(), e.what());
+      } catch (...) {
+        faults.record("sink " + sink->name(), "an exception that is not a std::exception");
+      }
+    }
   }
 
   StreamStatus status_of(const LiveStream& s) const {
@@ -163,6 +170,9 @@ LivePipeline::LivePipeline(const LivePipelineParams& params, const TrackerParams
   Impl& m = *impl_;
   m.params = params;
   m.tracker_params = tracker;
+  const auto make_detector = [&](const DetectorParams& d) {
+    return params.detector_factory ? params.detector_factory(d) : Detector::create(d);
+  };
   if (params.queue_capacity < 1 || params.capture_queue < 1)
     throw std::invalid_argument("queue sizes must be at least 1");
   if (int(streams.size()) > params.max_streams)
@@ -171,7 +181,7 @@ LivePipeline::LivePipeline(const LivePipelineParams& params, const TrackerParams
   const int workers =
       params.workers > 0 ? params.workers : int(std::max(1u, std::thread::hardware_concurrency()));
   for (int i = 0; i < workers; ++i) {
-    m.worker_detectors.push_back(Detector::create(detector));
+    m.worker_detectors.push_back(make_detector(detector));
     // A network's first inference allocates its layers and is several times
     // slower than the rest: pay for it here, not on a live stream's first
     // frames (which would otherwise be dropped while it runs).
@@ -184,7 +194,7 @@ LivePipeline::LivePipeline(const LivePipelineParams& params, const TrackerParams
     q.crop_side = d.standard_crop_side(q.prior);
     d.detect(grey, *tmpl, q);
   }
-  std::shared_ptr<Detector> template_detector = Detector::create(detector);
+  std::shared_ptr<Detector> template_detector = make_detector(detector);
   std::set<std::string> seen;
   int total = 0;
   for (const auto& sp : streams) {
@@ -217,6 +227,14 @@ void LivePipeline::add_sink(std::shared_ptr<TrackSink> sink) {
   if (impl_->started)
     throw std::logic_error("add_sink after start");
   impl_->sinks.push_back(std::move(sink));
+}
+
+void LivePipeline::set_fault_reporter(FaultLog::Reporter reporter) {
+  impl_->faults.set_reporter(std::move(reporter));
+}
+
+std::map<std::string, uint64_t> LivePipeline::faults() const {
+  return impl_->faults.counts();
 }
 
 int LivePipeline::workers() const {

@@ -39,12 +39,14 @@
 
 #include <atomic>
 #include <future>
+#include <map>
 #include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "pipeline/detector.h"
+#include "pipeline/live/fault_log.h"
 #include "pipeline/live/latency_histogram.h"
 #include "pipeline/live/live_types.h"
 #include "pipeline/stream_tracker.h"
@@ -82,6 +84,10 @@ public:
 
   // Before start().
   void add_sink(std::shared_ptr<TrackSink> sink);
+  // Where contained faults are reported (default: stderr), rate-limited.
+  void set_fault_reporter(FaultLog::Reporter reporter);
+  // Faults contained so far (sinks, detector calls, masks), by where.
+  std::map<std::string, uint64_t> faults() const;
 
   void start();
   // Stops the sources, lets every frame already read go through to the

@@ -16,6 +16,7 @@
 #include <concurrentqueue/blockingconcurrentqueue.h>
 #include <concurrentqueue/concurrentqueue.h>
 
+#include "pipeline/live/fault_log.h"
 #include "pipeline/live/latency_histogram.h"
 #include "pipeline/live/live_pipeline.h"
 #include "pipeline/live/spsc_ring.h"
@@ -118,6 +119,7 @@ struct PipelineContext {
   TrackerParams tracker_params;
   std::vector<std::unique_ptr<LiveStream>> streams;
   std::vector<std::shared_ptr<TrackSink>> sinks;
+  FaultLog faults; // sinks, detector calls and masks that threw
 
   struct Job {
     LiveStream* stream = nullptr; // nullptr: the worker exits

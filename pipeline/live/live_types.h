@@ -5,12 +5,15 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
 #include "pipeline/camera_motion.h"
+#include "pipeline/detector.h"
 #include "pipeline/geometry.h"
 #include "pipeline/live/frame_source.h"
 #include "pipeline/stream_tracker.h"
@@ -58,6 +61,9 @@ struct LivePipelineParams {
   int max_streams = 16;
   int max_targets_per_stream = 32;
   int max_targets = 256; // over all streams
+  // Makes each worker's and the template detector (empty: Detector::create).
+  // A seam for tests that need a detector that fails on purpose.
+  std::function<std::unique_ptr<Detector>(const DetectorParams&)> detector_factory;
 };
 
 enum class StreamState { Connecting, Live, Reconnecting, Ended, Failed };
@@ -104,6 +110,8 @@ struct FrameTracks {
 class TrackSink {
 public:
   virtual ~TrackSink() = default;
+  // Names the sink in fault reports and /metrics ("sink dds").
+  virtual std::string name() const { return "sink"; }
   virtual void on_frame(const FrameTracks& frame) = 0;
   virtual void on_status(const StreamStatus&) {}
 };

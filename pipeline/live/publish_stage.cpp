@@ -8,8 +8,16 @@ void PublishStage::publish(FrameTracks& f) {
   LiveStream& s = *ctx_.streams[ctx_.index_of(f.stream_id)];
   const int64_t t0 = steady_now_ns();
   f.publish_ns = t0;
-  for (auto& sink : ctx_.sinks)
-    sink->on_frame(f);
+  for (auto& sink : ctx_.sinks) {
+    // One sink that throws must not keep the frame from the others.
+    try {
+      sink->on_frame(f);
+    } catch (const std::exception& e) {
+      ctx_.faults.record("sink " + sink->name(), e.what());
+    } catch (...) {
+      ctx_.faults.record("sink " + sink->name(), "an exception that is not a std::exception");
+    }
+  }
   s.capture_to_publish.record_ns(f.publish_ns - f.capture_ns);
   s.n_processed.fetch_add(1, std::memory_order_relaxed);
   auto& recent = s.recent_publish_ns;

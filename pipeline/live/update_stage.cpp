@@ -8,8 +8,25 @@ namespace motiontrack::live {
 void UpdateStage::apply_commands(LiveStream& s, FramePacket& p, std::vector<int>& removed,
                                  std::vector<TrackRecord>& added) {
   StreamTracker& tr = *s.tracker;
+  // A target that cannot start (its box, or a template the detector could
+  // not make) gives its place back and says why; 0 means it did not start.
+  const auto refuse = [&](const std::string& why) {
+    s.target_count.fetch_sub(1, std::memory_order_relaxed);
+    ctx_.total_targets.fetch_sub(1, std::memory_order_relaxed);
+    std::lock_guard lock(s.status_mu);
+    s.last_error = why;
+  };
+  std::string template_error;
   const auto add = [&](const Box& box, const std::string& label) {
-    const int id = tr.add_target(p.frame.bgr, box, p.time);
+    int id = 0;
+    try {
+      id = tr.add_target(p.frame.bgr, box, p.time);
+    } catch (const std::exception& e) {
+      ctx_.faults.record("detector template", e.what());
+      template_error = std::string("the detector could not start the target: ") + e.what();
+      refuse(template_error);
+      return 0;
+    }
     s.labels[id] = label;
     TrackRecord rec;
     rec.id = id;
@@ -27,23 +44,19 @@ void UpdateStage::apply_commands(LiveStream& s, FramePacket& p, std::vector<int>
     const cv::Size size = p.frame.bgr.size();
     for (const auto& t : s.params.targets) {
       const Box& b = t.box;
-      if (b.x >= 0 && b.y >= 0 && b.x + b.w <= size.width && b.y + b.h <= size.height) {
+      if (b.x >= 0 && b.y >= 0 && b.x + b.w <= size.width && b.y + b.h <= size.height)
         add(b, t.label);
-        continue;
-      }
-      s.target_count.fetch_sub(1, std::memory_order_relaxed);
-      ctx_.total_targets.fetch_sub(1, std::memory_order_relaxed);
-      std::lock_guard lock(s.status_mu);
-      s.last_error = "initial target " + std::to_string(b.x) + "," + std::to_string(b.y) + "," +
-                     std::to_string(b.w) + "," + std::to_string(b.h) + " is not inside the " +
-                     std::to_string(size.width) + "x" + std::to_string(size.height) +
-                     " frame (refused)";
+      else
+        refuse("initial target " + std::to_string(b.x) + "," + std::to_string(b.y) + "," +
+               std::to_string(b.w) + "," + std::to_string(b.h) + " is not inside the " +
+               std::to_string(size.width) + "x" + std::to_string(size.height) + " frame (refused)");
     }
   }
   Command c;
   while (s.commands.try_dequeue(c)) {
     if (c.kind == Command::Kind::Add) {
-      reply(c, true, add(c.box, c.label), {});
+      const int id = add(c.box, c.label);
+      reply(c, id != 0, id, id != 0 ? std::string() : template_error);
     } else if (tr.remove_target(c.id)) {
       s.labels.erase(c.id);
       removed.push_back(c.id);
