@@ -140,6 +140,18 @@ TEST(WebConfig, BadValuesAreRefusedWithFileLineAndKey) {
     EXPECT_NE(std::string(e.what()).find("w.yaml:2:3: web.adress: unknown key"), std::string::npos)
         << e.what();
   }
+  // A key given twice would lose its second value silently: refused, at
+  // the top level and inside a section.
+  for (const char* twice : {"web:\n  port: 1\n  port: 2\n", "web:\n  port: 1\nweb:\n  port: 2\n"}) {
+    try {
+      web::parse_gateway_config(twice, "w.yaml");
+      FAIL() << "accepted " << twice;
+    } catch (const web::GatewayConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("duplicate key (first at line"), std::string::npos)
+          << e.what();
+      EXPECT_NE(std::string(e.what()).find("w.yaml:3:"), std::string::npos) << e.what();
+    }
+  }
   const auto c = web::parse_gateway_config("web:\n  port: 0\ndds:\n  domain: 7\n", "w.yaml");
   EXPECT_EQ(c.port, 0);
   EXPECT_EQ(c.dds_domain, 7);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -22,6 +23,17 @@ public:
       : node_(node), path_(std::move(path)), file_(std::move(file)) {
     if (node_ && !node_.IsNull() && !node_.IsMap())
       throw error(node_, path_, "expected a map");
+    // yaml-cpp keeps both of two equal keys and lookups find the first: a
+    // repeated key would lose its second value without a word. Refused.
+    if (node_ && node_.IsMap()) {
+      std::map<std::string, int> first_line;
+      for (const auto& kv : node_) {
+        const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : "?";
+        if (const auto [it, fresh] = first_line.emplace(k, kv.first.Mark().line + 1); !fresh)
+          throw error(kv.first, path_.empty() ? k : path_ + "." + k,
+                      "duplicate key (first at line " + std::to_string(it->second) + ")");
+      }
+    }
   }
 
   GatewayConfigError error(const YAML::Node& at, const std::string& key,
