@@ -13,6 +13,7 @@ packages=(
   libspdlog-dev                         # logging
   libyaml-cpp-dev                       # configuration files
   libgtest-dev libgmock-dev             # unit tests through ctest
+  clang libclang-rt-14-dev              # libFuzzer and the sanitizers for scripts/fuzz.sh
   libbenchmark-dev                      # micro-benchmarks
   libconcurrentqueue-dev                # moodycamel MPMC queue: the detection worker pool
   libcivetweb-dev                       # HTTP for /metrics (and the web gateway)

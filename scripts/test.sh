@@ -4,7 +4,8 @@
 # 2. a ThreadSanitizer build of the concurrency tests (the rings, the live
 #    pipeline with 4 streams × 4 targets through every stage, and the web
 #    gateway with its viewers, DDS listeners and HTTP threads), which fails
-#    on any race report.
+#    on any race report;
+# 3. the libFuzzer targets (tests/fuzz), 20 s each.
 # Every test runs on a fresh clone (models in models/, footage written by
 # the tests). Where real clips are found (MOTIONTRACK_DATA or ../shared),
 # the footage tests are also listed and run on them.
@@ -31,3 +32,8 @@ export MOTIONTRACK_TEST_DETECTOR=ncc
 "$tsan/tests/test_live_pipeline" --gtest_filter='-*LiveSourceDrops*:*LivePipelineOn*'
 CYCLONEDDS_URI=${CYCLONEDDS_URI:-file://$PWD/configs/cyclonedds-loopback.xml} "$tsan/tests/test_web_gateway"
 echo "test.sh: ThreadSanitizer run clean"
+
+# 3. Every parser that takes outside input, fuzzed for 20 s each with
+#    libFuzzer, ASan and UBSan (scripts/fuzz.sh; the benchmark run gives
+#    each 10 minutes). Any crash, leak, hang or sanitizer report fails it.
+bash scripts/fuzz.sh "${MOTIONTRACK_FUZZ_SECONDS:-20}" "$build-fuzz"

@@ -1,6 +1,9 @@
 #include "server/track_formats.h"
 
+#include <cmath>
+#include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 #include "pipeline/eval/sequence.h"
 
@@ -14,26 +17,73 @@ json box_json(const net::BoxF& b) {
   return {b.x, b.y, b.w, b.h};
 }
 
-net::BoxF box_from(const json& j, const char* field) {
-  if (!j.is_array() || j.size() != 4)
-    throw std::runtime_error(std::string("\"") + field + "\": expected [x, y, w, h]");
-  net::BoxF b;
-  b.x = j[0].get<float>();
-  b.y = j[1].get<float>();
-  b.w = j[2].get<float>();
-  b.h = j[3].get<float>();
-  return b;
+// A JSON value as T, checked: a number out of T's range (3.3e110 as an
+// int, 1e300 as a float) would be undefined behaviour in the conversion, so
+// it is refused like a wrong type. Strings and containers convert as json
+// does; containers of numbers element by element.
+template <typename T> T checked(const json& v, const std::string& name);
+
+template <typename T> T checked_number(const json& v, const std::string& name) {
+  const auto bad = [&] { return std::runtime_error("\"" + name + "\": not a number in range"); };
+  if constexpr (std::is_integral_v<T>) {
+    if (v.is_number_unsigned()) {
+      const auto u = v.get<uint64_t>();
+      if (u > uint64_t(std::numeric_limits<T>::max()))
+        throw bad();
+      return T(u);
+    }
+    if (!v.is_number_integer())
+      throw bad();
+    const auto i = v.get<int64_t>();
+    if (i < int64_t(std::numeric_limits<T>::lowest()) ||
+        (i > 0 && uint64_t(i) > uint64_t(std::numeric_limits<T>::max())))
+      throw bad();
+    return T(i);
+  } else {
+    if (!v.is_number())
+      throw bad();
+    const double d = v.get<double>();
+    if (!std::isfinite(d) || std::abs(d) > double(std::numeric_limits<T>::max()))
+      throw bad();
+    return T(d);
+  }
+}
+
+template <typename T> T checked(const json& v, const std::string& name) {
+  if constexpr (std::is_arithmetic_v<T>) {
+    return checked_number<T>(v, name);
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    if (!v.is_string())
+      throw std::runtime_error("\"" + name + "\": expected a string");
+    return v.get<std::string>();
+  } else if constexpr (std::is_same_v<T, json>) {
+    return v;
+  } else { // a vector of numbers
+    if (!v.is_array())
+      throw std::runtime_error("\"" + name + "\": expected an array");
+    T out;
+    for (const json& e : v)
+      out.push_back(checked_number<typename T::value_type>(e, name));
+    return out;
+  }
 }
 
 template <typename T> T field(const json& j, const char* name) {
   const auto it = j.find(name);
   if (it == j.end())
     throw std::runtime_error(std::string("missing \"") + name + "\"");
-  try {
-    return it->get<T>();
-  } catch (const json::exception&) {
-    throw std::runtime_error(std::string("\"") + name + "\": wrong type");
-  }
+  return checked<T>(*it, name);
+}
+
+net::BoxF box_from(const json& j, const char* field) {
+  if (!j.is_array() || j.size() != 4)
+    throw std::runtime_error(std::string("\"") + field + "\": expected [x, y, w, h]");
+  net::BoxF b;
+  b.x = checked_number<float>(j[0], field);
+  b.y = checked_number<float>(j[1], field);
+  b.w = checked_number<float>(j[2], field);
+  b.h = checked_number<float>(j[3], field);
+  return b;
 }
 
 net::TrackState state_from(const std::string& s) {

@@ -472,6 +472,23 @@ TEST(Dds, WatchWritesMotAndARecordingThatReadBackToTheSameBoxes) {
   std::filesystem::remove_all(dir);
 }
 
+// Found by fuzz_recording_line: a number out of its field's range (an int
+// of 3.3e110, a float of 1e300) was converted, which is undefined behaviour.
+TEST(Dds, ARecordingWithNumbersOutOfRangeIsRefusedNotConverted) {
+  const std::string frame = R"({"stream":"s","frame":1,"capture_ns":1,"publish_ns":2,"width":640,)"
+                            R"("height":480,"ended":[ENDED],"tracks":[]})";
+  for (const char* ended : {"3.3e110", "4294967296", "-1e300"}) {
+    std::string line = frame;
+    line.replace(line.find("ENDED"), 5, ended);
+    EXPECT_THROW(frame_from_json(nlohmann::json::parse(line)), std::runtime_error) << ended;
+  }
+  const std::string box = R"({"stream":"s","frame":1,"capture_ns":1,"publish_ns":2,"width":640,)"
+                          R"("height":480,"ended":[],"tracks":[{"id":1,"label":"","box":[1e300,)"
+                          R"(0,1,1],"confidence":1,"state":"tracking","velocity":[0,0],)"
+                          R"("predicted":[0,0,1,1],"search_region":[0,0,1,1]}]})";
+  EXPECT_THROW(frame_from_json(nlohmann::json::parse(box)), std::runtime_error);
+}
+
 TEST(Dds, ARecordingThatIsNotOneIsRefusedWithItsLine) {
   const std::string file = "/tmp/motiontrack_badrec_" + std::to_string(::getpid()) + ".jsonl";
   std::ofstream(file) << "\n{\"stream\": \"s\"}\n";

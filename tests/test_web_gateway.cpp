@@ -286,6 +286,12 @@ TEST_F(WebHttp, APIErrorsSayWhatIsWrong) {
   EXPECT_EQ(
       send_json(port, "POST", "/api/streams/s/targets", R"({"x":1e400,"y":2,"w":3,"h":4})").status,
       400);
+  // A double that is no float (found by fuzzing the recording reader, the
+  // same conversion): refused, not converted.
+  const HttpReply huge =
+      send_json(port, "POST", "/api/streams/s/targets", R"({"x":1e300,"y":2,"w":3,"h":4})");
+  EXPECT_EQ(huge.status, 400);
+  EXPECT_EQ(json::parse(huge.body)["error"], "body: 'x' is out of range: 1e+300");
   const HttpReply missing =
       send_json(port, "POST", "/api/streams/s/targets", R"({"x":1,"y":2,"w":3})");
   EXPECT_EQ(missing.status, 400);
@@ -300,6 +306,14 @@ TEST_F(WebHttp, APIErrorsSayWhatIsWrong) {
                 .status,
             400);
   EXPECT_EQ(send_json(port, "DELETE", "/api/streams/s/targets/abc", "").status, 400);
+  // A body that declares more than the limit is refused before it is read:
+  // announcing 10 MB and sending 1 KB does not hold a worker waiting.
+  EXPECT_EQ(http(port, "POST /api/streams/s/targets HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+                       "Connection: close\r\nContent-Type: application/json\r\n"
+                       "Content-Length: 10000000\r\n\r\n" +
+                           std::string(1024, ' '))
+                .status,
+            413);
   // Labels and stream ids that would forge log lines or grow every sample.
   const HttpReply escape = send_json(port, "POST", "/api/streams/s/targets",
                                      R"({"x":1,"y":2,"w":3,"h":4,"label":"a\u001b[2Jb"})");

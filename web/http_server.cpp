@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -82,7 +83,13 @@ std::vector<std::string> split_path(const std::string& p) {
 }
 
 // Reads a request body of at most `limit` bytes; std::nullopt when longer.
+// The body, or nullopt when it is (or says it will be) over `limit`: a
+// declared length over the limit is refused before a byte is read, so that
+// a client announcing 10 MB and sending 1 KB cannot hold a worker waiting.
 std::optional<std::string> read_body(mg_connection* conn, size_t limit) {
+  const mg_request_info* info = mg_get_request_info(conn);
+  if (info && info->content_length > 0 && uint64_t(info->content_length) > limit)
+    return std::nullopt;
   std::string body;
   char buf[4096];
   for (;;) {
@@ -147,7 +154,10 @@ HttpServer::HttpServer(const GatewayConfig& config, Gateway& gateway)
   // for plain requests.
   const std::string threads = std::to_string(cfg_.max_viewers + 8);
   const char* options[] = {"listening_ports", listen.c_str(), "num_threads", threads.c_str(),
-                           "request_timeout_ms", "10000",
+                           // A request's head and body come at once from a real
+                           // client; a slow one holds a worker at most this long
+                           // per read (civetweb also drains an unread body).
+                           "request_timeout_ms", "3000",
                            // A viewer sends little: ping it instead of closing
                            // the socket when it has been quiet this long.
                            "websocket_timeout_ms", "5000", "enable_websocket_ping_pong", "yes",
@@ -342,7 +352,14 @@ int HttpServer::api(mg_connection* conn) {
         return send_error(conn, 400,
                           std::string("body: '") + names[i] + "' must be a number, not " +
                               j[names[i]].dump());
-      *fields[i] = j[names[i]].get<float>();
+      // 1e300 is a JSON number but no float: converting it would be
+      // undefined behaviour, so it is refused like any bad value.
+      const double v = j[names[i]].get<double>();
+      if (!std::isfinite(v) || std::abs(v) > double(std::numeric_limits<float>::max()))
+        return send_error(conn, 400,
+                          std::string("body: '") + names[i] +
+                              "' is out of range: " + j[names[i]].dump());
+      *fields[i] = float(v);
     }
     if (j.contains("label")) {
       if (!j["label"].is_string())

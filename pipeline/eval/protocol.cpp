@@ -97,7 +97,11 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
     res.total.target_frames += long(outs.size());
 
     std::map<int, Box> scored; // this frame's outputs, by ground-truth id (for id_swaps)
-    for (auto& [id, run] : runs) {
+    for (auto& entry : runs) {
+      // Not a structured binding: the lambdas below capture `run`, which
+      // clang 14 (the fuzzing build) cannot do with a binding.
+      const int id = entry.first;
+      TargetRun& run = entry.second;
       Metrics& m = res.per_target[id];
       const auto [first, last] = life[id];
       if (f < first)

@@ -1,0 +1,18 @@
+# libFuzzer targets (MOTIONTRACK_FUZZ=ON, clang only): one per parser that
+# takes input from outside. scripts/fuzz.sh builds and runs them with
+# AddressSanitizer and UndefinedBehaviorSanitizer on tests/fuzz/corpus/.
+set(MOTIONTRACK_FUZZ_TARGETS
+  fuzz_server_config:motiontrack_server_core
+  fuzz_gateway_config:motiontrack_web
+  fuzz_onnx_rewrite:motiontrack_pipeline
+  fuzz_recording_line:motiontrack_track_formats
+  fuzz_mot_file:motiontrack_eval
+  fuzz_text_limits:motiontrack_settings)
+foreach(entry IN LISTS MOTIONTRACK_FUZZ_TARGETS)
+  string(REPLACE ":" ";" parts ${entry})
+  list(GET parts 0 name)
+  list(GET parts 1 lib)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE ${lib} motiontrack_settings)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+endforeach()

@@ -1,0 +1,3 @@
+web:
+  port: 1
+  port: 2

@@ -1,0 +1,5 @@
+metrics:
+  address: 999.1.1.1
+streams:
+  - id: a
+    uri: synthetic

@@ -1,0 +1,5 @@
+streams:
+  - id: a
+    uri: synthetic
+  - id: a
+    uri: synthetic

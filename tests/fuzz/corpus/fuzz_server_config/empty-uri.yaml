@@ -1,0 +1,3 @@
+streams:
+  - id: a
+    uri: ""

@@ -1,0 +1,1 @@
+streams: [{id: "\n", uri: synthetic}]

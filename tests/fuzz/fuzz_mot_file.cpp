@@ -1,0 +1,27 @@
+// libFuzzer target: the MOTChallenge reader (ground truth, exported tracks,
+// `watch --format mot` output). Input is read or refused with
+// std::runtime_error naming file:line.
+#include <unistd.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+#include "pipeline/eval/sequence.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  static const std::string path =
+      "/tmp/motiontrack-fuzz-mot-" + std::to_string(::getpid()) + ".txt";
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f)
+    return 0;
+  std::fwrite(data, 1, size, f);
+  std::fclose(f);
+  try {
+    for (const auto& r : motiontrack::eval::read_mot_file(path))
+      (void)motiontrack::eval::mot_line(r.frame, r.id, r.box, r.confidence);
+  } catch (const std::runtime_error&) {
+  }
+  return 0;
+}
