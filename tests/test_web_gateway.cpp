@@ -520,13 +520,15 @@ TEST(WebEndToEnd, TheAPIAddsListsAndRemovesTargetsAndNamesRefusals) {
   ASSERT_TRUE(wait_for(
       [&] {
         const json j = json::parse(get(port, "/api/streams").body);
+        // Live, and with a first frame (a target needs its size): the
+        // first frame comes a little after "live", later under TSan.
         for (const auto& s : j["streams"])
-          if (s["id"] == id && s["state"] == "live")
+          if (s["id"] == id && s["state"] == "live" && s["width"].get<int>() > 0)
             return true;
         return false;
       },
       15))
-      << "the stream never appeared live in GET /api/streams";
+      << "the stream never appeared live with a frame in GET /api/streams";
 
   const HttpReply added = send_json(port, "POST", "/api/streams/" + id + "/targets",
                                     R"({"x":100,"y":120,"w":60,"h":50,"label":"van"})");
