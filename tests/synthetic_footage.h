@@ -108,9 +108,12 @@ inline std::string footage_test_name(const std::string& name) {
 
 } // namespace motiontrack::test
 
-#define MT_FOOTAGE_SUITE(suite, real_clip)                                                         \
-  INSTANTIATE_TEST_SUITE_P(Footage, suite,                                                         \
-                           ::testing::ValuesIn(motiontrack::test::footage_with(real_clip)),        \
+// Instantiates a TEST_P suite over footage names: those of footage_with(a
+// real clip), or any list (MT_FOOTAGE_SUITE_OF).
+#define MT_FOOTAGE_SUITE_OF(suite, names)                                                          \
+  INSTANTIATE_TEST_SUITE_P(Footage, suite, ::testing::ValuesIn(names),                             \
                            [](const ::testing::TestParamInfo<std::string>& info) {                 \
                              return motiontrack::test::footage_test_name(info.param);              \
                            })
+#define MT_FOOTAGE_SUITE(suite, real_clip)                                                         \
+  MT_FOOTAGE_SUITE_OF(suite, motiontrack::test::footage_with(real_clip))

@@ -72,10 +72,7 @@ TEST_P(ReplayCrowd, LiveAndOfflinePathsAgree) {
   ASSERT_TRUE(seq.multi_target);
   expect_same_boxes_on_both_paths(seq, TrackerParams::variant("full"));
 }
-INSTANTIATE_TEST_SUITE_P(Footage, ReplayCrowd, ::testing::ValuesIn(crowd_footage()),
-                         [](const ::testing::TestParamInfo<std::string>& info) {
-                           return test::footage_test_name(info.param);
-                         });
+MT_FOOTAGE_SUITE_OF(ReplayCrowd, crowd_footage());
 
 TEST(Replay, RefusesASequenceWithNoTargetOnItsFirstFrame) {
   Sequence seq;
