@@ -37,6 +37,14 @@ find_library(CIVETWEB_LIBRARY civetweb REQUIRED)
 add_library(motiontrack_civetweb INTERFACE)
 target_include_directories(motiontrack_civetweb INTERFACE ${CIVETWEB_INCLUDE_DIR})
 target_link_libraries(motiontrack_civetweb INTERFACE ${CIVETWEB_LIBRARY})
+# XNNPACK (libxnnpack-dev) ships no CMake or pkg-config file; its header
+# includes pthreadpool.h (libpthreadpool-dev), which it does not depend on.
+find_path(XNNPACK_INCLUDE_DIR xnnpack.h REQUIRED)
+find_path(PTHREADPOOL_INCLUDE_DIR pthreadpool.h REQUIRED)
+find_library(XNNPACK_LIBRARY XNNPACK REQUIRED)
+add_library(motiontrack_xnnpack INTERFACE)
+target_include_directories(motiontrack_xnnpack INTERFACE ${XNNPACK_INCLUDE_DIR} ${PTHREADPOOL_INCLUDE_DIR})
+target_link_libraries(motiontrack_xnnpack INTERFACE ${XNNPACK_LIBRARY})
 
 # Common compile settings, applied per target (never as global flags).
 add_library(motiontrack_settings INTERFACE)

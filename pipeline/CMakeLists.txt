@@ -12,12 +12,17 @@ add_library(motiontrack_pipeline
   nanotrack_detector.cpp
   ncc_detector.cpp
   onnx_clip_rewrite.cpp
+  onnx/host_ops.cpp
+  onnx/onnx_graph.cpp
+  onnx/protobuf_wire.cpp
+  onnx/xnnpack_program.cpp
   score_window.cpp
   stream_motion.cpp
   stream_tracker.cpp
   synthetic_scene.cpp)
 target_link_libraries(motiontrack_pipeline
-  PUBLIC motiontrack_settings ${OpenCV_LIBS} Eigen3::Eigen)
+  PUBLIC motiontrack_settings ${OpenCV_LIBS} Eigen3::Eigen
+  PRIVATE motiontrack_xnnpack)
 target_compile_definitions(motiontrack_pipeline
   PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

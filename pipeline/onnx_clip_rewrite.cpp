@@ -1,6 +1,5 @@
-// The protobuf wire format is small enough to walk by hand: a message is a
-// sequence of (tag, value) fields, tag = number << 3 | wire type. Only the
-// few ONNX fields the rewrite touches are named here; every other field is
+// Walks the model in the protobuf wire format (pipeline/onnx/protobuf_wire.h).
+// Only the few ONNX fields the rewrite touches are named here; every other field is
 // copied byte for byte, so the result differs from the input only in the
 // rewritten Clip nodes (and the lengths of the messages that hold them).
 #include "pipeline/onnx_clip_rewrite.h"
@@ -12,10 +11,12 @@
 #include <string_view>
 #include <vector>
 
+#include "pipeline/onnx/protobuf_wire.h"
+
 namespace motiontrack {
 namespace {
 
-enum Wire : int { kVarint = 0, kFixed64 = 1, kBytes = 2, kFixed32 = 5 };
+using namespace wire;
 
 // ONNX field numbers (onnx.proto3).
 constexpr uint32_t kModelGraph = 7;
@@ -28,87 +29,6 @@ constexpr uint32_t kTensorDims = 1, kTensorDataType = 2, kTensorFloatData = 4, k
 constexpr uint64_t kTensorFloat = 1;    // TensorProto.DataType.FLOAT
 constexpr uint64_t kAttributeFloat = 1; // AttributeProto.AttributeType.FLOAT
 
-struct Field {
-  uint32_t number = 0;
-  int wire = 0;
-  uint64_t varint = 0;    // kVarint
-  std::string_view value; // kBytes: the payload; fixed: its bytes
-  std::string_view whole; // the field as it was, tag included
-};
-
-uint64_t read_varint(std::string_view in, size_t& pos) {
-  uint64_t v = 0;
-  for (int shift = 0; shift < 64; shift += 7) {
-    if (pos >= in.size())
-      throw OnnxRewriteError("ONNX model: truncated varint");
-    const auto byte = static_cast<uint8_t>(in[pos++]);
-    v |= uint64_t(byte & 0x7f) << shift;
-    if (!(byte & 0x80))
-      return v;
-  }
-  throw OnnxRewriteError("ONNX model: varint longer than 10 bytes");
-}
-
-std::vector<Field> parse(std::string_view in) {
-  std::vector<Field> fields;
-  size_t pos = 0;
-  while (pos < in.size()) {
-    const size_t start = pos;
-    const uint64_t tag = read_varint(in, pos);
-    Field f;
-    f.number = static_cast<uint32_t>(tag >> 3);
-    f.wire = static_cast<int>(tag & 7);
-    if (f.number == 0 || tag >> 3 > 0x1fffffff)
-      throw OnnxRewriteError("ONNX model: invalid field number");
-    size_t len = 0;
-    switch (f.wire) {
-    case kVarint:
-      f.varint = read_varint(in, pos);
-      break;
-    case kFixed64:
-      len = 8;
-      break;
-    case kFixed32:
-      len = 4;
-      break;
-    case kBytes: {
-      const uint64_t n = read_varint(in, pos);
-      if (n > in.size() - pos)
-        throw OnnxRewriteError("ONNX model: a field runs past the end of its message");
-      len = static_cast<size_t>(n);
-      break;
-    }
-    default:
-      throw OnnxRewriteError("ONNX model: unsupported wire type " + std::to_string(f.wire));
-    }
-    if (len > in.size() - pos)
-      throw OnnxRewriteError("ONNX model: truncated field");
-    f.value = in.substr(pos, len);
-    pos += len;
-    f.whole = in.substr(start, pos - start);
-    fields.push_back(f);
-  }
-  return fields;
-}
-
-void write_varint(std::string& out, uint64_t v) {
-  while (v >= 0x80) {
-    out.push_back(static_cast<char>((v & 0x7f) | 0x80));
-    v >>= 7;
-  }
-  out.push_back(static_cast<char>(v));
-}
-
-void write_tag(std::string& out, uint32_t number, int wire) {
-  write_varint(out, uint64_t(number) << 3 | uint64_t(wire));
-}
-
-void write_bytes(std::string& out, uint32_t number, std::string_view payload) {
-  write_tag(out, number, kBytes);
-  write_varint(out, payload.size());
-  out.append(payload);
-}
-
 std::string float_attribute(std::string_view name, float value) {
   std::string a;
   write_bytes(a, kAttrName, name);
@@ -119,13 +39,6 @@ std::string float_attribute(std::string_view name, float value) {
   write_tag(a, kAttrType, kVarint);
   write_varint(a, kAttributeFloat);
   return a;
-}
-
-std::string_view first_bytes(const std::vector<Field>& fields, uint32_t number) {
-  for (const Field& f : fields)
-    if (f.number == number && f.wire == kBytes)
-      return f.value;
-  return {};
 }
 
 // A TensorProto holding exactly one float, or nothing.
@@ -230,7 +143,7 @@ std::string rewrite_node(std::string_view bytes, const Constants& constants) {
 
 } // namespace
 
-ClipRewrite rewrite_clip_as_attributes(const std::string& model) {
+ClipRewrite rewrite_clip_as_attributes(const std::string& model) try {
   ClipRewrite result;
   const auto top = parse(model);
   for (const Field& f : top) {
@@ -256,6 +169,8 @@ ClipRewrite rewrite_clip_as_attributes(const std::string& model) {
     write_bytes(result.model, kModelGraph, g);
   }
   return result;
+} catch (const wire::FormatError& e) {
+  throw OnnxRewriteError(std::string("ONNX model: ") + e.what());
 }
 
 } // namespace motiontrack

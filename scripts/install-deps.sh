@@ -15,6 +15,7 @@ packages=(
   libgtest-dev libgmock-dev             # unit tests through ctest
   clang libclang-rt-14-dev              # libFuzzer and the sanitizers for scripts/fuzz.sh
   libbenchmark-dev                      # micro-benchmarks
+  libxnnpack-dev libpthreadpool-dev    # XNNPACK: the fast CPU backend of the NanoTrack detector
   libconcurrentqueue-dev                # moodycamel MPMC queue: the detection worker pool
   libcivetweb-dev                       # HTTP for /metrics (and the web gateway)
   libssl-dev                            # SHA-256 of the shipped models (their test)

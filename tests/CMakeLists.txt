@@ -48,6 +48,11 @@ add_executable(test_models test_models.cpp)
 target_link_libraries(test_models PRIVATE motiontrack_pipeline OpenSSL::Crypto GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_models PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(test_models DISCOVERY_TIMEOUT 60)
+# The XNNPACK converter against OpenCV DNN.
+add_executable(test_xnnpack test_xnnpack.cpp)
+target_link_libraries(test_xnnpack PRIVATE motiontrack_pipeline GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_xnnpack PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(test_xnnpack DISCOVERY_TIMEOUT 60)
 
 add_executable(test_config test_config.cpp)
 target_link_libraries(test_config PRIVATE motiontrack_server_core GTest::gtest GTest::gtest_main)

@@ -1,0 +1,209 @@
+#include "pipeline/onnx/host_ops.h"
+
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+#include <Eigen/Core>
+
+namespace motiontrack::host {
+
+size_t elements(const Dims& dims) {
+  size_t n = 1;
+  for (size_t d : dims)
+    n *= d;
+  return n;
+}
+
+void nchw_to_nhwc(const float* in, const Dims& d, float* out) {
+  const size_t N = d[0], C = d[1], HW = d[2] * d[3];
+  for (size_t n = 0; n < N; ++n)
+    for (size_t c = 0; c < C; ++c) {
+      const float* src = in + (n * C + c) * HW;
+      float* dst = out + n * C * HW + c;
+      for (size_t p = 0; p < HW; ++p)
+        dst[p * C] = src[p];
+    }
+}
+
+void nhwc_to_nchw(const float* in, const Dims& d, float* out) {
+  const size_t N = d[0], C = d[1], HW = d[2] * d[3];
+  for (size_t n = 0; n < N; ++n)
+    for (size_t c = 0; c < C; ++c) {
+      const float* src = in + n * C * HW + c;
+      float* dst = out + (n * C + c) * HW;
+      for (size_t p = 0; p < HW; ++p)
+        dst[p] = src[p * C];
+    }
+}
+
+void transpose(const float* in, const Dims& in_dims, const std::vector<size_t>& perm, float* out) {
+  const size_t rank = in_dims.size();
+  if (rank > 6 || perm.size() != rank)
+    throw std::invalid_argument("transpose: rank above 6 or a permutation of the wrong length");
+  size_t in_stride[6] = {}, out_dims[6] = {}, stride[6] = {};
+  for (size_t i = rank, s = 1; i-- > 0; s *= in_dims[i])
+    in_stride[i] = s;
+  for (size_t i = 0; i < rank; ++i)
+    out_dims[i] = in_dims[perm[i]], stride[i] = in_stride[perm[i]];
+  size_t index[6] = {};
+  const size_t n = elements(in_dims);
+  size_t src = 0;
+  for (size_t k = 0; k < n; ++k) {
+    out[k] = in[src];
+    for (size_t i = rank; i-- > 0;) { // odometer over the output's indices
+      src += stride[i];
+      if (++index[i] < out_dims[i])
+        break;
+      src -= stride[i] * out_dims[i];
+      index[i] = 0;
+    }
+  }
+}
+
+namespace {
+
+// Leading (batch) dimensions padded to `rank` - 2 with ones.
+Dims batch_of(const Dims& d, size_t rank) {
+  Dims b(rank - 2, 1);
+  for (size_t i = 0; i + 2 < d.size(); ++i)
+    b[rank - d.size() + i] = d[i];
+  return b;
+}
+
+} // namespace
+
+Dims matmul_dims(const Dims& a, const Dims& b) {
+  if (a.size() < 2 || b.size() < 2 || a.size() > 4 || b.size() > 4)
+    throw std::invalid_argument("MatMul: operands of rank 2 to 4 only");
+  if (a[a.size() - 1] != b[b.size() - 2])
+    throw std::invalid_argument("MatMul: inner dimensions differ");
+  const size_t rank = std::max(a.size(), b.size());
+  const Dims ba = batch_of(a, rank), bb = batch_of(b, rank);
+  Dims out;
+  for (size_t i = 0; i + 2 < rank; ++i) {
+    if (ba[i] != bb[i] && ba[i] != 1 && bb[i] != 1)
+      throw std::invalid_argument("MatMul: batch dimensions do not broadcast");
+    out.push_back(std::max(ba[i], bb[i]));
+  }
+  out.push_back(a[a.size() - 2]);
+  out.push_back(b[b.size() - 1]);
+  return out;
+}
+
+void matmul(const float* a, const Dims& a_dims, const float* b, const Dims& b_dims, float* out) {
+  using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const Dims od = matmul_dims(a_dims, b_dims);
+  const size_t rank = od.size();
+  const Dims ba = batch_of(a_dims, rank), bb = batch_of(b_dims, rank);
+  const size_t M = od[rank - 2], N = od[rank - 1], K = a_dims.back();
+  size_t batches = 1;
+  for (size_t i = 0; i + 2 < rank; ++i)
+    batches *= od[i];
+  for (size_t k = 0; k < batches; ++k) {
+    // The batch index of each operand: the output's, with broadcast axes at 0.
+    size_t rest = k, ia = 0, ib = 0, sa = 1, sb = 1;
+    for (size_t i = rank - 2; i-- > 0;) {
+      const size_t idx = rest % od[i];
+      rest /= od[i];
+      ia += (ba[i] == 1 ? 0 : idx) * sa, sa *= ba[i];
+      ib += (bb[i] == 1 ? 0 : idx) * sb, sb *= bb[i];
+    }
+    Eigen::Map<const Matrix> A(a + ia * M * K, Eigen::Index(M), Eigen::Index(K));
+    Eigen::Map<const Matrix> B(b + ib * K * N, Eigen::Index(K), Eigen::Index(N));
+    Eigen::Map<Matrix> C(out + k * M * N, Eigen::Index(M), Eigen::Index(N));
+    C.noalias() = A * B;
+  }
+}
+
+void slice(const float* in, const Dims& d, const std::vector<SliceAxis>& axes, float* out) {
+  const size_t rank = d.size();
+  if (rank > 6 || axes.size() != rank)
+    throw std::invalid_argument("slice: rank above 6");
+  size_t stride[6] = {};
+  for (size_t i = rank, s = 1; i-- > 0; s *= d[i])
+    stride[i] = s;
+  size_t index[6] = {}, n = 1;
+  for (const SliceAxis& a : axes)
+    n *= a.count;
+  for (size_t k = 0; k < n; ++k) {
+    size_t src = 0;
+    for (size_t i = 0; i < rank; ++i)
+      src += size_t(axes[i].start + int64_t(index[i]) * axes[i].step) * stride[i];
+    out[k] = in[src];
+    for (size_t i = rank; i-- > 0;) {
+      if (++index[i] < axes[i].count)
+        break;
+      index[i] = 0;
+    }
+  }
+}
+
+void concat(const std::vector<const float*>& ins, const std::vector<Dims>& in_dims, size_t axis,
+            float* out) {
+  // Each input is outer x (its axis extent x inner) contiguous blocks.
+  size_t outer = 1, inner = 1;
+  for (size_t i = 0; i < axis; ++i)
+    outer *= in_dims[0][i];
+  for (size_t i = axis + 1; i < in_dims[0].size(); ++i)
+    inner *= in_dims[0][i];
+  for (size_t o = 0; o < outer; ++o)
+    for (size_t k = 0; k < ins.size(); ++k) {
+      const size_t block = in_dims[k][axis] * inner;
+      std::memcpy(out, ins[k] + o * block, block * sizeof(float));
+      out += block;
+    }
+}
+
+Dims conv_dims(const Dims& in, const Dims& w, const ConvShape& s, size_t pad_bottom,
+               size_t pad_right) {
+  if (in.size() != 4 || w.size() != 4)
+    throw std::invalid_argument("Conv: input and weights must be 4-D");
+  if (s.groups == 0 || in[1] % s.groups != 0 || w[0] % s.groups != 0 || w[1] * s.groups != in[1])
+    throw std::invalid_argument("Conv: channels do not match the groups");
+  if (s.stride_h == 0 || s.stride_w == 0 || s.dilation_h == 0 || s.dilation_w == 0)
+    throw std::invalid_argument("Conv: zero stride or dilation");
+  const size_t kh = (w[2] - 1) * s.dilation_h + 1, kw = (w[3] - 1) * s.dilation_w + 1;
+  const size_t ih = in[2] + s.pad_top + pad_bottom, iw = in[3] + s.pad_left + pad_right;
+  if (ih < kh || iw < kw)
+    throw std::invalid_argument("Conv: kernel larger than the padded input");
+  return {in[0], w[0], (ih - kh) / s.stride_h + 1, (iw - kw) / s.stride_w + 1};
+}
+
+void conv2d(const float* in, const Dims& id, const float* w, const Dims& wd, const float* bias,
+            const ConvShape& s, float* out, const Dims& od) {
+  const size_t N = id[0], C = id[1], H = id[2], W = id[3];
+  const size_t O = wd[0], CG = wd[1], KH = wd[2], KW = wd[3];
+  const size_t OH = od[2], OW = od[3], OG = O / s.groups;
+  for (size_t n = 0; n < N; ++n)
+    for (size_t o = 0; o < O; ++o) {
+      const size_t g = o / OG;
+      for (size_t y = 0; y < OH; ++y)
+        for (size_t x = 0; x < OW; ++x) {
+          float acc = bias ? bias[o] : 0.0f;
+          for (size_t c = 0; c < CG; ++c) {
+            const float* plane = in + (n * C + g * CG + c) * H * W;
+            const float* kernel = w + (o * CG + c) * KH * KW;
+            for (size_t ky = 0; ky < KH; ++ky) {
+              const int64_t iy = int64_t(y * s.stride_h + ky * s.dilation_h) - int64_t(s.pad_top);
+              if (iy < 0 || iy >= int64_t(H))
+                continue;
+              for (size_t kx = 0; kx < KW; ++kx) {
+                const int64_t ix =
+                    int64_t(x * s.stride_w + kx * s.dilation_w) - int64_t(s.pad_left);
+                if (ix >= 0 && ix < int64_t(W))
+                  acc += plane[size_t(iy) * W + size_t(ix)] * kernel[ky * KW + kx];
+              }
+            }
+          }
+          out[((n * O + o) * OH + y) * OW + x] = acc;
+        }
+    }
+}
+
+void exp(const float* in, size_t n, float* out) {
+  for (size_t i = 0; i < n; ++i)
+    out[i] = std::exp(in[i]);
+}
+
+} // namespace motiontrack::host

@@ -1,0 +1,234 @@
+// The XNNPACK converter: its host ops against hand-worked results, whole
+// NanoTrack graphs against OpenCV DNN (the reference backend) on the same
+// inputs, and graphs it must refuse, with the node and operator named.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <opencv2/dnn.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "pipeline/model_files.h"
+#include "pipeline/onnx/host_ops.h"
+#include "pipeline/onnx/onnx_graph.h"
+#include "pipeline/onnx/xnnpack_program.h"
+
+using namespace motiontrack;
+
+namespace {
+
+const std::filesystem::path kModels = std::filesystem::path(MOTIONTRACK_SOURCE_DIR) / "models";
+
+std::string file_bytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(HostOps, TransposeMatchesIndexArithmetic) {
+  const host::Dims d{2, 3, 4};
+  std::vector<float> in(24), out(24);
+  for (size_t i = 0; i < in.size(); ++i)
+    in[i] = float(i);
+  host::transpose(in.data(), d, {2, 0, 1}, out.data()); // out [4, 2, 3]
+  for (size_t a = 0; a < 2; ++a)
+    for (size_t b = 0; b < 3; ++b)
+      for (size_t c = 0; c < 4; ++c)
+        EXPECT_EQ(out[(c * 2 + a) * 3 + b], in[(a * 3 + b) * 4 + c]);
+}
+
+TEST(HostOps, LayoutChangesAreInverse) {
+  const host::Dims d{1, 3, 2, 5};
+  std::vector<float> in(30), nhwc(30), back(30);
+  for (size_t i = 0; i < in.size(); ++i)
+    in[i] = float(i) * 0.5f;
+  host::nchw_to_nhwc(in.data(), d, nhwc.data());
+  EXPECT_EQ(nhwc[1], in[10]); // (h0, w0, c1) is channel 1's first pixel
+  host::nhwc_to_nchw(nhwc.data(), d, back.data());
+  EXPECT_EQ(back, in);
+}
+
+TEST(HostOps, MatMulBroadcastsTheBatch) {
+  // a [2, 2, 3] times b [3, 2]: each batch times the same matrix.
+  const std::vector<float> a{1, 2, 3, 4, 5, 6, -1, 0, 1, 2, 2, 2}, b{1, 0, 0, 1, 1, 1};
+  std::vector<float> out(8);
+  EXPECT_EQ(host::matmul_dims({2, 2, 3}, {3, 2}), (host::Dims{2, 2, 2}));
+  host::matmul(a.data(), {2, 2, 3}, b.data(), {3, 2}, out.data());
+  EXPECT_EQ(out, (std::vector<float>{4, 5, 10, 11, 0, 1, 4, 4}));
+  EXPECT_THROW(host::matmul_dims({2, 3}, {2, 3}), std::invalid_argument);
+}
+
+TEST(HostOps, SliceAndConcat) {
+  std::vector<float> in(16);
+  for (size_t i = 0; i < 16; ++i)
+    in[i] = float(i);
+  std::vector<float> out(4);
+  host::slice(in.data(), {4, 4}, {{1, 2, 2}, {1, 1, 2}}, out.data()); // rows 1,3 cols 1,2
+  EXPECT_EQ(out, (std::vector<float>{5, 6, 13, 14}));
+  const std::vector<float> a{1, 2, 3, 4}, b{9, 8};
+  std::vector<float> cat(6);
+  host::concat({a.data(), b.data()}, {{2, 2}, {2, 1}}, 1, cat.data());
+  EXPECT_EQ(cat, (std::vector<float>{1, 2, 9, 3, 4, 8}));
+}
+
+TEST(HostOps, GroupedConvolutionWithPadding) {
+  // Two channels, depthwise 2x2 kernels, pad 1, stride 1: a 3x3 input gives 4x4.
+  std::vector<float> in(18), w{1, 0, 0, 1, 0, 1, 1, 0}, bias{0.5f, -1};
+  for (size_t i = 0; i < 18; ++i)
+    in[i] = float(i + 1);
+  host::ConvShape s;
+  s.pad_top = s.pad_left = 1;
+  s.groups = 2;
+  const host::Dims od = host::conv_dims({1, 2, 3, 3}, {2, 1, 2, 2}, s, 1, 1);
+  ASSERT_EQ(od, (host::Dims{1, 2, 4, 4}));
+  std::vector<float> out(32);
+  host::conv2d(in.data(), {1, 2, 3, 3}, w.data(), {2, 1, 2, 2}, bias.data(), s, out.data(), od);
+  // Channel 0, output (1, 1): taps (0,0)*1 + (1,1)*1 of the padded input = in[0] + in[4].
+  EXPECT_FLOAT_EQ(out[1 * 4 + 1], 1 + 5 + 0.5f);
+  // Channel 1, output (0, 0): only tap (1,0)... kernel [0 1; 1 0] at (-1,-1): (−1,0)->pad,
+  // (0,−1)->pad.
+  EXPECT_FLOAT_EQ(out[16], -1.0f);
+  // Channel 1, output (2, 2): taps (1,2) and (2,1) of channel 1 = in[9+5] + in[9+7].
+  EXPECT_FLOAT_EQ(out[16 + 2 * 4 + 2], 15 + 17 - 1.0f);
+}
+
+// A deterministic, image-like input in [0, 255].
+cv::Mat test_image(int side, int seed) {
+  cv::Mat img(side, side, CV_32FC3);
+  cv::RNG rng{uint64_t(seed)};
+  rng.fill(img, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(img, img, cv::Size(7, 7), 2);
+  return img;
+}
+
+// Max |a - b| relative to max |b| over two tensors, a NHWC and b NCHW.
+double relative_difference(const XnnpackProgram::Tensor& a, const cv::Mat& b_nchw) {
+  const auto& d = a.dims;
+  std::vector<float> a_nchw(a.size());
+  if (d.size() == 4)
+    host::nhwc_to_nchw(a.data, d, a_nchw.data());
+  else
+    std::copy(a.data, a.data + a.size(), a_nchw.begin());
+  const float* b = b_nchw.ptr<float>();
+  double diff = 0, scale = 1e-6;
+  for (size_t i = 0; i < a.size(); ++i) {
+    diff = std::max(diff, double(std::abs(a_nchw[i] - b[i])));
+    scale = std::max(scale, double(std::abs(b[i])));
+  }
+  return diff / scale;
+}
+
+class XnnpackVersusOpenCv : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(XnnpackVersusOpenCv, BackboneAndHeadAgreeWithOpenCvDnn) {
+  std::string why;
+  ASSERT_TRUE(xnnpack_available(&why)) << why;
+  const auto dir = kModels / GetParam();
+  const onnx::Graph backbone = onnx::read_graph(file_bytes(dir / "backbone.onnx"));
+  const onnx::Graph head = onnx::read_graph(file_bytes(dir / "upstream-head.onnx"));
+  const std::string bb = read_onnx_for_opencv(dir / "backbone.onnx");
+  const std::string hb = read_onnx_for_opencv(dir / "upstream-head.onnx");
+  cv::dnn::Net ref_backbone = cv::dnn::readNetFromONNX(bb.data(), bb.size());
+  cv::dnn::Net ref_head = cv::dnn::readNetFromONNX(hb.data(), hb.size());
+
+  XnnpackProgram search(backbone), templ(backbone, {{"input", {1, 3, 127, 127}}}), net(head);
+  SCOPED_TRACE(net.summary());
+
+  cv::Mat features[2];
+  for (int k = 0; k < 2; ++k) {
+    const int side = k == 0 ? 127 : 255;
+    XnnpackProgram& program = k == 0 ? templ : search;
+    const cv::Mat img = test_image(side, 7 + k);
+    XnnpackProgram::Tensor in = program.input("input");
+    ASSERT_EQ(in.size(), size_t(side * side * 3));
+    std::memcpy(in.data, img.ptr<float>(), in.size() * sizeof(float)); // HWC is NHWC
+    program.run();
+    ref_backbone.setInput(
+        cv::dnn::blobFromImage(img, 1.0, cv::Size(), cv::Scalar(), false, false, CV_32F));
+    features[k] = ref_backbone.forward().clone();
+    const auto out = program.output("output");
+    EXPECT_LT(relative_difference(out, features[k]), 1e-4) << "backbone at " << side;
+    // The head's inputs: the features just computed, each in its own layout.
+    XnnpackProgram::Tensor h = net.input(k == 0 ? "input1" : "input2");
+    ASSERT_EQ(h.size(), out.size());
+    std::memcpy(h.data, out.data, out.size() * sizeof(float));
+  }
+  net.run();
+  ref_head.setInput(features[0], "input1");
+  ref_head.setInput(features[1], "input2");
+  std::vector<cv::Mat> ref;
+  ref_head.forward(ref, std::vector<cv::String>{"output1", "output2"});
+  EXPECT_LT(relative_difference(net.output("output1"), ref[0]), 1e-4) << "score map";
+  EXPECT_LT(relative_difference(net.output("output2"), ref[1]), 1e-4) << "box map";
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, XnnpackVersusOpenCv,
+                         ::testing::Values("nanotrack-v2", "nanotrack-v3"), [](const auto& info) {
+                           std::string s = info.param;
+                           s.erase(std::remove(s.begin(), s.end(), '-'), s.end());
+                           return s;
+                         });
+
+onnx::Graph one_node(const std::string& op) {
+  onnx::Graph g;
+  g.inputs.push_back({"x", {1, 4, 8, 8}});
+  g.outputs.push_back({"y", {}});
+  onnx::Node n;
+  n.name = "n1", n.op_type = op, n.inputs = {"x"}, n.outputs = {"y"};
+  g.nodes.push_back(n);
+  return g;
+}
+
+TEST(XnnpackProgram, AnUnknownOperatorIsRefusedWithItsNode) {
+  try {
+    XnnpackProgram p(one_node("LpNormalization"));
+    FAIL() << "accepted";
+  } catch (const XnnpackError& e) {
+    EXPECT_NE(std::string(e.what()).find("node 'n1' (LpNormalization)"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(XnnpackProgram, BadAttributesAndShapesAreRefused) {
+  onnx::Graph g = one_node("Conv");
+  g.nodes[0].inputs.push_back("w");
+  g.constants["w"] = onnx::Tensor{{2, 3, 3, 3}, std::vector<float>(54, 1.0f), {}, true};
+  EXPECT_THROW(XnnpackProgram{g}, XnnpackError); // 3 weight channels for 4 input channels
+  onnx::Graph r = one_node("Reshape");
+  r.nodes[0].inputs.push_back("shape");
+  r.constants["shape"] = onnx::Tensor{{2}, {}, {5, -1}, false};
+  EXPECT_THROW(XnnpackProgram{r}, XnnpackError); // 256 elements do not divide by 5
+  onnx::Graph missing = one_node("Relu");
+  missing.nodes[0].inputs = {"nowhere"};
+  EXPECT_THROW(XnnpackProgram{missing}, XnnpackError);
+}
+
+TEST(XnnpackProgram, SmallGraphMatchesHandResult) {
+  // y = Exp(Relu(x) * c) with c a per-channel constant [1, 4, 1, 1]: XNNPACK
+  // for the first two, the host for Exp, NHWC in and out.
+  onnx::Graph g;
+  g.inputs.push_back({"x", {1, 4, 2, 2}});
+  g.outputs.push_back({"y", {}});
+  g.constants["c"] = onnx::Tensor{{1, 4, 1, 1}, {0.5f, 1, 2, -1}, {}, true};
+  onnx::Node relu, mul, ex;
+  relu.name = "r", relu.op_type = "Relu", relu.inputs = {"x"}, relu.outputs = {"a"};
+  mul.name = "m", mul.op_type = "Mul", mul.inputs = {"a", "c"}, mul.outputs = {"b"};
+  ex.name = "e", ex.op_type = "Exp", ex.inputs = {"b"}, ex.outputs = {"y"};
+  g.nodes = {relu, mul, ex};
+  XnnpackProgram p(g);
+  auto in = p.input("x");
+  for (size_t i = 0; i < 16; ++i)
+    in.data[i] = float(i % 3) - 1.0f; // NHWC: channel = i % 4
+  p.run();
+  const auto out = p.output("y");
+  for (size_t i = 0; i < 16; ++i) {
+    const float c[] = {0.5f, 1, 2, -1};
+    EXPECT_NEAR(out.data[i], std::exp(std::max(0.0f, float(i % 3) - 1.0f) * c[i % 4]), 1e-6);
+  }
+  EXPECT_EQ(p.summary(), "1 XNNPACK runtimes (2 nodes), 1 host steps");
+}
+
+} // namespace
