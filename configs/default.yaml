@@ -57,7 +57,7 @@ detector:
                            # | nanotrack-v2 | nanotrack-v3 | ncc (model-free)
   models: ""               # folder holding nanotrack-v2/ and nanotrack-v3/;
                            # "": MOTIONTRACK_MODELS, then the repository's models/
-  backend: cpu             # cpu | opencl | cuda (OpenCV DNN; cuda needs a CUDA build of OpenCV)
+  backend: auto            # auto (XNNPACK, else OpenCV DNN) | xnnpack | opencv | opencl | cuda (cuda: a CUDA build of OpenCV)
   window_influence: -1     # NanoTrack post-processing; -1: the model's own value
   penalty_k: -1
   lr: -1

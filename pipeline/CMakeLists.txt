@@ -10,8 +10,9 @@ add_library(motiontrack_pipeline
   mask_segmenter.cpp
   model_files.cpp
   nanotrack_detector.cpp
+  nanotrack_nets.cpp
   ncc_detector.cpp
-  onnx_clip_rewrite.cpp
+  onnx/clip_rewrite.cpp
   onnx/host_ops.cpp
   onnx/onnx_graph.cpp
   onnx/protobuf_wire.cpp

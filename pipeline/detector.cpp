@@ -18,6 +18,12 @@ std::unique_ptr<Detector> Detector::create(const DetectorParams& params) {
   throw std::logic_error("unknown detector kind");
 }
 
+std::string resolve_detector_backend(const DetectorParams& params, std::string* why) {
+  if (params.kind == DetectorKind::Ncc)
+    return {};
+  return resolve_nanotrack_backend(params, why);
+}
+
 std::string to_string(DetectorKind kind) {
   switch (kind) {
   case DetectorKind::NanoTrackV2:

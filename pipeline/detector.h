@@ -59,8 +59,12 @@ enum class DetectorKind { NanoTrackV2, NanoTrackV3, Ncc };
 
 struct DetectorParams {
   DetectorKind kind = DetectorKind::NanoTrackV2;
-  std::string model_dir;       // backbone.onnx and (upstream-)head.onnx (NanoTrack only)
-  std::string backend = "cpu"; // cpu | opencl | cuda (OpenCV DNN backend/target)
+  std::string model_dir; // backbone.onnx and (upstream-)head.onnx (NanoTrack only)
+  // NanoTrack only: auto | xnnpack | opencv | opencl | cuda. auto is XNNPACK
+  // where it converts the models (it does both shipped ones), else OpenCV
+  // DNN on the CPU; opencv, opencl and cuda are OpenCV DNN's targets. "cpu"
+  // is the old name of opencv.
+  std::string backend = "auto";
   // NanoTrack post-processing; negative = the model's upstream value.
   double window_influence = -1, penalty_k = -1, lr = -1;
 };
@@ -69,6 +73,8 @@ class Detector {
 public:
   virtual ~Detector() = default;
   virtual std::string name() const = 0;
+  // What runs the network ("xnnpack", "opencv", ...); "" for a detector without one.
+  virtual std::string backend() const { return {}; }
   // The standard search crop side for a target of this size (frame pixels).
   virtual double standard_crop_side(cv::Size2d target) const = 0;
   virtual std::unique_ptr<TargetTemplate> make_template(const DetectorFrame& frame,
@@ -80,6 +86,12 @@ public:
   // model is missing or cannot be loaded.
   static std::unique_ptr<Detector> create(const DetectorParams& params);
 };
+
+// The backend a detector made with these parameters uses, "auto" (and
+// "cpu") made concrete; "" for a detector without a network. `why` says why
+// auto chose what it chose (the op XNNPACK refused, say). Builds the
+// XNNPACK programs once to know: milliseconds.
+std::string resolve_detector_backend(const DetectorParams& params, std::string* why = nullptr);
 
 std::string to_string(DetectorKind kind);
 // Parses "nanotrack-v2", "nanotrack-v3" or "ncc"; throws on anything else.

@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <system_error>
 
-#include "pipeline/onnx_clip_rewrite.h"
+#include "pipeline/onnx/clip_rewrite.h"
 
 namespace motiontrack {
 
@@ -24,7 +24,7 @@ bool has_nanotrack_model(const fs::path& dir) {
   return fs::is_regular_file(dir / "backbone.onnx", ec) && !nanotrack_head_file(dir).empty();
 }
 
-std::string read_onnx_for_opencv(const fs::path& file) {
+std::string read_model_file(const fs::path& file) {
   std::error_code ec;
   const auto size = fs::file_size(file, ec);
   if (ec)
@@ -37,6 +37,11 @@ std::string read_onnx_for_opencv(const fs::path& file) {
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (!in.good() && !in.eof())
     throw std::runtime_error("model file " + file.string() + ": read error");
+  return bytes;
+}
+
+std::string read_onnx_for_opencv(const fs::path& file) {
+  const std::string bytes = read_model_file(file);
   try {
     return rewrite_clip_as_attributes(bytes).model;
   } catch (const OnnxRewriteError& e) {

@@ -19,6 +19,10 @@ std::filesystem::path nanotrack_head_file(const std::filesystem::path& dir);
 // True when the folder holds a backbone and a head.
 bool has_nanotrack_model(const std::filesystem::path& dir);
 
+// The bytes of a model file, bounded by kMaxModelFileBytes. Throws
+// std::runtime_error naming the file.
+std::string read_model_file(const std::filesystem::path& file);
+
 // The bytes of an ONNX file ready for OpenCV 4.6's importer: read (bounded by
 // kMaxModelFileBytes) and with Clip nodes in the attribute form. Throws
 // std::runtime_error naming the file.

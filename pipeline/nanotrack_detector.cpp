@@ -10,11 +10,12 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "pipeline/crop.h"
 #include "pipeline/model_files.h"
+#include "pipeline/nanotrack_nets.h"
+#include "pipeline/onnx/xnnpack_program.h"
 #include "pipeline/score_window.h"
 #include "pipeline/search_region.h"
 
@@ -26,7 +27,8 @@ constexpr int kSearchSize = 255;
 constexpr int kStride = 16;
 
 struct NanoTemplate final : TargetTemplate {
-  cv::Mat feature; // [1, C, 8, 8] backbone output for the template crop
+  cv::Mat feature;     // the backbone's output for the template crop, in the backend's layout
+  std::string backend; // the backend that made it: only that one can read it
 };
 
 struct Tuning {
@@ -48,11 +50,7 @@ public:
     const fs::path dir(params.model_dir);
     if (params.model_dir.empty())
       throw std::runtime_error("NanoTrack: no model folder given (--models or MOTIONTRACK_MODELS)");
-    backbone_ = load(dir / "backbone.onnx");
-    const fs::path head = nanotrack_head_file(dir);
-    head_ = load(head.empty() ? dir / "upstream-head.onnx" : head);
-    for (cv::dnn::Net* net : {&backbone_, &head_})
-      set_backend(*net, params.backend);
+    nets_ = make_nets(dir, params.backend);
 
     const Tuning upstream = kind_ == DetectorKind::NanoTrackV3 ? Tuning{0.455, 0.138, 0.348}
                                                                : Tuning{0.490, 0.150, 0.385};
@@ -63,6 +61,7 @@ public:
   }
 
   std::string name() const override { return to_string(kind_); }
+  std::string backend() const override { return nets_->backend(); }
 
   double standard_crop_side(cv::Size2d t) const override {
     return context_side(t.width, t.height) * kSearchSize / kTemplateSize;
@@ -74,31 +73,28 @@ public:
     const cv::Mat crop =
         crop_square(frame.bgr, to_pixel_index(box.centre()), s_z, kTemplateSize, frame.fill);
     auto t = std::make_unique<NanoTemplate>();
-    t->feature = backbone(crop).clone(); // the net reuses its output buffer
+    t->feature = nets_->template_features(crop);
+    t->backend = nets_->backend();
     return t;
   }
 
   Detection detect(const DetectorFrame& frame, const TargetTemplate& tmpl,
                    const SearchRequest& req) override {
-    const auto& zf = static_cast<const NanoTemplate&>(tmpl).feature;
+    const auto& t = static_cast<const NanoTemplate&>(tmpl);
+    if (t.backend != nets_->backend())
+      throw std::logic_error("NanoTrack: a template made by the " + t.backend +
+                             " backend given to the " + nets_->backend() + " one");
     const double pw = req.prior.width, ph = req.prior.height;
     const double s_x = req.crop_side > 0 ? req.crop_side : standard_crop_side(req.prior);
     const double scale = kSearchSize / s_x; // crop pixels per frame pixel
     const cv::Mat crop =
         crop_square(frame.bgr, to_pixel_index(req.centre), s_x, kSearchSize, frame.fill);
-    const cv::Mat xf = backbone(crop);
-
-    head_.setInput(zf, "input1");
-    head_.setInput(xf, "input2");
-    std::vector<cv::Mat> outs;
-    head_.forward(outs, std::vector<cv::String>{"output1", "output2"});
-    const cv::Mat& cls = outs[0]; // [1, 2, n, n]
-    const cv::Mat& loc = outs[1]; // [1, 4, n, n]
-    const int n = cls.size[2];
+    const NanoTrackMaps maps = nets_->search(crop, t.feature);
+    const int n = maps.n;
     const int cells = n * n;
-    const float* c0 = cls.ptr<float>();
+    const float* c0 = maps.cls; // [2, n, n]
     const float* c1 = c0 + cells;
-    const float* l = loc.ptr<float>();
+    const float* l = maps.loc; // [4, n, n]
 
     // The window: centred where the caller wants it, in score-map cells.
     const double centre_cell = (n - 1) / 2.0;
@@ -155,40 +151,25 @@ public:
   }
 
 private:
-  static cv::dnn::Net load(const std::filesystem::path& file) {
-    if (!std::filesystem::is_regular_file(file))
-      throw std::runtime_error("NanoTrack: model file not found: " + file.string());
-    try {
-      const std::string bytes = read_onnx_for_opencv(file);
-      cv::dnn::Net net = cv::dnn::readNetFromONNX(bytes.data(), bytes.size());
-      if (net.empty())
-        throw std::runtime_error("empty network");
-      return net;
-    } catch (const std::exception& e) {
-      throw std::runtime_error("NanoTrack: cannot load model " + file.string() + ": " + e.what());
+  // The backend asked for; "auto" is XNNPACK where it runs the models, else
+  // OpenCV DNN on the CPU.
+  static std::unique_ptr<NanoTrackNets> make_nets(const std::filesystem::path& dir,
+                                                  const std::string& backend) {
+    if (backend == "xnnpack")
+      return make_xnnpack_nets(dir);
+    if (backend == "auto") {
+      try {
+        return make_xnnpack_nets(dir);
+      } catch (const XnnpackError&) {
+        return make_opencv_nets(dir, "opencv");
+      }
     }
-  }
-
-  static void set_backend(cv::dnn::Net& net, const std::string& backend) {
-    if (backend == "cpu") {
-      net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
-      net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
-    } else if (backend == "opencl") {
-      net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
-      net.setPreferableTarget(cv::dnn::DNN_TARGET_OPENCL);
-    } else if (backend == "cuda") {
-      net.setPreferableBackend(cv::dnn::DNN_BACKEND_CUDA);
-      net.setPreferableTarget(cv::dnn::DNN_TARGET_CUDA);
-    } else {
-      throw std::runtime_error("NanoTrack: unknown DNN backend '" + backend +
-                               "' (expected cpu, opencl or cuda)");
-    }
-  }
-
-  cv::Mat backbone(const cv::Mat& crop) {
-    backbone_.setInput(
-        cv::dnn::blobFromImage(crop, 1.0, cv::Size(), cv::Scalar(), false, false, CV_32F), "input");
-    return backbone_.forward();
+    if (backend == "opencv" || backend == "cpu")
+      return make_opencv_nets(dir, "opencv");
+    if (backend == "opencl" || backend == "cuda")
+      return make_opencv_nets(dir, backend);
+    throw std::runtime_error("NanoTrack: unknown backend '" + backend +
+                             "' (expected auto, xnnpack, opencv, opencl or cuda)");
   }
 
   // One dry run, so that a model of the wrong kind fails here, at start-up,
@@ -198,9 +179,6 @@ private:
       const cv::Mat img(kSearchSize, kSearchSize, CV_8UC3, cv::Scalar(114, 114, 114));
       const DetectorFrame f = DetectorFrame::from(img);
       const auto t = make_template(f, Box{100, 100, 50, 50});
-      const auto& zf = static_cast<const NanoTemplate&>(*t).feature;
-      if (zf.dims != 4 || zf.size[2] != 8 || zf.size[3] != 8)
-        throw std::runtime_error("backbone gives a template feature that is not [1,C,8,8]");
       SearchRequest q;
       q.centre = q.window_centre = {125, 125};
       q.prior = {50, 50};
@@ -214,13 +192,34 @@ private:
   DetectorKind kind_;
   Tuning tuning_{};
   // Not thread-safe: these nets belong to the one worker that owns this detector.
-  cv::dnn::Net backbone_, head_;
+  std::unique_ptr<NanoTrackNets> nets_;
 };
 
 } // namespace
 
 std::unique_ptr<Detector> make_nanotrack_detector(const DetectorParams& params) {
   return std::make_unique<NanoTrackDetector>(params);
+}
+
+std::string resolve_nanotrack_backend(const DetectorParams& params, std::string* why) {
+  if (params.backend == "cpu")
+    return "opencv";
+  if (params.backend == "xnnpack") { // refused here, at start, if it cannot run the models
+    make_xnnpack_nets(params.model_dir);
+    return "xnnpack";
+  }
+  if (params.backend != "auto")
+    return params.backend;
+  try {
+    make_xnnpack_nets(params.model_dir);
+    if (why)
+      *why = "XNNPACK runs the models";
+    return "xnnpack";
+  } catch (const XnnpackError& e) {
+    if (why)
+      *why = std::string("XNNPACK not used: ") + e.what();
+    return "opencv";
+  }
 }
 
 } // namespace motiontrack

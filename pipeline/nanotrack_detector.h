@@ -1,4 +1,5 @@
-// NanoTrack (v2 or v3) through OpenCV DNN. Internal to pipeline/: callers
+// NanoTrack (v2 or v3): the post-processing; the networks run on a backend
+// of pipeline/nanotrack_nets.h. Internal to pipeline/: callers
 // use Detector::create().
 #pragma once
 
@@ -7,5 +8,7 @@
 namespace motiontrack {
 
 std::unique_ptr<Detector> make_nanotrack_detector(const DetectorParams& params);
+// See resolve_detector_backend().
+std::string resolve_nanotrack_backend(const DetectorParams& params, std::string* why);
 
 } // namespace motiontrack

@@ -9,6 +9,11 @@ seeded, so the figures repeat). A gain is claimed only where the interval
 excludes 0. Also the ratio of predicted-centre error to zero velocity.
 
     scripts/eval-stats.py benchmarks/stride1.json [--baseline baseline] [--json OUT]
+
+With --against OTHER.json, every variant of OTHER is compared instead with
+the same variant of the first file (one backend against another, say): the
+same test, so the spread of a change that should change nothing shows how
+large the noise of the tracker's figures is.
 """
 import argparse
 import json
@@ -37,14 +42,16 @@ def verdict(mean, lo, hi, better_is_higher=True):
     return "within noise"
 
 
-def compare(doc, base, variant):
-    a, b = sequences(doc, base), sequences(doc, variant)
+def compare(doc, base, variant, other=None):
+    """variant (of other, when given) against base (of doc)."""
+    other = other or doc
+    a, b = sequences(doc, base), sequences(other, variant)
     names = sorted(set(a) & set(b))
     d_acc = [b[n]["accuracy"] - a[n]["accuracy"] for n in names]
     d_fail = [b[n]["failures_per_100"] - a[n]["failures_per_100"] for n in names]
     acc = bootstrap(d_acc)
     fail = bootstrap(d_fail)
-    s = doc["variants"][variant]["summary"]
+    s = other["variants"][variant]["summary"]
     zv = s["pos_err_zero_velocity"]
     return {
         "variant": variant, "sequences": len(names),
@@ -63,10 +70,17 @@ def main():
     ap.add_argument("json_file")
     ap.add_argument("--baseline", default="baseline")
     ap.add_argument("--json", help="write the comparisons here")
+    ap.add_argument("--against", help="compare each variant of this file with the same one of json_file")
     args = ap.parse_args()
     doc = json.load(open(args.json_file))
-    rows = [compare(doc, args.baseline, v) for v in doc["variants"] if v != args.baseline]
-    print(f"| variant vs {args.baseline} | failures | Δ accuracy [90 % CI] | | Δ fail/100 [90 % CI] | | pred / zero-vel |")
+    if args.against:
+        other = json.load(open(args.against))
+        rows = [compare(doc, v, v, other) for v in other["variants"] if v in doc["variants"]]
+        label = "variant: second file vs first"
+    else:
+        rows = [compare(doc, args.baseline, v) for v in doc["variants"] if v != args.baseline]
+        label = f"variant vs {args.baseline}"
+    print(f"| {label} | failures | Δ accuracy [90 % CI] | | Δ fail/100 [90 % CI] | | pred / zero-vel |")
     print("|---|---|---|---|---|---|---|")
     for r in rows:
         ratio = f"{r['pred_over_zero_velocity']:.3f}" if r["pred_over_zero_velocity"] else "—"

@@ -231,7 +231,7 @@ void read_tracker(Section s, TrackerParams& t) {
 void read_detector(Section s, ServerConfig& c) {
   s.get("kind", c.detector_kind, {"auto", "nanotrack-v2", "nanotrack-v3", "ncc"});
   s.get("models", c.detector.model_dir);
-  s.get("backend", c.detector.backend, {"cpu", "opencl", "cuda"});
+  s.get("backend", c.detector.backend, {"auto", "xnnpack", "opencv", "opencl", "cuda", "cpu"});
   s.get("window_influence", c.detector.window_influence, -1, 1);
   s.get("penalty_k", c.detector.penalty_k, -1, 10);
   s.get("lr", c.detector.lr, -1, 1);
@@ -529,9 +529,18 @@ std::string resolve_detector(ServerConfig& c) {
                         ", which is not there");
   }
   c.detector.kind = parse_detector_kind(kind);
-  if (kind != "ncc")
-    c.detector.model_dir = (fs::path(models) / kind).string();
-  return "detector: " + kind + " (" + why + ")";
+  if (kind == "ncc")
+    return "detector: ncc (" + why + ")";
+  c.detector.model_dir = (fs::path(models) / kind).string();
+  // Every worker gets the same backend: templates pass between them.
+  std::string backend_why;
+  try {
+    c.detector.backend = resolve_detector_backend(c.detector, &backend_why);
+  } catch (const std::exception& e) {
+    throw ConfigError(c.file + ": detector.backend: " + e.what());
+  }
+  return "detector: " + kind + " on " + c.detector.backend + " (" + why +
+         (backend_why.empty() ? "" : "; " + backend_why) + ")";
 }
 
 } // namespace motiontrack

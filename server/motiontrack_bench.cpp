@@ -277,6 +277,8 @@ int main(int argc, char** argv) {
   app.add_option("--workers", workers, "detection workers (0: one per core)");
   app.add_option("--max-streams", max_streams, "the real-time sweep goes up to this many streams");
   app.add_option("--detector", detector, "nanotrack-v2 | nanotrack-v3");
+  std::string backend = "auto";
+  app.add_option("--backend", backend, "auto | xnnpack | opencv")->capture_default_str();
   app.add_option("--json", out_json, "write the results here");
   CLI11_PARSE(app, argc, argv);
   try {
@@ -289,6 +291,8 @@ int main(int argc, char** argv) {
     mt::DetectorParams dp;
     dp.kind = mt::parse_detector_kind(detector);
     dp.model_dir = (fs::path(models) / detector).string();
+    dp.backend = backend;
+    dp.backend = mt::resolve_detector_backend(dp);
     const Clip clip = make_clip(data, work);
     DetectorCalibration calibration(dp, data);
     const int cores = int(std::max(1u, std::thread::hardware_concurrency()));
@@ -303,6 +307,7 @@ int main(int argc, char** argv) {
     const int people = int(clip.people.size());
     json out;
     out["detector"] = detector;
+    out["backend"] = dp.backend;
     out["cores"] = cores;
     out["seconds_per_run"] = seconds;
     constexpr int kAttempts = 6;

@@ -42,7 +42,7 @@ struct Options {
   std::string variants = "baseline,full";
   int stride = 1;
   std::string detector; // empty: nanotrack-v2 when models are found, else ncc
-  std::string models, backend = "cpu";
+  std::string models, backend = "auto";
   std::string json_file, trace_file, plot_file, plot_sequence, plot_variant = "full";
   int threads = 1;
   int repeat = 1;
@@ -284,6 +284,9 @@ int run(const Options& o) {
       throw std::runtime_error("--detector " + detector_name +
                                " needs the models folder (--models or MOTIONTRACK_MODELS)");
     dp.model_dir = (std::filesystem::path(models) / detector_name).string();
+    std::string why;
+    dp.backend = mt::resolve_detector_backend(dp, &why); // one backend for every detector made
+    spdlog::info("backend: {}{}", dp.backend, why.empty() ? "" : " (" + why + ")");
   }
 
   const auto variants = split(o.variants, ',');
@@ -437,8 +440,9 @@ int main(int argc, char** argv) {
   app.add_option("--models", o.models,
                  "folder holding nanotrack-v2/ and nanotrack-v3/ "
                  "(default: $MOTIONTRACK_MODELS, then ../shared/models)");
-  app.add_option("--backend", o.backend, "DNN backend: cpu | opencl | cuda")
-      ->check(CLI::IsMember({"cpu", "opencl", "cuda"}))
+  app.add_option("--backend", o.backend,
+                 "NanoTrack backend: auto | xnnpack | opencv | opencl | cuda")
+      ->check(CLI::IsMember({"auto", "xnnpack", "opencv", "opencl", "cuda", "cpu"}))
       ->capture_default_str();
   app.add_option("--threads", o.threads, "OpenCV threads (1 for the single-thread figures)")
       ->check(CLI::PositiveNumber)

@@ -5,14 +5,21 @@
 //     before it goes live);
 //   SyntheticSceneFrame: one frame of a running scene (tiles already seen);
 //   OnnxClipRewrite/<v>: the in-memory Clip rewrite of a shipped NanoTrack
-//     head (done once per model load).
+//     head (done once per model load);
+//   DetectorSearch/<v>/<backend>: one NanoTrack detection (255 crop,
+//     backbone, head, post-processing) on one thread, backend 0 = OpenCV
+//     DNN, 1 = XNNPACK; DetectorTemplate: one template (127 crop and
+//     backbone); DetectorLoad: a detector made (models read, converted).
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 
 #include <benchmark/benchmark.h>
 
-#include "pipeline/onnx_clip_rewrite.h"
+#include <opencv2/core.hpp>
+
+#include "pipeline/detector.h"
+#include "pipeline/onnx/clip_rewrite.h"
 #include "pipeline/synthetic_scene.h"
 
 #ifndef MOTIONTRACK_SOURCE_DIR
@@ -57,5 +64,62 @@ static void OnnxClipRewrite(benchmark::State& state) {
     benchmark::DoNotOptimize(mt::rewrite_clip_as_attributes(bytes).rewritten);
 }
 BENCHMARK(OnnxClipRewrite)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
+
+namespace {
+
+mt::DetectorParams detector_params(const benchmark::State& state) {
+  mt::DetectorParams p;
+  p.kind = state.range(0) == 2 ? mt::DetectorKind::NanoTrackV2 : mt::DetectorKind::NanoTrackV3;
+  p.model_dir =
+      (std::filesystem::path(MOTIONTRACK_SOURCE_DIR) / "models" / mt::to_string(p.kind)).string();
+  p.backend = state.range(1) == 0 ? "opencv" : "xnnpack";
+  return p;
+}
+
+// A frame of the synthetic scene and its first target, as the tracker sees them.
+struct DetectorScene {
+  mt::SyntheticScene scene{mt::SyntheticSceneParams{}};
+  mt::DetectorFrame frame = mt::DetectorFrame::from(scene.frame(10));
+  mt::Box box = scene.truth(10).front();
+};
+
+void set_label(benchmark::State& state) {
+  state.SetLabel(state.range(1) == 0 ? "opencv" : "xnnpack");
+}
+
+} // namespace
+
+static void DetectorSearch(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const DetectorScene s;
+  const auto detector = mt::Detector::create(detector_params(state));
+  const auto t = detector->make_template(s.frame, s.box);
+  mt::SearchRequest q;
+  q.centre = q.window_centre = s.box.centre();
+  q.prior = {s.box.w, s.box.h};
+  for (auto _ : state)
+    benchmark::DoNotOptimize(detector->detect(s.frame, *t, q).confidence);
+  set_label(state);
+}
+BENCHMARK(DetectorSearch)->ArgsProduct({{2, 3}, {0, 1}})->Unit(benchmark::kMillisecond);
+
+static void DetectorTemplate(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const DetectorScene s;
+  const auto detector = mt::Detector::create(detector_params(state));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(detector->make_template(s.frame, s.box).get());
+  set_label(state);
+}
+BENCHMARK(DetectorTemplate)->ArgsProduct({{2, 3}, {0, 1}})->Unit(benchmark::kMillisecond);
+
+static void DetectorLoad(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const mt::DetectorParams p = detector_params(state);
+  for (auto _ : state)
+    benchmark::DoNotOptimize(mt::Detector::create(p).get());
+  set_label(state);
+}
+BENCHMARK(DetectorLoad)->ArgsProduct({{2, 3}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

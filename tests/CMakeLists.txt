@@ -50,7 +50,7 @@ target_compile_definitions(test_models PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT
 gtest_discover_tests(test_models DISCOVERY_TIMEOUT 60)
 # The XNNPACK converter against OpenCV DNN.
 add_executable(test_xnnpack test_xnnpack.cpp)
-target_link_libraries(test_xnnpack PRIVATE motiontrack_pipeline GTest::gtest GTest::gtest_main)
+target_link_libraries(test_xnnpack PRIVATE motiontrack_eval GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_xnnpack PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(test_xnnpack DISCOVERY_TIMEOUT 60)
 

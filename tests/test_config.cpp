@@ -192,7 +192,9 @@ TEST(Config, RefusesHostileValuesOfTheNewTrackerKeys) {
 
 TEST(Config, RefusesBadEnumValue) {
   const std::string e = refusal(std::string("detector:\n  backend: tpu\n") + kStream);
-  EXPECT_NE(e.find("detector.backend: 'tpu' is not one of cpu, opencl, cuda"), std::string::npos)
+  EXPECT_NE(
+      e.find("detector.backend: 'tpu' is not one of auto, xnnpack, opencv, opencl, cuda, cpu"),
+      std::string::npos)
       << e;
 }
 

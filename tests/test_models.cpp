@@ -13,7 +13,7 @@
 
 #include "pipeline/detector.h"
 #include "pipeline/model_files.h"
-#include "pipeline/onnx_clip_rewrite.h"
+#include "pipeline/onnx/clip_rewrite.h"
 
 #ifndef MOTIONTRACK_SOURCE_DIR
 #error "MOTIONTRACK_SOURCE_DIR must be defined"

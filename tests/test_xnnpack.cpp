@@ -10,10 +10,13 @@
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "pipeline/detector.h"
+#include "pipeline/eval/sequence.h"
 #include "pipeline/model_files.h"
 #include "pipeline/onnx/host_ops.h"
 #include "pipeline/onnx/onnx_graph.h"
 #include "pipeline/onnx/xnnpack_program.h"
+#include "tests/synthetic_footage.h"
 
 using namespace motiontrack;
 
@@ -171,6 +174,113 @@ INSTANTIATE_TEST_SUITE_P(Models, XnnpackVersusOpenCv,
                            s.erase(std::remove(s.begin(), s.end(), '-'), s.end());
                            return s;
                          });
+
+// The detector as the tracker calls it, on both backends, frame by frame of
+// real (or synthetic) footage: the template from the first frame, each
+// search centred on the previous frame's truth.
+class BackendsOnFootage : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(BackendsOnFootage, DetectionsAgreeToFloatPrecision) {
+  const auto seq = eval::load_sequence(test::footage_dir(GetParam(), 1, 40));
+  const auto& truth = seq.truth.begin()->second;
+  for (const char* model : {"nanotrack-v2", "nanotrack-v3"}) {
+    SCOPED_TRACE(model);
+    DetectorParams p;
+    p.kind = parse_detector_kind(model);
+    p.model_dir = (kModels / model).string();
+    p.backend = "opencv";
+    const auto reference = Detector::create(p);
+    p.backend = "xnnpack";
+    const auto fast = Detector::create(p);
+    EXPECT_EQ(reference->backend(), "opencv");
+    EXPECT_EQ(fast->backend(), "xnnpack");
+    const auto f0 = DetectorFrame::from(seq.load_frame(0));
+    const auto t_ref = reference->make_template(f0, *truth[0]);
+    const auto t_fast = fast->make_template(f0, *truth[0]);
+    EXPECT_THROW(fast->detect(f0, *t_ref, {}),
+                 std::logic_error); // templates stay with their backend
+    int compared = 0;
+    for (size_t i = 1; i < seq.frames.size() && i < truth.size(); ++i) {
+      if (!truth[i - 1])
+        continue;
+      const auto f = DetectorFrame::from(seq.load_frame(i));
+      SearchRequest q;
+      q.centre = q.window_centre = truth[i - 1]->centre();
+      q.prior = {truth[i - 1]->w, truth[i - 1]->h};
+      const Detection a = reference->detect(f, *t_ref, q), b = fast->detect(f, *t_fast, q);
+      // Scores within 1e-3; boxes within 1e-3 of a pixel of the 255 crop
+      // (the nets agree to ~2e-6; a frame pixel is crop_side / 255 of those).
+      EXPECT_NEAR(a.confidence, b.confidence, 1e-3) << "frame " << i;
+      const double tol = 1e-3 * reference->standard_crop_side(q.prior) / 255;
+      for (auto [x, y] : {std::pair{a.box.x, b.box.x},
+                          {a.box.y, b.box.y},
+                          {a.box.w, b.box.w},
+                          {a.box.h, b.box.h},
+                          {a.raw.x, b.raw.x},
+                          {a.raw.w, b.raw.w}})
+        EXPECT_NEAR(x, y, tol) << "frame " << i;
+      ++compared;
+    }
+    EXPECT_GE(compared, 30);
+  }
+}
+
+MT_FOOTAGE_SUITE(BackendsOnFootage, "davis_dog");
+
+TEST(XnnpackBackend, AutoChoosesXnnpackAndSaysWhy) {
+  DetectorParams p;
+  p.model_dir = (kModels / "nanotrack-v2").string();
+  std::string why;
+  EXPECT_EQ(resolve_detector_backend(p, &why), "xnnpack");
+  EXPECT_EQ(why, "XNNPACK runs the models");
+  p.backend = "cpu"; // the old name
+  EXPECT_EQ(resolve_detector_backend(p), "opencv");
+  p.kind = DetectorKind::Ncc;
+  EXPECT_EQ(resolve_detector_backend(p), "");
+}
+
+// A model folder whose head XNNPACK cannot run (an operator the converter
+// does not know): xnnpack refuses it naming the node, auto falls back to
+// OpenCV DNN and says why.
+TEST(XnnpackBackend, AnUnknownOperatorFallsBackUnderAutoAndIsRefusedOtherwise) {
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      fs::temp_directory_path() / ("motiontrack-xnn-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  fs::copy_file(kModels / "nanotrack-v2" / "backbone.onnx", dir / "backbone.onnx",
+                fs::copy_options::overwrite_existing);
+  // The head with its final Exp renamed Abs (same byte length: the model
+  // stays well-formed; OpenCV DNN knows Abs, the converter does not).
+  std::string head = file_bytes(kModels / "nanotrack-v2" / "upstream-head.onnx");
+  const std::string exp_op("\x22\x03"
+                           "Exp",
+                           5); // NodeProto.op_type, 3 bytes
+  const size_t at = head.rfind(exp_op);
+  ASSERT_NE(at, std::string::npos);
+  head.replace(at, exp_op.size(),
+               std::string("\x22\x03"
+                           "Abs",
+                           5));
+  std::ofstream(dir / "upstream-head.onnx", std::ios::binary) << head;
+  DetectorParams p;
+  p.model_dir = dir.string();
+  p.backend = "xnnpack";
+  try {
+    (void)resolve_detector_backend(p);
+    ADD_FAILURE() << "xnnpack accepted a head it cannot run";
+  } catch (const XnnpackError& e) {
+    EXPECT_NE(std::string(e.what()).find("(Abs): operator not supported"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(Detector::create(p), XnnpackError);
+  p.backend = "auto";
+  std::string why;
+  EXPECT_EQ(resolve_detector_backend(p, &why), "opencv");
+  EXPECT_NE(why.find("XNNPACK not used: "), std::string::npos) << why;
+  EXPECT_NE(why.find("(Abs)"), std::string::npos) << why;
+  EXPECT_EQ(Detector::create(p)->backend(), "opencv");
+  fs::remove_all(dir);
+}
 
 onnx::Graph one_node(const std::string& op) {
   onnx::Graph g;

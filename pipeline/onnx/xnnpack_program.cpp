@@ -735,6 +735,8 @@ XnnpackProgram::XnnpackProgram(const onnx::Graph& g,
   }
   for (const std::string& name : graph_outputs)
     m.get(name, true); // rank-4 outputs are read channels-last
+  for (auto& [name, v] : m.values)
+    v.constant = nullptr; // the graph's tensors: not needed, nor kept, after the build
 }
 
 XnnpackProgram::~XnnpackProgram() = default;

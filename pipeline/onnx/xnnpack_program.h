@@ -37,7 +37,8 @@ bool xnnpack_available(std::string* why = nullptr);
 class XnnpackProgram {
 public:
   // `input_dims` overrides the graph's declared input shapes (ONNX order,
-  // e.g. {1, 3, 127, 127}); inputs not named keep theirs.
+  // e.g. {1, 3, 127, 127}); inputs not named keep theirs. The program keeps
+  // its own copy of the weights: the graph may go once it is built.
   explicit XnnpackProgram(const onnx::Graph& graph,
                           const std::map<std::string, std::vector<size_t>>& input_dims = {});
   ~XnnpackProgram();

@@ -2,7 +2,7 @@
 // Only the few ONNX fields the rewrite touches are named here; every other field is
 // copied byte for byte, so the result differs from the input only in the
 // rewritten Clip nodes (and the lengths of the messages that hold them).
-#include "pipeline/onnx_clip_rewrite.h"
+#include "pipeline/onnx/clip_rewrite.h"
 
 #include <cstdint>
 #include <cstring>
