@@ -5,8 +5,11 @@
 #   scripts/benchmark-tracker.sh [BUILD_DIR [SETTING...]]
 # SETTING: stride1, stride3 (the 20 developer clips), mot-s1, mot-s3 (the
 # crowd clip), live (the live path checked against the evaluator's); default
-# all five. REPEAT=N sets the timing repeats (default 3). Each stride's
-# bootstrap comparison against the baseline goes to <setting>.stats.md.
+# all five. REPEAT=N sets the timing repeats (default 3). Each stride also
+# runs REPLICATES-1 more times (default 5 in all) with every initialisation
+# box moved by up to 0.01 px (--init-jitter, seeds 1..): the per-clip figures
+# of one run carry the tracker's chaotic noise, and the bootstrap comparison
+# against the baseline (<setting>.stats.md) averages the replicates per clip.
 # Needs the models and data: MOTIONTRACK_MODELS / MOTIONTRACK_DATA, or
 # ../shared next to the checkout.
 set -euo pipefail
@@ -36,16 +39,27 @@ run() {  # name, extra args...
   "$eval_bin" "$@" --detector nanotrack-v2 --threads 1 --variants "$variants" --repeat "${REPEAT:-3}" -q \
     --json "$out/$name.json" | tee -a "$out/$name.txt"
 }
-stats() {  # name: the bootstrap comparison against the baseline
-  python3 scripts/eval-stats.py "$out/$1.json" --json "$out/$1.stats.json" > "$out/$1.stats.md"
+replicates() {  # name, extra args...: the jittered replicates (NanoTrack variants, no timing)
+  local name=$1; shift
+  for ((k = 1; k < ${REPLICATES:-5}; k++)); do
+    echo "== $name replicate $k" >&2
+    "$eval_bin" "$@" --detector nanotrack-v2 --threads 1 --variants "${variants%,csrt,kcf}" \
+      --init-jitter 0.01 --jitter-seed "$k" -q --json "$out/$name-r$k.json" > /dev/null
+  done
+}
+stats() {  # name: the bootstrap comparison against the baseline, replicates averaged
+  python3 scripts/eval-stats.py "$out/$1.json" "$out/$1"-r*.json --json "$out/$1.stats.json" \
+    > "$out/$1.stats.md"
   cat "$out/$1.stats.md"
 }
 settings=("${@:2}")
 ((${#settings[@]})) || settings=(stride1 stride3 mot-s1 mot-s3 live)
 for s in "${settings[@]}"; do
   case $s in
-    stride1) run stride1 "${seqs[@]}" --stride 1 --plot "$out/stride1-vot_car1.png" --plot-sequence vot_car1 && stats stride1 ;;
-    stride3) run stride3 "${seqs[@]}" --stride 3 --plot "$out/stride3-vot_car1.png" --plot-sequence vot_car1 && stats stride3 ;;
+    stride1) run stride1 "${seqs[@]}" --stride 1 --plot "$out/stride1-vot_car1.png" --plot-sequence vot_car1 &&
+      replicates stride1 "${seqs[@]}" --stride 1 && stats stride1 ;;
+    stride3) run stride3 "${seqs[@]}" --stride 3 --plot "$out/stride3-vot_car1.png" --plot-sequence vot_car1 &&
+      replicates stride3 "${seqs[@]}" --stride 3 && stats stride3 ;;
     mot-s1) run mot-s1 "$data"/multi/tud_stadtmitte_a --stride 1 ;;
     mot-s3) run mot-s3 "$data"/multi/tud_stadtmitte_a --stride 3 ;;
     live)  # the live path against the evaluator's, box for box

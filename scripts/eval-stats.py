@@ -14,6 +14,14 @@ With --against OTHER.json, every variant of OTHER is compared instead with
 the same variant of the first file (one backend against another, say): the
 same test, so the spread of a change that should change nothing shows how
 large the noise of the tracker's figures is.
+
+Replicates: several files on either side (runs that differ only in
+--jitter-seed) are averaged per clip before the bootstrap. A single run's
+per-clip figures carry the tracker's own chaotic noise (a sub-pixel change
+at the start can move a clip's accuracy by 0.05); averaging replicates
+shrinks it, so a gain that survives is the method's, not the seed's.
+
+    scripts/eval-stats.py run1.json run2.json ... [--against other1.json other2.json ...]
 """
 import argparse
 import json
@@ -32,6 +40,25 @@ def bootstrap(deltas, reps=10000, level=0.90, seed=1):
 
 def sequences(doc, variant):
     return {k: v for k, v in doc["variants"][variant]["sequences"].items() if "/id" not in k}
+
+
+def averaged(docs):
+    """One document whose per-clip accuracy and failures are the replicates' means,
+    and whose summary failures are their mean too."""
+    if len(docs) == 1:
+        return docs[0]
+    out = json.loads(json.dumps(docs[0]))
+    for v, var in out["variants"].items():
+        if any(v not in d["variants"] for d in docs):
+            continue
+        for name, seq in var["sequences"].items():
+            for key in ("accuracy", "failures_per_100", "failures"):
+                vals = [d["variants"][v]["sequences"][name][key] for d in docs]
+                seq[key] = sum(vals) / len(vals)
+        for key in ("failures", "pos_err", "pos_err_zero_velocity"):
+            vals = [d["variants"][v]["summary"][key] for d in docs]
+            var["summary"][key] = sum(vals) / len(vals)
+    return out
 
 
 def verdict(mean, lo, hi, better_is_higher=True):
@@ -67,14 +94,15 @@ def compare(doc, base, variant, other=None):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("json_file")
+    ap.add_argument("json_file", nargs="+", help="one run, or replicates of it")
     ap.add_argument("--baseline", default="baseline")
     ap.add_argument("--json", help="write the comparisons here")
-    ap.add_argument("--against", help="compare each variant of this file with the same one of json_file")
+    ap.add_argument("--against", nargs="+",
+                    help="compare each variant of this run (or replicates) with the same one of json_file")
     args = ap.parse_args()
-    doc = json.load(open(args.json_file))
+    doc = averaged([json.load(open(f)) for f in args.json_file])
     if args.against:
-        other = json.load(open(args.against))
+        other = averaged([json.load(open(f)) for f in args.against])
         rows = [compare(doc, v, v, other) for v in other["variants"] if v in doc["variants"]]
         label = "variant: second file vs first"
     else:
@@ -84,7 +112,7 @@ def main():
     print("|---|---|---|---|---|---|---|")
     for r in rows:
         ratio = f"{r['pred_over_zero_velocity']:.3f}" if r["pred_over_zero_velocity"] else "—"
-        print(f"| {r['variant']} | {r['failures_baseline']} → {r['failures']} | "
+        print(f"| {r['variant']} | {r['failures_baseline']:g} → {r['failures']:g} | "
               f"{r['accuracy_delta']:+.4f} [{r['accuracy_ci90'][0]:+.4f}, {r['accuracy_ci90'][1]:+.4f}] | "
               f"{r['accuracy_verdict']} | "
               f"{r['fail100_delta']:+.3f} [{r['fail100_ci90'][0]:+.3f}, {r['fail100_ci90'][1]:+.3f}] | "

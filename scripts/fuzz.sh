@@ -14,7 +14,7 @@ build=${2:-build-fuzz}
 shift $(( $# > 2 ? 2 : $# ))
 targets=("$@")
 if ((${#targets[@]} == 0)); then
-  targets=(fuzz_server_config fuzz_gateway_config fuzz_onnx_rewrite fuzz_recording_line
+  targets=(fuzz_server_config fuzz_gateway_config fuzz_onnx_rewrite fuzz_onnx_program fuzz_recording_line
            fuzz_mot_file fuzz_text_limits)
 fi
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang \

@@ -16,6 +16,9 @@
 //    capture-to-publish latency ≤ 2 × p50.
 // 4. The largest N×M that runs in real time (every stream at ≥ 99 % of
 //    25 fps with no drops).
+// --max-targets above 7 tracks people more than once (each a target of its
+// own, the same work): a fast detector needs more targets per stream than
+// the clip has people to reach its limit.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -276,6 +279,10 @@ int main(int argc, char** argv) {
   app.add_option("--warmup", warmup, "seconds run before measuring");
   app.add_option("--workers", workers, "detection workers (0: one per core)");
   app.add_option("--max-streams", max_streams, "the real-time sweep goes up to this many streams");
+  int max_targets = 0;
+  app.add_option("--max-targets", max_targets,
+                 "targets per stream at most (0: the clip's 7 people; more repeats them)")
+      ->check(CLI::Range(0, 64));
   app.add_option("--detector", detector, "nanotrack-v2 | nanotrack-v3");
   std::string backend = "auto";
   app.add_option("--backend", backend, "auto | xnnpack | opencv")->capture_default_str();
@@ -304,7 +311,7 @@ int main(int argc, char** argv) {
     // flagged).
     // The limit of a run is cores × 1000 / the faster of its two calibrations,
     // which makes the ratio to it the stricter.
-    const int people = int(clip.people.size());
+    const int people = max_targets > 0 ? max_targets : int(clip.people.size());
     json out;
     out["detector"] = detector;
     out["backend"] = dp.backend;
@@ -331,7 +338,7 @@ int main(int argc, char** argv) {
     };
     const auto at_25 = [](double) { return 25.0; };
 
-    // Saturation: enough streams of all 7 people to offer ≥ 1.5 × the limit.
+    // Saturation: enough streams of all `people` targets to offer ≥ 1.5 × the limit.
     const double d_first = calibration.median_ms(200);
     const double first_limit = cores * 1000.0 / d_first;
     spdlog::info("detector {}: {:.2f} ms per detection on one thread; limit {} cores × 1000 / "

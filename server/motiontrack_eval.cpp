@@ -41,6 +41,8 @@ struct Options {
   std::vector<std::string> dirs;
   std::string variants = "baseline,full";
   int stride = 1;
+  double init_jitter = 0;
+  unsigned jitter_seed = 1;
   std::string detector; // empty: nanotrack-v2 when models are found, else ncc
   std::string models, backend = "auto";
   std::string json_file, trace_file, plot_file, plot_sequence, plot_variant = "full";
@@ -316,8 +318,9 @@ int run(const Options& o) {
   std::shared_ptr<mt::Detector> detector = mt::Detector::create(dp);
   if (!o.export_mot.empty())
     return export_mot(o, seqs, detector, variants);
-  nlohmann::json out = {
-      {"stride", o.stride}, {"detector", detector_name}, {"variants", nlohmann::json::object()}};
+  nlohmann::json out = {{"stride", o.stride},           {"init_jitter", o.init_jitter},
+                        {"jitter_seed", o.jitter_seed}, {"backend", dp.backend},
+                        {"detector", detector_name},    {"variants", nlohmann::json::object()}};
   std::map<std::string, ev::Metrics> totals;
   std::map<std::string, std::vector<double>> run_seconds; // per variant, per repeat
   std::vector<ev::TracePoint> plot_trace;
@@ -333,6 +336,8 @@ int run(const Options& o) {
   }
   ev::ProtocolOptions po;
   po.stride = o.stride;
+  po.init_jitter = o.init_jitter;
+  po.jitter_seed = o.jitter_seed;
 
   for (size_t si = 0; si < seqs.size(); ++si) {
     ev::Sequence& seq = seqs[si];
@@ -431,6 +436,11 @@ int main(int argc, char** argv) {
   app.add_option("--variants", o.variants,
                  "comma-separated: baseline, asr, md, md+asr, mp, md+mp, mp+asr, full, csrt, kcf")
       ->capture_default_str();
+  app.add_option("--init-jitter", o.init_jitter,
+                 "move each (re)initialisation box by up to this many pixels (seeded): the "
+                 "noise floor of a comparison")
+      ->check(CLI::Range(0.0, 16.0));
+  app.add_option("--jitter-seed", o.jitter_seed, "seed of --init-jitter")->capture_default_str();
   app.add_option("--stride", o.stride, "process every Nth frame")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
+#include <random>
 
 namespace motiontrack::eval {
 
@@ -60,6 +62,22 @@ double dist(cv::Point2d a, cv::Point2d b) {
   return std::hypot(a.x - b.x, a.y - b.y);
 }
 
+// The initialisation box of `opts` (see init_jitter): the same shift for the
+// same sequence, target, frame and seed.
+Box jittered(const Box& b, const ProtocolOptions& opts, const std::string& seq, int id,
+             size_t frame) {
+  if (opts.init_jitter <= 0)
+    return b;
+  std::seed_seq seed{uint32_t(std::hash<std::string>{}(seq)), uint32_t(id), uint32_t(frame),
+                     opts.jitter_seed};
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-opts.init_jitter, opts.init_jitter);
+  Box out = b;
+  out.x += u(rng);
+  out.y += u(rng);
+  return out;
+}
+
 } // namespace
 
 SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const ProtocolOptions& opts,
@@ -84,7 +102,7 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
     std::vector<Box> first;
     for (const auto& [id, boxes] : seq.truth)
       if (!boxes.empty() && boxes[0])
-        first.push_back(*boxes[0]);
+        first.push_back(jittered(*boxes[0], opts, seq.name, id, 0));
     tracker.set_initial_targets(first);
   }
 
@@ -130,7 +148,7 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
           continue;
         // Initialisation after the step: the target starts on this frame.
         run.active = true;
-        run.tracker_id = tracker.add(img, *truth, double(f));
+        run.tracker_id = tracker.add(img, jittered(*truth, opts, seq.name, id, f), double(f));
         run.since_init = 0;
         run.segment = Segment{};
         run.prev_out = run.prev_truth = truth->centre();

@@ -95,6 +95,12 @@ struct ProtocolOptions {
   int stride = 1;
   int reinit_gap = 5;
   int burn_in = 10;
+  // Each (re)initialisation box moved by up to this many pixels in x and y
+  // (uniform, seeded by sequence, target and frame, so runs repeat). A
+  // sub-pixel jitter changes nothing a user would see; how far the figures
+  // move under it is the noise floor of a comparison (BENCHMARKS.md).
+  double init_jitter = 0;
+  unsigned jitter_seed = 1;
 };
 
 using ProgressFn = std::function<void(size_t done, size_t total)>;

@@ -17,6 +17,21 @@ namespace {
 using host::Dims;
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr size_t kPadFloats = XNN_EXTRA_BYTES / sizeof(float) + 1;
+// Bounds on what a model can make the program allocate: one value, and all
+// buffers together (a hostile model must not exhaust memory).
+constexpr size_t kMaxValueElements = size_t(1) << 26; // 256 MiB of floats
+constexpr size_t kMaxTotalElements = size_t(1) << 28; // 1 GiB
+
+// The element count, or kMaxValueElements + 1 when it is larger (no overflow).
+size_t bounded_elements(const Dims& d) {
+  size_t n = 1;
+  for (size_t x : d) {
+    if (x != 0 && n > kMaxValueElements / x)
+      return kMaxValueElements + 1;
+    n *= x;
+  }
+  return n;
+}
 
 xnn_status initialise() {
   static const xnn_status status = xnn_initialize(nullptr); // thread-safe once
@@ -102,7 +117,13 @@ struct XnnpackProgram::Impl {
     return it == aliases.end() ? name : it->second;
   }
 
+  size_t total_elements = 0;
+
   int new_buffer(size_t elements) {
+    total_elements += elements + kPadFloats;
+    if (elements > kMaxValueElements || total_elements > kMaxTotalElements)
+      throw XnnpackError("XNNPACK: the model needs more than " +
+                         std::to_string(kMaxTotalElements * 4 >> 20) + " MiB of tensors");
     buffers.emplace_back(elements + kPadFloats, 0.0f);
     return int(buffers.size() - 1);
   }
@@ -214,6 +235,17 @@ void XnnpackProgram::Impl::plan(const onnx::Graph& g, std::vector<Planned>& plan
         refuse(node, "input '" + p.inputs[i] + "' must be a constant");
       return *v.constant;
     };
+    auto float_constant = [&](size_t i) -> const onnx::Tensor& {
+      const onnx::Tensor& t = constant(i);
+      if (!t.is_float)
+        refuse(node, "input '" + p.inputs[i] + "' must hold floats");
+      return t;
+    };
+    // An optional input that, when it is a constant, must hold floats.
+    auto floats_if_constant = [&](size_t i) {
+      if (has(i) && value(i).constant)
+        float_constant(i);
+    };
     auto scalar = [&](size_t i) {
       const onnx::Tensor& t = constant(i);
       if (t.elements() != 1 || !t.is_float)
@@ -224,9 +256,16 @@ void XnnpackProgram::Impl::plan(const onnx::Graph& g, std::vector<Planned>& plan
       refuse(node, "no output");
     const std::string& op = node.op_type;
     const Dims x = value(0).dims;
+    if (x.size() > 6)
+      refuse(node, "input of rank " + std::to_string(x.size()) + " (at most 6)");
 
     if (op == "Conv") {
       const Dims w = value(1).dims;
+      floats_if_constant(1);
+      floats_if_constant(2);
+      const int64_t group = node.attr_i("group", 1);
+      if (group < 1 || group > 65536)
+        refuse(node, "group out of range");
       const std::string auto_pad =
           node.has("auto_pad") ? node.attributes.at("auto_pad").s : std::string("NOTSET");
       if (auto_pad != "NOTSET")
@@ -243,13 +282,8 @@ void XnnpackProgram::Impl::plan(const onnx::Graph& g, std::vector<Planned>& plan
       for (int64_t v : {strides[0], strides[1], dilations[0], dilations[1]})
         if (v < 1 || v > 1024)
           refuse(node, "stride or dilation out of range");
-      p.conv = {size_t(pads[0]),
-                size_t(pads[1]),
-                size_t(strides[0]),
-                size_t(strides[1]),
-                size_t(dilations[0]),
-                size_t(dilations[1]),
-                size_t(node.attr_i("group", 1))};
+      p.conv = {size_t(pads[0]),      size_t(pads[1]),      size_t(strides[0]), size_t(strides[1]),
+                size_t(dilations[0]), size_t(dilations[1]), size_t(group)};
       p.pad_bottom = size_t(pads[2]), p.pad_right = size_t(pads[3]);
       try {
         p.out = host::conv_dims(x, w, p.conv, p.pad_bottom, p.pad_right);
@@ -273,6 +307,8 @@ void XnnpackProgram::Impl::plan(const onnx::Graph& g, std::vector<Planned>& plan
       p.out = x, p.kind = Kind::Host;
     } else if (op == "Add" || op == "Mul") {
       const Value &a = value(0), &b = value(1);
+      floats_if_constant(0);
+      floats_if_constant(1);
       p.out = broadcast(node, a.dims, b.dims);
       if (a.constant && b.constant)
         refuse(node, "both operands are constants (fold them before converting)");
@@ -285,7 +321,10 @@ void XnnpackProgram::Impl::plan(const onnx::Graph& g, std::vector<Planned>& plan
         refuse(node, "input is not 4-D");
       p.out = {x[0], x[1], 1, 1}, p.kind = Kind::Xnn;
     } else if (op == "Gemm") {
-      const onnx::Tensor& b = constant(1);
+      const onnx::Tensor& b = float_constant(1);
+      floats_if_constant(2);
+      if (has(2) && !value(2).constant)
+        refuse(node, "a computed bias is not supported");
       if (node.attr_i("transA", 0) != 0)
         refuse(node, "transA is not supported");
       if (x.size() != 2 || b.dims.size() != 2)
@@ -424,6 +463,9 @@ void XnnpackProgram::Impl::plan(const onnx::Graph& g, std::vector<Planned>& plan
 
     if (node.outputs.size() != 1)
       refuse(node, "more than one output");
+    if (p.out.empty() || p.out.size() > 6 || bounded_elements(p.out) > kMaxValueElements ||
+        bounded_elements(p.out) == 0)
+      refuse(node, "output " + dims_text(p.out) + " is empty or too large");
     if (p.kind == Kind::Alias) {
       aliases[node.outputs[0]] = p.inputs[0];
     } else {
@@ -695,7 +737,8 @@ XnnpackProgram::XnnpackProgram(const onnx::Graph& g,
     Value& v = m.values[in.name];
     const auto over = input_dims.find(in.name);
     v.dims = over != input_dims.end() ? over->second : to_dims(in.dims, "input '" + in.name + "'");
-    if (v.dims.empty() || host::elements(v.dims) == 0 || host::elements(v.dims) > (1u << 26))
+    if (v.dims.empty() || v.dims.size() > 6 || bounded_elements(v.dims) == 0 ||
+        bounded_elements(v.dims) > kMaxValueElements)
       throw XnnpackError("XNNPACK: input '" + in.name + "' has no usable size");
     (v.dims.size() == 4 ? v.nhwc : v.plain) = m.new_buffer(host::elements(v.dims));
     m.inputs.push_back(in.name);

@@ -1,0 +1,25 @@
+// libFuzzer target: an ONNX model read (onnx_graph) and converted to an
+// XNNPACK program (xnnpack_program), then run once on zeros. Input is
+// converted or refused with a FormatError or an XnnpackError naming the
+// problem; nothing else may escape, and nothing may crash, hang or allocate
+// without bound.
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+
+#include "pipeline/onnx/onnx_graph.h"
+#include "pipeline/onnx/protobuf_wire.h"
+#include "pipeline/onnx/xnnpack_program.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  using namespace motiontrack;
+  try {
+    const onnx::Graph g =
+        onnx::read_graph(std::string_view(reinterpret_cast<const char*>(data), size));
+    XnnpackProgram program(g);
+    program.run();
+  } catch (const wire::FormatError&) {
+  } catch (const XnnpackError&) {
+  }
+  return 0;
+}
