@@ -87,6 +87,45 @@ TEST(Protocol, CountsFailureAndReinitialisesFiveFramesLater) {
   EXPECT_FALSE(r.total.segments[1].failed);
 }
 
+// The initialisation boxes the protocol hands over (a mock, as above).
+class InitRecorder final : public EvalTracker {
+public:
+  int add(const cv::Mat&, const Box& b, double) override {
+    boxes.push_back(b);
+    return int(boxes.size());
+  }
+  void remove(int) override {}
+  std::map<int, StepOutput> step(const cv::Mat&, double) override { return {}; } // always lost
+  std::vector<Box> boxes;
+};
+
+TEST(Protocol, InitJitterMovesEachStartBoxWithinItsBoundAndRepeats) {
+  const Sequence seq = straight_line(60);
+  const auto starts = [&](double jitter, unsigned seed) {
+    InitRecorder t;
+    ProtocolOptions o;
+    o.init_jitter = jitter;
+    o.jitter_seed = seed;
+    run_sequence(seq, t, o);
+    return t.boxes;
+  };
+  const auto plain = starts(0, 1), a = starts(0.25, 1), again = starts(0.25, 1),
+             other = starts(0.25, 2);
+  ASSERT_GE(plain.size(), 5u); // lost every frame: re-initialised again and again
+  ASSERT_EQ(a.size(), plain.size());
+  int moved = 0;
+  for (size_t i = 0; i < plain.size(); ++i) {
+    EXPECT_LE(std::abs(a[i].x - plain[i].x), 0.25);
+    EXPECT_LE(std::abs(a[i].y - plain[i].y), 0.25);
+    EXPECT_EQ(a[i].w, plain[i].w);
+    EXPECT_EQ(a[i].h, plain[i].h);
+    EXPECT_EQ(a[i].x, again[i].x); // seeded: the same run twice
+    moved += a[i].x != plain[i].x;
+  }
+  EXPECT_EQ(moved, int(plain.size()));
+  EXPECT_NE(a[0].x, other[0].x); // another seed, another shift
+}
+
 TEST(Protocol, StrideCountsProcessedFrames) {
   const Sequence seq = straight_line(30);
   ScriptedTracker tracker(seq, {});
