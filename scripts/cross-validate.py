@@ -24,6 +24,14 @@ while tracking loses nothing (its mean gain is not negative). Otherwise
 the reference value is kept.
 
     scripts/cross-validate.py [--build build] [--out benchmarks/cv] [--params a,b] [--jobs 2]
+                              [--replicates N]
+
+--replicates N runs every point N times, the first as it is and the others
+with each initialisation box moved by up to 0.01 px (motiontrack-eval
+--init-jitter, seeds 1..N-1), and averages a clip's scores over them. One
+run's per-clip scores carry the tracker's chaotic noise (a sub-pixel change
+at the start can move a clip by several hundredths); averaging replicates
+shrinks it, so a decision does not hang on one seed.
 
 Results: OUT/<param>=<value>-s<stride>.json (motiontrack-eval output, reused
 when present) and OUT/cv.json, OUT/cv.md (the decisions).
@@ -76,9 +84,10 @@ def flag_args(flag, value):
     return [flag, str(value)]
 
 
-def run_point(build, data, out, name, value, stride):
+def run_point(build, data, out, name, value, stride, rep=0):
     is_default = HELD.get(name) == value
-    path = os.path.join(out, f"default-s{stride}.json" if is_default else f"{name}={value}-s{stride}.json")
+    suffix = f"-r{rep}" if rep else ""
+    path = os.path.join(out, (f"default-s{stride}" if is_default else f"{name}={value}-s{stride}") + suffix + ".json")
     if os.path.exists(path):
         return path
     flag = PARAMS[name][0]
@@ -89,6 +98,8 @@ def run_point(build, data, out, name, value, stride):
            "--json", path + ".tmp"]
     for other, held in HELD.items():
         cmd += flag_args(PARAMS[other][0], value if other == name else held)
+    if rep:
+        cmd += ["--init-jitter", "0.01", "--jitter-seed", str(rep)]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     os.replace(path + ".tmp", path)
     return path
@@ -125,6 +136,7 @@ def main():
     ap.add_argument("--out", default="benchmarks/cv")
     ap.add_argument("--params", default=",".join(PARAMS))
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--replicates", type=int, default=1)
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     names = [p for p in args.params.split(",") if p]
@@ -132,12 +144,19 @@ def main():
         if n not in PARAMS:
             sys.exit(f"unknown parameter {n} (known: {', '.join(PARAMS)})")
 
-    jobs = [(n, v, s) for n in names for v in PARAMS[n][1] for s in STRIDES]
+    reps = range(max(1, args.replicates))
+    jobs = [(n, v, s, r) for n in names for v in PARAMS[n][1] for s in STRIDES for r in reps]
     # The shared default runs first, alone per stride, so no two jobs write it.
     for s in STRIDES:
-        run_point(args.build, args.data, args.out, names[0], HELD[names[0]], s)
+        for r in reps:
+            run_point(args.build, args.data, args.out, names[0], HELD[names[0]], s, r)
     with cf.ThreadPoolExecutor(args.jobs) as ex:
         paths = dict(zip(jobs, ex.map(lambda j: run_point(args.build, args.data, args.out, *j), jobs)))
+
+    def averaged_scores(n, v, s, kind):
+        """A clip's score at one point, averaged over the replicates."""
+        per = [clip_scores(paths[(n, v, s, r)], kind) for r in reps]
+        return {c: sum(p[c] for p in per) / len(per) for c in per[0]}
 
     results, lines = [], []
     lines.append("| parameter | reference | candidates | chosen on all clips | LOO choices | CV gain, tracking [90 % CI] | CV gain, prediction [90 % CI] | decision |")
@@ -150,7 +169,7 @@ def main():
             # score[value][clip], averaged over strides
             score = {}
             for v in cands:
-                per = [clip_scores(paths[(n, v, s)], kind) for s in STRIDES]
+                per = [averaged_scores(n, v, s, kind) for s in STRIDES]
                 score[v] = {c: sum(p[c] for p in per) / len(per) for c in per[0]}
             clips = sorted(score[ref])
 

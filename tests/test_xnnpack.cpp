@@ -316,6 +316,27 @@ TEST(XnnpackProgram, BadAttributesAndShapesAreRefused) {
   EXPECT_THROW(XnnpackProgram{missing}, XnnpackError);
 }
 
+// Two models the fuzzer found (tests/fuzz/corpus/fuzz_onnx_program/crash-*):
+// a node whose output nothing reads made XNNPACK assert; an input beyond an
+// operator's last was looked up and not found (std::out_of_range).
+TEST(XnnpackProgram, ANodeNothingReadsIsDroppedAndAnExtraInputRefused) {
+  onnx::Graph g = one_node("Relu");
+  onnx::Node dead;
+  dead.name = "unused", dead.op_type = "Sigmoid", dead.inputs = {"x"}, dead.outputs = {"z"};
+  g.nodes.push_back(dead);
+  XnnpackProgram p(g);
+  p.run();
+  EXPECT_EQ(p.summary(), "1 XNNPACK runtimes (1 nodes), 0 host steps");
+  onnx::Graph extra = one_node("Relu");
+  extra.nodes[0].inputs.push_back("x");
+  try {
+    XnnpackProgram q(extra);
+    ADD_FAILURE() << "accepted";
+  } catch (const XnnpackError& e) {
+    EXPECT_NE(std::string(e.what()).find("2 inputs (at most 1)"), std::string::npos) << e.what();
+  }
+}
+
 TEST(XnnpackProgram, SmallGraphMatchesHandResult) {
   // y = Exp(Relu(x) * c) with c a per-channel constant [1, 4, 1, 1]: XNNPACK
   // for the first two, the host for Exp, NHWC in and out.

@@ -72,7 +72,7 @@ bool same_in_both_layouts(const Dims& d) {
   return d.size() != 4 || d[1] == 1 || d[2] * d[3] == 1;
 }
 
-enum class Kind { Xnn, Host, Alias };
+enum class Kind { Xnn, Host, Alias, Dead };
 
 struct Planned {
   const onnx::Node* node = nullptr;
@@ -255,6 +255,23 @@ void XnnpackProgram::Impl::plan(const onnx::Graph& g, std::vector<Planned>& plan
     if (node.outputs.empty())
       refuse(node, "no output");
     const std::string& op = node.op_type;
+    for (const std::string& in : p.inputs)
+      if (!in.empty() && !values.count(in))
+        refuse(node, "input '" + in + "' is not defined before it is used");
+    // The most inputs each operator takes (ONNX's, for the forms read here).
+    static const std::map<std::string, size_t, std::less<>> kMaxInputs = {
+        {"Conv", 3},        {"Relu", 1},
+        {"Sigmoid", 1},     {"HardSwish", 1},
+        {"HardSigmoid", 1}, {"Clip", 3},
+        {"Exp", 1},         {"Add", 2},
+        {"Mul", 2},         {"GlobalAveragePool", 1},
+        {"Gemm", 3},        {"Reshape", 2},
+        {"Transpose", 1},   {"MatMul", 2},
+        {"Slice", 5},       {"Concat", 4096}};
+    const auto max_inputs = kMaxInputs.find(op);
+    if (max_inputs != kMaxInputs.end() && p.inputs.size() > max_inputs->second)
+      refuse(node, std::to_string(p.inputs.size()) + " inputs (at most " +
+                       std::to_string(max_inputs->second) + ")");
     const Dims x = value(0).dims;
     if (x.size() > 6)
       refuse(node, "input of rank " + std::to_string(x.size()) + " (at most 6)");
@@ -545,6 +562,8 @@ void XnnpackProgram::Impl::emit_xnn(std::vector<Planned>& planned, size_t from, 
   for (size_t i = from; i < to; ++i)
     if (planned[i].kind == Kind::Xnn)
       produced.insert(planned[i].node->outputs[0]);
+  if (produced.empty())
+    return; // only aliases and dropped nodes
 
   std::vector<std::string> ext_in, ext_out;
   for (size_t i = from; i < to; ++i)
@@ -756,13 +775,29 @@ XnnpackProgram::XnnpackProgram(const onnx::Graph& g,
     m.output_alias[out.name] = r;
     m.outputs.push_back(out.name);
   }
+  // Nodes nothing needs are dropped (XNNPACK cannot run a node whose output
+  // no one reads): walk back from the outputs.
+  std::set<std::string> needed = graph_outputs;
+  for (size_t i = planned.size(); i-- > 0;) {
+    Planned& p = planned[i];
+    const std::string out =
+        p.kind == Kind::Alias ? m.resolve(p.node->outputs[0]) : p.node->outputs[0];
+    if (!needed.count(out) && !(p.kind == Kind::Alias && needed.count(p.node->outputs[0]))) {
+      if (p.kind != Kind::Alias)
+        p.kind = Kind::Dead;
+      continue;
+    }
+    for (const std::string& in : p.inputs)
+      needed.insert(in);
+  }
   std::map<std::string, std::set<size_t>> consumers;
   for (size_t i = 0; i < planned.size(); ++i)
-    for (const std::string& in : planned[i].inputs)
-      consumers[in].insert(i);
+    if (planned[i].kind != Kind::Dead)
+      for (const std::string& in : planned[i].inputs)
+        consumers[in].insert(i);
 
   for (size_t i = 0; i < planned.size();) {
-    if (planned[i].kind == Kind::Alias) {
+    if (planned[i].kind == Kind::Alias || planned[i].kind == Kind::Dead) {
       ++i;
       continue;
     }
