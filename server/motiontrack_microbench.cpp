@@ -9,7 +9,13 @@
 //   DetectorSearch/<v>/<backend>: one NanoTrack detection (255 crop,
 //     backbone, head, post-processing) on one thread, backend 0 = OpenCV
 //     DNN, 1 = XNNPACK; DetectorTemplate: one template (127 crop and
-//     backbone); DetectorLoad: a detector made (models read, converted).
+//     backbone); DetectorLoad: a detector made (models read, converted);
+//   CameraMotion/<parts>: one frame's camera-motion estimate (correspondences
+//     and homography) against a reference 5 frames back, on the synthetic
+//     scene (640x480, panning and shaking), with both kinds of
+//     correspondences (3), LK flow only (1), ORB only (2), neither (0: the
+//     grey conversion, downscale and mask alone); CameraMotionReference: a
+//     frame made the reference (once per slice of n frames).
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -18,6 +24,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "pipeline/camera_motion.h"
 #include "pipeline/detector.h"
 #include "pipeline/onnx/clip_rewrite.h"
 #include "pipeline/synthetic_scene.h"
@@ -121,5 +128,41 @@ static void DetectorLoad(benchmark::State& state) {
   set_label(state);
 }
 BENCHMARK(DetectorLoad)->ArgsProduct({{2, 3}, {0, 1}})->Unit(benchmark::kMillisecond);
+
+static void CameraMotionEstimate(benchmark::State& state) {
+  cv::setNumThreads(1);
+  mt::CameraMotionParams p;
+  p.use_flow = state.range(0) & 1;
+  p.use_features = state.range(0) & 2;
+  const mt::SyntheticScene scene{mt::SyntheticSceneParams{}};
+  std::vector<cv::Mat> frames;
+  for (int i = 0; i < 40; ++i)
+    frames.push_back(scene.frame(i));
+  mt::CameraMotion motion(p);
+  int i = 0, applied = 0, n = 0;
+  for (auto _ : state) {
+    const int k = i++ % 35;
+    if (k % 5 == 0) { // a new reference every 5 frames, outside the timing
+      state.PauseTiming();
+      motion.set_reference(frames[size_t(k)], scene.truth(k));
+      state.ResumeTiming();
+      continue;
+    }
+    const auto est = motion.estimate(frames[size_t(k)], scene.truth(k));
+    applied += est.applied, ++n;
+  }
+  state.counters["applied"] = n ? double(applied) / n : 0;
+}
+BENCHMARK(CameraMotionEstimate)->Arg(3)->Arg(1)->Arg(2)->Arg(0)->Unit(benchmark::kMillisecond);
+
+static void CameraMotionReference(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const mt::SyntheticScene scene{mt::SyntheticSceneParams{}};
+  const cv::Mat frame = scene.frame(0);
+  mt::CameraMotion motion{mt::CameraMotionParams{}};
+  for (auto _ : state)
+    motion.set_reference(frame, scene.truth(0));
+}
+BENCHMARK(CameraMotionReference)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();
