@@ -238,6 +238,14 @@ TEST_F(WebHttp, ThePageIsServedWithItsTypesAndTraversalIsRefused) {
     EXPECT_EQ(r.body.find("cmake_minimum_required"), std::string::npos) << path;
     EXPECT_EQ(r.body.find("root:"), std::string::npos) << path;
   }
+  // A NUL in the path is refused, not cut off (issue 12, row 17): civetweb's
+  // own decoding ended the string there and served index.html.
+  for (const std::string path : {"/index.html%00.js", "/%00", "/api/streams%00", "/app.js%00"}) {
+    const HttpReply r = get(port, path);
+    EXPECT_EQ(r.status, 400) << path;
+    EXPECT_EQ(r.body.find("<html"), std::string::npos) << path;
+  }
+  EXPECT_EQ(get(port, "/app%2Ejs").status, 200); // other escapes still decode
   EXPECT_EQ(
       http(port,
            "POST / HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 0\r\nConnection: close\r\n\r\n")

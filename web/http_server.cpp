@@ -69,6 +69,18 @@ int send_error(mg_connection* conn, int status, const std::string& message,
   return send_json(conn, status, {{"ok", false}, {"error", message}}, extra);
 }
 
+// The request's path, percent-decoded, NULs kept (decode_url is off).
+std::string request_path(const mg_request_info* req) {
+  const char* raw = req->local_uri_raw ? req->local_uri_raw : req->local_uri;
+  if (!raw)
+    return {};
+  const int n = int(std::strlen(raw));
+  std::string out(size_t(n) + 1, '\0');
+  const int len = mg_url_decode(raw, n, out.data(), n + 1, 0);
+  out.resize(len < 0 ? 0 : size_t(len));
+  return out;
+}
+
 std::vector<std::string> split_path(const std::string& p) {
   std::vector<std::string> parts;
   size_t start = 1;
@@ -165,7 +177,12 @@ HttpServer::HttpServer(const GatewayConfig& config, Gateway& gateway)
                            // would answer another site's preflight with
                            // permission to post here.
                            "access_control_allow_origin", "", "access_control_allow_methods", "",
-                           "access_control_allow_headers", "", nullptr};
+                           "access_control_allow_headers", "",
+                           // Paths are percent-decoded here (request_path), so
+                           // that "%00" reaches the checks as a NUL instead of
+                           // ending civetweb's C string ("/index.html%00.js"
+                           // served index.html).
+                           "decode_url", "no", nullptr};
   mg_callbacks callbacks{};
   ctx_ = mg_start(&callbacks, this, options);
   if (!ctx_)
@@ -240,8 +257,7 @@ int HttpServer::on_static(mg_connection* conn, void* self) {
   const std::string method = req->request_method;
   if (method != "GET" && method != "HEAD")
     return send_error(conn, 405, "only GET and HEAD for files", "Allow: GET, HEAD\r\n");
-  const char* raw = req->local_uri_raw ? req->local_uri_raw : req->local_uri;
-  const StaticLookup found = find_static(s->static_root_, raw ? raw : "");
+  const StaticLookup found = find_static(s->static_root_, request_path(req));
   if (found.result == StaticLookup::BadPath)
     return send(conn, 400, "text/plain; charset=utf-8", "bad path: " + found.why + "\n");
   const std::string type = found.result == StaticLookup::Ok ? content_type(found.file) : "";
@@ -274,8 +290,10 @@ int HttpServer::api(mg_connection* conn) {
   // page the operator has open cannot add or remove targets.
   if (method != "GET" && method != "HEAD" && !origin_allowed(conn))
     return send_error(conn, 403, "cross-origin request refused (Origin is not this gateway)");
-  const char* raw = req->local_uri_raw ? req->local_uri_raw : req->local_uri;
-  const std::vector<std::string> p = split_path(raw ? raw : "");
+  const std::string path = request_path(req);
+  if (path.find('\0') != std::string::npos)
+    return send_error(conn, 400, "NUL in path");
+  const std::vector<std::string> p = split_path(path);
   // p[0] == "api"
   if (p.size() == 2 && p[1] == "gateway") {
     if (method != "GET")
@@ -292,7 +310,7 @@ int HttpServer::api(mg_connection* conn) {
                       {"token_required", cfg_.require_token}});
   }
   if (p.size() < 2 || p[1] != "streams")
-    return send_error(conn, 404, "no such API path: " + std::string(raw ? raw : ""));
+    return send_error(conn, 404, "no such API path: " + net::printable(path));
   if (p.size() == 2) {
     if (method != "GET")
       return send_error(conn, 405, "GET only", "Allow: GET\r\n");
@@ -400,7 +418,7 @@ int HttpServer::api(mg_connection* conn) {
       return send_refusal(conn, *r);
     return send_json(conn, 200, {{"ok", true}, {"stream", stream}, {"track_id", track}});
   }
-  return send_error(conn, 404, "no such API path: " + std::string(raw ? raw : ""));
+  return send_error(conn, 404, "no such API path: " + net::printable(path));
 }
 
 int HttpServer::on_ws_connect(const mg_connection* conn, void* self) {
