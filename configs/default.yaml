@@ -103,6 +103,8 @@ tracker:
     max_outlier_ratio: 0.5 # more rejected: not applied (the last H stands)
     box_margin: 0.3        # target boxes (grown by this) are not background
     static_ratio: 0.0      # identity chosen when it explains this share of the inliers (0: never)
+    features_on_demand: false # true: ORB only on frames LK alone cannot fit (cheaper, more failures)
+    exact_area: false      # true: one INTER_AREA downscale (slower); false: 2x halvings + bilinear
 
 streams:
   - id: synthetic
@@ -116,7 +118,8 @@ streams:
     rtsp_transport: tcp    # tcp | udp
     open_timeout_s: 5      # live sources
     read_timeout_s: 3      # a live read stalled this long is a loss
-    masks: false           # per-target masks (GrabCut inside the box), published RLE-encoded
+    masks: false           # per-target masks (segmented inside the box), published RLE-encoded
+    mask_method: colour    # colour (about 1 ms a target) | grabcut (tens of ms a target)
     reconnect:             # after a loss: delays initial_s × factor^attempt, up to max_s, ± jitter
       initial_s: 0.5
       max_s: 10

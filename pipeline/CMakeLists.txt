@@ -2,6 +2,7 @@
 # detectors, the per-stream tracker). Knows nothing of DDS or HTTP.
 add_library(motiontrack_pipeline
   camera_motion.cpp
+  downscale.cpp
   crop.cpp
   data_paths.cpp
   detector.cpp

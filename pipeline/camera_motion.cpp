@@ -6,6 +6,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include "pipeline/downscale.h"
+
 namespace motiontrack {
 
 namespace {
@@ -31,29 +33,39 @@ cv::Mat CameraMotion::background_mask(cv::Size size, const std::vector<Box>& exc
   return mask;
 }
 
-void CameraMotion::prepare(const cv::Mat& bgr, const std::vector<Box>& exclude) {
+void CameraMotion::prepare(const cv::Mat& bgr, const std::vector<Box>& exclude, bool features) {
   scale_ = std::min(1.0, double(params_.work_width) / bgr.cols);
   cv::Mat grey;
   cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
-  if (scale_ < 1.0)
+  if (params_.exact_area && scale_ < 1.0)
     cv::resize(grey, cur_grey_, cv::Size(), scale_, scale_, cv::INTER_AREA);
   else
-    cur_grey_ = grey;
+    downscale(grey, cur_grey_, scale_);
   cur_mask_ = background_mask(cur_grey_.size(), exclude);
   cur_keys_.clear();
   cur_desc_.release();
-  if (params_.use_features)
+  cur_has_features_ = false;
+  if (features)
+    compute_features();
+}
+
+void CameraMotion::compute_features() {
+  if (params_.use_features && !cur_has_features_)
     orb_->detectAndCompute(cur_grey_, cur_mask_, cur_keys_, cur_desc_);
+  cur_has_features_ = true;
 }
 
 void CameraMotion::set_reference(const cv::Mat& bgr, const std::vector<Box>& exclude) {
-  prepare(bgr, exclude);
+  prepare(bgr, exclude, true);
   adopt_current_as_reference();
 }
 
 void CameraMotion::promote_current(const std::vector<Box>& exclude) {
   if (cur_grey_.empty())
     return;
+  // ORB skipped on this frame (LK sufficed): the reference needs its own,
+  // on the background as the frame's own targets left it.
+  compute_features();
   cur_mask_ = background_mask(cur_grey_.size(), exclude);
   std::vector<cv::KeyPoint> keys;
   cv::Mat desc;
@@ -94,27 +106,14 @@ Correspondences CameraMotion::correspond(const cv::Mat& bgr, const std::vector<B
     c.scale = scale_;
     return c;
   }
-  prepare(bgr, exclude);
+  const bool on_demand = params_.features_on_demand && params_.use_flow && !ref_corners_.empty();
+  prepare(bgr, exclude, !on_demand);
   c.scale = scale_;
-  auto& src = c.src;
-  auto& dst = c.dst;
 
-  // 1. Sparse feature matches: reference descriptors against this frame's.
-  if (params_.use_features && !ref_desc_.empty() && !cur_desc_.empty()) {
-    std::vector<std::vector<cv::DMatch>> knn;
-    matcher_.knnMatch(ref_desc_, cur_desc_, knn, 2);
-    for (const auto& m : knn) {
-      if (m.size() < 2 || m[0].distance >= params_.match_ratio * m[1].distance)
-        continue;
-      src.push_back(ref_keys_[m[0].queryIdx].pt);
-      dst.push_back(cur_keys_[m[0].trainIdx].pt);
-    }
-    c.feature_matches = int(src.size());
-  }
-
-  // 2. Flow vectors: LK from the reference's corners, started where the last
+  // 1. Flow vectors: LK from the reference's corners, started where the last
   // accepted H puts them, so that motion accumulated over the slice does not
   // have to be found from scratch.
+  std::vector<cv::Point2f> flow_src, flow_dst;
   if (params_.use_flow && !ref_corners_.empty()) {
     std::vector<cv::Point2f> guess;
     cv::perspectiveTransform(ref_corners_, guess, cv::Mat(H_work_));
@@ -131,12 +130,51 @@ Correspondences CameraMotion::correspond(const cv::Mat& bgr, const std::vector<B
         continue;
       if (cur_mask_.at<uchar>(cv::Point(guess[i])) == 0)
         continue; // landed on a target
-      src.push_back(ref_corners_[i]);
-      dst.push_back(guess[i]);
-      ++c.flow_vectors;
+      flow_src.push_back(ref_corners_[i]);
+      flow_dst.push_back(guess[i]);
     }
   }
+
+  // 2. Sparse feature matches, reference descriptors against this frame's:
+  // on demand, only when the flow vectors alone do not fit.
+  if (on_demand) {
+    if (robust_fit(flow_src, flow_dst, c.flow_fit, c.flow_inliers)) {
+      c.src = std::move(flow_src);
+      c.dst = std::move(flow_dst);
+      c.flow_vectors = int(c.src.size());
+      return c;
+    }
+    c.flow_fit.release();
+    c.flow_inliers.clear();
+    compute_features();
+  }
+  if (params_.use_features && !ref_desc_.empty() && !cur_desc_.empty()) {
+    std::vector<std::vector<cv::DMatch>> knn;
+    matcher_.knnMatch(ref_desc_, cur_desc_, knn, 2);
+    for (const auto& m : knn) {
+      if (m.size() < 2 || m[0].distance >= params_.match_ratio * m[1].distance)
+        continue;
+      c.src.push_back(ref_keys_[m[0].queryIdx].pt);
+      c.dst.push_back(cur_keys_[m[0].trainIdx].pt);
+    }
+    c.feature_matches = int(c.src.size());
+  }
+  c.src.insert(c.src.end(), flow_src.begin(), flow_src.end());
+  c.dst.insert(c.dst.end(), flow_dst.begin(), flow_dst.end());
+  c.flow_vectors = int(flow_src.size());
   return c;
+}
+
+bool CameraMotion::robust_fit(const std::vector<cv::Point2f>& src,
+                              const std::vector<cv::Point2f>& dst, cv::Mat& H,
+                              std::vector<uchar>& inliers) const {
+  const int n = int(src.size());
+  if (n < params_.min_correspondences || n < 4)
+    return false;
+  H = cv::findHomography(src, dst, cv::RHO, params_.ransac_threshold, inliers, 2000, 0.995);
+  const int good = cv::countNonZero(inliers);
+  return !H.empty() && 1.0 - double(good) / n <= params_.max_outlier_ratio &&
+         good >= params_.min_correspondences;
 }
 
 MotionEstimate CameraMotion::fit(const Correspondences& c) {
@@ -153,39 +191,36 @@ MotionEstimate CameraMotion::fit(const Correspondences& c) {
 
   // 3. RANSAC over both sets together (PROSAC-based RHO: the same robust
   // fit as RANSAC at a tenth of its time when half the vectors are outliers);
-  // a poor fit is not applied.
+  // a poor fit is not applied. The flow stage may have fitted already.
   const int n = int(src.size());
-  if (n >= params_.min_correspondences && n >= 4) {
-    std::vector<uchar> inlier;
-    cv::Mat Hm =
-        cv::findHomography(src, dst, cv::RHO, params_.ransac_threshold, inlier, 2000, 0.995);
+  std::vector<uchar> inlier = c.flow_inliers;
+  cv::Mat Hm = c.flow_fit;
+  const bool accepted = !Hm.empty() || robust_fit(src, dst, Hm, inlier);
+  if (!inlier.empty())
     est.inliers = cv::countNonZero(inlier);
-    const double outliers = 1.0 - double(est.inliers) / n;
-    if (!Hm.empty() && outliers <= params_.max_outlier_ratio &&
-        est.inliers >= params_.min_correspondences) {
-      // Final least-squares fit on the inlying flow vectors alone when there
-      // are enough: LK is sub-pixel, while ORB keypoints sit on the integer
-      // grid of a downscaled pyramid level. ORB's part is robustness (large
-      // jumps, where LK's start is far off), not precision.
-      std::vector<cv::Point2f> fs, fd;
-      for (int i = est.feature_matches; i < n; ++i)
-        if (inlier[i])
-          fs.push_back(src[i]), fd.push_back(dst[i]);
-      if (int(fs.size()) >= std::max(8, params_.min_correspondences / 2)) {
-        const cv::Mat refined = cv::findHomography(fs, fd, 0);
-        if (!refined.empty())
-          Hm = refined;
-      }
-      H_work_ = cv::Matx33d(Hm);
-      est.applied = true;
-      if (params_.static_ratio > 0) {
-        int still = 0;
-        for (int i = 0; i < n; ++i)
-          still += cv::norm(dst[i] - src[i]) <= params_.ransac_threshold;
-        if (still >= params_.static_ratio * est.inliers) {
-          H_work_ = cv::Matx33d::eye();
-          est.static_camera = true;
-        }
+  if (accepted) {
+    // Final least-squares fit on the inlying flow vectors alone when there
+    // are enough: LK is sub-pixel, while ORB keypoints sit on the integer
+    // grid of a downscaled pyramid level. ORB's part is robustness (large
+    // jumps, where LK's start is far off), not precision.
+    std::vector<cv::Point2f> fs, fd;
+    for (int i = est.feature_matches; i < n; ++i)
+      if (inlier[i])
+        fs.push_back(src[i]), fd.push_back(dst[i]);
+    if (int(fs.size()) >= std::max(8, params_.min_correspondences / 2)) {
+      const cv::Mat refined = cv::findHomography(fs, fd, 0);
+      if (!refined.empty())
+        Hm = refined;
+    }
+    H_work_ = cv::Matx33d(Hm);
+    est.applied = true;
+    if (params_.static_ratio > 0) {
+      int still = 0;
+      for (int i = 0; i < n; ++i)
+        still += cv::norm(dst[i] - src[i]) <= params_.ransac_threshold;
+      if (still >= params_.static_ratio * est.inliers) {
+        H_work_ = cv::Matx33d::eye();
+        est.static_camera = true;
       }
     }
   }

@@ -9,6 +9,13 @@
 // few or RANSAC rejects too many of them, decoupling is not applied to the
 // frame and the last accepted H stands.
 //
+// Cost (issue 11, part 3): the grey frame is downscaled by halvings and a
+// bilinear step (pipeline/downscale.h), not OpenCV's one-step INTER_AREA,
+// which costs up to 25x more at a non-integer factor (1.7 ms at 1210x681). ORB on demand
+// (features_on_demand: only on frames LK alone cannot fit) saves another 0.5 ms a frame but is off:
+// it raised the failures on the developer clips (BENCHMARKS.md), ORB's matches also being what
+// refuses a doubtful fit.
+//
 // One instance per stream; called by one thread at a time. Not thread-safe
 // (it keeps the reference's features and the current frame's scratch).
 #pragma once
@@ -42,6 +49,13 @@ struct CameraMotionParams {
   // static camera adds no fitting noise. 0: never.
   // 0 by cross-validation over clips: 0.9 made no difference held out.
   double static_ratio = 0.0;
+  // true: ORB only when LK's vectors alone would not give an accepted fit
+  // (and for a new reference). false: every frame, as the paper describes
+  // it. false by replicated evaluation: true raised the failures.
+  bool features_on_demand = false;
+  // The downscale: false, 2x2 halvings then bilinear; true, one INTER_AREA
+  // resize (the slower form of the same low-pass; kept to measure against).
+  bool exact_area = false;
 };
 
 struct MotionEstimate {
@@ -67,6 +81,11 @@ struct Correspondences {
   int flow_vectors = 0;
   double scale = 1.0;        // work pixels per frame pixel
   bool is_reference = false; // the frame became the reference (first frame)
+  // With features_on_demand, the flow stage already fitted the LK vectors
+  // alone (to know whether ORB was needed): that RANSAC's result, which
+  // fit() uses instead of repeating it. Empty otherwise.
+  cv::Mat flow_fit;
+  std::vector<uchar> flow_inliers;
 };
 
 class CameraMotion {
@@ -92,7 +111,12 @@ public:
   MotionEstimate fit(const Correspondences& c);
 
 private:
-  void prepare(const cv::Mat& bgr, const std::vector<Box>& exclude);
+  // Grey, downscaled, background mask; the ORB features too when `features`.
+  void prepare(const cv::Mat& bgr, const std::vector<Box>& exclude, bool features);
+  void compute_features();
+  // RHO on the pairs; true when the fit passes the acceptance rules.
+  bool robust_fit(const std::vector<cv::Point2f>& src, const std::vector<cv::Point2f>& dst,
+                  cv::Mat& H, std::vector<uchar>& inliers) const;
   void adopt_current_as_reference();
   cv::Mat background_mask(cv::Size size, const std::vector<Box>& exclude) const;
 
@@ -111,6 +135,7 @@ private:
 
   // The frame last passed to estimate() (or set_reference()).
   cv::Mat cur_grey_, cur_mask_;
+  bool cur_has_features_ = false;
   std::vector<cv::KeyPoint> cur_keys_;
   cv::Mat cur_desc_;
 };

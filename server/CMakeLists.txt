@@ -26,7 +26,8 @@ target_link_libraries(motiontrack_track_formats
 
 find_package(benchmark REQUIRED)
 add_executable(motiontrack-microbench motiontrack_microbench.cpp)
-target_link_libraries(motiontrack-microbench PRIVATE motiontrack_pipeline benchmark::benchmark)
+target_link_libraries(motiontrack-microbench PRIVATE motiontrack_pipeline motiontrack_eval
+  benchmark::benchmark)
 target_compile_definitions(motiontrack-microbench PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(motiontrack-client motiontrack_client.cpp)

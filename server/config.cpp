@@ -196,6 +196,8 @@ void read_motion(Section s, CameraMotionParams& m) {
   s.get("max_outlier_ratio", m.max_outlier_ratio, 0, 1);
   s.get("box_margin", m.box_margin, 0, 5);
   s.get("static_ratio", m.static_ratio, 0, 1);
+  s.get("features_on_demand", m.features_on_demand);
+  s.get("exact_area", m.exact_area);
   s.finish();
 }
 
@@ -310,6 +312,9 @@ StreamParams read_stream(Section s, const fs::path& base) {
   s.get("open_timeout_s", p.source.open_timeout_s, 0.1, 600);
   s.get("read_timeout_s", p.source.read_timeout_s, 0.1, 600);
   s.get("masks", p.masks);
+  std::string mask_method = mask_method_name(p.mask_method);
+  s.get("mask_method", mask_method, {"colour", "grabcut"});
+  p.mask_method = parse_mask_method(mask_method);
   // Relative paths are relative to the config file.
   const std::string& u = p.source.uri;
   const bool path_like = u != "synthetic" && u.rfind("rtsp://", 0) != 0 &&

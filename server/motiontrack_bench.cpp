@@ -28,6 +28,8 @@
 #include <fstream>
 #include <functional>
 #include <mutex>
+#include <optional>
+#include <sstream>
 #include <thread>
 
 #include <CLI/CLI.hpp>
@@ -201,6 +203,9 @@ struct Result {
   }
 };
 
+// Masks for every target (masks: true) with this method, or none.
+std::optional<mt::MaskMethod> g_masks;
+
 Result run(int n, int m, const Clip& clip, const mt::DetectorParams& dp, double warmup_s,
            double seconds, int workers, double fps = 25) {
   std::vector<mt::StreamParams> streams;
@@ -211,6 +216,10 @@ Result run(int n, int m, const Clip& clip, const mt::DetectorParams& dp, double 
     s.source.realtime = true;
     s.source.loop = true;
     s.source.fps = fps;
+    if (g_masks) {
+      s.masks = true;
+      s.mask_method = *g_masks;
+    }
     for (int j = 0; j < m; ++j)
       s.targets.push_back({clip.people[size_t(j) % clip.people.size()], ""});
     streams.push_back(s);
@@ -287,6 +296,13 @@ int main(int argc, char** argv) {
   std::string backend = "auto";
   app.add_option("--backend", backend, "auto | xnnpack | opencv")->capture_default_str();
   app.add_option("--json", out_json, "write the results here");
+  std::string masks;
+  app.add_option("--masks", masks, "every target gets a mask by this method: colour | grabcut")
+      ->check(CLI::IsMember({"colour", "grabcut"}));
+  std::vector<std::string> only;
+  app.add_option("--only", only,
+                 "run just these NxM configurations at 25 fps (e.g. 2x4), no saturation or sweep")
+      ->delimiter(',');
   CLI11_PARSE(app, argc, argv);
   try {
     cv::setNumThreads(1);
@@ -312,7 +328,10 @@ int main(int argc, char** argv) {
     // The limit of a run is cores × 1000 / the faster of its two calibrations,
     // which makes the ratio to it the stricter.
     const int people = max_targets > 0 ? max_targets : int(clip.people.size());
+    if (!masks.empty())
+      g_masks = mt::parse_mask_method(masks);
     json out;
+    out["masks"] = masks.empty() ? "off" : masks;
     out["detector"] = detector;
     out["backend"] = dp.backend;
     out["cores"] = cores;
@@ -337,6 +356,28 @@ int main(int argc, char** argv) {
       return r;
     };
     const auto at_25 = [](double) { return 25.0; };
+
+    if (!only.empty()) {
+      json runs = json::array();
+      for (const std::string& cfg : only) {
+        int n = 0, m = 0;
+        char x = 0;
+        std::istringstream in(cfg);
+        if (!(in >> n >> x >> m) || x != 'x' || n < 1 || m < 1 || n > 64 || m > 64)
+          throw std::runtime_error("--only: '" + cfg + "' is not NxM (1..64 each)");
+        const Result r = steady_run(n, m, at_25);
+        runs.push_back(r.to_json());
+        spdlog::info("{}x{} at 25 fps, masks {}: {} (fps min {:.1f}), {} dropped, capture to "
+                     "publish p50 {:.1f} ms, p99 {:.1f} ms",
+                     n, m, masks.empty() ? "off" : masks,
+                     r.realtime ? "real time" : "NOT real time", r.fps_min, r.dropped, r.p50_ms,
+                     r.p99_ms);
+      }
+      out["only"] = runs;
+      if (!out_json.empty())
+        std::ofstream(out_json) << out.dump(2) << "\n";
+      return 0;
+    }
 
     // Saturation: enough streams of all `people` targets to offer ≥ 1.5 × the limit.
     const double d_first = calibration.median_ms(200);

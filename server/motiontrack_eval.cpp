@@ -151,6 +151,12 @@ void add_method_options(CLI::App& app, mt::TrackerParams& p) {
   app.add_flag("--motion-flow,!--no-motion-flow", p.motion.use_flow,
                "camera motion: use LK flow vectors")
       ->group(g);
+  app.add_flag("--features-on-demand,!--features-every-frame", p.motion.features_on_demand,
+               "camera motion: ORB only when LK alone does not fit, or on every frame (default)")
+      ->group(g);
+  app.add_flag("--exact-area,!--halving-downscale", p.motion.exact_area,
+               "camera motion: downscale with one INTER_AREA resize, or by halvings (default)")
+      ->group(g);
   app.add_option(
          "--static-ratio", p.motion.static_ratio,
          "camera motion: H = I when the identity explains this fraction of H's inliers (0: never)")

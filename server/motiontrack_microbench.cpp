@@ -16,6 +16,17 @@
 //     correspondences (3), LK flow only (1), ORB only (2), neither (0: the
 //     grey conversion, downscale and mask alone); CameraMotionReference: a
 //     frame made the reference (once per slice of n frames).
+//   StreamMotionOnClip/<clip>/<mode>: the camera motion of a stream as the
+//     tracker runs it (StreamMotion: a frame's correspondences and fit, a new
+//     reference every 3 frames, the target's box kept out), over the first
+//     60 frames of a developer clip of each frame size (../shared or
+//     MOTIONTRACK_DATA; skipped without). mode 0: one INTER_AREA downscale
+//     (before issue 11, part 3); 1: the default (halvings, then bilinear);
+//     2: halvings and ORB on demand (off by default: more failures).
+//     frame_s: seconds per frame.
+//   MaskInBox/<method>/<side>: one target's mask (0: colour, 1: grabcut) for
+//     a box of that many pixels a side on a 854x480 frame (a disc on a
+//     texture: DAVIS's frame size; 48 px is a pedestrian of the crowd clip).
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -23,10 +34,15 @@
 #include <benchmark/benchmark.h>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "pipeline/camera_motion.h"
+#include "pipeline/data_paths.h"
 #include "pipeline/detector.h"
+#include "pipeline/eval/sequence.h"
+#include "pipeline/mask_segmenter.h"
 #include "pipeline/onnx/clip_rewrite.h"
+#include "pipeline/stream_motion.h"
 #include "pipeline/synthetic_scene.h"
 
 #ifndef MOTIONTRACK_SOURCE_DIR
@@ -164,5 +180,67 @@ static void CameraMotionReference(benchmark::State& state) {
     motion.set_reference(frame, scene.truth(0));
 }
 BENCHMARK(CameraMotionReference)->Unit(benchmark::kMillisecond);
+
+namespace {
+const char* const kMotionClips[] = {"vot_ball1", "vot_traffic", "davis_dog", "vot_car1",
+                                    "otb_crossing"};
+}
+
+static void StreamMotionOnClip(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const std::string data = mt::resolve_data_dir("");
+  const char* clip = kMotionClips[state.range(0)];
+  if (data.empty()) {
+    state.SkipWithError("no developer clips (../shared/data or MOTIONTRACK_DATA)");
+    return;
+  }
+  mt::eval::Sequence seq = mt::eval::load_sequence(data + "/sequences/" + clip);
+  const size_t n = std::min<size_t>(60, seq.frames.size());
+  std::vector<cv::Mat> frames;
+  std::vector<std::vector<mt::Box>> boxes;
+  for (size_t i = 0; i < n; ++i) {
+    frames.push_back(seq.load_frame(i));
+    const auto& b = seq.truth.begin()->second[i];
+    boxes.push_back(b ? std::vector<mt::Box>{*b} : std::vector<mt::Box>{});
+  }
+  mt::CameraMotionParams p;
+  p.exact_area = state.range(1) == 0;
+  p.features_on_demand = state.range(1) == 2;
+  int applied = 0, with_features = 0, total = 0;
+  for (auto _ : state) {
+    mt::StreamMotion motion(p, true, 3);
+    for (size_t i = 0; i < n; ++i) {
+      const auto c = motion.correspond(frames[i], boxes[i]);
+      const auto est = motion.fit(c, boxes[i]);
+      applied += est.applied, with_features += c.feature_matches > 0, ++total;
+    }
+  }
+  state.SetLabel(std::string(clip) + " " + std::to_string(frames[0].cols) + "x" +
+                 std::to_string(frames[0].rows));
+  state.counters["frame_s"] = benchmark::Counter(
+      double(n), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["applied"] = double(applied) / total;
+  state.counters["with_orb"] = double(with_features) / total;
+}
+BENCHMARK(StreamMotionOnClip)
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond);
+
+static void MaskInBox(benchmark::State& state) {
+  cv::setNumThreads(1);
+  cv::Mat img(480, 854, CV_8UC3);
+  cv::RNG rng(3);
+  rng.fill(img, cv::RNG::UNIFORM, cv::Scalar(0, 80, 0), cv::Scalar(90, 200, 90));
+  const int side = int(state.range(1));
+  const cv::Point centre(427, 240);
+  cv::circle(img, centre, side * 2 / 5, cv::Scalar(30, 30, 230), cv::FILLED);
+  const mt::Box box{centre.x - side / 2.0, centre.y - side / 2.0, double(side), double(side)};
+  mt::MaskParams p;
+  p.method = state.range(0) == 0 ? mt::MaskMethod::Colour : mt::MaskMethod::GrabCut;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(mt::segment_in_box(img, box, p).data);
+  state.SetLabel(mt::mask_method_name(p.method));
+}
+BENCHMARK(MaskInBox)->ArgsProduct({{0, 1}, {48, 128, 320}})->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -54,28 +54,84 @@ TEST_P(CameraMotionOn, RecoversKnownWarp) {
                       1e-5, -5e-6, 1.0);
   const cv::Mat cur = warp(ref, H);
 
-  for (const auto& [features, flow] : {std::pair{true, true}, {true, false}, {false, true}}) {
-    CameraMotionParams p;
-    p.use_features = features;
-    p.use_flow = flow;
-    CameraMotion cm(p);
-    cm.set_reference(ref, {});
-    const MotionEstimate est = cm.estimate(cur, {});
-    EXPECT_TRUE(est.applied) << "features " << features << " flow " << flow;
-    // Flow vectors are sub-pixel: every grid point within 0.5 px. ORB
-    // keypoints sit on the integer grid of a downscaled pyramid level, so
-    // features alone are held to 2 px on average (they bring robustness).
-    if (flow)
-      EXPECT_LT(max_grid_error(est.H, H, ref.size()), 0.5) << "features " << features;
-    else
-      EXPECT_LT(max_grid_error(est.H, H, ref.size(), true), 2.0) << "features only";
-    if (features) {
-      EXPECT_GT(est.feature_matches, 20);
+  for (const auto& [features, flow] : {std::pair{true, true}, {true, false}, {false, true}})
+    for (const bool exact_area : {false, true}) {
+      CameraMotionParams p;
+      p.use_features = features;
+      p.use_flow = flow;
+      p.features_on_demand = false; // both kinds on every frame: each is checked
+      p.exact_area = exact_area;
+      CameraMotion cm(p);
+      cm.set_reference(ref, {});
+      const MotionEstimate est = cm.estimate(cur, {});
+      EXPECT_TRUE(est.applied) << "features " << features << " flow " << flow << " area "
+                               << exact_area;
+      // Flow vectors are sub-pixel: every grid point within 0.5 px. ORB
+      // keypoints sit on the integer grid of a downscaled pyramid level, so
+      // features alone are held to 2 px on average (they bring robustness).
+      if (flow)
+        EXPECT_LT(max_grid_error(est.H, H, ref.size()), 0.5) << "features " << features;
+      else
+        EXPECT_LT(max_grid_error(est.H, H, ref.size(), true), 2.0) << "features only";
+      if (features) {
+        EXPECT_GT(est.feature_matches, 20);
+      }
+      if (flow) {
+        EXPECT_GT(est.flow_vectors, 20);
+      }
     }
-    if (flow) {
-      EXPECT_GT(est.flow_vectors, 20);
-    }
-  }
+}
+
+// ORB on demand: a frame LK fits alone gets no ORB (and the same H as with
+// it, within the same bound); a jump LK cannot follow from its start gets ORB's matches.
+TEST_P(CameraMotionOn, ComputesFeaturesOnlyWhenFlowAloneCannotFit) {
+  const cv::Mat ref = first_frame();
+  ASSERT_FALSE(ref.empty());
+  const cv::Matx33d small(1, 0, 6, 0, 1, -4, 0, 0, 1);
+  CameraMotionParams p;
+  p.features_on_demand = true;
+  CameraMotion on_demand(p);
+  on_demand.set_reference(ref, {});
+  const MotionEstimate est = on_demand.estimate(warp(ref, small), {});
+  ASSERT_TRUE(est.applied);
+  EXPECT_EQ(est.feature_matches, 0);
+  EXPECT_GT(est.flow_vectors, 20);
+  EXPECT_LT(max_grid_error(est.H, small, ref.size()), 0.5);
+  p.features_on_demand = false;
+  CameraMotion every_frame(p);
+  every_frame.set_reference(ref, {});
+  const MotionEstimate both = every_frame.estimate(warp(ref, small), {});
+  ASSERT_TRUE(both.applied);
+  EXPECT_GT(both.feature_matches, 20);
+  // RANSAC's inlier set among the flow vectors may differ with ORB's
+  // matches in the draw; both fits are held to the same bound.
+  EXPECT_LT(max_grid_error(both.H, small, ref.size()), 0.5);
+
+  // A quarter of the frame's width in one step: beyond LK's pyramid.
+  const cv::Matx33d jump(1, 0, ref.cols / 4.0, 0, 1, 0, 0, 0, 1);
+  p.features_on_demand = true;
+  CameraMotion rescued(p);
+  rescued.set_reference(ref, {});
+  const MotionEstimate far = rescued.estimate(warp(ref, jump), {});
+  EXPECT_GT(far.feature_matches, 10);
+}
+
+// The slice hand-over reuses the frame's ORB features as the reference's:
+// when that frame skipped ORB, promote_current computes them, so a later
+// jump still finds matches.
+TEST_P(CameraMotionOn, APromotedFrameThatSkippedFeaturesStillMatches) {
+  const cv::Mat ref = first_frame();
+  ASSERT_FALSE(ref.empty());
+  CameraMotionParams p;
+  p.features_on_demand = true;
+  CameraMotion cm(p);
+  cm.set_reference(ref, {});
+  const cv::Matx33d small(1, 0, 3, 0, 1, 2, 0, 0, 1);
+  const cv::Mat cur = warp(ref, small);
+  ASSERT_EQ(cm.estimate(cur, {}).feature_matches, 0);
+  cm.promote_current({});
+  const cv::Matx33d jump(1, 0, ref.cols / 4.0, 0, 1, 0, 0, 0, 1);
+  EXPECT_GT(cm.estimate(warp(cur, jump), {}).feature_matches, 10);
 }
 
 TEST_P(CameraMotionOn, IgnoresAMovingTargetInsideItsBox) {

@@ -39,6 +39,9 @@ TEST(Config, ShippedDefaultLoadsWithTheDocumentedValues) {
   EXPECT_DOUBLE_EQ(c.tracker.region.theta_v, d.region.theta_v);
   EXPECT_DOUBLE_EQ(c.tracker.kalman.q_accel, d.kalman.q_accel);
   EXPECT_DOUBLE_EQ(c.tracker.motion.ransac_threshold, d.motion.ransac_threshold);
+  EXPECT_EQ(c.tracker.motion.features_on_demand, d.motion.features_on_demand);
+  EXPECT_EQ(c.tracker.motion.exact_area, d.motion.exact_area);
+  EXPECT_EQ(c.streams[0].mask_method, StreamParams{}.mask_method);
   EXPECT_EQ(c.pipeline.queue_capacity, LivePipelineParams{}.queue_capacity);
   EXPECT_EQ(c.dds.domain, DdsConfig{}.domain);
   EXPECT_EQ(c.dds.wait_for_readers_s, DdsConfig{}.wait_for_readers_s);
@@ -65,6 +68,7 @@ TEST(Config, AStreamEntryTakesTheDefaultsTheShippedFileShows) {
   EXPECT_EQ(bare.source.open_timeout_s, shipped.source.open_timeout_s);
   EXPECT_EQ(bare.source.read_timeout_s, shipped.source.read_timeout_s);
   EXPECT_EQ(bare.masks, shipped.masks);
+  EXPECT_EQ(bare.mask_method, shipped.mask_method);
   EXPECT_EQ(bare.reconnect.initial_s, shipped.reconnect.initial_s);
   EXPECT_EQ(bare.reconnect.max_s, shipped.reconnect.max_s);
   EXPECT_EQ(bare.reconnect.factor, shipped.reconnect.factor);
@@ -127,6 +131,16 @@ TEST(Config, RefusesWrongType) {
       << e;
   const std::string b = refusal(std::string("server:\n  exit_when_done: perhaps\n") + kStream);
   EXPECT_NE(b.find("server.exit_when_done: expected true or false"), std::string::npos) << b;
+}
+
+TEST(Config, ReadsTheMaskMethodAndRefusesAnUnknownOne) {
+  const ServerConfig c = parse_config(
+      "streams:\n  - id: s\n    uri: synthetic\n    masks: true\n    mask_method: grabcut\n",
+      "m.yaml");
+  EXPECT_EQ(c.streams.at(0).mask_method, MaskMethod::GrabCut);
+  const std::string e =
+      refusal("streams:\n  - id: s\n    uri: synthetic\n    mask_method: magic\n");
+  EXPECT_NE(e.find("bad.yaml:4:18: streams[0].mask_method"), std::string::npos) << e;
 }
 
 TEST(Config, RefusesOutOfRange) {

@@ -27,7 +27,9 @@ void DetectionWorker::run() {
     }
     if (job.stream->params.masks && det.mask.empty() && detected) {
       try {
-        det.mask = segment_in_box(tr.detector_frame().bgr, det.box);
+        MaskParams mp;
+        mp.method = job.stream->params.mask_method;
+        det.mask = segment_in_box(tr.detector_frame().bgr, det.box, mp);
       } catch (const std::exception& e) {
         det.mask = cv::Mat();
         ctx_.faults.record("mask", e.what());

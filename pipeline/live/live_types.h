@@ -15,6 +15,7 @@
 #include "pipeline/camera_motion.h"
 #include "pipeline/detector.h"
 #include "pipeline/geometry.h"
+#include "pipeline/mask_segmenter.h"
 #include "pipeline/live/frame_source.h"
 #include "pipeline/stream_tracker.h"
 
@@ -41,9 +42,11 @@ struct StreamParams {
   SourceParams source;
   ReconnectParams reconnect;
   std::vector<InitialTarget> targets; // added on the stream's first frame
-  // Per-target masks: the detector's own, or GrabCut inside the box
-  // (pipeline/mask_segmenter.h), computed by the detection workers.
+  // Per-target masks: the detector's own, or segmented inside the box
+  // (pipeline/mask_segmenter.h, by mask_method), computed by the detection
+  // workers.
   bool masks = false;
+  MaskMethod mask_method = MaskMethod::Colour;
 };
 
 // What a live source's frames do when the pipeline is behind. Newest: only
