@@ -95,6 +95,11 @@ add_executable(test_mask_segmenter test_mask_segmenter.cpp)
 target_link_libraries(test_mask_segmenter PRIVATE motiontrack_server_core GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_mask_segmenter DISCOVERY_TIMEOUT 60)
 
+# What the gateway reads from browsers, as pure functions (no socket).
+add_executable(test_web_requests test_web_requests.cpp)
+target_link_libraries(test_web_requests PRIVATE motiontrack_web GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_web_requests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "web")
+
 # The web gateway: static rules, config, HTTP over 127.0.0.1, and end to end
 # with an in-process server on real DDS (a domain of the test's own).
 add_executable(test_web_gateway test_web_gateway.cpp)

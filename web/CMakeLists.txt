@@ -5,6 +5,7 @@ add_library(motiontrack_web
   gateway.cpp
   gateway_config.cpp
   http_server.cpp
+  requests.cpp
   json_codec.cpp
   static_files.cpp
   viewer.cpp)

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "web/json_codec.h"
+#include "web/requests.h"
 #include "web/static_files.h"
 
 namespace motiontrack::web {
@@ -72,26 +73,7 @@ int send_error(mg_connection* conn, int status, const std::string& message,
 // The request's path, percent-decoded, NULs kept (decode_url is off).
 std::string request_path(const mg_request_info* req) {
   const char* raw = req->local_uri_raw ? req->local_uri_raw : req->local_uri;
-  if (!raw)
-    return {};
-  const int n = int(std::strlen(raw));
-  std::string out(size_t(n) + 1, '\0');
-  const int len = mg_url_decode(raw, n, out.data(), n + 1, 0);
-  out.resize(len < 0 ? 0 : size_t(len));
-  return out;
-}
-
-std::vector<std::string> split_path(const std::string& p) {
-  std::vector<std::string> parts;
-  size_t start = 1;
-  while (start <= p.size()) {
-    const size_t end = std::min(p.find('/', start), p.size());
-    parts.push_back(p.substr(start, end - start));
-    start = end + 1;
-  }
-  while (!parts.empty() && parts.back().empty())
-    parts.pop_back();
-  return parts;
+  return raw ? percent_decode(raw) : std::string();
 }
 
 // Reads a request body of at most `limit` bytes; std::nullopt when longer.
@@ -349,43 +331,10 @@ int HttpServer::api(mg_connection* conn) {
     const auto body = read_body(conn, 64 * 1024);
     if (!body)
       return send_error(conn, 413, "body over 64 KiB");
-    json j;
-    try {
-      j = json::parse(*body);
-    } catch (const json::exception& e) {
-      // parse_error, and out_of_range for a number past a double (1e400)
-      return send_error(conn, 400, std::string("body is not JSON: ") + e.what());
-    }
-    if (!j.is_object())
-      return send_error(conn, 400, "body must be a JSON object");
-    net::CommandData c;
-    c.kind = net::CommandKind::AddTarget;
-    c.stream_id = stream;
-    float* fields[] = {&c.box.x, &c.box.y, &c.box.w, &c.box.h};
-    const char* names[] = {"x", "y", "w", "h"};
-    for (int i = 0; i < 4; ++i) {
-      if (!j.contains(names[i]))
-        return send_error(conn, 400, std::string("body: '") + names[i] + "' is missing");
-      if (!j[names[i]].is_number())
-        return send_error(conn, 400,
-                          std::string("body: '") + names[i] + "' must be a number, not " +
-                              j[names[i]].dump());
-      // 1e300 is a JSON number but no float: converting it would be
-      // undefined behaviour, so it is refused like any bad value.
-      const double v = j[names[i]].get<double>();
-      if (!std::isfinite(v) || std::abs(v) > double(std::numeric_limits<float>::max()))
-        return send_error(conn, 400,
-                          std::string("body: '") + names[i] +
-                              "' is out of range: " + j[names[i]].dump());
-      *fields[i] = float(v);
-    }
-    if (j.contains("label")) {
-      if (!j["label"].is_string())
-        return send_error(conn, 400, "body: 'label' must be a string");
-      c.label = j["label"].get<std::string>();
-      if (const std::string why = net::text_problem(c.label, net::kMaxLabelLength); !why.empty())
-        return send_error(conn, 400, "body: 'label' " + why);
-    }
+    auto parsed = parse_add_target(*body, stream);
+    if (const auto* why = std::get_if<std::string>(&parsed))
+      return send_error(conn, 400, *why);
+    net::CommandData c = std::move(std::get<net::CommandData>(parsed));
     const auto r = gateway_.command(std::move(c));
     if (!r)
       return send_error(conn, 504, "no server answered within the command timeout");
@@ -447,25 +396,9 @@ int HttpServer::on_ws_data(mg_connection* conn, int bits, char* data, size_t len
   if (opcode != MG_WEBSOCKET_OPCODE_TEXT || !state)
     return 1;
   // {"subscribe": ["stream", ...], "all_tracks": false}: the streams this
-  // viewer shows now; all_tracks: every frame's tracks, not only those of
-  // the frames with a picture.
-  const json j = json::parse(std::string(data, len), nullptr, false);
-  if (j.is_object() && j.contains("subscribe") && j["subscribe"].is_array()) {
-    // Bounded where it enters: a message past the limits is ignored whole.
-    if (j["subscribe"].size() > net::kMaxViewerStreams)
-      return 1;
-    std::set<std::string> streams;
-    for (const auto& id : j["subscribe"]) {
-      if (!id.is_string())
-        continue;
-      if (!net::text_problem(id.get_ref<const std::string&>(), net::kMaxStreamIdLength).empty())
-        return 1;
-      streams.insert(id.get<std::string>());
-    }
-    const bool all =
-        j.contains("all_tracks") && j["all_tracks"].is_boolean() && j["all_tracks"].get<bool>();
-    s->gateway_.subscribe(state->viewer, std::move(streams), all);
-  }
+  // viewer shows now (web/requests.h); a message past the limits is ignored.
+  if (auto sub = parse_subscription(std::string_view(data, len)))
+    s->gateway_.subscribe(state->viewer, std::move(sub->streams), sub->all_tracks);
   return 1;
 }
 

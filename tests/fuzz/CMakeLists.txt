@@ -5,6 +5,7 @@ set(MOTIONTRACK_FUZZ_TARGETS
   fuzz_server_config:motiontrack_server_core
   fuzz_mask_rle:motiontrack_server_core
   fuzz_gateway_config:motiontrack_web
+  fuzz_web_requests:motiontrack_web
   fuzz_onnx_rewrite:motiontrack_pipeline
   fuzz_onnx_program:motiontrack_pipeline
   fuzz_recording_line:motiontrack_track_formats
