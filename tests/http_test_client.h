@@ -11,11 +11,8 @@
 
 namespace motiontrack::test {
 
-// One HTTP exchange over a plain socket to 127.0.0.1:port: the request
-// exactly as given (so the test, not a client library, decides what the
-// path looks like), and the whole response, headers included ("" when the
-// connection is refused).
-inline std::string http_exchange(int port, const std::string& request) {
+// A TCP connection to 127.0.0.1:port, or -1.
+inline int connect_loopback(int port) {
   const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
@@ -23,8 +20,19 @@ inline std::string http_exchange(int port, const std::string& request) {
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
     ::close(fd);
-    return {};
+    return -1;
   }
+  return fd;
+}
+
+// One HTTP exchange over a plain socket to 127.0.0.1:port: the request
+// exactly as given (so the test, not a client library, decides what the
+// path looks like), and the whole response, headers included ("" when the
+// connection is refused).
+inline std::string http_exchange(int port, const std::string& request) {
+  const int fd = connect_loopback(port);
+  if (fd < 0)
+    return {};
   for (size_t sent = 0; sent < request.size();) {
     const ssize_t n = ::send(fd, request.data() + sent, request.size() - sent, MSG_NOSIGNAL);
     if (n <= 0)

@@ -36,6 +36,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using test::connect_loopback;
 using test::wait_for;
 
 // A DDS domain of this process's own: nothing another test runs can answer.
@@ -341,6 +342,58 @@ TEST_F(WebHttp, APIErrorsSayWhatIsWrong) {
 // Another site's page may not command the gateway: its preflight gets no
 // CORS grant, and a post carrying its Origin is refused before it reaches
 // any server.
+// Issue 12, row 8: 200 idle TCP connections (opened, nothing sent) must not
+// stall the page: it answers within 2 s while they are open.
+TEST_F(WebHttp, TwoHundredIdleConnectionsDoNotStallThePage) {
+  start(gateway_config());
+  std::vector<int> idle;
+  for (int i = 0; i < 200; ++i) {
+    const int fd = connect_loopback(port);
+    ASSERT_GE(fd, 0);
+    idle.push_back(fd);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const auto t0 = std::chrono::steady_clock::now();
+  const HttpReply r = get(port, "/");
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (const int fd : idle)
+    ::close(fd);
+  EXPECT_EQ(r.status, 200);
+  EXPECT_LT(s, 2.0) << "the page took " << s << " s with 200 idle connections open";
+}
+
+// Issue 12, row 19: a body that trickles in (a byte a second, each within
+// the read timeout) is cut off at the body deadline with 408, instead of
+// holding a worker for as long as the client likes.
+TEST_F(WebHttp, ABodyThatTricklesInIsCutOffAtTheDeadline) {
+  start(gateway_config());
+  const int fd = connect_loopback(port);
+  ASSERT_GE(fd, 0);
+  const std::string head = "POST /api/streams/s/targets HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+                           "Content-Type: application/json\r\nContent-Length: 1000\r\n"
+                           "Connection: close\r\n\r\n";
+  ASSERT_EQ(::send(fd, head.data(), head.size(), MSG_NOSIGNAL), ssize_t(head.size()));
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string reply;
+  std::atomic<bool> done{false};
+  std::thread reader([&] {
+    char buf[4096];
+    for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;)
+      reply.append(buf, size_t(n));
+    done = true;
+  });
+  for (int i = 0; i < 30 && !done; ++i) {
+    ::send(fd, "{", 1, MSG_NOSIGNAL);
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+  }
+  ::shutdown(fd, SHUT_RDWR);
+  reader.join();
+  ::close(fd);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_NE(reply.find(" 408 "), std::string::npos) << reply;
+  EXPECT_LT(s, 15.0) << "the deadline is 5 s; the trickle would go on for 30";
+}
+
 TEST_F(WebHttp, CrossOriginControlIsRefused) {
   start(gateway_config());
   const HttpReply pre =

@@ -2,6 +2,7 @@
 
 #include "net/limits.h"
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -76,23 +77,48 @@ std::string request_path(const mg_request_info* req) {
   return raw ? percent_decode(raw) : std::string();
 }
 
-// Reads a request body of at most `limit` bytes; std::nullopt when longer.
-// The body, or nullopt when it is (or says it will be) over `limit`: a
-// declared length over the limit is refused before a byte is read, so that
-// a client announcing 10 MB and sending 1 KB cannot hold a worker waiting.
-std::optional<std::string> read_body(mg_connection* conn, size_t limit) {
+constexpr size_t kMaxBody = 64 * 1024;
+constexpr std::chrono::milliseconds kBodyDeadline{5000};
+// Workers beyond the viewers' and the page's own: civetweb 1.15 has no
+// per-address connection limit and no hook at accept, so a socket that
+// never sends its request holds a worker until request_timeout_ms. With
+// this many spare, 200 idle sockets (issue 12, row 8) leave the page
+// workers free; each costs a thread's stack (virtual) and no more.
+constexpr int kSpareWorkers = 256;
+
+// A request body: read whole, or refused for its size or its pace.
+struct Body {
+  enum class Outcome { Read, TooLarge, TooSlow } outcome = Outcome::Read;
+  std::string bytes;
+};
+
+// Reads a request body of at most `limit` bytes within `deadline`. A
+// declared length over the limit is refused before a byte is read (a
+// client announcing 10 MB cannot hold a worker waiting for it), and a body
+// that trickles in, each read within civetweb's request timeout, is cut
+// off at the deadline (issue 12, row 19).
+Body read_body(mg_connection* conn, size_t limit, std::chrono::milliseconds deadline) {
+  Body body;
   const mg_request_info* info = mg_get_request_info(conn);
-  if (info && info->content_length > 0 && uint64_t(info->content_length) > limit)
-    return std::nullopt;
-  std::string body;
+  if (info && info->content_length > 0 && uint64_t(info->content_length) > limit) {
+    body.outcome = Body::Outcome::TooLarge;
+    return body;
+  }
+  const auto end = std::chrono::steady_clock::now() + deadline;
   char buf[4096];
   for (;;) {
+    if (std::chrono::steady_clock::now() > end) {
+      body.outcome = Body::Outcome::TooSlow;
+      return body;
+    }
     const int n = mg_read(conn, buf, sizeof buf);
     if (n <= 0)
       break;
-    body.append(buf, size_t(n));
-    if (body.size() > limit)
-      return std::nullopt;
+    body.bytes.append(buf, size_t(n));
+    if (body.bytes.size() > limit) {
+      body.outcome = Body::Outcome::TooLarge;
+      return body;
+    }
   }
   return body;
 }
@@ -144,14 +170,15 @@ HttpServer::HttpServer(const GatewayConfig& config, Gateway& gateway)
   const bool v6 = cfg_.address.find(':') != std::string::npos;
   const std::string listen =
       (v6 ? "[" + cfg_.address + "]" : cfg_.address) + ":" + std::to_string(cfg_.port);
-  // A thread per WebSocket (civetweb holds each one's read loop) and some
-  // for plain requests.
-  const std::string threads = std::to_string(cfg_.max_viewers + 8);
+  // A thread per WebSocket (civetweb holds each one's read loop), and
+  // spare ones for plain requests and for sockets that never send one.
+  const std::string threads = std::to_string(cfg_.max_viewers + kSpareWorkers);
   const char* options[] = {"listening_ports", listen.c_str(), "num_threads", threads.c_str(),
                            // A request's head and body come at once from a real
                            // client; a slow one holds a worker at most this long
-                           // per read (civetweb also drains an unread body).
-                           "request_timeout_ms", "3000",
+                           // per read (civetweb also drains an unread body), and
+                           // a body at most kBodyDeadline in all.
+                           "request_timeout_ms", "1000",
                            // A viewer sends little: ping it instead of closing
                            // the socket when it has been quiet this long.
                            "websocket_timeout_ms", "5000", "enable_websocket_ping_pong", "yes",
@@ -328,10 +355,19 @@ int HttpServer::api(mg_connection* conn) {
     const char* type = mg_get_header(conn, "Content-Type");
     if (!type || std::string(type).rfind("application/json", 0) != 0)
       return send_error(conn, 400, "Content-Type must be application/json");
-    const auto body = read_body(conn, 64 * 1024);
-    if (!body)
-      return send_error(conn, 413, "body over 64 KiB");
-    auto parsed = parse_add_target(*body, stream);
+    // Refused bodies go out through civetweb's own error reply: it marks
+    // the connection to be closed, where any other reply makes civetweb
+    // drain the rest of the declared body first, at the client's pace.
+    const Body body = read_body(conn, kMaxBody, kBodyDeadline);
+    if (body.outcome == Body::Outcome::TooLarge) {
+      mg_send_http_error(conn, 413, "body over 64 KiB");
+      return 413;
+    }
+    if (body.outcome == Body::Outcome::TooSlow) {
+      mg_send_http_error(conn, 408, "body not received within 5 s");
+      return 408;
+    }
+    auto parsed = parse_add_target(body.bytes, stream);
     if (const auto* why = std::get_if<std::string>(&parsed))
       return send_error(conn, 400, *why);
     net::CommandData c = std::move(std::get<net::CommandData>(parsed));
