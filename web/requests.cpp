@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include <civetweb.h>
 #include <nlohmann/json.hpp>
 
 #include "net/limits.h"
@@ -11,32 +12,12 @@ namespace motiontrack::web {
 
 using json = nlohmann::json;
 
-namespace {
-int hex_value(char c) {
-  if (c >= '0' && c <= '9')
-    return c - '0';
-  if (c >= 'a' && c <= 'f')
-    return c - 'a' + 10;
-  if (c >= 'A' && c <= 'F')
-    return c - 'A' + 10;
-  return -1;
-}
-} // namespace
-
 std::string percent_decode(std::string_view raw) {
-  std::string out;
-  out.reserve(raw.size());
-  for (size_t i = 0; i < raw.size(); ++i) {
-    if (raw[i] == '%' && i + 2 < raw.size()) {
-      const int hi = hex_value(raw[i + 1]), lo = hex_value(raw[i + 2]);
-      if (hi >= 0 && lo >= 0) {
-        out.push_back(char(hi * 16 + lo));
-        i += 2;
-        continue;
-      }
-    }
-    out.push_back(raw[i]);
-  }
+  // civetweb's own decoder, form decoding off ("+" stays); a decoded path
+  // is never longer than its source.
+  std::string out(raw.size() + 1, '\0');
+  const int n = mg_url_decode(raw.data(), int(raw.size()), out.data(), int(out.size()), 0);
+  out.resize(n < 0 ? 0 : size_t(n));
   return out;
 }
 
