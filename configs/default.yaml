@@ -50,6 +50,8 @@ pipeline:
   max_streams: 16
   max_targets_per_stream: 32
   max_targets: 256         # over all streams
+  fail_after_faulty_frames: 25 # a stream whose every detection throws on this many frames in a
+                           # row is failed and stopped alone (the others go on); 0: never
   opencv_threads: 1        # OpenCV's own threads (the pipeline is the parallelism); 0: OpenCV's choice
 
 detector:

@@ -41,16 +41,8 @@ void CommandServer::run() {
     for (int i = 0; i < n; ++i) {
       if (!infos[i].valid_data)
         continue;
-      const auto* c = static_cast<const motiontrack_wire_Command*>(samples[i]);
-      CommandData d;
-      d.client_id = wire::str(c->client_id);
-      d.request_id = c->request_id;
-      d.kind = CommandKind(c->kind);
-      d.stream_id = wire::str(c->stream_id);
-      d.box = wire::from_wire(c->box);
-      d.label = wire::str(c->label);
-      d.track_id = c->track_id;
-      commands.push_back(std::move(d));
+      commands.push_back(
+          wire::from_wire(*static_cast<const motiontrack_wire_Command*>(samples[i])));
     }
     dds_return_loan(reader_, samples, n);
     for (const auto& c : commands) {

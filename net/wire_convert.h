@@ -84,4 +84,18 @@ inline FrameData from_wire(const motiontrack_wire_FrameTracks& w) {
   return f;
 }
 
+// A Command as it came off the wire. The enum is copied as it is: a value
+// no kind has is refused by the handler, not here.
+inline CommandData from_wire(const motiontrack_wire_Command& c) {
+  CommandData d;
+  d.client_id = str(c.client_id);
+  d.request_id = c.request_id;
+  d.kind = CommandKind(c.kind);
+  d.stream_id = str(c.stream_id);
+  d.box = from_wire(c.box);
+  d.label = str(c.label);
+  d.track_id = c.track_id;
+  return d;
+}
+
 } // namespace motiontrack::net::wire

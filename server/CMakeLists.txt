@@ -7,10 +7,12 @@ add_library(motiontrack_server_core
   config.cpp
   dds_bridge.cpp
   preview_sink.cpp
+  log_sink.cpp
   metrics_server.cpp
-  metrics_text.cpp)
+  metrics_text.cpp
+  server.cpp)
 target_link_libraries(motiontrack_server_core
-  PUBLIC motiontrack_live motiontrack_net yaml-cpp motiontrack_civetweb)
+  PUBLIC motiontrack_live motiontrack_net yaml-cpp motiontrack_civetweb spdlog::spdlog)
 
 add_executable(motiontrack-server motiontrack_server.cpp)
 target_link_libraries(motiontrack-server PRIVATE motiontrack_server_core CLI11::CLI11 spdlog::spdlog)

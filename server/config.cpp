@@ -466,6 +466,7 @@ ServerConfig parse_config(const std::string& text, const std::string& name) {
     s.get("max_streams", p.max_streams, 1, 4096);
     s.get("max_targets_per_stream", p.max_targets_per_stream, 1, 100000);
     s.get("max_targets", p.max_targets, 1, 1000000);
+    s.get("fail_after_faulty_frames", p.fail_after_faulty_frames, 0, 1000000);
     s.get("opencv_threads", c.opencv_threads, 0, 256);
     s.finish();
   }

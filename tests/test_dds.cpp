@@ -26,7 +26,9 @@
 #include "net/publisher.h"
 #include "pipeline/eval/sequence.h"
 #include "pipeline/live/live_pipeline.h"
+#include "server/config.h"
 #include "server/dds_bridge.h"
+#include "server/server.h"
 #include "server/track_formats.h"
 #include "test_support.h"
 
@@ -220,6 +222,48 @@ TEST(Dds, BadCommandsAreRefusedWithTheProblemNamedAndChangeNothing) {
   ASSERT_TRUE(list.ok);
   ASSERT_EQ(list.targets.size(), 3u);
   EXPECT_EQ(list.targets[2].track_id, 3);
+}
+
+// The server's parts as the binary owns them (server/server.h): a Server
+// left without stop(), as an exception or an early return leaves it, still
+// stops its streams, publishes the final states before its participant
+// goes and joins every thread; and one whose start fails half-way (the
+// metrics port taken) takes down what it had built.
+TEST(Dds, AServerLeftWithoutStopPublishesItsFinalStatesAndJoins) {
+  const std::string id = unique("owned");
+  const std::string yaml = "metrics:\n  address: 127.0.0.1\n  port: 0\n"
+                           "dds:\n  preview:\n    enabled: true\n"
+                           "detector:\n  kind: ncc\n"
+                           "streams:\n  - id: " +
+                           id + "\n    uri: synthetic\n    realtime: true\n    loop: true\n";
+  ServerConfig cfg = parse_config(yaml, "owned.yaml");
+  resolve_detector(cfg);
+  cfg.log_interval_s = 0;
+  net::Participant p;
+  net::Client client(p, {}, id);
+  int metrics_port = 0;
+  {
+    Server server(cfg);
+    metrics_port = server.metrics_port();
+    EXPECT_GT(metrics_port, 0);
+    server.start();
+    bool live = false;
+    for (int i = 0; i < 100 && !live; ++i)
+      for (const auto& st : client.streams(0.1))
+        live = live || (st.stream_id == id && st.state == "live");
+    ASSERT_TRUE(live) << "the stream never went live";
+    // Taking the same port fails at construction; nothing of it is left.
+    ServerConfig clash = cfg;
+    clash.metrics.port = metrics_port;
+    clash.dds.enabled = true;
+    EXPECT_THROW(Server{clash}, std::runtime_error);
+  } // no stop(): the destructor's order does it
+  std::string state;
+  for (int i = 0; i < 50 && state != "ended"; ++i)
+    for (const auto& st : client.streams(0.1))
+      if (st.stream_id == id)
+        state = st.state;
+  EXPECT_EQ(state, "ended") << "the final state was not published before the participant went";
 }
 
 TEST(NetLimits, TextIsCheckedAndMadePrintable) {

@@ -460,6 +460,79 @@ TEST(LivePipeline, FaultsOfASinkAndOfTheDetectorAreContainedCountedAndReportedOn
   EXPECT_EQ(reports["detector: bad crop"], 1);
 }
 
+// A detector (NCC inside) that fails on every frame of one size, as a
+// backend would on one camera's odd format.
+class FailsOnWidthDetector final : public Detector {
+public:
+  FailsOnWidthDetector(std::unique_ptr<Detector> inner, int width)
+      : inner_(std::move(inner)), width_(width) {}
+  std::string name() const override { return "fails-on-width"; }
+  double standard_crop_side(cv::Size2d t) const override { return inner_->standard_crop_side(t); }
+  std::unique_ptr<TargetTemplate> make_template(const DetectorFrame& f, const Box& b) override {
+    return inner_->make_template(f, b);
+  }
+  Detection detect(const DetectorFrame& f, const TargetTemplate& t,
+                   const SearchRequest& q) override {
+    if (f.bgr.cols == width_)
+      throw std::runtime_error("unsupported frame");
+    return inner_->detect(f, t, q);
+  }
+
+private:
+  std::unique_ptr<Detector> inner_;
+  int width_;
+};
+
+// Faults that never stop fail their stream alone: it is marked failed with
+// the reason and stopped after fail_after_faulty_frames frames, and the
+// other stream is tracked to its end, every frame.
+TEST(LivePipeline, AStreamWhoseDetectionsAlwaysFailIsFailedAloneAndTheOthersGoOn) {
+  LivePipelineParams lp;
+  lp.workers = 2;
+  lp.fail_after_faulty_frames = 12;
+  lp.detector_factory = [](const DetectorParams& p) -> std::unique_ptr<Detector> {
+    return std::make_unique<FailsOnWidthDetector>(Detector::create(p), 352);
+  };
+  StreamParams bad = synthetic_stream("bad", 400, 2, 3);
+  bad.source.synthetic.width = 352; // not the warm-up frame's 320 x 240
+  bad.source.synthetic.height = 288;
+  bad.targets.clear();
+  bad.targets.push_back({Box{100, 80, 40, 40}, "t"});
+  const StreamParams good = synthetic_stream("good", 60, 2, 5);
+  std::mutex mu;
+  std::vector<std::string> reports;
+  auto pipeline =
+      std::make_unique<LivePipeline>(lp, TrackerParams::variant("full"), detector_for_tests(false),
+                                     std::vector<StreamParams>{bad, good});
+  pipeline->set_fault_reporter([&](const std::string& where, const std::string& what, uint64_t) {
+    std::lock_guard lock(mu);
+    reports.push_back(where + ": " + what);
+  });
+  auto collected = std::make_shared<CollectingSink>();
+  pipeline->add_sink(collected);
+  pipeline->start();
+  ASSERT_TRUE(pipeline->wait_until_done(60)) << "a failed stream must drain and end";
+  pipeline->stop();
+
+  const auto status = pipeline->status();
+  EXPECT_EQ(status[0].state, StreamState::Failed);
+  EXPECT_NE(status[0].last_error.find("every detection failed on 12 frames in a row"),
+            std::string::npos)
+      << status[0].last_error;
+  // Stopped soon after the limit: the frames read ahead still drain.
+  EXPECT_GE(status[0].processed, 12u);
+  EXPECT_LT(status[0].processed, 12u + 8 + 3 * 2 + 4) << "the capture was not stopped";
+  EXPECT_EQ(status[1].state, StreamState::Ended);
+  EXPECT_EQ(status[1].processed, 60u);
+  EXPECT_EQ(collected->frames("good").size(), 60u);
+  EXPECT_EQ(pipeline->faults().at("stream failed"), 1u);
+  std::lock_guard lock(mu);
+  bool named = false;
+  for (const auto& r : reports)
+    named = named || r.find("stream 'bad': every detection failed") != std::string::npos;
+  EXPECT_TRUE(named) << "the failure is reported with the stream's name";
+}
+
 // The frame size comes from the first image that decodes: corrupt first
 // images are skipped like any other, not a failure of the stream.
 TEST(LivePipeline, CorruptFirstImagesOfAFolderAreSkippedToo) {

@@ -23,6 +23,7 @@ void DetectionWorker::run() {
     } catch (const std::exception& e) {
       det = Detection{};
       detected = false;
+      p.faulted.fetch_add(1, std::memory_order_relaxed); // ordered by `pending` below
       ctx_.faults.record("detector", e.what());
     }
     if (job.stream->params.masks && det.mask.empty() && detected) {

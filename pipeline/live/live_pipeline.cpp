@@ -96,6 +96,8 @@ struct LivePipeline::Impl : live::PipelineContext {
   void set_state(LiveStream& s, StreamState st, const std::string& error) {
     {
       std::lock_guard lock(s.status_mu);
+      if (s.failed_by_faults && st != StreamState::Failed)
+        return; // the capture's own ending after fail_stream() changes nothing
       s.state = st;
       if (!error.empty())
         s.last_error = error;
@@ -134,6 +136,19 @@ struct LivePipeline::Impl : live::PipelineContext {
     return st;
   }
 
+  // A stream whose faults never stop: failed and stopped, alone. Called on
+  // the update thread; the capture thread is joined by stop() as usual.
+  void fail(LiveStream& s, const std::string& why) {
+    faults.record("stream failed", "stream '" + s.params.id + "': " + why);
+    {
+      std::lock_guard lock(s.status_mu);
+      s.failed_by_faults = true; // first: a capture ending now cannot overwrite Failed
+    }
+    set_state(s, StreamState::Failed, why);
+    s.capture->request_stop();
+    s.room_for_capture.ring(); // a recorded capture may wait for room
+  }
+
   // ---- decode (capture threads) ----
   void deliver(LiveStream& s, CapturedFrame&& f) {
     s.n_captured.fetch_add(1, std::memory_order_relaxed);
@@ -170,6 +185,7 @@ LivePipeline::LivePipeline(const LivePipelineParams& params, const TrackerParams
   Impl& m = *impl_;
   m.params = params;
   m.tracker_params = tracker;
+  m.fail_stream = [&m](LiveStream& s, const std::string& why) { m.fail(s, why); };
   const auto make_detector = [&](const DetectorParams& d) {
     return params.detector_factory ? params.detector_factory(d) : Detector::create(d);
   };

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <atomic>
+#include <functional>
 #include <future>
 #include <map>
 #include <memory>
@@ -41,6 +42,7 @@ struct FramePacket {
   std::vector<SearchRequest> requests;
   std::vector<Detection> detections;
   std::atomic<int> pending{0}; // detection jobs not finished
+  std::atomic<int> faulted{0}; // detection jobs that threw
   int64_t detect_start_ns = 0;
 };
 using PacketPtr = std::unique_ptr<FramePacket>;
@@ -89,6 +91,7 @@ struct LiveStream {
   std::unique_ptr<StreamTracker> tracker;
   PacketPtr in_flight;
   std::map<int, std::string> labels;
+  int faulty_frames = 0; // in a row: every detection of the frame threw
 
   // Progress, published with release by the stage that made it and read
   // with acquire by the stage that waits on it.
@@ -106,6 +109,7 @@ struct LiveStream {
 
   mutable std::mutex status_mu; // the non-counter part of the status; not on the hot path
   StreamState state = StreamState::Connecting;
+  bool failed_by_faults = false; // then Failed stays, whatever the capture reports after
   std::string last_error;
   std::vector<TrackRecord> last_tracks;
   std::vector<int64_t> recent_publish_ns; // publish stage: for measured fps
@@ -120,6 +124,9 @@ struct PipelineContext {
   std::vector<std::unique_ptr<LiveStream>> streams;
   std::vector<std::shared_ptr<TrackSink>> sinks;
   FaultLog faults; // sinks, detector calls and masks that threw
+  // Marks a stream failed and stops its capture (the update stage calls it
+  // when its faults never stop); the stream drains and ends alone.
+  std::function<void(LiveStream&, const std::string& why)> fail_stream;
 
   struct Job {
     LiveStream* stream = nullptr; // nullptr: the worker exits

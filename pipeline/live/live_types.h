@@ -64,6 +64,10 @@ struct LivePipelineParams {
   int max_streams = 16;
   int max_targets_per_stream = 32;
   int max_targets = 256; // over all streams
+  // A stream whose every detection has failed (thrown) on this many frames
+  // in a row is marked failed and stopped alone; the others go on. 0: never.
+  // Below TrackerParams::lost_after (50), or the tracks are gone first.
+  int fail_after_faulty_frames = 25;
   // Makes each worker's and the template detector (empty: Detector::create).
   // A seam for tests that need a detector that fails on purpose.
   std::function<std::unique_ptr<Detector>(const DetectorParams&)> detector_factory;

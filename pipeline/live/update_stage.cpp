@@ -92,6 +92,7 @@ void UpdateStage::update(LiveStream& s) {
       rec.mask = p->detections[i].mask;
     out->tracks.push_back(std::move(rec));
   }
+  count_faulty_frame(s, *p);
   // The tracker's lifecycle: tracks lost on this frame are gone now.
   for (const int id : tr.end_frame()) {
     s.labels.erase(id);
@@ -120,6 +121,20 @@ void UpdateStage::update(LiveStream& s) {
   s.busy.store(false, std::memory_order_release);
   ctx_.flow_bell.ring();
   ctx_.predict_bell.ring();
+}
+
+void UpdateStage::count_faulty_frame(LiveStream& s, const FramePacket& p) {
+  if (p.ids.empty())
+    return; // nothing was asked of the detector: no evidence either way
+  if (p.faulted.load(std::memory_order_relaxed) < int(p.ids.size())) {
+    s.faulty_frames = 0;
+    return;
+  }
+  const int limit = ctx_.params.fail_after_faulty_frames;
+  if (++s.faulty_frames == limit && ctx_.fail_stream)
+    ctx_.fail_stream(s, "every detection failed on " + std::to_string(limit) +
+                            " frames in a row (the detector's errors are in the log); the "
+                            "stream is stopped, the others go on");
 }
 
 void UpdateStage::refuse_commands(LiveStream& s) {

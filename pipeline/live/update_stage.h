@@ -26,6 +26,9 @@ private:
   void update(LiveStream& s);
   void apply_commands(LiveStream& s, FramePacket& p, std::vector<int>& removed,
                       std::vector<TrackRecord>& added);
+  // A frame whose every detection threw adds to the stream's run of such
+  // frames; at fail_after_faulty_frames the stream is failed alone.
+  void count_faulty_frame(LiveStream& s, const FramePacket& p);
   // Commands for streams that will see no more frames are answered now.
   void refuse_commands(LiveStream& s);
 

@@ -10,7 +10,8 @@ set(MOTIONTRACK_FUZZ_TARGETS
   fuzz_onnx_program:motiontrack_pipeline
   fuzz_recording_line:motiontrack_track_formats
   fuzz_mot_file:motiontrack_eval
-  fuzz_text_limits:motiontrack_settings)
+  fuzz_text_limits:motiontrack_settings
+  fuzz_dds_command:motiontrack_server_core)
 foreach(entry IN LISTS MOTIONTRACK_FUZZ_TARGETS)
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 name)
@@ -19,3 +20,5 @@ foreach(entry IN LISTS MOTIONTRACK_FUZZ_TARGETS)
   target_link_libraries(${name} PRIVATE ${lib} motiontrack_settings)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
 endforeach()
+# The command target decodes CDR as Cyclone does: it needs the topic types.
+target_link_libraries(fuzz_dds_command PRIVATE motiontrack_idl CycloneDDS::ddsc)

@@ -1,0 +1,125 @@
+#include "server/server.h"
+
+#include <chrono>
+#include <thread>
+
+#include <spdlog/spdlog.h>
+
+#include "net/limits.h"
+#include "server/dds_bridge.h"
+#include "server/log_sink.h"
+#include "server/metrics_text.h"
+
+namespace motiontrack {
+
+Server::Server(const ServerConfig& config) : config_(config) {
+  const ServerConfig& cfg = config_;
+  if (cfg.dds.enabled) {
+    dds_ = std::make_unique<net::Participant>(cfg.dds.config, uint32_t(cfg.dds.domain));
+    publisher_ = std::make_shared<net::Publisher>(*dds_, cfg.dds.qos);
+    if (cfg.dds.preview.enabled)
+      previews_ = std::make_shared<PreviewSink>(std::make_shared<net::PreviewPublisher>(*dds_),
+                                                cfg.dds.preview);
+  }
+  pipeline_ = std::make_unique<LivePipeline>(cfg.pipeline, cfg.tracker, cfg.detector, cfg.streams);
+  pipeline_->add_sink(std::make_shared<LogSink>());
+  pipeline_->set_fault_reporter([](const std::string& where, const std::string& what, uint64_t n) {
+    spdlog::warn("fault in {} (contained, the frame went on): {}{}", where,
+                 net::printable(what, 200),
+                 n > 1 ? " (" + std::to_string(n) + " since the last report)" : std::string());
+  });
+  if (publisher_)
+    pipeline_->add_sink(std::make_shared<DdsTrackSink>(publisher_));
+  if (previews_)
+    pipeline_->add_sink(previews_);
+  if (dds_) {
+    commands_ = std::make_unique<net::CommandServer>(
+        *dds_, [this](const net::CommandData& c) { return handle_command(*pipeline_, c); });
+    spdlog::info("dds: publishing on domain {} with {}", cfg.dds.domain, dds_->config());
+  }
+  if (cfg.metrics.enabled) {
+    metrics_ = std::make_unique<MetricsServer>(cfg.metrics.address, cfg.metrics.port,
+                                               [this] { return metrics_text(); });
+    spdlog::info("metrics: http://{}:{}/metrics", cfg.metrics.address, metrics_->port());
+  }
+}
+
+Server::~Server() {
+  try {
+    stop();
+  } catch (const std::exception& e) {
+    spdlog::error("stopping the server: {}", e.what());
+  }
+}
+
+int Server::metrics_port() const {
+  return metrics_ ? metrics_->port() : 0;
+}
+
+std::string Server::metrics_text() const {
+  std::string text = prometheus_text(pipeline_->metrics(), pipeline_->workers());
+  if (previews_) {
+    const auto c = previews_->counters();
+    text += preview_prometheus_text(c.published, c.replaced, c.encode_ms_mean);
+  }
+  return text + faults_prometheus_text(pipeline_->faults());
+}
+
+void Server::start() {
+  if (started_)
+    return;
+  started_ = true;
+  if (publisher_ && config_.dds.wait_for_readers_s > 0) {
+    const auto until = std::chrono::steady_clock::now() +
+                       std::chrono::duration<double>(config_.dds.wait_for_readers_s);
+    while (publisher_->frame_readers() == 0 && std::chrono::steady_clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    spdlog::info("dds: {} FrameTracks readers matched", publisher_->frame_readers());
+  }
+  spdlog::info("starting {} streams, {} detection workers", config_.streams.size(),
+               pipeline_->workers());
+  pipeline_->start();
+}
+
+void Server::stop() {
+  if (stopped_)
+    return;
+  stopped_ = true;
+  commands_.reset(); // no command may reach a stopping pipeline
+  pipeline_->stop();
+  if (previews_)
+    previews_->stop();
+  if (started_)
+    publish_statuses(); // the final states
+}
+
+void Server::publish_statuses() {
+  if (!publisher_)
+    return;
+  try {
+    for (const auto& st : pipeline_->status())
+      publisher_->publish_status(to_net(st));
+  } catch (const std::exception& e) {
+    spdlog::warn("dds: status not published: {}", e.what());
+  }
+}
+
+void Server::log_status_lines() {
+  for (const auto& m : pipeline_->metrics())
+    spdlog::info("{}", status_line(m));
+}
+
+void Server::log_final() {
+  for (const auto& m : pipeline_->metrics()) {
+    spdlog::info("final: {}", status_line(m));
+    std::vector<TrackRecord> tracks;
+    pipeline_->list_targets(m.status.id, tracks);
+    for (const auto& t : tracks)
+      spdlog::info("final: stream {} track {}{}: {} at {:.0f},{:.0f} {:.0f}x{:.0f}", m.status.id,
+                   t.id, t.label.empty() ? "" : " (" + net::printable(t.label) + ")",
+                   to_string(t.result.state), t.result.box.x, t.result.box.y, t.result.box.w,
+                   t.result.box.h);
+  }
+}
+
+} // namespace motiontrack
