@@ -3,6 +3,7 @@
 // determinism across worker counts, many streams at once, the runtime
 // target API with its refusals, and faults that must not stop the others.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,8 @@
 #include <opencv2/videoio.hpp>
 
 #include "pipeline/live/live_pipeline.h"
+#include "pipeline/live/stream_capture.h"
+#include "tests/test_support.h"
 #include "tests/synthetic_footage.h"
 
 namespace motiontrack {
@@ -543,6 +546,38 @@ TEST(LivePipeline, CorruptFirstImagesOfAFolderAreSkippedToo) {
   EXPECT_EQ(st.size.width, 640);
 }
 
+// The cause of row 5 of issue 12, tested without the race: when the final
+// state is reported (the call that wakes the flow stage), the capture must
+// already read as finished, or a flow stage woken by it can go back to
+// sleep for ever. Deterministic, unlike the repeat below.
+TEST(StreamCapture, IsFinishedWhenItReportsItsFinalState) {
+  const fs::path dir = fs::temp_directory_path() / "motiontrack_test_capture_end";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  cv::imwrite((dir / "00000001.png").string(), cv::Mat(48, 64, CV_8UC3, cv::Scalar(9, 9, 9)));
+  StreamParams s;
+  s.id = "end";
+  s.source.uri = dir.string();
+  std::atomic<int> frames{0};
+  std::atomic<bool> reported{false}, finished_when_reported{false};
+  std::unique_ptr<StreamCapture> capture;
+  capture = std::make_unique<StreamCapture>(
+      s, [&](CapturedFrame&&) { ++frames; },
+      [&](StreamState st, const std::string&) {
+        if (st == StreamState::Ended || st == StreamState::Failed) {
+          finished_when_reported = capture->finished();
+          reported = true;
+        }
+      },
+      [](const std::string&) {});
+  capture->start();
+  ASSERT_TRUE(test::wait_for([&] { return reported.load(); }, 10));
+  capture->join();
+  EXPECT_EQ(frames.load(), 1);
+  EXPECT_TRUE(finished_when_reported) << "the final state came before finished()";
+  fs::remove_all(dir);
+}
+
 // A stream that ends must let the pipeline drain every time: the capture
 // thread marks itself finished before the state change wakes the flow
 // stage (the other order lost that wake-up in 2 runs of 3 of the server).
@@ -559,7 +594,11 @@ TEST(LivePipeline, AnEndedStreamAlwaysDrains) {
   s.source.uri = dir.string();
   LivePipelineParams lp;
   lp.workers = 1;
-  for (int run = 0; run < 20; ++run) {
+  // 200 endings, as issue 12 asks (under TSan too, in scripts/test.sh). The
+  // race window is nanoseconds here: with the old order put back, 200 runs
+  // still passed in Release, so the order itself is pinned down by
+  // StreamCapture.IsFinishedWhenItReportsItsFinalState above.
+  for (int run = 0; run < 200; ++run) {
     LivePipeline p(lp, TrackerParams::variant("full"), detector_for_tests(false), {s});
     p.start();
     ASSERT_TRUE(p.wait_until_done(10)) << "run " << run << ": the pipeline did not drain";
