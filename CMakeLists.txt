@@ -55,6 +55,9 @@ target_include_directories(motiontrack_settings INTERFACE ${PROJECT_SOURCE_DIR})
 if(MOTIONTRACK_SANITIZE)
   target_compile_options(motiontrack_settings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(motiontrack_settings INTERFACE -fsanitize=address,undefined)
+  # Tests that measure memory ask LeakSanitizer instead (ASan's quarantine
+  # holds freed memory on purpose, so resident size says nothing there).
+  target_compile_definitions(motiontrack_settings INTERFACE MOTIONTRACK_ASAN=1)
 endif()
 if(MOTIONTRACK_FUZZ)
   # Coverage for libFuzzer in every library; only the targets link its main.

@@ -18,6 +18,9 @@
 #include <sys/resource.h>
 
 #include <gtest/gtest.h>
+#ifdef MOTIONTRACK_ASAN
+#include <sanitizer/lsan_interface.h>
+#endif
 
 #include "net/client.h"
 #include "net/command_server.h"
@@ -344,6 +347,14 @@ TEST(Dds, AClientThatComesAndGoesAHundredTimesLeaksNothing) {
   };
   for (int i = 0; i < 10; ++i) // warm-up: allocator pools, DDS's own caches
     cycle();
+#ifdef MOTIONTRACK_ASAN
+  // Under ASan the quarantine keeps freed memory resident: leaks are
+  // LeakSanitizer's to find, here and again at exit.
+  for (int i = 0; i < 100; ++i)
+    cycle();
+  EXPECT_EQ(__lsan_do_recoverable_leak_check(), 0) << "LeakSanitizer found a leak";
+  return;
+#endif
   const long before = rss_kib();
   for (int i = 0; i < 100; ++i)
     cycle();

@@ -1,0 +1,236 @@
+#!/usr/bin/python3
+"""Soak run (issue 12): clients and viewers that come and go, for a long time.
+
+The real server (a looping synthetic stream at 25 fps, its default detector)
+and the real web gateway, on 127.0.0.1 and a DDS domain of their own. Every
+second, for MINUTES minutes:
+  - a `motiontrack-client watch` joins and stays 10-30 s (about 20 at a time);
+  - a `motiontrack-web-load` process opens 2 WebSocket viewers for 3 s;
+  - a command: a target added (alternately over DDS with motiontrack-client
+    and over the gateway's HTTP API), removed again a second later, and the
+    gateway's /api/streams read.
+Measured:
+  - the resident memory (VmRSS) of the server and the gateway every 10 s;
+    the growth from the end of the first minute to the end must be < 5 MB
+    for each (issue 12);
+  - each watching client's CPU from 2 s after its start (its start-up, DDS
+    discovery and library loading, left out) to just before it is told to
+    stop (8-28 s, so that the 10 ms clock tick is < 0.2 % of it): < 2 % of
+    a core each (median and max reported);
+  - every command answered; both programs exit 0 on SIGTERM at the end.
+Writes the figures as JSON (--out); exits 1 when a check fails.
+  scripts/soak.py [--build build] [--minutes 30] [--out FILE]
+"""
+import argparse
+import json
+import os
+import random
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import urllib.request
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DOMAIN = 79
+TICK = os.sysconf("SC_CLK_TCK")
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def rss_kib(pid):
+    with open("/proc/%d/status" % pid) as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    return None
+
+
+def cpu_s(pid):
+    try:
+        with open("/proc/%d/stat" % pid) as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / TICK  # utime + stime
+    except (FileNotFoundError, ProcessLookupError):
+        return None
+
+
+def http(method, url, body=None):
+    req = urllib.request.Request(url, method=method, data=body and json.dumps(body).encode(),
+                                 headers={"Content-Type": "application/json"})
+    try:
+        with urllib.request.urlopen(req, timeout=10) as r:
+            return r.status, json.loads(r.read() or b"{}")
+    except urllib.error.HTTPError as e:
+        return e.code, {}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--build", default=os.path.join(ROOT, "build"))
+    ap.add_argument("--minutes", type=float, default=30)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--out")
+    args = ap.parse_args()
+    rng = random.Random(args.seed)
+    b = args.build
+    dds_xml = os.path.join(ROOT, "configs", "cyclonedds-loopback.xml")
+    env = dict(os.environ, CYCLONEDDS_URI="file://" + dds_xml)
+    work = tempfile.mkdtemp(prefix="motiontrack-soak-")
+    config = os.path.join(work, "soak.yaml")
+    with open(config, "w") as f:
+        f.write("server:\n  log_interval_s: 60\n  exit_when_done: false\n"
+                "metrics:\n  port: 0\n"
+                "dds:\n  domain: %d\n"
+                "streams:\n  - id: soak\n    uri: synthetic\n    loop: true\n" % DOMAIN)
+    server_log = open(os.path.join(work, "server.log"), "w")
+    server = subprocess.Popen([os.path.join(b, "server", "motiontrack-server"), "--config", config],
+                              stdout=server_log, stderr=subprocess.STDOUT, env=env)
+    web_port = free_port()
+    web_log = open(os.path.join(work, "web.log"), "w")
+    gateway = subprocess.Popen([os.path.join(b, "web", "motiontrack-web"), "--port", str(web_port),
+                                "--domain", str(DOMAIN)], stdout=web_log,
+                               stderr=subprocess.STDOUT, env=env, cwd=ROOT)
+    api = "http://127.0.0.1:%d/api" % web_port
+    for _ in range(300):
+        try:
+            if any(s.get("id") == "soak" and s.get("state") == "live"
+                   for s in http("GET", api + "/streams")[1].get("streams", [])):
+                break
+        except OSError:
+            pass
+        time.sleep(0.1)
+    else:
+        sys.exit("soak: the stream never showed live on the gateway (logs in %s)" % work)
+
+    client = [os.path.join(b, "server", "motiontrack-client"), "--domain", str(DOMAIN)]
+    watchers = []  # (proc, start, stop_at, (time, cpu) at 2 s)
+    watcher_cpu = []  # % of a core, per finished watcher
+    viewers = []
+    commands = {"sent": 0, "answered": 0, "refused": []}
+    rss = {"server": [], "gateway": []}  # (minute, KiB)
+    pending_remove = None
+    t0 = time.monotonic()
+    end = t0 + args.minutes * 60
+    next_rss = t0
+    tick = 0
+
+    def command(kind, argv=None, method=None, url=None, body=None):
+        commands["sent"] += 1
+        if argv is not None:
+            r = subprocess.run(client + argv, capture_output=True, text=True, env=env, timeout=30)
+            ok, out = r.returncode == 0, r.stdout
+        else:
+            status, reply = http(method, url, body)
+            ok, out = status in (200, 201), reply
+        if ok:
+            commands["answered"] += 1
+        else:
+            commands["refused"].append("%s: %s" % (kind, str(out)[:200]))
+        return out
+
+    while time.monotonic() < end:
+        now = time.monotonic()
+        if now >= next_rss:
+            minute = (now - t0) / 60
+            rss["server"].append((round(minute, 2), rss_kib(server.pid)))
+            rss["gateway"].append((round(minute, 2), rss_kib(gateway.pid)))
+            next_rss += 10
+        # A watcher joins; those whose time is up leave (their CPU measured first).
+        p = subprocess.Popen(client + ["watch", "soak"], stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL, env=env)
+        watchers.append([p, now, now + rng.uniform(10, 30), None])
+        for w in watchers:
+            if w[3] is None and now - w[1] >= 2:
+                w[3] = (now, cpu_s(w[0].pid))
+        for w in [w for w in watchers if now >= w[2]]:
+            c = cpu_s(w[0].pid)
+            if w[3] and w[3][1] is not None and c is not None and now > w[3][0]:
+                watcher_cpu.append(100 * (c - w[3][1]) / (now - w[3][0]))
+            w[0].send_signal(signal.SIGINT)
+            w[0].wait(10)
+            watchers.remove(w)
+        # Viewers for 3 s.
+        viewers.append(subprocess.Popen(
+            [os.path.join(b, "web", "motiontrack-web-load"), "--port", str(web_port), "--stream",
+             "soak", "-n", "2", "--seconds", "2", "--warmup", "1"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        for v in [v for v in viewers if v.poll() is not None]:
+            viewers.remove(v)
+        # A command: add (DDS or HTTP, alternately), then remove it on the next tick.
+        if pending_remove is None:
+            box = [rng.randint(50, 500), rng.randint(50, 350), 40, 40]
+            if tick % 4 == 0:
+                out = command("add over HTTP", method="POST", url=api + "/streams/soak/targets",
+                              body={"x": box[0], "y": box[1], "w": box[2], "h": box[3]})
+                pending_remove = ("http", out.get("track_id") if isinstance(out, dict) else None)
+            else:
+                out = command("add over DDS", argv=["add", "soak", ",".join(map(str, box))])
+                digits = [int(t) for t in str(out).replace(":", " ").split() if t.isdigit()]
+                pending_remove = ("dds", digits[-1] if digits else None)
+        else:
+            how, tid = pending_remove
+            if tid is not None:
+                if how == "http":
+                    command("remove over HTTP", method="DELETE",
+                            url=api + "/streams/soak/targets/%d" % tid)
+                else:
+                    command("remove over DDS", argv=["remove", "soak", str(tid)])
+            pending_remove = None
+        command("list over HTTP", method="GET", url=api + "/streams")
+        tick += 1
+        time.sleep(max(0.0, t0 + tick - time.monotonic()))
+
+    for w in watchers:
+        w[0].send_signal(signal.SIGINT)
+        w[0].wait(10)
+    for v in viewers:
+        v.wait(30)
+    rss["server"].append((round((time.monotonic() - t0) / 60, 2), rss_kib(server.pid)))
+    rss["gateway"].append((round((time.monotonic() - t0) / 60, 2), rss_kib(gateway.pid)))
+    codes = {}
+    for name, p in (("gateway", gateway), ("server", server)):
+        p.send_signal(signal.SIGTERM)
+        try:
+            codes[name] = p.wait(30)
+        except subprocess.TimeoutExpired:
+            codes[name] = None
+            p.kill()
+
+    def growth(series):
+        after_first = [k for m, k in series if m >= 1]
+        return (after_first[-1] - after_first[0]) / 1024 if len(after_first) > 1 else None
+
+    report = {"date": time.strftime("%Y-%m-%dT%H:%MZ", time.gmtime()),
+              "minutes": args.minutes, "ticks": tick,
+              "exit_codes": codes, "commands": {**commands, "refused": commands["refused"][:10],
+                                                "refused_count": len(commands["refused"])},
+              "rss_growth_mb_after_first_minute": {k: growth(v) for k, v in rss.items()},
+              "rss_kib": rss,
+              "watchers_measured": len(watcher_cpu),
+              "watcher_cpu_percent_median": round(statistics.median(watcher_cpu), 2)
+              if watcher_cpu else None,
+              "watcher_cpu_percent_max": round(max(watcher_cpu), 2) if watcher_cpu else None,
+              "logs": work}
+    g = report["rss_growth_mb_after_first_minute"]
+    report["passed"] = (codes == {"gateway": 0, "server": 0} and not commands["refused"]
+                        and all(v is not None and v < 5 for v in g.values())
+                        and watcher_cpu and max(watcher_cpu) < 2)
+    text = json.dumps(report, indent=1)
+    print(text)
+    if args.out:
+        with open(args.out, "w") as f:
+            f.write(text + "\n")
+    return 0 if report["passed"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
