@@ -26,6 +26,7 @@ packages=(
   gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good
   gstreamer1.0-plugins-bad gstreamer1.0-plugins-ugly gstreamer1.0-libav
   gir1.2-gst-rtsp-server-1.0 python3-gi
+  iproute2                              # network namespaces: the lab of hosts (scripts/netlab.sh)
   chromium                              # the web page's tests, headless (never a downloaded browser)
 )
 # Node.js runs the browser tests (playwright-core drives chromium); the

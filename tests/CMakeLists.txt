@@ -124,3 +124,16 @@ if(NODE_EXECUTABLE)
 else()
   message(STATUS "node not found: the browser test (web_browser) is not registered")
 endif()
+
+# Across hosts (issue 13): servers, clients and the gateway in a lab of
+# network namespaces (scripts/netlab.sh, tests/net_lab.h) on the network
+# profile. Needs root; skipped with the reason otherwise. Serial: each test
+# builds and removes its own lab.
+add_executable(test_lab test_lab.cpp)
+target_link_libraries(test_lab PRIVATE motiontrack_net GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_lab PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>"
+  MOTIONTRACK_CLIENT_BIN="$<TARGET_FILE:motiontrack-client>"
+  MOTIONTRACK_WEB_BIN="$<TARGET_FILE:motiontrack-web>")
+add_dependencies(test_lab motiontrack-server motiontrack-client motiontrack-web)
+gtest_discover_tests(test_lab DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "lab;dds" RUN_SERIAL TRUE TIMEOUT 180)

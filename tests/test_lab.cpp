@@ -1,0 +1,247 @@
+// Across hosts (issue 13): real servers, clients and the web gateway on the
+// "hosts" of a lab of network namespaces (tests/net_lab.h), talking real
+// Cyclone DDS over the network profile (configs/cyclonedds-network.xml).
+// Every address is one the lab made; the lab is removed at the end of each
+// test, a failed one too. Skipped with the reason where namespaces cannot
+// be made (not root, no CAP_NET_ADMIN).
+#include <fstream>
+#include <optional>
+#include <regex>
+
+#include <gtest/gtest.h>
+
+#include "net/client.h"
+#include "net/participant.h"
+#include "tests/http_test_client.h"
+#include "tests/net_lab.h"
+#include "tests/test_support.h"
+
+namespace motiontrack {
+namespace {
+
+using test::HostThread;
+using test::NetLab;
+
+const std::string kSource = MOTIONTRACK_SOURCE_DIR;
+const std::string kNetwork = kSource + "/configs/cyclonedds-network.xml";
+const std::string kLoopback = kSource + "/configs/cyclonedds-loopback.xml";
+
+#define MT_REQUIRE_LAB(lab, name, hosts)                                                           \
+  if (const std::string why = NetLab::unavailable(); !why.empty())                                 \
+    GTEST_SKIP() << "no lab of hosts: " << why;                                                    \
+  NetLab lab(name, hosts);                                                                         \
+  ASSERT_TRUE(lab.ok()) << "scripts/netlab.sh up failed"
+
+std::string tmp(const std::string& name) {
+  return testing::TempDir() + "motiontrack_lab_" + std::to_string(::getpid()) + "_" + name;
+}
+
+// A server config: one looping synthetic stream, NCC (the network is what
+// is tested), DDS with the given profile on the given domain.
+std::string server_config(const std::string& stream, const std::string& dds_xml, int domain) {
+  const std::string path = tmp(stream + ".yaml");
+  std::ofstream(path) << "server:\n  exit_when_done: false\n  log_interval_s: 0\n"
+                      << "metrics:\n  enabled: false\n"
+                      << "dds:\n  config: " << dds_xml << "\n  domain: " << domain << "\n"
+                      << "detector:\n  kind: ncc\n"
+                      << "streams:\n  - id: " << stream << "\n    uri: synthetic\n"
+                      << "    loop: true\n    synthetic:\n      targets: 1\n";
+  return path;
+}
+
+struct Ran {
+  int code = -1;
+  std::string out;
+};
+
+// motiontrack-client on a host, to its end (killed after timeout_s).
+Ran client_on(NetLab& lab, int host, const std::string& dds_xml, int domain,
+              std::vector<std::string> args, double timeout_s = 20) {
+  std::vector<std::string> argv = {MOTIONTRACK_CLIENT_BIN, "--domain", std::to_string(domain)};
+  argv.insert(argv.end(), args.begin(), args.end());
+  const std::string log = tmp("client.log");
+  const pid_t pid = lab.spawn(host, argv, log, {"CYCLONEDDS_URI=file://" + dds_xml});
+  int status = 0;
+  const bool ended =
+      test::wait_for([&] { return ::waitpid(pid, &status, WNOHANG) == pid; }, timeout_s);
+  if (!ended)
+    NetLab::stop(pid, SIGKILL);
+  std::ifstream in(log);
+  Ran r;
+  r.out.assign(std::istreambuf_iterator<char>(in), {});
+  r.code = ended && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+pid_t server_on(NetLab& lab, int host, const std::string& stream, const std::string& dds_xml,
+                int domain) {
+  return lab.spawn(host,
+                   {MOTIONTRACK_SERVER_BIN, "--config", server_config(stream, dds_xml, domain)},
+                   tmp(stream + ".log"));
+}
+
+pid_t gateway_on(NetLab& lab, int host, int port, const std::string& dds_xml, int domain) {
+  return lab.spawn(host,
+                   {MOTIONTRACK_WEB_BIN, "--port", std::to_string(port), "--domain",
+                    std::to_string(domain), "--dds-config", dds_xml},
+                   tmp("gateway.log"));
+}
+
+std::string http_on(HostThread& host, int port, const std::string& request) {
+  return host.run([&] { return test::http_exchange(port, request); });
+}
+
+std::string get(const std::string& path) {
+  return "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+}
+
+std::string unique(const std::string& name) {
+  return name + std::to_string(::getpid());
+}
+
+} // namespace
+
+// The default stays on the machine: a server on the loopback profile is
+// seen from its own host, and not from another host on the same segment,
+// whichever profile that host's client uses; its command goes unanswered.
+TEST(Lab, TheLoopbackProfileIsUnreachableFromAnotherHost) {
+  MT_REQUIRE_LAB(lab, "mtloop", 2);
+  const std::string id = unique("loop");
+  const int domain = 41;
+  server_on(lab, 1, id, kLoopback, domain);
+  Ran local;
+  ASSERT_TRUE(test::wait_for(
+      [&] {
+        local = client_on(lab, 1, kLoopback, domain, {"--timeout", "5", "streams"});
+        return local.out.find(id) != std::string::npos;
+      },
+      30))
+      << "the server is not seen even on its own host: " << local.out;
+  for (const std::string& profile : {kLoopback, kNetwork}) {
+    const Ran remote = client_on(lab, 2, profile, domain, {"--timeout", "8", "streams"});
+    EXPECT_EQ(remote.out.find(id), std::string::npos) << profile << ": " << remote.out;
+    const Ran add =
+        client_on(lab, 2, profile, domain, {"--timeout", "5", "add", id, "100,100,40,40"});
+    EXPECT_NE(add.code, 0) << profile << ": a command reached the server: " << add.out;
+  }
+}
+
+// Two servers on two hosts, a client and the gateway on a third, all on the
+// network profile: every stream of both is listed, add and remove reach the
+// server that has the stream, and the gateway shows both and commands them.
+TEST(Lab, TwoServersOnTwoHostsAreListedAndCommandedFromAThird) {
+  MT_REQUIRE_LAB(lab, "mttwo", 3);
+  const std::string a = unique("a"), b = unique("b");
+  const int domain = 42, port = 8090;
+  server_on(lab, 1, a, kNetwork, domain);
+  server_on(lab, 2, b, kNetwork, domain);
+  Ran listed;
+  ASSERT_TRUE(test::wait_for(
+      [&] {
+        listed = client_on(lab, 3, kNetwork, domain, {"--timeout", "5", "streams"});
+        return listed.out.find(a) != std::string::npos && listed.out.find(b) != std::string::npos;
+      },
+      40))
+      << "streams of both hosts not listed: " << listed.out;
+
+  const Ran added = client_on(lab, 3, kNetwork, domain, {"add", b, "100,100,40,40"});
+  ASSERT_EQ(added.code, 0) << added.out;
+  const std::string track = std::regex_replace(added.out, std::regex(R"([^0-9])"), "");
+  ASSERT_FALSE(track.empty()) << added.out;
+  const Ran list = client_on(lab, 3, kNetwork, domain, {"list", b});
+  EXPECT_EQ(list.code, 0) << list.out;
+  EXPECT_NE(list.out.find(track + " "), std::string::npos) << list.out;
+  const Ran removed = client_on(lab, 3, kNetwork, domain, {"remove", b, track});
+  EXPECT_EQ(removed.code, 0) << removed.out;
+  EXPECT_NE(removed.out.find("removed " + track), std::string::npos) << removed.out;
+
+  gateway_on(lab, 3, port, kNetwork, domain);
+  HostThread h3(lab.ns(3));
+  ASSERT_TRUE(h3.ok());
+  std::string page;
+  EXPECT_TRUE(test::wait_for(
+      [&] {
+        page = http_on(h3, port, get("/api/streams"));
+        return page.find("\"" + a + "\"") != std::string::npos &&
+               page.find("\"" + b + "\"") != std::string::npos;
+      },
+      30))
+      << "the gateway does not show both hosts' streams: " << page;
+  const std::string body = R"({"x":120,"y":90,"w":40,"h":40,"label":"lab"})";
+  const std::string post =
+      http_on(h3, port,
+              "POST /api/streams/" + a +
+                  "/targets HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n"
+                  "Content-Type: application/json\r\nContent-Length: " +
+                  std::to_string(body.size()) + "\r\n\r\n" + body);
+  EXPECT_NE(post.find("201"), std::string::npos) << post;
+}
+
+// A host cut off from the segment is reported "server lost" by a client
+// and by the gateway that stay up throughout, and shows live again when it
+// is plugged back in, with nothing restarted; the same when its server is
+// killed and started again. (Plugged back within Cyclone's
+// participant lease, 10 s, the server's writers simply come alive again;
+// a server restarted after a longer cut is found anew by its announcement.)
+TEST(Lab, ACutOffHostIsLostAndComesBackWithoutRestartingAnything) {
+  MT_REQUIRE_LAB(lab, "mtcut", 3);
+  const std::string id = unique("cut");
+  const int domain = 43, port = 8091;
+  pid_t server = server_on(lab, 1, id, kNetwork, domain);
+  gateway_on(lab, 3, port, kNetwork, domain);
+  HostThread h2(lab.ns(2)), h3(lab.ns(3));
+  ASSERT_TRUE(h2.ok() && h3.ok());
+  // The test's own client, on h2: made, used and destroyed on h2's thread.
+  struct Watcher {
+    explicit Watcher(int domain) : participant(kNetwork, uint32_t(domain)) {}
+    net::Participant participant;
+    net::Client client{participant, {}, ""};
+  };
+  std::unique_ptr<Watcher> w = h2.run([&] { return std::make_unique<Watcher>(domain); });
+  const auto client_state = [&] {
+    return h2.run([&] {
+      std::string state;
+      for (const auto& s : w->client.streams(0.2))
+        if (s.stream_id == id)
+          state = s.state;
+      return state;
+    });
+  };
+  const auto gateway_state = [&] {
+    const std::string page = http_on(h3, port, get("/api/streams"));
+    std::smatch m;
+    // One status object: its keys come sorted, "id" before "state".
+    const std::regex rx("\"id\":\"" + id + "\"[^}]*\"state\":\"([a-z ]+)\"");
+    return std::regex_search(page, m, rx) ? m[1].str() : std::string();
+  };
+  ASSERT_TRUE(test::wait_for([&] { return client_state() == "live"; }, 40)) << client_state();
+  ASSERT_TRUE(test::wait_for([&] { return gateway_state() == "live"; }, 30))
+      << http_on(h3, port, get("/api/streams"));
+
+  lab.link(1, false);
+  const auto cut = std::chrono::steady_clock::now();
+  // The liveliness lease is 2 s (dds.liveliness_s): lost within it and a margin.
+  EXPECT_TRUE(test::wait_for([&] { return client_state() == "server lost"; }, 6)) << client_state();
+  const double lost_after =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - cut).count();
+  EXPECT_TRUE(test::wait_for([&] { return gateway_state() == "server lost"; }, 6))
+      << gateway_state();
+  std::printf("cut off: the client reported \"server lost\" after %.1f s\n", lost_after);
+
+  lab.link(1, true);
+  EXPECT_TRUE(test::wait_for([&] { return client_state() == "live"; }, 15)) << client_state();
+  EXPECT_TRUE(test::wait_for([&] { return gateway_state() == "live"; }, 15)) << gateway_state();
+
+  // The host's server dies and is started again: lost, then live.
+  NetLab::stop(server, SIGKILL);
+  EXPECT_TRUE(test::wait_for([&] { return client_state() == "server lost"; }, 6)) << client_state();
+  server = server_on(lab, 1, id, kNetwork, domain);
+  EXPECT_TRUE(test::wait_for([&] { return client_state() == "live"; }, 20)) << client_state();
+  EXPECT_TRUE(test::wait_for([&] { return gateway_state() == "live"; }, 20)) << gateway_state();
+  h2.run([&] {
+    w.reset();
+    return 0;
+  });
+}
+
+} // namespace motiontrack
