@@ -9,3 +9,13 @@ add_library(motiontrack_net
   publisher.cpp)
 target_link_libraries(motiontrack_net PUBLIC motiontrack_settings PRIVATE motiontrack_idl CycloneDDS::ddsc)
 target_compile_definitions(motiontrack_net PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# DDS Security's plugins (Debian keeps them in a folder of their own).
+find_file(MOTIONTRACK_DDS_SECURITY_AUTH libdds_security_auth.so
+  PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/libddsc0debian /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}
+        /usr/local/lib NO_DEFAULT_PATH)
+set(security_plugins "")
+if(MOTIONTRACK_DDS_SECURITY_AUTH)
+  get_filename_component(security_plugins ${MOTIONTRACK_DDS_SECURITY_AUTH} DIRECTORY)
+endif()
+set_source_files_properties(participant.cpp PROPERTIES
+  COMPILE_DEFINITIONS MOTIONTRACK_DDS_SECURITY_PLUGINS="${security_plugins}")

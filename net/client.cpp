@@ -12,6 +12,7 @@
 namespace motiontrack::net {
 
 struct Client::Entities {
+  dds_entity_t participant = 0;
   dds_entity_t frames = 0, status = 0, commands = 0, replies = 0;
   dds_entity_t frames_waitset = 0; // wakes frames() as soon as a sample arrives
 };
@@ -26,14 +27,15 @@ std::string make_client_id() {
 Client::Client(Participant& p, const QosParams& qos, const std::string& stream_filter)
     : e_(std::make_unique<Entities>()), client_id_(make_client_id()),
       stream_filter_(stream_filter) {
-  const Topics t = create_topics(p.handle());
+  const dds_entity_t frames = create_topic(p.handle(), TopicKind::Frames);
+  const dds_entity_t status = create_topic(p.handle(), TopicKind::Status);
   Qos tq;
   track_qos(tq.q, qos);
   // A reader keeps more than one frame per stream, so that a client reading
   // in bursts still sees every frame of a reliable stream in order.
   dds_qset_history(tq.q, DDS_HISTORY_KEEP_LAST, std::max(qos.track_history, 256));
   e_->frames =
-      check(dds_create_reader(p.handle(), t.frames, tq.q, nullptr), "create FrameTracks reader");
+      check(dds_create_reader(p.handle(), frames, tq.q, nullptr), "create FrameTracks reader");
   // frames() sleeps on this until a sample is there (the read condition is
   // the reader's child and goes with it).
   e_->frames_waitset = check(dds_create_waitset(p.handle()), "create FrameTracks waitset");
@@ -43,18 +45,32 @@ Client::Client(Participant& p, const QosParams& qos, const std::string& stream_f
   Qos sq;
   status_qos(sq.q, qos);
   e_->status =
-      check(dds_create_reader(p.handle(), t.status, sq.q, nullptr), "create StreamStatus reader");
+      check(dds_create_reader(p.handle(), status, sq.q, nullptr), "create StreamStatus reader");
+  // The command side is made on the first call(): a client that only
+  // watches (a viewer under DDS Security, whose permissions grant no
+  // Command writer) never asks DDS for it.
+  e_->participant = p.handle();
+}
+
+void Client::open_commands() {
+  if (e_->commands)
+    return;
   Qos cq;
   command_qos(cq.q);
   e_->commands =
-      check(dds_create_writer(p.handle(), t.commands, cq.q, nullptr), "create Command writer");
+      check(dds_create_writer(e_->participant, create_topic(e_->participant, TopicKind::Commands),
+                              cq.q, nullptr),
+            "create Command writer");
   e_->replies =
-      check(dds_create_reader(p.handle(), t.replies, cq.q, nullptr), "create CommandReply reader");
+      check(dds_create_reader(e_->participant, create_topic(e_->participant, TopicKind::Replies),
+                              cq.q, nullptr),
+            "create CommandReply reader");
 }
 
 Client::~Client() {
   for (dds_entity_t e : {e_->frames_waitset, e_->frames, e_->status, e_->commands, e_->replies})
-    dds_delete(e);
+    if (e)
+      dds_delete(e);
 }
 
 std::vector<StatusData> Client::streams(double timeout_s) {
@@ -134,6 +150,7 @@ std::vector<FrameData> Client::frames(double timeout_s) {
 }
 
 std::optional<ReplyData> Client::call(CommandData c, double timeout_s) {
+  open_commands();
   c.client_id = client_id_;
   c.request_id = next_request_++;
   motiontrack_wire_Command w{};
@@ -247,12 +264,12 @@ void on_data_available(dds_entity_t reader, void* arg) {
 
 FrameListener::FrameListener(Participant& p, const QosParams& qos, Callback callback)
     : e_(std::make_unique<Entities>()), callback_(std::move(callback)) {
-  const Topics t = create_topics(p.handle());
+  const dds_entity_t frames = create_topic(p.handle(), TopicKind::Frames);
   Qos tq;
   track_qos(tq.q, qos);
   dds_listener_t* l = dds_create_listener(this);
   dds_lset_data_available(l, &on_data_available);
-  e_->reader = dds_create_reader(p.handle(), t.frames, tq.q, l);
+  e_->reader = dds_create_reader(p.handle(), frames, tq.q, l);
   dds_delete_listener(l); // the reader keeps its own copy
   check(e_->reader, "create FrameTracks reader with a listener");
 }

@@ -32,6 +32,8 @@ public:
   // The next frames (in order per stream), waiting up to timeout_s.
   std::vector<FrameData> frames(double timeout_s);
   // Sends a command and waits for its reply; std::nullopt after timeout_s.
+  // The first call creates the command writer and reply reader; throws
+  // std::runtime_error when DDS refuses them (DDS Security: a viewer).
   std::optional<ReplyData> call(CommandData command, double timeout_s);
   // True while some server's writers are alive (liveliness).
   bool server_alive();
@@ -40,6 +42,7 @@ public:
   struct Entities;
 
 private:
+  void open_commands();
   std::unique_ptr<Entities> e_;
   std::string client_id_, stream_filter_;
   int64_t next_request_ = 1;

@@ -96,4 +96,14 @@ struct QosParams {
   double liveliness_s = 2.0;    // a server silent this long is reported not alive
 };
 
+// DDS Security (authentication, access control, encryption: the OMG
+// standard, Cyclone DDS's plugins) for one participant: the folder that
+// scripts/make-dds-security.sh made, and which identity in it is this
+// program's. Off when dir is empty.
+struct DdsSecurity {
+  std::string dir;      // identity_ca.pem, permissions_ca.pem, governance.p7s, permissions.p7s
+  std::string identity; // DIR/IDENTITY.cert.pem and DIR/IDENTITY.key.pem
+  bool enabled() const { return !dir.empty(); }
+};
+
 } // namespace motiontrack::net

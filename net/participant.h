@@ -8,13 +8,17 @@
 #include <cstdint>
 #include <string>
 
+#include "net/net_types.h"
+
 namespace motiontrack::net {
 
 class Participant {
 public:
   // config: a Cyclone DDS XML file (or "" for the default described above).
-  // Throws std::runtime_error naming the call and the DDS error.
-  explicit Participant(const std::string& config = {}, uint32_t domain = 0);
+  // Throws std::runtime_error naming the call and the DDS error, or the
+  // security file that is missing.
+  explicit Participant(const std::string& config = {}, uint32_t domain = 0,
+                       const DdsSecurity& security = {});
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -27,6 +31,11 @@ private:
   int32_t participant_ = 0;
   std::string config_;
 };
+
+// What is wrong with a DDS Security setting, "" when nothing: an identity
+// that is no file name, or the first of its six files that is missing.
+// The configs call it where they are read, the participant before DDS.
+std::string security_problem(const DdsSecurity& security);
 
 // The loopback-only default configuration shipped in configs/.
 std::string default_dds_config();

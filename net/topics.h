@@ -2,6 +2,9 @@
 // of each kind of endpoint, written once for writers and readers alike.
 #pragma once
 
+#include <stdexcept>
+#include <string>
+
 #include <dds/dds.h>
 
 #include "motiontrack.h"
@@ -14,26 +17,42 @@ struct Topics {
   dds_entity_t frames, tracks, motion, status, commands, replies;
 };
 
+// One topic. A participant creates only those it uses: under DDS Security
+// creating a topic is itself checked against the participant's
+// permissions (a viewer may not create Command).
+enum class TopicKind { Frames, Tracks, Motion, Status, Commands, Replies };
+
+inline dds_entity_t create_topic(dds_entity_t participant, TopicKind k) {
+  const auto make = [&](const dds_topic_descriptor_t* d, const char* name) {
+    return check(dds_create_topic(participant, d, name, nullptr, nullptr),
+                 std::string("create topic ") + name);
+  };
+  switch (k) {
+  case TopicKind::Frames:
+    return make(&motiontrack_wire_FrameTracks_desc, "motiontrack/FrameTracks");
+  case TopicKind::Tracks:
+    return make(&motiontrack_wire_Track_desc, "motiontrack/Track");
+  case TopicKind::Motion:
+    return make(&motiontrack_wire_CameraMotion_desc, "motiontrack/CameraMotion");
+  case TopicKind::Status:
+    return make(&motiontrack_wire_StreamStatus_desc, "motiontrack/StreamStatus");
+  case TopicKind::Commands:
+    return make(&motiontrack_wire_Command_desc, "motiontrack/Command");
+  case TopicKind::Replies:
+    return make(&motiontrack_wire_CommandReply_desc, "motiontrack/CommandReply");
+  }
+  throw std::logic_error("unknown topic kind");
+}
+
+// Every topic (a server's publisher and command server use them all).
 inline Topics create_topics(dds_entity_t participant) {
   Topics t{};
-  t.frames = check(dds_create_topic(participant, &motiontrack_wire_FrameTracks_desc,
-                                    "motiontrack/FrameTracks", nullptr, nullptr),
-                   "create topic FrameTracks");
-  t.tracks = check(dds_create_topic(participant, &motiontrack_wire_Track_desc, "motiontrack/Track",
-                                    nullptr, nullptr),
-                   "create topic Track");
-  t.motion = check(dds_create_topic(participant, &motiontrack_wire_CameraMotion_desc,
-                                    "motiontrack/CameraMotion", nullptr, nullptr),
-                   "create topic CameraMotion");
-  t.status = check(dds_create_topic(participant, &motiontrack_wire_StreamStatus_desc,
-                                    "motiontrack/StreamStatus", nullptr, nullptr),
-                   "create topic StreamStatus");
-  t.commands = check(dds_create_topic(participant, &motiontrack_wire_Command_desc,
-                                      "motiontrack/Command", nullptr, nullptr),
-                     "create topic Command");
-  t.replies = check(dds_create_topic(participant, &motiontrack_wire_CommandReply_desc,
-                                     "motiontrack/CommandReply", nullptr, nullptr),
-                    "create topic CommandReply");
+  t.frames = create_topic(participant, TopicKind::Frames);
+  t.tracks = create_topic(participant, TopicKind::Tracks);
+  t.motion = create_topic(participant, TopicKind::Motion);
+  t.status = create_topic(participant, TopicKind::Status);
+  t.commands = create_topic(participant, TopicKind::Commands);
+  t.replies = create_topic(participant, TopicKind::Replies);
   return t;
 }
 

@@ -27,6 +27,7 @@ packages=(
   gstreamer1.0-plugins-bad gstreamer1.0-plugins-ugly gstreamer1.0-libav
   gir1.2-gst-rtsp-server-1.0 python3-gi
   iproute2                              # network namespaces: the lab of hosts (scripts/netlab.sh)
+  openssl                               # DDS Security: the CAs, certificates and signed documents
   chromium                              # the web page's tests, headless (never a downloaded browser)
 )
 # Node.js runs the browser tests (playwright-core drives chromium); the

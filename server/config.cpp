@@ -1,5 +1,7 @@
 #include "server/config.h"
 
+#include "net/participant.h"
+
 #include "net/limits.h"
 #include "pipeline/synthetic_scene.h"
 
@@ -448,6 +450,22 @@ ServerConfig parse_config(const std::string& text, const std::string& name) {
       ps.get("quality", pv.quality, 1, 100);
       ps.get("fps", pv.fps, 0.1, 120);
       ps.finish();
+    }
+    {
+      // DDS Security: every file checked here, so that --check catches a
+      // missing one, not the start.
+      Section ss = s.section("security");
+      auto& sec = c.dds.security;
+      ss.get("dir", sec.dir);
+      ss.get("identity", sec.identity);
+      if (!sec.dir.empty()) {
+        namespace fs = std::filesystem;
+        if (fs::path(sec.dir).is_relative())
+          sec.dir = (fs::path(name).parent_path() / sec.dir).string();
+        if (const std::string why = net::security_problem(sec); !why.empty())
+          ss.fail(ss.child("dir"), "dir", why);
+      }
+      ss.finish();
     }
     s.finish();
     if (!c.dds.config.empty() && c.dds.config.find('<') == std::string::npos &&

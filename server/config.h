@@ -51,6 +51,7 @@ struct DdsConfig {
   // written before the match is lost); 0: start at once.
   double wait_for_readers_s = 0;
   PreviewConfig preview;
+  net::DdsSecurity security{"", "server"}; // off unless dir is given
 };
 
 struct ServerConfig {

@@ -153,6 +153,11 @@ int main(int argc, char** argv) {
   app.add_option("--dds-config", dds_config,
                  "Cyclone DDS XML (default: CYCLONEDDS_URI, else the loopback-only config)");
   app.add_option("--timeout", timeout, "seconds to wait for a server");
+  net::DdsSecurity security;
+  app.add_option("--security", security.dir,
+                 "DDS Security: the folder scripts/make-dds-security.sh made (off when not given)");
+  app.add_option("--identity", security.identity,
+                 "DDS Security: this client's identity in that folder (operator, viewer, ...)");
   int domain = 0;
   app.add_option("--domain", domain, "DDS domain id (the server's dds.domain)")
       ->check(CLI::Range(0, 232));
@@ -221,7 +226,11 @@ int main(int argc, char** argv) {
                            return std::vector<net::FrameData>{std::move(f)};
                          });
     }
-    net::Participant participant(dds_config, uint32_t(domain));
+    if (security.enabled() && security.identity.empty()) {
+      std::fprintf(stderr, "--security needs --identity\n");
+      return 2;
+    }
+    net::Participant participant(dds_config, uint32_t(domain), security);
     net::QosParams qos;
     qos.reliable_tracks = reliable;
     net::Client client(participant, qos, *watch || *overlay ? stream : std::string());

@@ -15,7 +15,8 @@ namespace motiontrack {
 Server::Server(const ServerConfig& config) : config_(config) {
   const ServerConfig& cfg = config_;
   if (cfg.dds.enabled) {
-    dds_ = std::make_unique<net::Participant>(cfg.dds.config, uint32_t(cfg.dds.domain));
+    dds_ = std::make_unique<net::Participant>(cfg.dds.config, uint32_t(cfg.dds.domain),
+                                             cfg.dds.security);
     publisher_ = std::make_shared<net::Publisher>(*dds_, cfg.dds.qos);
     if (cfg.dds.preview.enabled)
       previews_ = std::make_shared<PreviewSink>(std::make_shared<net::PreviewPublisher>(*dds_),

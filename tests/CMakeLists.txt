@@ -137,3 +137,14 @@ target_compile_definitions(test_lab PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SO
   MOTIONTRACK_WEB_BIN="$<TARGET_FILE:motiontrack-web>")
 add_dependencies(test_lab motiontrack-server motiontrack-client motiontrack-web)
 gtest_discover_tests(test_lab DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "lab;dds" RUN_SERIAL TRUE TIMEOUT 180)
+
+# DDS Security (issue 13): the certificates and signed documents of
+# scripts/make-dds-security.sh, a real server and clients with Cyclone's
+# security plugins, loopback and a domain of its own.
+add_executable(test_security test_security.cpp)
+target_link_libraries(test_security PRIVATE motiontrack_settings GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_security PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>"
+  MOTIONTRACK_CLIENT_BIN="$<TARGET_FILE:motiontrack-client>")
+add_dependencies(test_security motiontrack-server motiontrack-client)
+gtest_discover_tests(test_security DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "dds;security" RUN_SERIAL TRUE TIMEOUT 180)

@@ -317,4 +317,13 @@ TEST(Config, NamedDetectorWithoutModelsIsRefused) {
   EXPECT_EQ(n.detector.kind, DetectorKind::Ncc);
 }
 
+// DDS Security's files are checked when the config is read (so --check
+// finds a missing one), naming the key and the file.
+TEST(Config, RefusesADdsSecurityFolderWithoutItsFiles) {
+  const std::string e =
+      refusal(std::string("dds:\n  security:\n    dir: /nonexistent-dir\n") + kStream);
+  EXPECT_NE(e.find("dds.security.dir"), std::string::npos) << e;
+  EXPECT_NE(e.find("/nonexistent-dir/identity_ca.pem not found"), std::string::npos) << e;
+}
+
 } // namespace motiontrack

@@ -8,7 +8,7 @@
 namespace motiontrack::web {
 
 Gateway::Gateway(const GatewayConfig& config)
-    : cfg_(config), participant_(config.dds_config, uint32_t(config.dds_domain)) {
+    : cfg_(config), participant_(config.dds_config, uint32_t(config.dds_domain), config.dds_security) {
   status_client_ = std::make_unique<net::Client>(participant_);
   command_client_ = std::make_unique<net::Client>(participant_);
   status_thread_ = std::thread([this] { run_status(); });

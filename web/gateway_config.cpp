@@ -11,6 +11,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "net/participant.h"
+
 namespace motiontrack::web {
 
 namespace {
@@ -144,6 +146,20 @@ GatewayConfig parse_gateway_config(const std::string& text, const std::string& n
     MapReader d = top.map("dds");
     d.read("config", c.dds_config);
     d.read("domain", c.dds_domain, 0, 232);
+    {
+      MapReader sec = d.map("security");
+      sec.read("dir", c.dds_security.dir);
+      sec.read("identity", c.dds_security.identity);
+      if (!c.dds_security.dir.empty()) {
+        namespace fs = std::filesystem;
+        auto& dir = c.dds_security.dir;
+        if (fs::path(dir).is_relative())
+          dir = (fs::path(name).parent_path() / dir).string();
+        if (const std::string why = net::security_problem(c.dds_security); !why.empty())
+          throw sec.error(sec.at("dir"), "dds.security.dir", why);
+      }
+      sec.done();
+    }
     d.done();
   }
   top.done();

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "net/net_types.h"
+
 namespace motiontrack::web {
 
 class GatewayConfigError : public std::runtime_error {
@@ -34,6 +36,9 @@ struct GatewayConfig {
   // loopback-only configs/cyclonedds-loopback.xml).
   std::string dds_config;
   int dds_domain = 0;
+  // DDS Security (dds.security: dir, identity): off unless dir is given;
+  // the gateway commands servers, so its identity is "gateway" (operator).
+  net::DdsSecurity dds_security{"", "gateway"};
 };
 
 GatewayConfig load_gateway_config(const std::string& path);
