@@ -64,8 +64,8 @@ net::FrameData frame(const std::string& stream, int tracks, int64_t seq) {
 }
 
 // The subscriber process: records (tracks, latency) until told the run is over.
-int subscriber(const std::string& out_file, double seconds) {
-  net::Participant p;
+int subscriber(const std::string& out_file, double seconds, const std::string& security) {
+  net::Participant p({}, 0, {security, "viewer"});
   net::QosParams qos;
   qos.reliable_tracks = true;
   qos.track_history = 16;
@@ -129,18 +129,21 @@ double ddsperf_round_trip_us(double seconds) {
 
 int main(int argc, char** argv) {
   CLI::App app{"MotionTrack DDS latency benchmark"};
-  std::string sub_out, out_json;
+  std::string sub_out, out_json, security;
   double seconds = 4;
   int rate = 100;
   app.add_option("--subscriber", sub_out, "(internal) run as the subscriber, write here");
   app.add_option("--seconds", seconds, "seconds per track count");
   app.add_option("--rate", rate, "FrameTracks samples per second in the latency phase");
   app.add_option("--json", out_json, "write the results here");
+  app.add_option("--security", security,
+                 "DDS Security: a folder of scripts/make-dds-security.sh (publisher: server, "
+                 "subscriber: viewer); ddsperf stays without");
   CLI11_PARSE(app, argc, argv);
   const std::vector<int> sizes = {1, 16, 128};
   const double total = seconds * double(sizes.size()) + seconds + 6;
   if (!sub_out.empty())
-    return subscriber(sub_out, total);
+    return subscriber(sub_out, total, security);
 
   try {
     // The same loopback-only configuration for ddsperf and both processes.
@@ -152,10 +155,14 @@ int main(int argc, char** argv) {
     const std::string tmp = "/tmp/motiontrack-dds-bench-" + std::to_string(::getpid()) + ".json";
     const pid_t child = ::fork();
     if (child == 0) {
-      ::execl("/proc/self/exe", argv[0], "--subscriber", tmp.c_str(), nullptr);
+      if (security.empty())
+        ::execl("/proc/self/exe", argv[0], "--subscriber", tmp.c_str(), nullptr);
+      else
+        ::execl("/proc/self/exe", argv[0], "--subscriber", tmp.c_str(), "--security",
+                security.c_str(), nullptr);
       std::_Exit(127);
     }
-    net::Participant p;
+    net::Participant p({}, 0, {security, "server"});
     net::QosParams qos;
     qos.reliable_tracks = true;
     qos.track_history = 16;
@@ -195,6 +202,7 @@ int main(int argc, char** argv) {
     std::ifstream in(tmp);
     json r = json::parse(in);
     std::remove(tmp.c_str());
+    r["security"] = !security.empty();
     r["ddsperf_rtt_us"] = rtt;
     r["ddsperf_one_way_us"] = rtt / 2;
     r["throughput_sent"] = sent;
