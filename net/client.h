@@ -1,6 +1,13 @@
-// The client library behind motiontrack-client (and any other client):
-// stream statuses, each stream's FrameTracks as they come, and commands
-// with their replies. Not thread-safe: one thread uses a Client.
+// The client library behind motiontrack-client, the web gateway and any
+// other client, in parts that a program takes as it needs them:
+//   StatusReader   every stream's status, "server lost" when its server goes;
+//   CommandCaller  commands with their replies (only an operator needs it:
+//                  under DDS Security a viewer may not have one);
+//   FrameListener  FrameTracks pushed as they arrive (the gateway);
+//   Client         the three a command-line client uses, with FrameTracks
+//                  polled in order (frames()).
+// Not thread-safe: one thread uses each object (FrameListener's callback
+// runs on DDS's thread).
 #pragma once
 
 #include <functional>
@@ -15,6 +22,46 @@
 
 namespace motiontrack::net {
 
+class StatusReader {
+public:
+  explicit StatusReader(Participant& participant, const QosParams& qos = {});
+  ~StatusReader();
+  StatusReader(const StatusReader&) = delete;
+  StatusReader& operator=(const StatusReader&) = delete;
+  // Every stream's latest status, waiting up to timeout_s for at least one.
+  // A stream whose server is gone (no live writer of its status: killed,
+  // or silent past the liveliness lease) has state "server lost", unless
+  // it had ended or failed before.
+  std::vector<StatusData> streams(double timeout_s);
+
+  struct Entities;
+
+private:
+  std::unique_ptr<Entities> e_;
+  std::map<std::string, StatusData> status_;
+};
+
+class CommandCaller {
+public:
+  // Creates the Command writer and the CommandReply reader; throws
+  // std::runtime_error when DDS refuses them (DDS Security: a viewer).
+  explicit CommandCaller(Participant& participant);
+  ~CommandCaller();
+  CommandCaller(const CommandCaller&) = delete;
+  CommandCaller& operator=(const CommandCaller&) = delete;
+  // Sends a command and waits for its reply; std::nullopt after timeout_s.
+  std::optional<ReplyData> call(CommandData command, double timeout_s);
+  const std::string& client_id() const { return client_id_; }
+
+  struct Entities;
+
+private:
+  std::unique_ptr<Entities> e_;
+  std::string client_id_;
+  int64_t next_request_ = 1;
+  bool first_call_ = true;
+};
+
 class Client {
 public:
   // stream_filter: only this stream's frames are kept ("" for all).
@@ -24,30 +71,23 @@ public:
   Client(const Client&) = delete;
   Client& operator=(const Client&) = delete;
 
-  // Every stream's latest status, waiting up to timeout_s for at least one.
-  // A stream whose server is gone (no live writer of its status: killed,
-  // or silent past the liveliness lease) has state "server lost", unless
-  // it had ended or failed before.
-  std::vector<StatusData> streams(double timeout_s);
+  std::vector<StatusData> streams(double timeout_s) { return status_.streams(timeout_s); }
   // The next frames (in order per stream), waiting up to timeout_s.
   std::vector<FrameData> frames(double timeout_s);
-  // Sends a command and waits for its reply; std::nullopt after timeout_s.
-  // The first call creates the command writer and reply reader; throws
-  // std::runtime_error when DDS refuses them (DDS Security: a viewer).
+  // The first call makes the CommandCaller (a client that only watches
+  // never asks DDS for a Command writer); throws when DDS refuses it.
   std::optional<ReplyData> call(CommandData command, double timeout_s);
   // True while some server's writers are alive (liveliness).
   bool server_alive();
-  const std::string& client_id() const { return client_id_; }
 
   struct Entities;
 
 private:
-  void open_commands();
+  Participant& participant_;
   std::unique_ptr<Entities> e_;
-  std::string client_id_, stream_filter_;
-  int64_t next_request_ = 1;
-  bool first_call_ = true;
-  std::map<std::string, StatusData> status_;
+  std::string stream_filter_;
+  StatusReader status_;
+  std::unique_ptr<CommandCaller> commands_;
 };
 
 // Push delivery of FrameTracks: the callback runs on Cyclone DDS's receive

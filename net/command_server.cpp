@@ -32,19 +32,13 @@ CommandServer::~CommandServer() {
 void CommandServer::run() {
   while (!stop_.load()) {
     dds_waitset_wait(waitset_, nullptr, 0, DDS_SECS(1));
-    void* samples[16] = {nullptr};
-    dds_sample_info_t infos[16];
-    const int n = dds_take(reader_, samples, infos, 16, 16);
-    if (n <= 0)
-      continue;
     std::vector<CommandData> commands;
-    for (int i = 0; i < n; ++i) {
-      if (!infos[i].valid_data)
-        continue;
-      commands.push_back(
-          wire::from_wire(*static_cast<const motiontrack_wire_Command*>(samples[i])));
+    {
+      const Taken<motiontrack_wire_Command, 16> taken(reader_);
+      for (int i = 0; i < taken.size(); ++i)
+        if (taken.info(i).valid_data)
+          commands.push_back(wire::from_wire(taken[i]));
     }
-    dds_return_loan(reader_, samples, n);
     for (const auto& c : commands) {
       ReplyData r;
       try {

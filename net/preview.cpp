@@ -69,18 +69,7 @@ int PreviewPublisher::readers(const std::string& stream_id) {
 }
 
 void PreviewPublisher::publish(const PreviewData& p) {
-  motiontrack_wire_Preview w{};
-  w.stream_id = wire::cstr(p.stream_id);
-  w.frame_seq = p.frame_seq;
-  w.capture_ns = p.capture_ns;
-  w.publish_ns = p.publish_ns;
-  w.width = p.width;
-  w.height = p.height;
-  w.source_width = p.source_width;
-  w.source_height = p.source_height;
-  w.jpeg._length = w.jpeg._maximum = uint32_t(p.jpeg.size());
-  w.jpeg._buffer = const_cast<uint8_t*>(p.jpeg.data());
-  w.jpeg._release = false;
+  const motiontrack_wire_Preview w = wire::to_wire(p);
   std::lock_guard lock(mu_);
   check(dds_write(writer(p.stream_id), &w), "write Preview");
 }
@@ -89,27 +78,10 @@ namespace {
 
 void on_preview(dds_entity_t reader, void* arg) {
   auto* self = static_cast<PreviewSubscription*>(arg);
-  void* samples[4] = {nullptr};
-  dds_sample_info_t infos[4];
-  const int n = dds_take(reader, samples, infos, 4, 4);
-  for (int i = 0; i < n; ++i) {
-    if (!infos[i].valid_data)
-      continue;
-    const auto* w = static_cast<const motiontrack_wire_Preview*>(samples[i]);
-    PreviewData p;
-    p.stream_id = wire::str(w->stream_id);
-    p.frame_seq = w->frame_seq;
-    p.capture_ns = w->capture_ns;
-    p.publish_ns = w->publish_ns;
-    p.width = w->width;
-    p.height = w->height;
-    p.source_width = w->source_width;
-    p.source_height = w->source_height;
-    p.jpeg.assign(w->jpeg._buffer, w->jpeg._buffer + w->jpeg._length);
-    self->deliver(std::move(p));
-  }
-  if (n > 0)
-    dds_return_loan(reader, samples, n);
+  const Taken<motiontrack_wire_Preview, 4> taken(reader);
+  for (int i = 0; i < taken.size(); ++i)
+    if (taken.info(i).valid_data)
+      self->deliver(wire::from_wire(taken[i]));
 }
 
 } // namespace

@@ -74,22 +74,7 @@ void Publisher::publish_motion(const MotionData& m) {
 }
 
 void Publisher::publish_status(const StatusData& s) {
-  motiontrack_wire_StreamStatus w{};
-  w.stream_id = wire::cstr(s.stream_id);
-  w.uri = wire::cstr(s.uri);
-  w.kind = wire::cstr(s.kind);
-  w.width = s.width;
-  w.height = s.height;
-  w.fps = s.fps;
-  w.measured_fps = s.measured_fps;
-  w.state = wire::cstr(s.state);
-  w.captured = s.captured;
-  w.processed = s.processed;
-  w.dropped = s.dropped;
-  w.skipped = s.skipped;
-  w.reconnects = s.reconnects;
-  w.targets = s.targets;
-  w.last_error = wire::cstr(s.last_error);
+  const motiontrack_wire_StreamStatus w = wire::to_wire(s);
   std::lock_guard lock(status_mu_);
   check(dds_write(e_->status, &w), "write StreamStatus");
 }

@@ -98,4 +98,102 @@ inline CommandData from_wire(const motiontrack_wire_Command& c) {
   return d;
 }
 
+inline StatusData from_wire(const motiontrack_wire_StreamStatus& w) {
+  StatusData s;
+  s.stream_id = str(w.stream_id);
+  s.uri = str(w.uri);
+  s.kind = str(w.kind);
+  s.width = w.width;
+  s.height = w.height;
+  s.fps = w.fps;
+  s.measured_fps = w.measured_fps;
+  s.state = str(w.state);
+  s.captured = w.captured;
+  s.processed = w.processed;
+  s.dropped = w.dropped;
+  s.skipped = w.skipped;
+  s.reconnects = w.reconnects;
+  s.targets = w.targets;
+  s.last_error = str(w.last_error);
+  return s;
+}
+
+// To the wire, pointing into c (valid while c is).
+inline motiontrack_wire_Command to_wire(const CommandData& c) {
+  motiontrack_wire_Command w{};
+  w.client_id = cstr(c.client_id);
+  w.request_id = c.request_id;
+  w.kind = motiontrack_wire_CommandKind(c.kind);
+  w.stream_id = cstr(c.stream_id);
+  w.box = to_wire(c.box);
+  w.label = cstr(c.label);
+  w.track_id = c.track_id;
+  return w;
+}
+
+inline ReplyData from_wire(const motiontrack_wire_CommandReply& r) {
+  ReplyData d;
+  d.client_id = str(r.client_id);
+  d.request_id = r.request_id;
+  d.ok = r.ok;
+  d.has_stream = r.has_stream;
+  d.error = str(r.error);
+  d.track_id = r.track_id;
+  for (uint32_t k = 0; k < r.targets._length; ++k)
+    d.targets.push_back(from_wire(r.targets._buffer[k]));
+  return d;
+}
+
+inline PreviewData from_wire(const motiontrack_wire_Preview& w) {
+  PreviewData p;
+  p.stream_id = str(w.stream_id);
+  p.frame_seq = w.frame_seq;
+  p.capture_ns = w.capture_ns;
+  p.publish_ns = w.publish_ns;
+  p.width = w.width;
+  p.height = w.height;
+  p.source_width = w.source_width;
+  p.source_height = w.source_height;
+  p.jpeg.assign(w.jpeg._buffer, w.jpeg._buffer + w.jpeg._length);
+  return p;
+}
+
+// To the wire, pointing into s (valid while s is).
+inline motiontrack_wire_StreamStatus to_wire(const StatusData& s) {
+  motiontrack_wire_StreamStatus w{};
+  w.stream_id = cstr(s.stream_id);
+  w.uri = cstr(s.uri);
+  w.kind = cstr(s.kind);
+  w.width = s.width;
+  w.height = s.height;
+  w.fps = s.fps;
+  w.measured_fps = s.measured_fps;
+  w.state = cstr(s.state);
+  w.captured = s.captured;
+  w.processed = s.processed;
+  w.dropped = s.dropped;
+  w.skipped = s.skipped;
+  w.reconnects = s.reconnects;
+  w.targets = s.targets;
+  w.last_error = cstr(s.last_error);
+  return w;
+}
+
+// To the wire, pointing into p's picture (valid while p is).
+inline motiontrack_wire_Preview to_wire(const PreviewData& p) {
+  motiontrack_wire_Preview w{};
+  w.stream_id = cstr(p.stream_id);
+  w.frame_seq = p.frame_seq;
+  w.capture_ns = p.capture_ns;
+  w.publish_ns = p.publish_ns;
+  w.width = p.width;
+  w.height = p.height;
+  w.source_width = p.source_width;
+  w.source_height = p.source_height;
+  w.jpeg._length = w.jpeg._maximum = uint32_t(p.jpeg.size());
+  w.jpeg._buffer = const_cast<uint8_t*>(p.jpeg.data());
+  w.jpeg._release = false;
+  return w;
+}
+
 } // namespace motiontrack::net::wire

@@ -8,9 +8,9 @@
 namespace motiontrack::web {
 
 Gateway::Gateway(const GatewayConfig& config)
-    : cfg_(config), participant_(config.dds_config, uint32_t(config.dds_domain), config.dds_security) {
-  status_client_ = std::make_unique<net::Client>(participant_);
-  command_client_ = std::make_unique<net::Client>(participant_);
+    : cfg_(config),
+      participant_(config.dds_config, uint32_t(config.dds_domain), config.dds_security) {
+  status_reader_ = std::make_unique<net::StatusReader>(participant_);
   status_thread_ = std::thread([this] { run_status(); });
   frames_listener_ = std::make_unique<net::FrameListener>(
       participant_, net::QosParams{}, [this](const net::FrameData& f) { on_frame(f); });
@@ -39,14 +39,27 @@ std::vector<net::StatusData> Gateway::streams() const {
 
 std::optional<net::ReplyData> Gateway::command(net::CommandData c) {
   std::lock_guard lock(command_mu_);
-  return command_client_->call(std::move(c), cfg_.command_timeout_s);
+  // Made on the first command: a gateway whose DDS identity may only read
+  // (a viewer's) still shows every stream, and says why it cannot command.
+  if (!commands_) {
+    try {
+      commands_ = std::make_unique<net::CommandCaller>(participant_);
+    } catch (const std::exception& e) {
+      net::ReplyData refused;
+      refused.ok = false;
+      refused.has_stream = true;
+      refused.error = std::string("this gateway may not send commands: ") + e.what();
+      return refused;
+    }
+  }
+  return commands_->call(std::move(c), cfg_.command_timeout_s);
 }
 
 void Gateway::run_status() {
   std::unique_lock lock(stop_mu_);
   while (!stopping_) {
     lock.unlock();
-    std::vector<net::StatusData> s = status_client_->streams(0);
+    std::vector<net::StatusData> s = status_reader_->streams(0);
     std::sort(s.begin(), s.end(),
               [](const auto& a, const auto& b) { return a.stream_id < b.stream_id; });
     const Message msg = std::make_shared<const std::string>(status_message(s));

@@ -8,8 +8,9 @@
 // each message once and post it to the viewers: never a wait on a socket;
 // a picture goes out with its own frame's tracks, see viewer.h);
 // a status thread polls statuses and pushes them every status_interval_s;
-// commands are serialised on one Client (net::Client is single-threaded),
-// called from civetweb's request threads.
+// commands, called from civetweb's request threads, are serialised on one
+// CommandCaller (single-threaded), made on the first command. One
+// FrameTracks reader in all: the listener.
 #pragma once
 
 #include <atomic>
@@ -68,15 +69,15 @@ private:
 
   mutable std::mutex status_mu_;
   std::vector<net::StatusData> status_;
-  std::unique_ptr<net::Client> status_client_;
+  std::unique_ptr<net::StatusReader> status_reader_;
 
   std::mutex command_mu_;
-  std::unique_ptr<net::Client> command_client_;
+  std::unique_ptr<net::CommandCaller> commands_; // made on the first command
 
   mutable std::mutex viewers_mu_;
   std::vector<std::shared_ptr<Viewer>> viewers_;
   Viewer::Counters departed_; // the counters of viewers gone (with viewers_mu_)
-  std::mutex previews_mu_; // previews_ (never held while a reader is created or deleted)
+  std::mutex previews_mu_;    // previews_ (never held while a reader is created or deleted)
   struct PreviewRef {
     std::unique_ptr<net::PreviewSubscription> sub;
     int viewers = 0;
