@@ -155,7 +155,8 @@ def main():
             c = cpu_s(w[0].pid)
             if w[3] and w[3][1] is not None and c is not None and now > w[3][0]:
                 watcher_cpu.append(100 * (c - w[3][1]) / (now - w[3][0]))
-            w[0].send_signal(signal.SIGINT)
+            # SIGTERM: a background shell starts its jobs with SIGINT ignored.
+            w[0].send_signal(signal.SIGTERM)
             w[0].wait(10)
             watchers.remove(w)
         # Viewers for 3 s.
@@ -190,7 +191,7 @@ def main():
         time.sleep(max(0.0, t0 + tick - time.monotonic()))
 
     for w in watchers:
-        w[0].send_signal(signal.SIGINT)
+        w[0].send_signal(signal.SIGTERM)
         w[0].wait(10)
     for v in viewers:
         v.wait(30)
