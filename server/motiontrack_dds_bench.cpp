@@ -129,7 +129,7 @@ double ddsperf_round_trip_us(double seconds) {
 
 int main(int argc, char** argv) {
   CLI::App app{"MotionTrack DDS latency benchmark"};
-  std::string sub_out, out_json, security;
+  std::string sub_out, out_json, security, netns;
   double seconds = 4;
   int rate = 100;
   app.add_option("--subscriber", sub_out, "(internal) run as the subscriber, write here");
@@ -139,6 +139,9 @@ int main(int argc, char** argv) {
   app.add_option("--security", security,
                  "DDS Security: a folder of scripts/make-dds-security.sh (publisher: server, "
                  "subscriber: viewer); ddsperf stays without");
+  app.add_option("--subscriber-netns", netns,
+                 "run the subscriber in this network namespace (a host of scripts/netlab.sh), "
+                 "so that the samples cross a link");
   CLI11_PARSE(app, argc, argv);
   const std::vector<int> sizes = {1, 16, 128};
   const double total = seconds * double(sizes.size()) + seconds + 6;
@@ -155,11 +158,20 @@ int main(int argc, char** argv) {
     const std::string tmp = "/tmp/motiontrack-dds-bench-" + std::to_string(::getpid()) + ".json";
     const pid_t child = ::fork();
     if (child == 0) {
-      if (security.empty())
-        ::execl("/proc/self/exe", argv[0], "--subscriber", tmp.c_str(), nullptr);
-      else
-        ::execl("/proc/self/exe", argv[0], "--subscriber", tmp.c_str(), "--security",
-                security.c_str(), nullptr);
+      std::vector<std::string> args;
+      if (!netns.empty())
+        args = {"/usr/sbin/ip", "netns", "exec", netns};
+      char self[4096] = {0};
+      if (::readlink("/proc/self/exe", self, sizeof self - 1) <= 0)
+        std::_Exit(127);
+      args.insert(args.end(), {self, "--subscriber", tmp});
+      if (!security.empty())
+        args.insert(args.end(), {"--security", security});
+      std::vector<char*> cargs;
+      for (auto& a : args)
+        cargs.push_back(a.data());
+      cargs.push_back(nullptr);
+      ::execv(cargs[0], cargs.data());
       std::_Exit(127);
     }
     net::Participant p({}, 0, {security, "server"});
@@ -203,6 +215,7 @@ int main(int argc, char** argv) {
     json r = json::parse(in);
     std::remove(tmp.c_str());
     r["security"] = !security.empty();
+    r["subscriber_netns"] = netns;
     r["ddsperf_rtt_us"] = rtt;
     r["ddsperf_one_way_us"] = rtt / 2;
     r["throughput_sent"] = sent;
