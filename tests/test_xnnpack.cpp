@@ -1,6 +1,7 @@
 // The XNNPACK converter: its host ops against hand-worked results, whole
 // NanoTrack graphs against OpenCV DNN (the reference backend) on the same
 // inputs, and graphs it must refuse, with the node and operator named.
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -360,6 +361,30 @@ TEST(XnnpackProgram, SmallGraphMatchesHandResult) {
     EXPECT_NEAR(out.data[i], std::exp(std::max(0.0f, float(i % 3) - 1.0f) * c[i % 4]), 1e-6);
   }
   EXPECT_EQ(p.summary(), "1 XNNPACK runtimes (2 nodes), 1 host steps");
+}
+
+// Found by fuzz_onnx_program in its 10-minute run (issue 12): a 1 KB model
+// whose 2448 x 2448 MatMul, within the old bounds (256 MiB a value, 1 GiB
+// in all), took 3.5 s of CPU under ASan. The bounds are now 16 MiB a value
+// and 64 MiB in all (4x NanoTrack's need): the model is refused at once.
+TEST(XnnpackProgramLimits, AModelThatAsksForTooMuchTensorMemoryIsRefused) {
+  const std::filesystem::path input = std::filesystem::path(MOTIONTRACK_SOURCE_DIR) /
+                                      "tests/fuzz/corpus/fuzz_onnx_program/timeout-large-tensors";
+  std::ifstream in(input, std::ios::binary);
+  ASSERT_TRUE(in) << input;
+  const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    const onnx::Graph g = onnx::read_graph(bytes);
+    XnnpackProgram program(g);
+    program.run();
+    FAIL() << "accepted";
+  } catch (const XnnpackError& e) {
+    // The node named with the shape it asked for (a 2448 x 2448 MatMul).
+    EXPECT_NE(std::string(e.what()).find("too large"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("MatMul"), std::string::npos) << e.what();
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
 }
 
 } // namespace

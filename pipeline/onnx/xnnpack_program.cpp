@@ -18,9 +18,12 @@ using host::Dims;
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr size_t kPadFloats = XNN_EXTRA_BYTES / sizeof(float) + 1;
 // Bounds on what a model can make the program allocate: one value, and all
-// buffers together (a hostile model must not exhaust memory).
-constexpr size_t kMaxValueElements = size_t(1) << 26; // 256 MiB of floats
-constexpr size_t kMaxTotalElements = size_t(1) << 28; // 1 GiB
+// buffers together (a hostile model must not exhaust memory or time).
+// NanoTrack v2 and v3 need under 16 MiB in all. With 256 MiB a value and
+// 1 GiB in all, a 1 KB model found by the fuzzer (a 2448 x 2448 MatMul)
+// took 3.5 s of CPU under ASan; 4x what the real models need is enough.
+constexpr size_t kMaxValueElements = size_t(1) << 22; // 16 MiB of floats
+constexpr size_t kMaxTotalElements = size_t(1) << 24; // 64 MiB
 
 // The element count, or kMaxValueElements + 1 when it is larger (no overflow).
 size_t bounded_elements(const Dims& d) {
