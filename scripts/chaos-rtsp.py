@@ -26,6 +26,7 @@ import argparse
 import json
 import os
 import random
+import shutil
 import re
 import signal
 import socket
@@ -144,8 +145,10 @@ def main():
     args = ap.parse_args()
     rng = random.Random(args.seed)
     data = data_dir(args.data)
-    server_bin = os.path.join(args.build, "server", "motiontrack-server")
     work = tempfile.mkdtemp(prefix="motiontrack-chaos-")
+    # A copy: a rebuild during the run must not change the program under test.
+    server_bin = os.path.join(work, "motiontrack-server")
+    shutil.copy2(os.path.join(args.build, "server", "motiontrack-server"), server_bin)
     t0 = time.monotonic()
 
     cameras, streams = [], []

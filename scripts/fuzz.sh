@@ -22,7 +22,7 @@ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMP
   -DCMAKE_CXX_COMPILER=clang++ -DMOTIONTRACK_FUZZ=ON -DMOTIONTRACK_BUILD_TESTS=OFF > /dev/null
 cmake --build "$build" --target "${targets[@]}"
 mkdir -p "$build/artifacts"
-summary="$build/fuzz-summary.txt"
+summary=${MOTIONTRACK_FUZZ_SUMMARY:-$build/fuzz-summary.txt}
 : > "$summary"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1

@@ -25,6 +25,7 @@ import argparse
 import json
 import os
 import random
+import shutil
 import signal
 import socket
 import statistics
@@ -81,10 +82,17 @@ def main():
     ap.add_argument("--out")
     args = ap.parse_args()
     rng = random.Random(args.seed)
-    b = args.build
+    work = tempfile.mkdtemp(prefix="motiontrack-soak-")
+    # The programs are copied first: a rebuild during the run must not
+    # change (or briefly remove) what it starts every second.
+    b = os.path.join(work, "bin")
+    for sub in ("server", "web"):
+        os.makedirs(os.path.join(b, sub))
+    for rel in ("server/motiontrack-server", "server/motiontrack-client", "web/motiontrack-web",
+                "web/motiontrack-web-load"):
+        shutil.copy2(os.path.join(args.build, rel), os.path.join(b, rel))
     dds_xml = os.path.join(ROOT, "configs", "cyclonedds-loopback.xml")
     env = dict(os.environ, CYCLONEDDS_URI="file://" + dds_xml)
-    work = tempfile.mkdtemp(prefix="motiontrack-soak-")
     config = os.path.join(work, "soak.yaml")
     with open(config, "w") as f:
         f.write("server:\n  log_interval_s: 60\n  exit_when_done: false\n"
