@@ -141,7 +141,7 @@ TEST(Lab, TwoServersOnTwoHostsAreListedAndCommandedFromAThird) {
         listed = client_on(lab, 3, kNetwork, domain, {"--timeout", "5", "streams"});
         return listed.out.find(a) != std::string::npos && listed.out.find(b) != std::string::npos;
       },
-      40))
+      90)) // generous: the sanitized build starts its servers several times slower
       << "streams of both hosts not listed: " << listed.out;
 
   const Ran added = client_on(lab, 3, kNetwork, domain, {"add", b, "100,100,40,40"});
