@@ -16,6 +16,7 @@
 #include "pipeline/model_files.h"
 #include "pipeline/onnx/host_ops.h"
 #include "pipeline/onnx/onnx_graph.h"
+#include "pipeline/onnx/protobuf_wire.h"
 #include "pipeline/onnx/xnnpack_program.h"
 #include "tests/synthetic_footage.h"
 
@@ -385,6 +386,31 @@ TEST(XnnpackProgramLimits, AModelThatAsksForTooMuchTensorMemoryIsRefused) {
     EXPECT_NE(std::string(e.what()).find("MatMul"), std::string::npos) << e.what();
   }
   EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
+}
+
+// Found by the same run after the fix above: a tensor with an empty float
+// list made onnx_graph memcpy into an empty vector's null data() (undefined
+// behaviour, caught by UBSan). The input is a corpus entry, so every fuzz
+// run (CI's too) replays it under UBSan.
+TEST(XnnpackProgramLimits, AnEmptyFloatListIsReadWithoutUndefinedBehaviour) {
+  const std::filesystem::path input = std::filesystem::path(MOTIONTRACK_SOURCE_DIR) /
+                                      "tests/fuzz/corpus/fuzz_onnx_program/crash-empty-float-list";
+  std::ifstream in(input, std::ios::binary);
+  ASSERT_TRUE(in) << input;
+  const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  std::string outcome = "accepted";
+  try {
+    const onnx::Graph g = onnx::read_graph(bytes);
+    XnnpackProgram program(g);
+    program.run();
+  } catch (const wire::FormatError& e) {
+    outcome = std::string("format: ") + e.what();
+  } catch (const XnnpackError& e) {
+    outcome = std::string("xnnpack: ") + e.what();
+  }
+  // Read past the empty list (the undefined memcpy was on the way), then
+  // refused for what it is: a field of a wire type protobuf does not have.
+  EXPECT_EQ(outcome, "format: protobuf: unsupported wire type 4");
 }
 
 } // namespace

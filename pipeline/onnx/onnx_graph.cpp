@@ -48,6 +48,8 @@ void append_floats(const Field& f, std::vector<float>& out) {
   if ((f.wire != kBytes && f.wire != kFixed32) || f.value.size() % 4 != 0)
     throw FormatError("ONNX: a list of floats that is not a multiple of 4 bytes");
   const size_t n = f.value.size() / 4;
+  if (n == 0)
+    return; // an empty list: memcpy into an empty vector's null data() is undefined
   const size_t at = out.size();
   out.resize(at + n);
   std::memcpy(out.data() + at, f.value.data(), n * 4); // little-endian hosts, as ONNX's readers
