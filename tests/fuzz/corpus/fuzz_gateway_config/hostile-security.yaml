@@ -1,0 +1,4 @@
+dds:
+  security:
+    dir: "\x1b[2J"
+    identity: ""
