@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "net/dds_check.h"
+#include "net/limits.h"
 
 namespace motiontrack::net {
 
@@ -50,12 +51,13 @@ void set_security(dds_qos_t* q, const DdsSecurity& s) {
 std::string security_problem(const DdsSecurity& s) {
   namespace fs = std::filesystem;
   if (s.identity.empty() || s.identity.find('/') != std::string::npos)
-    return "identity '" + s.identity + "' is not a file name in " + s.dir;
+    return "identity '" + printable(s.identity, 200) + "' is not a file name in " +
+           printable(s.dir, 500);
   for (const std::string& f : {std::string("identity_ca.pem"), std::string("permissions_ca.pem"),
                                std::string("governance.p7s"), std::string("permissions.p7s"),
                                s.identity + ".cert.pem", s.identity + ".key.pem"})
     if (!fs::is_regular_file(fs::path(s.dir) / f))
-      return (fs::path(s.dir) / f).string() +
+      return printable((fs::path(s.dir) / f).string(), 500) +
              " not found (scripts/make-dds-security.sh makes the folder)";
   return {};
 }
