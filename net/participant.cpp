@@ -55,10 +55,14 @@ std::string security_problem(const DdsSecurity& s) {
            printable(s.dir, 500);
   for (const std::string& f : {std::string("identity_ca.pem"), std::string("permissions_ca.pem"),
                                std::string("governance.p7s"), std::string("permissions.p7s"),
-                               s.identity + ".cert.pem", s.identity + ".key.pem"})
-    if (!fs::is_regular_file(fs::path(s.dir) / f))
+                               s.identity + ".cert.pem", s.identity + ".key.pem"}) {
+    // The error_code overload: a name the system refuses (too long, a loop
+    // of links) is "not found", not an exception out of the config check.
+    std::error_code ec;
+    if (!fs::is_regular_file(fs::path(s.dir) / f, ec))
       return printable((fs::path(s.dir) / f).string(), 500) +
              " not found (scripts/make-dds-security.sh makes the folder)";
+  }
   return {};
 }
 
@@ -69,8 +73,9 @@ Participant::Participant(const std::string& config, uint32_t domain, const DdsSe
     uri = env && *env ? env : default_dds_config();
   }
   if (uri.find('<') == std::string::npos && uri.rfind("file://", 0) != 0) {
-    if (!std::filesystem::exists(uri))
-      throw std::runtime_error("DDS config " + uri + " does not exist");
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(uri, ec))
+      throw std::runtime_error("DDS config " + printable(uri, 500) + " does not exist");
     uri = "file://" + std::filesystem::absolute(uri).string();
   }
   config_ = uri;

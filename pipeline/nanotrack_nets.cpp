@@ -21,7 +21,8 @@ fs::path head_file(const fs::path& dir) {
 }
 
 void require_file(const fs::path& file) {
-  if (!fs::is_regular_file(file))
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec))
     throw std::runtime_error("NanoTrack: model file not found: " + file.string());
 }
 

@@ -326,4 +326,14 @@ TEST(Config, RefusesADdsSecurityFolderWithoutItsFiles) {
   EXPECT_NE(e.find("/nonexistent-dir/identity_ca.pem not found"), std::string::npos) << e;
 }
 
+// A folder name the system itself refuses (a component longer than NAME_MAX,
+// found by fuzz_server_config) is a refusal too, not an exception that ends
+// the process.
+TEST(Config, RefusesADdsSecurityFolderNameTheSystemCannotLookUp) {
+  const std::string e =
+      refusal("dds:\n  security:\n    dir: /" + std::string(5000, 'a') + "\n" + kStream);
+  EXPECT_NE(e.find("dds.security.dir"), std::string::npos) << e;
+  EXPECT_NE(e.find("not found"), std::string::npos) << e;
+}
+
 } // namespace motiontrack

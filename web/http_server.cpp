@@ -164,7 +164,8 @@ std::string default_static_root() {
 HttpServer::HttpServer(const GatewayConfig& config, Gateway& gateway)
     : cfg_(config), gateway_(gateway),
       static_root_(config.static_root.empty() ? default_static_root() : config.static_root) {
-  if (!std::filesystem::is_regular_file(std::filesystem::path(static_root_) / "index.html"))
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(std::filesystem::path(static_root_) / "index.html", ec))
     throw std::runtime_error("web: static_root " + static_root_ + " has no index.html");
   mg_init_library(0);
   const bool v6 = cfg_.address.find(':') != std::string::npos;
