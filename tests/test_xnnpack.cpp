@@ -141,6 +141,10 @@ TEST_P(XnnpackVersusOpenCv, BackboneAndHeadAgreeWithOpenCvDnn) {
 
   XnnpackProgram search(backbone), templ(backbone, {{"input", {1, 3, 127, 127}}}), net(head);
   SCOPED_TRACE(net.summary());
+  // What each net asks for (the size of the work bound is set from these).
+  RecordProperty("search_backbone", search.summary());
+  RecordProperty("template_backbone", templ.summary());
+  RecordProperty("head", net.summary());
 
   cv::Mat features[2];
   for (int k = 0; k < 2; ++k) {
@@ -328,7 +332,7 @@ TEST(XnnpackProgram, ANodeNothingReadsIsDroppedAndAnExtraInputRefused) {
   g.nodes.push_back(dead);
   XnnpackProgram p(g);
   p.run();
-  EXPECT_EQ(p.summary(), "1 XNNPACK runtimes (1 nodes), 0 host steps");
+  EXPECT_EQ(p.summary(), "1 XNNPACK runtimes (1 nodes), 0 host steps, 0 M multiply-adds");
   onnx::Graph extra = one_node("Relu");
   extra.nodes[0].inputs.push_back("x");
   try {
@@ -361,7 +365,13 @@ TEST(XnnpackProgram, SmallGraphMatchesHandResult) {
     const float c[] = {0.5f, 1, 2, -1};
     EXPECT_NEAR(out.data[i], std::exp(std::max(0.0f, float(i % 3) - 1.0f) * c[i % 4]), 1e-6);
   }
-  EXPECT_EQ(p.summary(), "1 XNNPACK runtimes (2 nodes), 1 host steps");
+  EXPECT_EQ(p.summary(), "1 XNNPACK runtimes (2 nodes), 1 host steps, 0 M multiply-adds");
+}
+
+// An input of fuzz_onnx_program's corpus (every fuzz run replays it first).
+std::string corpus_input(const std::string& name) {
+  return file_bytes(std::filesystem::path(MOTIONTRACK_SOURCE_DIR) /
+                    "tests/fuzz/corpus/fuzz_onnx_program" / name);
 }
 
 // Found by fuzz_onnx_program in its 10-minute run (issue 12): a 1 KB model
@@ -369,11 +379,8 @@ TEST(XnnpackProgram, SmallGraphMatchesHandResult) {
 // in all), took 3.5 s of CPU under ASan. The bounds are now 16 MiB a value
 // and 64 MiB in all (4x NanoTrack's need): the model is refused at once.
 TEST(XnnpackProgramLimits, AModelThatAsksForTooMuchTensorMemoryIsRefused) {
-  const std::filesystem::path input = std::filesystem::path(MOTIONTRACK_SOURCE_DIR) /
-                                      "tests/fuzz/corpus/fuzz_onnx_program/timeout-large-tensors";
-  std::ifstream in(input, std::ios::binary);
-  ASSERT_TRUE(in) << input;
-  const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  const std::string bytes = corpus_input("timeout-large-tensors");
+  ASSERT_FALSE(bytes.empty());
   const auto t0 = std::chrono::steady_clock::now();
   try {
     const onnx::Graph g = onnx::read_graph(bytes);
@@ -388,16 +395,30 @@ TEST(XnnpackProgramLimits, AModelThatAsksForTooMuchTensorMemoryIsRefused) {
   EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
 }
 
+// Found by the next 10-minute run: a 1.2 KB model within the memory bounds
+// whose chained host MatMuls (ending in an Exp) asked for billions of
+// multiply-adds, 9.3 s of CPU under ASan. Refused now for the work it asks
+// for, before anything runs.
+TEST(XnnpackProgramLimits, AModelThatAsksForTooMuchWorkIsRefused) {
+  const std::string bytes = corpus_input("timeout-host-work");
+  ASSERT_FALSE(bytes.empty());
+  try {
+    const onnx::Graph g = onnx::read_graph(bytes);
+    XnnpackProgram program(g);
+    FAIL() << "accepted: " << program.summary();
+  } catch (const XnnpackError& e) {
+    EXPECT_NE(std::string(e.what()).find("G multiply-adds a run"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("MatMul"), std::string::npos) << e.what();
+  }
+}
+
 // Found by the same run after the fix above: a tensor with an empty float
 // list made onnx_graph memcpy into an empty vector's null data() (undefined
 // behaviour, caught by UBSan). The input is a corpus entry, so every fuzz
 // run (CI's too) replays it under UBSan.
 TEST(XnnpackProgramLimits, AnEmptyFloatListIsReadWithoutUndefinedBehaviour) {
-  const std::filesystem::path input = std::filesystem::path(MOTIONTRACK_SOURCE_DIR) /
-                                      "tests/fuzz/corpus/fuzz_onnx_program/crash-empty-float-list";
-  std::ifstream in(input, std::ios::binary);
-  ASSERT_TRUE(in) << input;
-  const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  const std::string bytes = corpus_input("crash-empty-float-list");
+  ASSERT_FALSE(bytes.empty());
   std::string outcome = "accepted";
   try {
     const onnx::Graph g = onnx::read_graph(bytes);

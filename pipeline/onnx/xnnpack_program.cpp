@@ -24,6 +24,14 @@ constexpr size_t kPadFloats = XNN_EXTRA_BYTES / sizeof(float) + 1;
 // took 3.5 s of CPU under ASan; 4x what the real models need is enough.
 constexpr size_t kMaxValueElements = size_t(1) << 22; // 16 MiB of floats
 constexpr size_t kMaxTotalElements = size_t(1) << 24; // 64 MiB
+// And on the work one run asks for, in multiply-adds (an elementwise op
+// counts one per output value): memory alone does not bound time, since a
+// 1 KB model found by the fuzzer chained host MatMuls whose inner
+// dimension made one run take 9 s under ASan within the memory bounds.
+// NanoTrack's largest net (v3's search backbone) needs 61 M (the summary()
+// of each, recorded by XnnpackVersusOpenCv); 1 G is 17 times that, and
+// about 2.6 s of the naive host MatMul under ASan.
+constexpr uint64_t kMaxWork = uint64_t(1) << 30;
 
 // The element count, or kMaxValueElements + 1 when it is larger (no overflow).
 size_t bounded_elements(const Dims& d) {
@@ -109,6 +117,7 @@ struct XnnpackProgram::Impl {
   std::vector<std::string> inputs, outputs; // resolved names
   std::map<std::string, std::string, std::less<>> output_alias;
   int xnn_node_count = 0, host_step_count = 0;
+  uint64_t work = 0; // multiply-adds a run asks for (kMaxWork)
 
   ~Impl() {
     for (xnn_runtime_t r : runtimes)
@@ -486,6 +495,21 @@ void XnnpackProgram::Impl::plan(const onnx::Graph& g, std::vector<Planned>& plan
     if (p.out.empty() || p.out.size() > 6 || bounded_elements(p.out) > kMaxValueElements ||
         bounded_elements(p.out) == 0)
       refuse(node, "output " + dims_text(p.out) + " is empty or too large");
+    // Multiply-adds per output value: the inner dimension of a product, the
+    // kernel of a convolution, the pooled plane; one for the rest. Every
+    // factor is bounded by kMaxValueElements, so the sum cannot overflow
+    // before it is checked.
+    uint64_t per_output = 1;
+    if (op == "Conv")
+      per_output = uint64_t(value(1).dims[1]) * value(1).dims[2] * value(1).dims[3];
+    else if (op == "MatMul" || op == "Gemm")
+      per_output = x.size() >= 2 ? x.back() : 1;
+    else if (op == "GlobalAveragePool")
+      per_output = uint64_t(x[2]) * x[3];
+    work += per_output * bounded_elements(p.out);
+    if (work > kMaxWork)
+      refuse(node, "the model asks for more than " + std::to_string(kMaxWork >> 30) +
+                       " G multiply-adds a run");
     if (p.kind == Kind::Alias) {
       aliases[node.outputs[0]] = p.inputs[0];
     } else {
@@ -849,7 +873,8 @@ void XnnpackProgram::run() {
 std::string XnnpackProgram::summary() const {
   return std::to_string(impl_->runtimes.size()) + " XNNPACK runtimes (" +
          std::to_string(impl_->xnn_node_count) + " nodes), " +
-         std::to_string(impl_->host_step_count) + " host steps";
+         std::to_string(impl_->host_step_count) + " host steps, " +
+         std::to_string((impl_->work + 500000) / 1000000) + " M multiply-adds";
 }
 
 } // namespace motiontrack
