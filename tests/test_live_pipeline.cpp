@@ -17,8 +17,8 @@
 
 #include "pipeline/live/live_pipeline.h"
 #include "pipeline/live/stream_capture.h"
-#include "tests/test_support.h"
 #include "tests/synthetic_footage.h"
+#include "tests/test_support.h"
 
 namespace motiontrack {
 
@@ -286,14 +286,9 @@ TEST(LivePipeline, RuntimeTargetApiAddsRemovesAndRefuses) {
   EXPECT_EQ(a.id, 2) << "ids continue from the config's target";
   refused(p.add_target("cam", {100, 100, 30, 30}), "already has 2 targets (the limit)");
 
-  // It is tracked on the frames after it was added.
+  // Listed as soon as it is answered (read your writes).
   std::vector<TrackRecord> listed;
-  for (int i = 0; i < 100; ++i) {
-    ASSERT_TRUE(p.list_targets("cam", listed));
-    if (listed.size() == 2)
-      break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  ASSERT_TRUE(p.list_targets("cam", listed));
   ASSERT_EQ(listed.size(), 2u);
   EXPECT_EQ(listed[1].label, "added");
 
@@ -395,6 +390,46 @@ TEST(LivePipeline, InitialTargetOutsideTheFirstFrameIsRefusedAlone) {
     ASSERT_EQ(f.tracks.size(), 1u);
     EXPECT_EQ(f.tracks[0].label, "ok");
   }
+}
+
+// A sink that takes its time (a slow disk, a congested network): the
+// publish stage falls behind the update stage by many frames.
+class SlowSink final : public TrackSink {
+public:
+  void on_frame(const FrameTracks&) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  }
+};
+
+// A caller reads its own writes: once an add or a remove is answered, the
+// list shows it, however far behind the sinks are. (It answered from the
+// last *published* frame once, so a client that added and listed at once
+// could miss its own target; the DDS test met it under ASan.)
+TEST(LivePipeline, TargetListShowsAnAnsweredAddOrRemoveAtOnceWhateverTheSinksLag) {
+  LivePipelineParams lp;
+  lp.workers = 1;
+  StreamParams sp = synthetic_stream("cam", 400, 0, 9);
+  LivePipeline p(lp, TrackerParams::variant("full"), detector_for_tests(false), {sp});
+  p.add_sink(std::make_shared<SlowSink>());
+  p.start();
+  for (int i = 0; i < 1500 && p.status()[0].size.width == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  for (int i = 0; i < 5; ++i) {
+    auto added = p.add_target("cam", {300.0 + i, 200, 40, 40});
+    ASSERT_EQ(added.wait_for(std::chrono::seconds(30)), std::future_status::ready);
+    const AddTargetResult a = added.get();
+    ASSERT_TRUE(a.ok) << a.error;
+    std::vector<TrackRecord> listed;
+    ASSERT_TRUE(p.list_targets("cam", listed));
+    ASSERT_EQ(listed.size(), 1u) << "after add " << i;
+    EXPECT_EQ(listed[0].id, a.id);
+    auto removed = p.remove_target("cam", a.id);
+    ASSERT_EQ(removed.wait_for(std::chrono::seconds(30)), std::future_status::ready);
+    ASSERT_TRUE(removed.get().ok);
+    ASSERT_TRUE(p.list_targets("cam", listed));
+    EXPECT_TRUE(listed.empty()) << "after remove " << i;
+  }
+  p.stop();
 }
 
 // A sink that fails on everything, as a full disk or a dead network would.

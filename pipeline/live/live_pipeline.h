@@ -105,8 +105,9 @@ public:
   std::future<AddTargetResult> add_target(const std::string& stream, const Box& box,
                                           const std::string& label = {});
   std::future<AddTargetResult> remove_target(const std::string& stream, int id);
-  // The stream's targets as of its last published frame; false when the
-  // stream is unknown.
+  // The stream's targets as of its last updated frame (the one the latest
+  // add or remove reply was sent on, so a caller reads its own writes);
+  // false when the stream is unknown.
   bool list_targets(const std::string& stream, std::vector<TrackRecord>& out) const;
 
   // After start() (from any thread).

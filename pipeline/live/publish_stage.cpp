@@ -1,7 +1,5 @@
 #include "pipeline/live/publish_stage.h"
 
-#include <algorithm>
-
 namespace motiontrack::live {
 
 void PublishStage::publish(FrameTracks& f) {
@@ -27,10 +25,6 @@ void PublishStage::publish(FrameTracks& f) {
   std::lock_guard lock(s.status_mu);
   if (recent.size() >= 2)
     s.measured_fps = double(recent.size() - 1) * 1e9 / double(recent.back() - recent.front());
-  s.last_tracks.clear();
-  for (const auto& rec : f.tracks)
-    if (std::find(f.removed.begin(), f.removed.end(), rec.id) == f.removed.end())
-      s.last_tracks.push_back(rec);
   s.stage_time[int(Stage::Publish)].record_ns(elapsed_since(t0));
 }
 

@@ -1,12 +1,13 @@
 #include "pipeline/live/update_stage.h"
 
+#include <algorithm>
 #include <chrono>
 #include <thread>
 
 namespace motiontrack::live {
 
 void UpdateStage::apply_commands(LiveStream& s, FramePacket& p, std::vector<int>& removed,
-                                 std::vector<TrackRecord>& added) {
+                                 std::vector<TrackRecord>& added, std::vector<Answer>& answers) {
   StreamTracker& tr = *s.tracker;
   // A target that cannot start (its box, or a template the detector could
   // not make) gives its place back and says why; 0 means it did not start.
@@ -56,15 +57,18 @@ void UpdateStage::apply_commands(LiveStream& s, FramePacket& p, std::vector<int>
   while (s.commands.try_dequeue(c)) {
     if (c.kind == Command::Kind::Add) {
       const int id = add(c.box, c.label);
-      reply(c, id != 0, id, id != 0 ? std::string() : template_error);
+      answers.push_back({std::move(c), id != 0, id, id != 0 ? std::string() : template_error});
     } else if (tr.remove_target(c.id)) {
       s.labels.erase(c.id);
       removed.push_back(c.id);
       s.target_count.fetch_sub(1, std::memory_order_relaxed);
       ctx_.total_targets.fetch_sub(1, std::memory_order_relaxed);
-      reply(c, true, c.id, {});
+      const int id = c.id;
+      answers.push_back({std::move(c), true, id, {}});
     } else {
-      reply(c, false, c.id, "stream '" + s.params.id + "' has no target " + std::to_string(c.id));
+      const int id = c.id;
+      answers.push_back({std::move(c), false, id,
+                         "stream '" + s.params.id + "' has no target " + std::to_string(id)});
     }
   }
 }
@@ -101,11 +105,24 @@ void UpdateStage::update(LiveStream& s) {
     ctx_.total_targets.fetch_sub(1, std::memory_order_relaxed);
   }
   std::vector<TrackRecord> added;
-  apply_commands(s, *p, out->removed, added);
+  std::vector<Answer> answers;
+  apply_commands(s, *p, out->removed, added, answers);
   // What flow(k+2) keeps out of its background: every target as it now stands.
   s.motion.record(p->index, tr.target_boxes());
   for (auto& rec : added)
     out->tracks.push_back(std::move(rec));
+  {
+    // list_targets' answer, set before the commands are answered: a client
+    // whose add or remove has been answered lists what it did (read your
+    // writes), even while the frame is still on its way to the sinks.
+    std::lock_guard lock(s.status_mu);
+    s.last_tracks.clear();
+    for (const auto& rec : out->tracks)
+      if (std::find(out->removed.begin(), out->removed.end(), rec.id) == out->removed.end())
+        s.last_tracks.push_back(rec);
+  }
+  for (Answer& a : answers)
+    reply(a.command, a.ok, a.id, a.error);
   out->frame = std::move(p->frame.bgr);
   s.stage_time[int(Stage::Update)].record_ns(elapsed_since(t0));
   while (!ctx_.to_publish.try_push(out)) {

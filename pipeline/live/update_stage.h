@@ -23,9 +23,16 @@ public:
   void run();
 
 private:
+  // A command's reply, sent once the frame it applied to is listed.
+  struct Answer {
+    Command command;
+    bool ok = false;
+    int id = 0;
+    std::string error;
+  };
   void update(LiveStream& s);
   void apply_commands(LiveStream& s, FramePacket& p, std::vector<int>& removed,
-                      std::vector<TrackRecord>& added);
+                      std::vector<TrackRecord>& added, std::vector<Answer>& answers);
   // A frame whose every detection threw adds to the stream's run of such
   // frames; at fail_after_faulty_frames the stream is failed alone.
   void count_faulty_frame(LiveStream& s, const FramePacket& p);
