@@ -47,11 +47,20 @@ public:
     std::lock_guard lock(mu_);
     return states_[id];
   }
+  void on_stream_removed(const std::string& id) override {
+    std::lock_guard lock(mu_);
+    removed_.push_back(id);
+  }
+  std::vector<std::string> removed() {
+    std::lock_guard lock(mu_);
+    return removed_;
+  }
 
 private:
   std::mutex mu_;
   std::map<std::string, std::vector<FrameTracks>> frames_;
   std::map<std::string, std::vector<StreamState>> states_;
+  std::vector<std::string> removed_;
 };
 
 // As the server runs by default: the pipeline is the parallelism, OpenCV's
@@ -390,6 +399,64 @@ TEST(LivePipeline, InitialTargetOutsideTheFirstFrameIsRefusedAlone) {
     ASSERT_EQ(f.tracks.size(), 1u);
     EXPECT_EQ(f.tracks[0].label, "ok");
   }
+}
+
+// Cameras at runtime (issue 13, part 6): one added to a running pipeline
+// is tracked, refused by the config's rules when it breaks them, and one
+// removed drains, is retired and frees its id, while the other stream
+// goes on throughout.
+TEST(LivePipeline, StreamsAreAddedAndRemovedAtRuntimeWhileTheOthersGoOn) {
+  LivePipelineParams lp;
+  lp.workers = 2;
+  lp.max_streams = 2;
+  StreamParams a = synthetic_stream("a", 250, 1, 3, /*realtime=*/true);
+  a.source.loop = true;
+  LivePipeline p(lp, TrackerParams::variant("full"), detector_for_tests(false), {a});
+  auto sink = std::make_shared<CollectingSink>();
+  p.add_sink(sink);
+  p.start();
+  const auto processed = [&](const std::string& id) -> uint64_t {
+    for (const auto& st : p.status())
+      if (st.id == id)
+        return st.processed;
+    return 0;
+  };
+  const auto wait_processed = [&](const std::string& id, uint64_t n) {
+    for (int i = 0; i < 1500 && processed(id) < n; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    return processed(id) >= n;
+  };
+  ASSERT_TRUE(wait_processed("a", 5));
+
+  StreamParams b = synthetic_stream("b", 250, 1, 5, /*realtime=*/true);
+  b.source.loop = true;
+  EXPECT_EQ(p.add_stream(b), "");
+  EXPECT_EQ(p.add_stream(b), "stream id 'b' is used twice");
+  EXPECT_EQ(p.add_stream(synthetic_stream("c", 10, 0, 1)), "3 streams, limit 2");
+  ASSERT_TRUE(wait_processed("b", 10)) << "the added stream is tracked";
+  EXPECT_EQ(p.stream_ids(), (std::vector<std::string>{"a", "b"}));
+
+  auto removed = p.remove_stream("b");
+  ASSERT_EQ(removed.wait_for(std::chrono::seconds(30)), std::future_status::ready);
+  const AddTargetResult r = removed.get();
+  EXPECT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(p.stream_ids(), (std::vector<std::string>{"a"}));
+  EXPECT_EQ(sink->removed(), (std::vector<std::string>{"b"}));
+  // Its last frames went out before it was retired, and nothing after.
+  const size_t b_frames = sink->frames("b").size();
+  EXPECT_GE(b_frames, 10u);
+  EXPECT_EQ(p.remove_stream("b").get().error, "unknown stream 'b'");
+
+  // The other stream went on, and goes on.
+  const uint64_t a_before = processed("a");
+  ASSERT_TRUE(wait_processed("a", a_before + 10));
+  EXPECT_EQ(sink->frames("b").size(), b_frames);
+
+  // The id is free again: the same camera comes back under it.
+  EXPECT_EQ(p.add_stream(b), "");
+  ASSERT_TRUE(wait_processed("b", 5));
+  p.stop();
+  EXPECT_EQ(p.add_stream(synthetic_stream("d", 10, 0, 1)), "the server is stopping");
 }
 
 // A sink that takes its time (a slow disk, a congested network): the

@@ -65,19 +65,21 @@ LiveStream::LiveStream(const StreamParams& p, int i, const LivePipelineParams& l
   motion.set_initial_targets(std::move(initial));
 }
 
-size_t PipelineContext::index_of(const std::string& id) const {
-  for (size_t i = 0; i < streams.size(); ++i)
-    if (streams[i]->params.id == id)
-      return i;
-  return streams.size();
+LiveStream* find_stream(const StreamList& list, const std::string& id) {
+  for (const auto& s : list)
+    if (s->params.id == id)
+      return s.get();
+  return nullptr;
 }
 
 } // namespace live
 
 using live::Command;
+using live::find_stream;
 using live::FramePacket;
 using live::LiveStream;
 using live::PacketPtr;
+using live::StreamList;
 
 // The wiring: the stages, their threads, the capture threads and the
 // runtime API. What each stage does is in its own unit.
@@ -89,8 +91,10 @@ struct LivePipeline::Impl : live::PipelineContext {
   live::PredictionStage prediction{*this};
   live::UpdateStage update{*this};
   live::PublishStage publish{*this};
+  std::shared_ptr<Detector> template_detector; // shared by the streams' trackers (update stage)
   std::vector<std::thread> threads;
-  bool started = false, stopped = false;
+  bool started = false, stopped = false; // under list_mu
+  int next_index = 0;                    // LiveStream::index, under list_mu
 
   // ---- status ----
   void set_state(LiveStream& s, StreamState st, const std::string& error) {
@@ -149,6 +153,88 @@ struct LivePipeline::Impl : live::PipelineContext {
     s.room_for_capture.ring(); // a recorded capture may wait for room
   }
 
+  // ---- the stream list ----
+  // What a new stream must satisfy against the ones listed (the config's
+  // streams at construction, add_stream later): the same rules, the same
+  // messages.
+  std::string refusal_for(const StreamParams& sp, const StreamList& list) const {
+    if (sp.id.empty())
+      return "a stream has an empty id";
+    if (const LiveStream* s = find_stream(list, sp.id))
+      return "stream id '" + sp.id + "' is used twice" +
+             (s->remove_requested.load() ? " (that stream is being removed)" : "");
+    if (int(list.size()) >= params.max_streams)
+      return std::to_string(list.size() + 1) + " streams, limit " +
+             std::to_string(params.max_streams);
+    if (int(sp.targets.size()) > params.max_targets_per_stream)
+      return "stream '" + sp.id + "' has " + std::to_string(sp.targets.size()) +
+             " targets, limit " + std::to_string(params.max_targets_per_stream);
+    return {};
+  }
+
+  std::shared_ptr<LiveStream> make_stream(const StreamParams& sp) {
+    auto s =
+        std::make_shared<LiveStream>(sp, next_index++, params, tracker_params, template_detector);
+    s->target_count.store(int(sp.targets.size()));
+    return s;
+  }
+
+  void make_capture(LiveStream& s) {
+    s.capture = std::make_unique<StreamCapture>(
+        s.params, [this, &s](CapturedFrame&& f) { deliver(s, std::move(f)); },
+        [this, &s](StreamState st, const std::string& err) {
+          set_state(s, st, err);
+          flow_bell.ring(); // a finished capture lets the flow stage drain the stream
+        },
+        [&s](const std::string& err) {
+          s.n_skipped.fetch_add(1, std::memory_order_relaxed);
+          std::lock_guard lock(s.status_mu);
+          s.last_error = err;
+        });
+  }
+
+  void publish_list(StreamList next) {
+    stream_list.store(std::make_shared<const StreamList>(std::move(next)),
+                      std::memory_order_release);
+  }
+
+  // On the publish thread, once every frame of a removed stream is out: the
+  // stream leaves the list (it is freed when the last stage's list of it
+  // goes), its targets leave the server's count, the sinks are told.
+  void retire(LiveStream& s) {
+    s.capture->join(); // finished: the flow stage saw it end before anything drained
+    std::shared_ptr<std::promise<AddTargetResult>> reply;
+    {
+      std::lock_guard lock(list_mu);
+      StreamList next;
+      for (const auto& x : *streams())
+        if (x.get() != &s)
+          next.push_back(x);
+      publish_list(std::move(next));
+      reply = std::move(s.removal_reply);
+    }
+    total_targets.fetch_sub(s.target_count.load(), std::memory_order_relaxed);
+    for (auto& sink : sinks) {
+      try {
+        sink->on_stream_removed(s.params.id);
+      } catch (const std::exception& e) {
+        faults.record("sink " + sink->name(), e.what());
+      } catch (...) {
+        faults.record("sink " + sink->name(), "an exception that is not a std::exception");
+      }
+    }
+    if (reply)
+      reply->set_value(AddTargetResult{true, 0, {}});
+  }
+
+  void ring_every_bell() {
+    flow_bell.ring();
+    fit_bell.ring();
+    predict_bell.ring();
+    update_bell.ring();
+    publish_bell.ring();
+  }
+
   // ---- decode (capture threads) ----
   void deliver(LiveStream& s, CapturedFrame&& f) {
     s.n_captured.fetch_add(1, std::memory_order_relaxed);
@@ -186,6 +272,7 @@ LivePipeline::LivePipeline(const LivePipelineParams& params, const TrackerParams
   m.params = params;
   m.tracker_params = tracker;
   m.fail_stream = [&m](LiveStream& s, const std::string& why) { m.fail(s, why); };
+  m.retire_stream = [&m](LiveStream& s) { m.retire(s); };
   const auto make_detector = [&](const DetectorParams& d) {
     return params.detector_factory ? params.detector_factory(d) : Detector::create(d);
   };
@@ -210,29 +297,20 @@ LivePipeline::LivePipeline(const LivePipelineParams& params, const TrackerParams
     q.crop_side = d.standard_crop_side(q.prior);
     d.detect(grey, *tmpl, q);
   }
-  std::shared_ptr<Detector> template_detector = make_detector(detector);
-  std::set<std::string> seen;
+  m.template_detector = make_detector(detector);
+  StreamList list;
   int total = 0;
   for (const auto& sp : streams) {
-    if (sp.id.empty())
-      throw std::invalid_argument("a stream has an empty id");
-    if (!seen.insert(sp.id).second)
-      throw std::invalid_argument("stream id '" + sp.id + "' is used twice");
-    if (int(sp.targets.size()) > params.max_targets_per_stream)
-      throw std::invalid_argument("stream '" + sp.id + "' has " +
-                                  std::to_string(sp.targets.size()) + " targets, limit " +
-                                  std::to_string(params.max_targets_per_stream));
+    if (const std::string why = m.refusal_for(sp, list); !why.empty())
+      throw std::invalid_argument(why);
     total += int(sp.targets.size());
-    auto s =
-        std::make_unique<LiveStream>(sp, int(m.streams.size()), params, tracker, template_detector);
-    s->target_count.store(int(sp.targets.size()));
-    m.streams.push_back(std::move(s));
-    ids_.push_back(sp.id);
+    list.push_back(m.make_stream(sp));
   }
   if (total > params.max_targets)
     throw std::invalid_argument(std::to_string(total) + " targets configured, limit " +
                                 std::to_string(params.max_targets));
   m.total_targets.store(total);
+  m.publish_list(std::move(list));
 }
 
 LivePipeline::~LivePipeline() {
@@ -240,6 +318,7 @@ LivePipeline::~LivePipeline() {
 }
 
 void LivePipeline::add_sink(std::shared_ptr<TrackSink> sink) {
+  std::lock_guard lock(impl_->list_mu);
   if (impl_->started)
     throw std::logic_error("add_sink after start");
   impl_->sinks.push_back(std::move(sink));
@@ -259,23 +338,13 @@ int LivePipeline::workers() const {
 
 void LivePipeline::start() {
   Impl& m = *impl_;
+  std::lock_guard lock(m.list_mu); // no stream is added half-way through
   if (m.started)
     return;
   m.started = true;
-  for (auto& sp : m.streams) {
-    LiveStream& s = *sp;
-    s.capture = std::make_unique<StreamCapture>(
-        s.params, [&m, &s](CapturedFrame&& f) { m.deliver(s, std::move(f)); },
-        [&m, &s](StreamState st, const std::string& err) {
-          m.set_state(s, st, err);
-          m.flow_bell.ring(); // a finished capture lets the flow stage drain the stream
-        },
-        [&s](const std::string& err) {
-          s.n_skipped.fetch_add(1, std::memory_order_relaxed);
-          std::lock_guard lock(s.status_mu);
-          s.last_error = err;
-        });
-  }
+  const auto list = m.streams();
+  for (auto& s : *list)
+    m.make_capture(*s);
   for (auto& d : m.worker_detectors)
     m.workers.emplace_back(m, *d);
   for (auto& w : m.workers)
@@ -285,12 +354,18 @@ void LivePipeline::start() {
   m.threads.emplace_back([&m] { live::serve_streams(m, m.predict_bell, m.prediction); });
   m.threads.emplace_back([&m] { m.update.run(); });
   m.threads.emplace_back([&m] { m.publish.run(); });
-  for (auto& s : m.streams)
+  for (auto& s : *list)
     s->capture->start();
 }
 
 bool LivePipeline::done() const {
-  return impl_->publish_finished.load(std::memory_order_acquire);
+  if (impl_->publish_finished.load(std::memory_order_acquire))
+    return true;
+  const auto list = impl_->streams();
+  for (const auto& s : *list)
+    if (!s->publish_done.load(std::memory_order_acquire))
+      return false;
+  return !list->empty() || impl_->stopping.load();
 }
 
 bool LivePipeline::wait_until_done(double timeout_s) {
@@ -305,17 +380,23 @@ bool LivePipeline::wait_until_done(double timeout_s) {
 
 void LivePipeline::stop() {
   Impl& m = *impl_;
-  if (!m.started || m.stopped)
-    return;
-  m.stopped = true;
-  m.stopping.store(true);
-  for (auto& s : m.streams)
+  std::shared_ptr<const live::StreamList> list;
+  {
+    std::lock_guard lock(m.list_mu); // no stream added after this
+    if (!m.started || m.stopped)
+      return;
+    m.stopped = true;
+    m.stopping.store(true);
+    list = m.streams();
+  }
+  // Streams retired meanwhile were joined when they were; the rest now.
+  for (auto& s : *list)
     s->capture->request_stop();
-  for (auto& s : m.streams) {
+  for (auto& s : *list) {
     s->room_for_capture.ring();
     s->capture->join();
   }
-  m.flow_bell.ring();
+  m.ring_every_bell();
   // The stages drain what was read, then return one after another; the
   // workers are told to exit once the update stage (their only client) has.
   const size_t workers = m.worker_detectors.size();
@@ -335,10 +416,11 @@ std::future<AddTargetResult> LivePipeline::add_target(const std::string& stream,
     now.set_value(AddTargetResult{false, 0, why});
     return now.get_future();
   };
-  const size_t i = m.index_of(stream);
-  if (i == m.streams.size())
+  const auto list = m.streams(); // keeps the stream while it is used here
+  LiveStream* found = live::find_stream(*list, stream);
+  if (!found)
     return refuse("unknown stream '" + stream + "'");
-  LiveStream& s = *m.streams[i];
+  LiveStream& s = *found;
   if (!std::isfinite(box.x) || !std::isfinite(box.y) || !std::isfinite(box.w) ||
       !std::isfinite(box.h))
     return refuse("box has a non-finite coordinate");
@@ -378,12 +460,12 @@ std::future<AddTargetResult> LivePipeline::add_target(const std::string& stream,
 
 std::future<AddTargetResult> LivePipeline::remove_target(const std::string& stream, int id) {
   Impl& m = *impl_;
-  const size_t i = m.index_of(stream);
-  if (i == m.streams.size() || m.streams[i]->update_done.load(std::memory_order_acquire)) {
+  const auto list = m.streams();
+  LiveStream* s = live::find_stream(*list, stream);
+  if (!s || s->update_done.load(std::memory_order_acquire)) {
     std::promise<AddTargetResult> now;
-    now.set_value(AddTargetResult{false, id,
-                                  i == m.streams.size() ? "unknown stream '" + stream + "'"
-                                                        : "stream '" + stream + "' has ended"});
+    now.set_value(AddTargetResult{
+        false, id, !s ? "unknown stream '" + stream + "'" : "stream '" + stream + "' has ended"});
     return now.get_future();
   }
   Command c;
@@ -391,33 +473,96 @@ std::future<AddTargetResult> LivePipeline::remove_target(const std::string& stre
   c.id = id;
   c.reply = std::make_shared<std::promise<AddTargetResult>>();
   auto f = c.reply->get_future();
-  m.streams[i]->commands.enqueue(std::move(c));
+  s->commands.enqueue(std::move(c));
   m.update_bell.ring();
   return f;
 }
 
 bool LivePipeline::list_targets(const std::string& stream, std::vector<TrackRecord>& out) const {
-  const size_t i = impl_->index_of(stream);
-  if (i == impl_->streams.size())
+  const auto list = impl_->streams();
+  const LiveStream* s = live::find_stream(*list, stream);
+  if (!s)
     return false;
-  const LiveStream& s = *impl_->streams[i];
-  std::lock_guard lock(s.status_mu);
-  out = s.last_tracks;
+  std::lock_guard lock(s->status_mu);
+  out = s->last_tracks;
   return true;
+}
+
+std::vector<std::string> LivePipeline::stream_ids() const {
+  std::vector<std::string> ids;
+  for (const auto& s : *impl_->streams())
+    ids.push_back(s->params.id);
+  return ids;
+}
+
+std::string LivePipeline::add_stream(const StreamParams& params) {
+  Impl& m = *impl_;
+  std::shared_ptr<LiveStream> s;
+  {
+    std::lock_guard lock(m.list_mu);
+    if (m.stopped)
+      return "the server is stopping";
+    const auto list = m.streams();
+    if (std::string why = m.refusal_for(params, *list); !why.empty())
+      return why;
+    const int n = int(params.targets.size());
+    if (m.total_targets.fetch_add(n) + n > m.params.max_targets) {
+      m.total_targets.fetch_sub(n);
+      return "the server already has " + std::to_string(m.total_targets.load()) + " targets; " +
+             std::to_string(n) + " more would pass the limit of " +
+             std::to_string(m.params.max_targets);
+    }
+    s = m.make_stream(params);
+    if (m.started)
+      m.make_capture(*s); // before the stream is listed: a stage never sees it without one
+    StreamList next = *list;
+    next.push_back(s);
+    m.publish_list(std::move(next));
+    if (m.started)
+      s->capture->start();
+  }
+  m.ring_every_bell();
+  return {};
+}
+
+std::future<AddTargetResult> LivePipeline::remove_stream(const std::string& stream) {
+  Impl& m = *impl_;
+  std::promise<AddTargetResult> now;
+  std::lock_guard lock(m.list_mu);
+  const auto list = m.streams();
+  LiveStream* s = live::find_stream(*list, stream);
+  const char* why = !s                           ? "unknown stream '"
+                    : m.stopped || !m.started    ? "the server is not running: stream '"
+                    : s->remove_requested.load() ? "already being removed: stream '"
+                                                 : nullptr;
+  if (why) {
+    now.set_value(AddTargetResult{false, 0, why + stream + "'"});
+    return now.get_future();
+  }
+  s->removal_reply = std::make_shared<std::promise<AddTargetResult>>();
+  auto f = s->removal_reply->get_future();
+  s->remove_requested.store(true, std::memory_order_release);
+  // The stream ends as any stopped source does: the frames read go through,
+  // its final state is published, then the publish stage retires it.
+  s->capture->request_stop();
+  s->room_for_capture.ring();
+  m.ring_every_bell();
+  return f;
 }
 
 std::vector<StreamStatus> LivePipeline::status() const {
   std::vector<StreamStatus> out;
-  for (const auto& s : impl_->streams)
+  for (const auto& s : *impl_->streams())
     out.push_back(impl_->status_of(*s));
   return out;
 }
 
 std::vector<StreamMetrics> LivePipeline::metrics() const {
   std::vector<StreamMetrics> out;
-  for (const auto& sp : impl_->streams) {
+  for (const auto& sp : *impl_->streams()) {
     const LiveStream& s = *sp;
     StreamMetrics m;
+    m.keep = sp; // the histograms below are the stream's
     m.status = impl_->status_of(s);
     for (int i = 0; i < kStageCount; ++i)
       m.stage[i] = &s.stage_time[i];

@@ -63,6 +63,7 @@ struct StreamMetrics {
   std::array<const LatencyHistogram*, kStageCount> stage{}; // time spent in each stage
   const LatencyHistogram* capture_to_publish = nullptr;
   std::array<size_t, 4> queue_depth{}; // capture, flow→homography, homography→prediction, publish
+  std::shared_ptr<const void> keep;    // the stream the pointers above point into
 };
 
 struct AddTargetResult {
@@ -93,8 +94,9 @@ public:
   // Stops the sources, lets every frame already read go through to the
   // sinks, publishes the final stream states and joins every thread.
   void stop();
-  // True once every stream has ended or failed and all its frames are
-  // published (recorded sources); waits up to timeout_s.
+  // True once every stream listed has ended or failed and all its frames
+  // are published (recorded sources); waits up to timeout_s. The stages
+  // keep running until stop(): a stream may still be added.
   bool wait_until_done(double timeout_s);
   bool done() const;
 
@@ -114,13 +116,21 @@ public:
   std::vector<StreamStatus> status() const;
   std::vector<StreamMetrics> metrics() const;
   int workers() const;
-  const std::vector<std::string>& stream_ids() const { return ids_; }
+  std::vector<std::string> stream_ids() const;
+
+  // Cameras at runtime. add_stream checks the entry as the constructor
+  // checks a configured one (id unique, max_streams, the target limits;
+  // the same messages) and starts it at once; "" when it is added.
+  // remove_stream stops the stream's source; its frames already read go
+  // through, its final state is published, the sinks get
+  // on_stream_removed, and then the future resolves (the id is free again).
+  std::string add_stream(const StreamParams& stream);
+  std::future<AddTargetResult> remove_stream(const std::string& stream);
 
   struct Impl;
 
 private:
   std::unique_ptr<Impl> impl_;
-  std::vector<std::string> ids_;
 };
 
 } // namespace motiontrack

@@ -98,6 +98,14 @@ struct LiveStream {
   std::atomic<int64_t> fitted_upto{-1}, updated_upto{-1};
   std::atomic<bool> busy{false}; // a frame is between prediction and update
   std::atomic<bool> flow_done{false}, fit_done{false}, predict_done{false}, update_done{false};
+  // Set by the publish stage once every frame of the stream is published.
+  std::atomic<bool> publish_done{false};
+  // remove_stream(): the capture is stopped, the stream drains, and the
+  // publish stage takes it out of the list once publish_done (the reply
+  // is sent then). Written under PipelineContext::list_mu.
+  std::atomic<bool> remove_requested{false};
+  std::shared_ptr<std::promise<AddTargetResult>> removal_reply;
+  bool retired = false; // publish stage only
 
   moodycamel::ConcurrentQueue<Command> commands; // any API thread → update stage
   std::atomic<int> target_count{0};              // tracked + adds not yet applied
@@ -117,16 +125,30 @@ struct LiveStream {
   double nominal_fps_for_status = 0;
 };
 
+// The streams, as one immutable list: a stage thread takes the current
+// list once per scan (an atomic shared_ptr load) and may use every stream
+// in it for as long as it holds the list, even after the stream is
+// removed from the next one. Adding or removing a stream publishes a new
+// list; a removed stream is freed when the last list holding it goes.
+using StreamList = std::vector<std::shared_ptr<LiveStream>>;
+
 // The pipeline-wide hand-offs: who produces and who consumes each.
 struct PipelineContext {
   LivePipelineParams params;
   TrackerParams tracker_params;
-  std::vector<std::unique_ptr<LiveStream>> streams;
+  std::atomic<std::shared_ptr<const StreamList>> stream_list{std::make_shared<const StreamList>()};
+  std::mutex list_mu; // serialises the writers of stream_list (never taken by a stage's scan)
+  std::shared_ptr<const StreamList> streams() const {
+    return stream_list.load(std::memory_order_acquire);
+  }
   std::vector<std::shared_ptr<TrackSink>> sinks;
   FaultLog faults; // sinks, detector calls and masks that threw
   // Marks a stream failed and stops its capture (the update stage calls it
   // when its faults never stop); the stream drains and ends alone.
   std::function<void(LiveStream&, const std::string& why)> fail_stream;
+  // Takes a stream asked to be removed out of the list once all of it is
+  // published, tells the sinks and answers the removal (publish stage).
+  std::function<void(LiveStream&)> retire_stream;
 
   struct Job {
     LiveStream* stream = nullptr; // nullptr: the worker exits
@@ -140,23 +162,27 @@ struct PipelineContext {
 
   std::atomic<int> total_targets{0};
   std::atomic<bool> stopping{false}, publish_finished{false};
-
-  size_t index_of(const std::string& id) const;
 };
+
+// The stream with that id in the list, or nullptr.
+LiveStream* find_stream(const StreamList& list, const std::string& id);
 
 // The loop of a stage thread that serves every stream: scans them for
 // work, sleeps on the stage's doorbell when a whole scan found none, and
-// returns when every stream is done for the stage.
+// returns once the pipeline is stopping and every stream is done for the
+// stage (until then a stream may still be added).
 template <typename Stage> void serve_streams(PipelineContext& ctx, Doorbell& bell, Stage& stage) {
   for (;;) {
     const uint32_t seen = bell.epoch();
+    const bool stopping = ctx.stopping.load(std::memory_order_acquire);
     bool worked = false, all_done = true;
-    for (auto& s : ctx.streams) {
+    const auto list = ctx.streams();
+    for (auto& s : *list) {
       while (stage.process(*s))
         worked = true;
       all_done = all_done && stage.done(*s);
     }
-    if (all_done)
+    if (all_done && stopping)
       return;
     if (!worked)
       bell.wait(seen);

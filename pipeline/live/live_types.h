@@ -121,6 +121,9 @@ public:
   virtual std::string name() const { return "sink"; }
   virtual void on_frame(const FrameTracks& frame) = 0;
   virtual void on_status(const StreamStatus&) {}
+  // A stream removed at runtime, once its last frame and status are out:
+  // nothing more comes for this id (unless a stream of that id is added).
+  virtual void on_stream_removed(const std::string& /*stream_id*/) {}
 };
 
 } // namespace motiontrack

@@ -22,6 +22,8 @@ void StreamCapture::start() {
 }
 
 void StreamCapture::join() {
+  // stop() and the retiring of a removed stream may both join it.
+  std::lock_guard lock(join_mu_);
   if (thread_.joinable())
     thread_.join();
 }

@@ -14,6 +14,7 @@
 #include <atomic>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <random>
 #include <string>
 #include <thread>
@@ -61,6 +62,7 @@ private:
   std::atomic<bool> stop_{false}, finished_{false};
   std::atomic<uint64_t> reconnects_{0};
   std::mt19937 rng_;
+  std::mutex join_mu_;
   std::thread thread_;
 };
 

@@ -174,8 +174,10 @@ void UpdateStage::run() {
       update(*s);
       worked = true;
     }
+    const bool stopping = ctx_.stopping.load(std::memory_order_acquire);
     bool all_done = true;
-    for (auto& st : ctx_.streams) {
+    const auto list = ctx_.streams();
+    for (auto& st : *list) {
       if (!st->update_done.load(std::memory_order_relaxed) &&
           st->predict_done.load(std::memory_order_acquire) &&
           !st->busy.load(std::memory_order_acquire)) {
@@ -185,7 +187,7 @@ void UpdateStage::run() {
       }
       all_done = all_done && st->update_done.load(std::memory_order_relaxed);
     }
-    if (all_done)
+    if (all_done && stopping)
       return;
     if (!worked)
       ctx_.update_bell.wait(seen);
