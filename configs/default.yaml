@@ -14,6 +14,10 @@
 server:
   log_interval_s: 5        # a status line per stream this often (0: off)
   exit_when_done: true     # exit once every stream has ended (recorded sources)
+  name: ""                 # this server's name on the DDS domain (add-stream names the server
+                           # meant; every reply says which answered); "": the host name
+  state_file: ""           # cameras added and removed at runtime (add-stream, remove-stream),
+                           # kept across a restart; "": next to this file (default.streams.yaml)
 
 metrics:
   enabled: true

@@ -48,9 +48,9 @@ std::vector<StatusData> StatusReader::streams(double timeout_s) {
     for (int i = 0; i < taken.size(); ++i) {
       const auto& info = taken.info(i);
       if (!info.valid_data) {
+        auto it = status_.find(wire::str(taken[i].stream_id));
         // No writer left for this stream (its server died or went away;
         // only the key is valid): say so, unless it had already ended.
-        auto it = status_.find(wire::str(taken[i].stream_id));
         if (info.instance_state != DDS_IST_ALIVE && it != status_.end() &&
             it->second.state != "ended" && it->second.state != "failed") {
           it->second.state = "server lost";
@@ -59,6 +59,10 @@ std::vector<StatusData> StatusReader::streams(double timeout_s) {
         continue;
       }
       StatusData s = wire::from_wire(taken[i]);
+      if (s.state == "removed") { // remove-stream: its server says it is gone
+        status_.erase(s.stream_id);
+        continue;
+      }
       status_[s.stream_id] = std::move(s);
     }
     if (!status_.empty() || std::chrono::steady_clock::now() >= until)

@@ -31,7 +31,8 @@ public:
   // Every stream's latest status, waiting up to timeout_s for at least one.
   // A stream whose server is gone (no live writer of its status: killed,
   // or silent past the liveliness lease) has state "server lost", unless
-  // it had ended or failed before.
+  // it had ended or failed before. A stream removed from its server (its
+  // last status says "removed") is no longer listed.
   std::vector<StatusData> streams(double timeout_s);
 
   struct Entities;

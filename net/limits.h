@@ -27,6 +27,15 @@ constexpr size_t kMaxViewerStreams = 64;
 // FrameTracks sample carry.
 constexpr size_t kMaxLabelLength = 64;
 
+// A server's name (server.name) addresses add-stream commands and is in
+// every reply; a host name is at most 64 bytes.
+constexpr size_t kMaxServerNameLength = 64;
+
+// The stream entry an add-stream command carries (YAML): a config entry
+// with every key given is under 2 KiB; 8 KiB bounds what the YAML parser
+// and the state file are given per command.
+constexpr size_t kMaxStreamSpecLength = 8192;
+
 // The byte length of the UTF-8 sequence that starts text[i], or 0 when it
 // is not one.
 inline size_t utf8_sequence_length(std::string_view text, size_t i) {
@@ -50,8 +59,10 @@ inline bool is_control(unsigned char b) {
 
 // Why `text` cannot be a stream id or a label, or "" when it can: longer
 // than max_bytes, a control character (a newline or ESC would forge log
-// lines and break overlays), or bytes that are not UTF-8.
-inline std::string text_problem(std::string_view text, size_t max_bytes) {
+// lines and break overlays) other than those in `allowed_controls`, or
+// bytes that are not UTF-8.
+inline std::string text_problem(std::string_view text, size_t max_bytes,
+                                std::string_view allowed_controls = {}) {
   if (text.size() > max_bytes)
     return "is " + std::to_string(text.size()) + " bytes long, more than the " +
            std::to_string(max_bytes) + " allowed";
@@ -59,11 +70,18 @@ inline std::string text_problem(std::string_view text, size_t max_bytes) {
     const size_t n = utf8_sequence_length(text, i);
     if (n == 0)
       return "is not UTF-8 (byte " + std::to_string(i) + ")";
-    if (n == 1 && is_control(static_cast<unsigned char>(text[i])))
+    if (n == 1 && is_control(static_cast<unsigned char>(text[i])) &&
+        allowed_controls.find(text[i]) == std::string_view::npos)
       return "holds a control character (byte " + std::to_string(i) + ")";
     i += n;
   }
   return {};
+}
+
+// Why `text` cannot be an add-stream entry (YAML, so newlines and tabs are
+// allowed), or "" when it can.
+inline std::string spec_problem(std::string_view text) {
+  return text_problem(text, kMaxStreamSpecLength, "\n\t");
 }
 
 // `text` made safe for a log line or an error message: control characters

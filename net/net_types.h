@@ -65,7 +65,7 @@ struct PreviewData {
   std::vector<uint8_t> jpeg;
 };
 
-enum class CommandKind : uint8_t { AddTarget, RemoveTarget, ListTargets };
+enum class CommandKind : uint8_t { AddTarget, RemoveTarget, ListTargets, AddStream, RemoveStream };
 
 struct CommandData {
   std::string client_id;
@@ -75,6 +75,8 @@ struct CommandData {
   BoxF box;
   std::string label;
   int32_t track_id = 0;
+  std::string server; // AddStream: the server meant
+  std::string spec;   // AddStream: the stream entry (YAML)
 };
 
 struct ReplyData {
@@ -85,6 +87,7 @@ struct ReplyData {
   std::string error;
   int32_t track_id = 0;
   std::vector<TrackData> targets;
+  std::string server; // which server answered (its server.name)
 };
 
 // QoS choices the user can make (the rest is fixed and documented in

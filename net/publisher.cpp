@@ -79,6 +79,34 @@ void Publisher::publish_status(const StatusData& s) {
   check(dds_write(e_->status, &w), "write StreamStatus");
 }
 
+void Publisher::publish_statuses(const std::function<std::vector<StatusData>()>& now) {
+  std::lock_guard lock(status_mu_);
+  for (const StatusData& s : now()) {
+    const motiontrack_wire_StreamStatus w = wire::to_wire(s);
+    check(dds_write(e_->status, &w), "write StreamStatus");
+  }
+}
+
+void Publisher::dispose_stream(const std::string& stream_id,
+                               const std::vector<int32_t>& track_ids) {
+  for (const int32_t id : track_ids) {
+    motiontrack_wire_Track key{};
+    key.stream_id = wire::cstr(stream_id);
+    key.track_id = id;
+    key.label = wire::cstr({});
+    check(dds_dispose(e_->tracks, &key), "dispose Track");
+  }
+  // A last sample says why it goes (a dispose alone looks like a writer
+  // that went away to a late reader), then the instance is disposed.
+  StatusData s;
+  s.stream_id = stream_id;
+  s.state = "removed";
+  const motiontrack_wire_StreamStatus w = wire::to_wire(s);
+  std::lock_guard lock(status_mu_);
+  check(dds_write(e_->status, &w), "write StreamStatus");
+  check(dds_dispose(e_->status, &w), "dispose StreamStatus");
+}
+
 int Publisher::frame_readers() const {
   dds_publication_matched_status_t m{};
   dds_get_publication_matched_status(e_->frames, &m);

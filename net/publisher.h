@@ -9,8 +9,11 @@
 // inside).
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <mutex>
+#include <string>
+#include <vector>
 
 #include "net/net_types.h"
 #include "net/participant.h"
@@ -28,6 +31,14 @@ public:
   void publish_frame(const FrameData& frame);
   void publish_motion(const MotionData& motion);
   void publish_status(const StatusData& status);
+  // Every stream's status as `now` says it, written under the same lock as
+  // dispose_stream, so that a periodic round cannot write a stream back
+  // after it was disposed (now() is called with the lock held).
+  void publish_statuses(const std::function<std::vector<StatusData>()>& now);
+  // A stream removed at runtime: a last status with state "removed", then
+  // its status instance and its tracks' instances disposed, so readers see
+  // it go (not "server lost").
+  void dispose_stream(const std::string& stream_id, const std::vector<int32_t>& track_ids);
   // Readers matched to the FrameTracks writer (for tests and start-up waits).
   int frame_readers() const;
 

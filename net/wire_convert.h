@@ -95,6 +95,8 @@ inline CommandData from_wire(const motiontrack_wire_Command& c) {
   d.box = from_wire(c.box);
   d.label = str(c.label);
   d.track_id = c.track_id;
+  d.server = str(c.server);
+  d.spec = str(c.spec);
   return d;
 }
 
@@ -128,6 +130,8 @@ inline motiontrack_wire_Command to_wire(const CommandData& c) {
   w.box = to_wire(c.box);
   w.label = cstr(c.label);
   w.track_id = c.track_id;
+  w.server = cstr(c.server);
+  w.spec = cstr(c.spec);
   return w;
 }
 
@@ -141,6 +145,7 @@ inline ReplyData from_wire(const motiontrack_wire_CommandReply& r) {
   d.track_id = r.track_id;
   for (uint32_t k = 0; k < r.targets._length; ++k)
     d.targets.push_back(from_wire(r.targets._buffer[k]));
+  d.server = str(r.server);
   return d;
 }
 

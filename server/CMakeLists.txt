@@ -10,6 +10,7 @@ add_library(motiontrack_server_core
   log_sink.cpp
   metrics_server.cpp
   metrics_text.cpp
+  runtime_streams.cpp
   server.cpp)
 target_link_libraries(motiontrack_server_core
   PUBLIC motiontrack_live motiontrack_net yaml-cpp motiontrack_civetweb spdlog::spdlog)

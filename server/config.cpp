@@ -416,6 +416,15 @@ ServerConfig parse_config(const std::string& text, const std::string& name) {
     Section s = top.section("server");
     s.get("log_interval_s", c.log_interval_s, 0, 3600);
     s.get("exit_when_done", c.exit_when_done);
+    s.get("name", c.name);
+    if (const std::string why = net::text_problem(c.name, net::kMaxServerNameLength); !why.empty())
+      s.fail(s.child("name"), "name", why);
+    s.get("state_file", c.state_file);
+    const fs::path config_path(name);
+    if (c.state_file.empty())
+      c.state_file = (config_path.parent_path() / config_path.stem()).string() + ".streams.yaml";
+    else if (fs::path(c.state_file).is_relative())
+      c.state_file = (config_path.parent_path() / c.state_file).string();
     s.finish();
   }
   {
@@ -519,6 +528,20 @@ ServerConfig parse_config(const std::string& text, const std::string& name) {
                  std::to_string(c.pipeline.max_targets) + ")");
   top.finish();
   return c;
+}
+
+StreamParams parse_stream_entry(const std::string& text, const std::string& name,
+                                const std::string& base_dir) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError(where(name, e.mark) + ": not valid YAML: " + e.msg);
+  }
+  if (!root || !root.IsMap())
+    throw ConfigError(name + ": expected a stream entry (a map with id and uri), found " +
+                      show(root));
+  return read_stream(Section(root, "stream", name), fs::path(base_dir));
 }
 
 ServerConfig load_config(const std::string& path) {

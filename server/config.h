@@ -65,11 +65,25 @@ struct ServerConfig {
   DdsConfig dds;
   double log_interval_s = 5;  // the periodic status line; 0: off
   bool exit_when_done = true; // exit once every stream has ended (recorded sources)
-  int opencv_threads = 1;     // OpenCV's own threads; the pipeline is the parallelism
+  // This server's name on the domain: add-stream commands name the server
+  // meant, and every reply says which answered. "": the host name.
+  std::string name;
+  // The cameras added and removed at runtime, kept across a restart; "":
+  // next to the config (my.yaml: my.streams.yaml).
+  std::string state_file;
+  int opencv_threads = 1; // OpenCV's own threads; the pipeline is the parallelism
 };
 
 ServerConfig load_config(const std::string& path);
 ServerConfig parse_config(const std::string& yaml_text, const std::string& name);
+
+// One entry of a config's `streams` list from YAML text (an add-stream
+// command's spec, an entry of the state file): the keys, defaults, bounds
+// and messages a config's entry has, with `name` where a config names its
+// file; relative paths are relative to base_dir. The pipeline limits
+// (max_streams, targets) are the pipeline's to check.
+StreamParams parse_stream_entry(const std::string& yaml_text, const std::string& name,
+                                const std::string& base_dir);
 
 // Fills detector.kind and detector.model_dir from detector_kind and the
 // models folder (option, MOTIONTRACK_MODELS, ../shared); returns a line

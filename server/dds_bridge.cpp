@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 
 #include "net/limits.h"
 
@@ -124,7 +125,12 @@ net::StatusData to_net(const StreamStatus& s) {
 // a fault of "sink dds", reported with a rate limit), and the next frame
 // tries again.
 void DdsTrackSink::on_frame(const FrameTracks& f) {
-  pub_->publish_frame(to_net(f));
+  const net::FrameData d = to_net(f);
+  pub_->publish_frame(d);
+  std::vector<int32_t>& live = last_tracks_[f.stream_id];
+  live.clear();
+  for (const auto& t : d.tracks)
+    live.push_back(t.track_id);
   net::MotionData m;
   m.stream_id = f.stream_id;
   m.frame_seq = f.sequence;
@@ -139,8 +145,99 @@ void DdsTrackSink::on_status(const StreamStatus& s) {
   pub_->publish_status(to_net(s));
 }
 
+void DdsTrackSink::on_stream_removed(const std::string& stream_id) {
+  const auto it = last_tracks_.find(stream_id);
+  std::vector<int32_t> tracks;
+  if (it != last_tracks_.end()) {
+    tracks = std::move(it->second);
+    last_tracks_.erase(it);
+  }
+  pub_->dispose_stream(stream_id, tracks);
+}
+
+namespace {
+
+// add-stream: addressed by server name, the entry read by the config's
+// rules, added to the pipeline, then kept in the state file (or taken out
+// again when the file cannot be written, so that what runs is what a
+// restart brings back).
+void add_stream(CommandTarget& t, const net::CommandData& c, net::ReplyData& r) {
+  r.has_stream = c.server == t.server_name;
+  r.ok = false;
+  if (!r.has_stream) {
+    r.error = "this is server '" + t.server_name + "', not '" + net::printable(c.server) + "'";
+    return;
+  }
+  if (!t.streams) {
+    r.error = "this server does not add streams at runtime";
+    return;
+  }
+  if (const std::string why = net::spec_problem(c.spec); !why.empty()) {
+    r.error = "spec " + why;
+    return;
+  }
+  StreamParams sp;
+  try {
+    sp = parse_stream_entry(c.spec, "add-stream", t.base_dir);
+  } catch (const ConfigError& e) {
+    r.error = e.what();
+    return;
+  }
+  if (std::string why = t.pipeline.add_stream(sp); !why.empty()) {
+    r.error = why;
+    return;
+  }
+  try {
+    t.streams->added(sp.id, c.spec);
+  } catch (const std::exception& e) {
+    t.pipeline.remove_stream(sp.id).wait_for(std::chrono::seconds(30));
+    r.error = std::string(e.what()) + " (the stream was not added)";
+    return;
+  }
+  r.ok = true;
+}
+
+void remove_stream(CommandTarget& t, const net::CommandData& c, net::ReplyData& r) {
+  r.ok = false;
+  if (!t.streams) {
+    r.error = "this server does not remove streams at runtime";
+    return;
+  }
+  std::future<AddTargetResult> f = t.pipeline.remove_stream(c.stream_id);
+  std::optional<AddTargetResult> result;
+  if (f.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+    result = f.get();
+    if (!result->ok) { // refused (unknown, already going): nothing changed
+      r.error = result->error;
+      return;
+    }
+  }
+  // The stream is going, which cannot be undone: kept out of the next start
+  // now, then its last frames are waited for.
+  try {
+    t.streams->removed(c.stream_id);
+  } catch (const std::exception& e) {
+    r.error = std::string(e.what()) + " (the stream is removed, but a restart brings it back)";
+    return;
+  }
+  if (!result && f.wait_for(std::chrono::seconds(20)) == std::future_status::ready)
+    result = f.get();
+  r.ok = true;
+  if (!result)
+    r.error = "removal under way: its source did not stop within 20 s";
+}
+
+} // namespace
+
 net::ReplyData handle_command(LivePipeline& pipeline, const net::CommandData& c) {
+  CommandTarget t{pipeline, {}, nullptr, {}};
+  return handle_command(t, c);
+}
+
+net::ReplyData handle_command(CommandTarget& target, const net::CommandData& c) {
+  LivePipeline& pipeline = target.pipeline;
   net::ReplyData r;
+  r.server = target.server_name;
   // Checked where commands enter: from any DDS participant on the domain.
   if (std::string why = net::text_problem(c.stream_id, net::kMaxStreamIdLength); !why.empty()) {
     r.ok = false;
@@ -150,6 +247,11 @@ net::ReplyData handle_command(LivePipeline& pipeline, const net::CommandData& c)
   if (std::string why = net::text_problem(c.label, net::kMaxLabelLength); !why.empty()) {
     r.ok = false;
     r.error = "label " + why;
+    return r;
+  }
+  if (std::string why = net::text_problem(c.server, net::kMaxServerNameLength); !why.empty()) {
+    r.ok = false;
+    r.error = "server " + why;
     return r;
   }
   const auto& ids = pipeline.stream_ids();
@@ -189,6 +291,12 @@ net::ReplyData handle_command(LivePipeline& pipeline, const net::CommandData& c)
     r.ok = true;
     break;
   }
+  case net::CommandKind::AddStream:
+    add_stream(target, c, r);
+    break;
+  case net::CommandKind::RemoveStream:
+    remove_stream(target, c, r);
+    break;
   default:
     r.ok = false;
     r.error = "unknown command kind " + std::to_string(int(c.kind));

@@ -4,12 +4,16 @@
 // (server/ is where pipeline and net meet; neither knows the other.)
 #pragma once
 
+#include <map>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "net/command_server.h"
 #include "net/publisher.h"
 #include "pipeline/live/live_pipeline.h"
 #include "server/config.h"
+#include "server/runtime_streams.h"
 
 namespace motiontrack {
 
@@ -26,13 +30,28 @@ public:
   std::string name() const override { return "dds"; }
   void on_frame(const FrameTracks& f) override;
   void on_status(const StreamStatus& s) override;
+  // Disposes the stream's status and its last tracks' instances.
+  void on_stream_removed(const std::string& stream_id) override;
 
 private:
   std::shared_ptr<net::Publisher> pub_;
+  std::map<std::string, std::vector<int32_t>> last_tracks_; // publish thread only
+};
+
+// What a command acts on: the pipeline, and for the cameras at runtime
+// the server's name and its state file.
+struct CommandTarget {
+  LivePipeline& pipeline;
+  std::string server_name;
+  RuntimeStreams* streams = nullptr; // nullptr: add-stream and remove-stream are refused
+  std::string base_dir;              // what a relative path in an added entry is relative to
 };
 
 // Answers Command samples through the pipeline; every refusal carries the
-// pipeline's message (unknown stream, box outside the frame, NaN, limits).
+// pipeline's message (unknown stream, box outside the frame, NaN, limits;
+// for add-stream, the config's own message for the entry).
+net::ReplyData handle_command(CommandTarget& target, const net::CommandData& c);
+// Targets only (no runtime streams).
 net::ReplyData handle_command(LivePipeline& pipeline, const net::CommandData& c);
 
 } // namespace motiontrack

@@ -6,12 +6,17 @@
 //   motiontrack-client add STREAM x,y,w,h [--label L]
 //   motiontrack-client remove STREAM ID
 //   motiontrack-client list STREAM
+//   motiontrack-client add-stream SERVER ID URI      a camera added at runtime to the server
+//   motiontrack-client add-stream SERVER --entry F   named SERVER (its server.name): the entry
+//                                    `id: ID, uri: URI`, or a config stream entry in YAML
+//   motiontrack-client remove-stream STREAM          the camera stopped and forgotten
 //   motiontrack-client overlay STREAM --source URI --out FILE.mp4 [--tracks FILE] [-n N]
 //                                    draws each frame's tracks on the same video, live
 //                                    from DDS or replayed from a `watch --out` recording
 // Exit status: 0 on success, 1 when the server refused (its reason on
 // stderr), 2 on a usage error, 3 when no server answered in time.
 #include <cstdio>
+#include <fstream>
 #include <functional>
 #include <iostream>
 #include <memory>
@@ -25,6 +30,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "net/client.h"
+#include "net/limits.h"
 #include "net/participant.h"
 #include "server/track_formats.h"
 
@@ -189,6 +195,16 @@ int main(int argc, char** argv) {
   remove->add_option("id", id)->required();
   auto* list = app.add_subcommand("list", "list a stream's targets");
   list->add_option("stream", stream)->required();
+  std::string server, uri, entry_file;
+  auto* add_stream = app.add_subcommand("add-stream", "add a camera to a running server");
+  add_stream->add_option("server", server, "the server's name (server.name; every reply says it)")
+      ->required();
+  add_stream->add_option("id", stream, "the new stream's id");
+  add_stream->add_option("uri", uri, "its source (rtsp://..., a file, a folder, /dev/video0)");
+  add_stream->add_option("--entry", entry_file,
+                         "a stream entry in YAML, with the keys of a config's streams list");
+  auto* remove_stream = app.add_subcommand("remove-stream", "stop a camera and forget it");
+  remove_stream->add_option("stream", stream)->required();
   std::string source, out_file;
   auto* overlay = app.add_subcommand("overlay", "draw the tracks onto the same video");
   overlay->add_option("stream", stream)->required();
@@ -319,6 +335,34 @@ int main(int argc, char** argv) {
     } else if (*remove) {
       c.kind = net::CommandKind::RemoveTarget;
       c.track_id = id;
+    } else if (*add_stream) {
+      c.kind = net::CommandKind::AddStream;
+      c.server = server;
+      if (!entry_file.empty() == !stream.empty()) {
+        std::cerr << "add-stream: give ID and URI, or --entry FILE\n";
+        return 2;
+      }
+      if (!entry_file.empty()) {
+        std::ifstream in(entry_file);
+        std::stringstream text;
+        text << in.rdbuf();
+        if (!in) {
+          std::cerr << "cannot read " << entry_file << "\n";
+          return 2;
+        }
+        c.spec = text.str();
+      } else {
+        if (uri.empty()) {
+          std::cerr << "add-stream: URI missing\n";
+          return 2;
+        }
+        // JSON strings are YAML's double-quoted scalars: any id and uri kept exactly.
+        c.spec =
+            "id: " + nlohmann::json(stream).dump() + "\nuri: " + nlohmann::json(uri).dump() + "\n";
+      }
+      c.stream_id.clear();
+    } else if (*remove_stream) {
+      c.kind = net::CommandKind::RemoveStream;
     } else {
       c.kind = net::CommandKind::ListTargets;
     }
@@ -335,6 +379,11 @@ int main(int argc, char** argv) {
       std::printf("%d\n", reply->track_id);
     else if (*remove)
       std::printf("removed %d\n", reply->track_id);
+    else if (*add_stream)
+      std::printf("added on server %s\n", net::printable(reply->server).c_str());
+    else if (*remove_stream)
+      std::printf("removed stream %s%s%s\n", stream.c_str(), reply->error.empty() ? "" : ": ",
+                  reply->error.c_str());
     else
       for (const auto& t : reply->targets)
         std::printf("%d %s %s %.0f,%.0f,%.0f,%.0f\n", t.track_id,

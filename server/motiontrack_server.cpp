@@ -10,7 +10,10 @@
 #include <opencv2/core.hpp>
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
+
 #include "server/config.h"
+#include "server/runtime_streams.h"
 #include "server/server.h"
 
 namespace mt = motiontrack;
@@ -24,7 +27,13 @@ int run(const std::string& config_path, const std::string& models, double durati
     cfg.detector.model_dir = models;
   const std::string detector_line = mt::resolve_detector(cfg);
   if (check_only) {
-    spdlog::info("{}: valid ({} streams); {}", config_path, cfg.streams.size(), detector_line);
+    // The state file too: what a start would run.
+    const mt::RuntimeStreams state(cfg.state_file,
+                                   std::filesystem::path(config_path).parent_path().string());
+    const size_t streams = state.apply(cfg.streams).size();
+    spdlog::info("{}: valid ({} streams{}); {}", config_path, streams,
+                 state.changes() ? ", with the runtime changes in " + state.path() : "",
+                 detector_line);
     return 0;
   }
   spdlog::info("{}", detector_line);

@@ -1,6 +1,9 @@
 #include "server/server.h"
 
+#include <unistd.h>
+
 #include <chrono>
+#include <filesystem>
 #include <thread>
 
 #include <spdlog/spdlog.h>
@@ -12,17 +15,38 @@
 
 namespace motiontrack {
 
-Server::Server(const ServerConfig& config) : config_(config) {
+namespace {
+
+std::string host_name() {
+  char name[256] = {};
+  if (::gethostname(name, sizeof name - 1) != 0 || !name[0])
+    return "motiontrack";
+  const std::string n = name;
+  return net::text_problem(n, net::kMaxServerNameLength).empty() ? n : "motiontrack";
+}
+
+std::string folder_of(const std::string& file) {
+  const std::string dir = std::filesystem::path(file).parent_path().string();
+  return dir.empty() ? "." : dir;
+}
+
+} // namespace
+
+Server::Server(const ServerConfig& config)
+    : config_(config), name_(config.name.empty() ? host_name() : config.name),
+      runtime_streams_(
+          std::make_unique<RuntimeStreams>(config.state_file, folder_of(config.file))) {
   const ServerConfig& cfg = config_;
+  const std::vector<StreamParams> streams = runtime_streams_->apply(cfg.streams);
   if (cfg.dds.enabled) {
     dds_ = std::make_unique<net::Participant>(cfg.dds.config, uint32_t(cfg.dds.domain),
-                                             cfg.dds.security);
+                                              cfg.dds.security);
     publisher_ = std::make_shared<net::Publisher>(*dds_, cfg.dds.qos);
     if (cfg.dds.preview.enabled)
       previews_ = std::make_shared<PreviewSink>(std::make_shared<net::PreviewPublisher>(*dds_),
                                                 cfg.dds.preview);
   }
-  pipeline_ = std::make_unique<LivePipeline>(cfg.pipeline, cfg.tracker, cfg.detector, cfg.streams);
+  pipeline_ = std::make_unique<LivePipeline>(cfg.pipeline, cfg.tracker, cfg.detector, streams);
   pipeline_->add_sink(std::make_shared<LogSink>());
   pipeline_->set_fault_reporter([](const std::string& where, const std::string& what, uint64_t n) {
     spdlog::warn("fault in {} (contained, the frame went on): {}{}", where,
@@ -34,9 +58,15 @@ Server::Server(const ServerConfig& config) : config_(config) {
   if (previews_)
     pipeline_->add_sink(previews_);
   if (dds_) {
+    command_target_ = std::make_unique<CommandTarget>(
+        CommandTarget{*pipeline_, name_, runtime_streams_.get(), folder_of(cfg.file)});
     commands_ = std::make_unique<net::CommandServer>(
-        *dds_, [this](const net::CommandData& c) { return handle_command(*pipeline_, c); });
-    spdlog::info("dds: publishing on domain {} with {}", cfg.dds.domain, dds_->config());
+        *dds_, [this](const net::CommandData& c) { return handle_command(*command_target_, c); });
+    spdlog::info("dds: server '{}' publishing on domain {} with {}", net::printable(name_),
+                 cfg.dds.domain, dds_->config());
+    if (runtime_streams_->changes())
+      spdlog::info("streams: the config's, with the changes made at runtime in {}",
+                   net::printable(runtime_streams_->path(), 300));
   }
   if (cfg.metrics.enabled) {
     metrics_ = std::make_unique<MetricsServer>(cfg.metrics.address, cfg.metrics.port,
@@ -77,7 +107,7 @@ void Server::start() {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     spdlog::info("dds: {} FrameTracks readers matched", publisher_->frame_readers());
   }
-  spdlog::info("starting {} streams, {} detection workers", config_.streams.size(),
+  spdlog::info("starting {} streams, {} detection workers", pipeline_->stream_ids().size(),
                pipeline_->workers());
   pipeline_->start();
 }
@@ -98,8 +128,14 @@ void Server::publish_statuses() {
   if (!publisher_)
     return;
   try {
-    for (const auto& st : pipeline_->status())
-      publisher_->publish_status(to_net(st));
+    // Under the publisher's status lock: a stream removed meanwhile is not
+    // written back after its dispose.
+    publisher_->publish_statuses([this] {
+      std::vector<net::StatusData> out;
+      for (const auto& st : pipeline_->status())
+        out.push_back(to_net(st));
+      return out;
+    });
   } catch (const std::exception& e) {
     spdlog::warn("dds: status not published: {}", e.what());
   }

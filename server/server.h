@@ -16,16 +16,20 @@
 #include "net/publisher.h"
 #include "pipeline/live/live_pipeline.h"
 #include "server/config.h"
+#include "server/dds_bridge.h"
 #include "server/metrics_server.h"
 #include "server/preview_sink.h"
+#include "server/runtime_streams.h"
 
 namespace motiontrack {
 
 class Server {
 public:
   // Builds every part the config asks for (loads the models, creates the
-  // DDS entities, binds /metrics); starts no stream. Throws naming what
-  // failed; what was built before is taken down in order.
+  // DDS entities, binds /metrics); starts no stream. The streams are the
+  // config's with the state file's changes applied (cameras added and
+  // removed at runtime). Throws naming what failed; what was built before
+  // is taken down in order.
   explicit Server(const ServerConfig& config);
   // stop(), and then the members in reverse order.
   ~Server();
@@ -51,16 +55,21 @@ public:
   LivePipeline& pipeline() { return *pipeline_; }
   // The bound /metrics port (0 when metrics are off).
   int metrics_port() const;
+  // server.name, or the host name when it is not set.
+  const std::string& name() const { return name_; }
 
 private:
   std::string metrics_text() const;
 
   const ServerConfig config_;
+  const std::string name_;
+  std::unique_ptr<RuntimeStreams> runtime_streams_;
   // In dependency order; see the file comment.
   std::unique_ptr<net::Participant> dds_;
   std::shared_ptr<net::Publisher> publisher_;
   std::shared_ptr<PreviewSink> previews_;
   std::unique_ptr<LivePipeline> pipeline_;
+  std::unique_ptr<CommandTarget> command_target_;
   std::unique_ptr<net::CommandServer> commands_;
   std::unique_ptr<MetricsServer> metrics_;
   bool started_ = false, stopped_ = false;

@@ -269,12 +269,117 @@ TEST(Dds, AServerLeftWithoutStopPublishesItsFinalStatesAndJoins) {
   EXPECT_EQ(state, "ended") << "the final state was not published before the participant went";
 }
 
+// Cameras at runtime over DDS (issue 13, part 6): add-stream reaches the
+// server it names and is read by the config's rules; remove-stream takes a
+// configured camera away and the clients stop listing it; both are kept in
+// the state file, so a restarted server runs what the last one ran.
+TEST(Dds, CamerasAddedAndRemovedAtRuntimeAreKeptAcrossARestart) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / unique("runtime-streams");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string name = unique("srv"), a = unique("cfg-cam"), b = unique("new-cam");
+  {
+    std::ofstream(dir / "server.yaml")
+        << "server:\n  name: " << name << "\n  log_interval_s: 0\n"
+        << "metrics:\n  enabled: false\n"
+        << "detector:\n  kind: ncc\n"
+        << "pipeline:\n  max_streams: 2\n"
+        << "streams:\n  - id: " << a << "\n    uri: synthetic\n    realtime: true\n"
+        << "    loop: true\n";
+  }
+  const auto config = [&] {
+    ServerConfig cfg = load_config((dir / "server.yaml").string());
+    resolve_detector(cfg);
+    return cfg;
+  };
+  net::Participant p;
+  net::Client client(p);
+  const auto call = [&](net::CommandKind kind, const std::string& server, const std::string& spec,
+                        const std::string& stream = {}) {
+    net::CommandData c;
+    c.kind = kind;
+    c.server = server;
+    c.spec = spec;
+    c.stream_id = stream;
+    const auto r = client.call(c, 30);
+    EXPECT_TRUE(r.has_value()) << "no reply";
+    return r.value_or(net::ReplyData{});
+  };
+  const auto listed = [&](const std::string& id, const std::string& state) {
+    return wait_for(
+        [&] {
+          for (const auto& st : client.streams(0.1))
+            if (st.stream_id == id && (state.empty() || st.state == state))
+              return true;
+          return false;
+        },
+        30);
+  };
+  const std::string entry = "id: " + b + "\nuri: synthetic\nrealtime: true\nloop: true\n";
+  using K = net::CommandKind;
+  {
+    Server server(config());
+    EXPECT_EQ(server.name(), name);
+    server.start();
+    ASSERT_TRUE(listed(a, "live"));
+    // Addressed to another server: not this one's to add.
+    net::ReplyData r = call(K::AddStream, "elsewhere", entry);
+    EXPECT_FALSE(r.ok);
+    EXPECT_NE(r.error.find("this is server '" + name + "'"), std::string::npos) << r.error;
+    // Read by the config's rules, with the config's messages.
+    r = call(K::AddStream, name, "id: " + b + "\nuri: synthetic\nrealtim: true\n");
+    EXPECT_FALSE(r.ok);
+    EXPECT_NE(r.error.find("add-stream:3:1: stream.realtim: unknown key"), std::string::npos)
+        << r.error;
+    r = call(K::AddStream, name, "id: " + b + "\n");
+    EXPECT_NE(r.error.find("missing the required key 'uri'"), std::string::npos) << r.error;
+    r = call(K::AddStream, name, std::string(9000, 'x'));
+    EXPECT_NE(r.error.find("spec is 9000 bytes long"), std::string::npos) << r.error;
+
+    r = call(K::AddStream, name, entry);
+    ASSERT_TRUE(r.ok) << r.error;
+    EXPECT_EQ(r.server, name);
+    EXPECT_TRUE(listed(b, "live")) << "the added camera is tracked and listed";
+    r = call(K::AddStream, name, "id: third\nuri: synthetic\n");
+    EXPECT_EQ(r.error, "3 streams, limit 2");
+
+    r = call(K::RemoveStream, {}, {}, a);
+    ASSERT_TRUE(r.ok) << r.error;
+    EXPECT_TRUE(wait_for(
+        [&] {
+          for (const auto& st : client.streams(0.1))
+            if (st.stream_id == a)
+              return false;
+          return true;
+        },
+        30))
+        << "a removed camera is no longer listed";
+    EXPECT_EQ(server.pipeline().stream_ids(), std::vector<std::string>{b});
+    r = call(K::RemoveStream, {}, {}, a);
+    EXPECT_FALSE(r.ok);
+  }
+  ASSERT_TRUE(fs::exists(dir / "server.streams.yaml"));
+  {
+    // A restart runs what the last server ran: the added camera, not the removed one.
+    Server server(config());
+    EXPECT_EQ(server.pipeline().stream_ids(), std::vector<std::string>{b});
+    server.start();
+    EXPECT_TRUE(listed(b, "live"));
+  }
+  fs::remove_all(dir);
+}
+
 TEST(NetLimits, TextIsCheckedAndMadePrintable) {
   EXPECT_EQ(net::text_problem("cam-1 entrée", 64), "");
   EXPECT_NE(net::text_problem("a\tb", 64), "");
   EXPECT_NE(net::text_problem("\x7f", 64), "");
   EXPECT_NE(net::text_problem("\xc3", 64), ""); // a cut UTF-8 sequence
   EXPECT_NE(net::text_problem(std::string(65, 'x'), 64), "");
+  // An add-stream entry is YAML: newlines and tabs, but no other control.
+  EXPECT_EQ(net::spec_problem("id: a\n\turi: b\n"), "");
+  EXPECT_NE(net::spec_problem("id: a\x1b[2J\n"), "");
+  EXPECT_NE(net::spec_problem(std::string(net::kMaxStreamSpecLength + 1, 'x')), "");
   EXPECT_EQ(net::printable("ok é"), "ok é");
   EXPECT_EQ(net::printable("a\nb\x1b\\"), "a\\x0ab\\x1b\\x5c");
   EXPECT_EQ(net::printable(std::string(100, 'z'), 10), std::string(10, 'z') + "... (100 bytes)");
