@@ -441,7 +441,8 @@ TEST_F(WebHttp, WhenATokenIsRequiredControlWithoutItIsRefused) {
 namespace {
 
 struct InProcessServer {
-  explicit InProcessServer(const std::string& id) {
+  // With a name, it takes cameras at runtime too (its state file in /tmp).
+  explicit InProcessServer(const std::string& id, const std::string& name = {}) {
     StreamParams s;
     s.id = id;
     s.source.uri = "synthetic";
@@ -469,13 +470,23 @@ struct InProcessServer {
     previews =
         std::make_shared<PreviewSink>(std::make_shared<net::PreviewPublisher>(*participant), pc);
     pipeline->add_sink(previews);
+    if (!name.empty()) {
+      state_file = std::filesystem::temp_directory_path() / (name + ".streams.yaml");
+      std::filesystem::remove(state_file);
+      runtime = std::make_unique<RuntimeStreams>(state_file.string(), "/tmp");
+    }
+    target = std::make_unique<CommandTarget>(CommandTarget{*pipeline, name, runtime.get(), "/tmp"});
     commands = std::make_unique<net::CommandServer>(
-        *participant, [this](const net::CommandData& c) { return handle_command(*pipeline, c); });
+        *participant, [this](const net::CommandData& c) { return handle_command(*target, c); });
     pipeline->start(); // before status(): the captures exist from here
     status_thread = std::thread([this, publisher] {
       while (!stopping) {
-        for (const auto& st : pipeline->status())
-          publisher->publish_status(to_net(st));
+        publisher->publish_statuses([this] {
+          std::vector<net::StatusData> out;
+          for (const auto& st : pipeline->status())
+            out.push_back(to_net(st));
+          return out;
+        });
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
       }
     });
@@ -486,7 +497,12 @@ struct InProcessServer {
     commands.reset();
     pipeline->stop();
     previews->stop();
+    if (!state_file.empty())
+      std::filesystem::remove(state_file);
   }
+  std::filesystem::path state_file;
+  std::unique_ptr<RuntimeStreams> runtime;
+  std::unique_ptr<CommandTarget> target;
   std::unique_ptr<LivePipeline> pipeline;
   std::unique_ptr<net::Participant> participant;
   std::shared_ptr<PreviewSink> previews;
@@ -628,6 +644,51 @@ TEST(WebEndToEnd, TheAPIAddsListsAndRemovesTargetsAndNamesRefusals) {
   const HttpReply again =
       send_json(port, "DELETE", "/api/streams/" + id + "/targets/" + std::to_string(track), "");
   EXPECT_EQ(again.status, 404) << again.body;
+}
+
+// Cameras at runtime through the gateway (issue 13, part 6): POST
+// /api/streams reaches the server named in the body, DELETE takes the
+// camera away, and GET /api/streams follows both.
+TEST(WebEndToEnd, TheAPIAddsAndRemovesCamerasAndNamesRefusals) {
+  const std::string id = "web-cam-" + std::to_string(::getpid());
+  const std::string name = "web-srv-" + std::to_string(::getpid());
+  InProcessServer server(id, name);
+  web::GatewayConfig c = gateway_config();
+  web::Gateway gateway(c);
+  web::HttpServer http_server(c, gateway);
+  const int port = http_server.port();
+  const auto listed = [&](const std::string& stream) {
+    const json j = json::parse(get(port, "/api/streams").body);
+    for (const auto& s : j["streams"])
+      if (s["id"] == stream)
+        return true;
+    return false;
+  };
+  ASSERT_TRUE(wait_for([&] { return listed(id); }, 15));
+
+  const std::string added_id = id + "-added";
+  HttpReply r = send_json(port, "POST", "/api/streams",
+                          json{{"server", name}, {"id", added_id}, {"uri", "synthetic"}}.dump());
+  ASSERT_EQ(r.status, 201) << r.body;
+  EXPECT_EQ(json::parse(r.body)["server"], name);
+  EXPECT_TRUE(wait_for([&] { return listed(added_id); }, 15)) << "the added camera is listed";
+  // The entry is read by the server's config rules, and their message comes back.
+  r = send_json(port, "POST", "/api/streams",
+                json{{"server", name}, {"entry", "id: x\nuri: synthetic\nframerate: 5\n"}}.dump());
+  EXPECT_EQ(r.status, 422) << r.body;
+  EXPECT_NE(r.body.find("stream.framerate: unknown key"), std::string::npos) << r.body;
+  r = send_json(port, "POST", "/api/streams", R"({"id":"x","uri":"synthetic"})");
+  EXPECT_EQ(r.status, 400) << r.body;
+  EXPECT_NE(r.body.find("'server' is missing"), std::string::npos) << r.body;
+  r = send_json(port, "POST", "/api/streams",
+                json{{"server", "nobody"}, {"id", "x"}, {"uri", "synthetic"}}.dump());
+  EXPECT_EQ(r.status, 404) << r.body; // no server of that name
+
+  r = send_json(port, "DELETE", "/api/streams/" + added_id, "");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_TRUE(wait_for([&] { return !listed(added_id); }, 15)) << "a removed camera goes";
+  EXPECT_TRUE(listed(id)) << "and the other stays";
+  EXPECT_EQ(send_json(port, "DELETE", "/api/streams/" + added_id, "").status, 404);
 }
 
 TEST(WebEndToEnd, AViewerGetsPicturesWithTheirFramesTracksAndOnlyWhileWatching) {

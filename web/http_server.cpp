@@ -140,6 +140,42 @@ int send_refusal(mg_connection* conn, const net::ReplyData& r) {
   return send_error(conn, unknown ? 404 : 422, r.error);
 }
 
+// The checks every command request with a body passes, then the body
+// read: 0 when it was, else the status of the refusal already sent. A
+// refused body goes out through civetweb's own error reply: it marks the
+// connection to be closed, where any other reply makes civetweb drain the
+// rest of the declared body first, at the client's pace.
+int read_command_body(mg_connection* conn, bool authorised, Body& body) {
+  if (!authorised)
+    return send_error(conn, 401, "a valid token is required (Authorization: Bearer <token>)");
+  const char* type = mg_get_header(conn, "Content-Type");
+  if (!type || std::string(type).rfind("application/json", 0) != 0)
+    return send_error(conn, 400, "Content-Type must be application/json");
+  body = read_body(conn, kMaxBody, kBodyDeadline);
+  if (body.outcome == Body::Outcome::TooLarge) {
+    mg_send_http_error(conn, 413, "body over 64 KiB");
+    return 413;
+  }
+  if (body.outcome == Body::Outcome::TooSlow) {
+    mg_send_http_error(conn, 408, "body not received within 5 s");
+    return 408;
+  }
+  return 0;
+}
+
+// Sends the command and, when the answer is a yes, puts it in `out` and
+// returns 0; otherwise returns the status of the reply already sent (no
+// server answered: 504; a refusal: 404 or 422).
+int ask(mg_connection* conn, Gateway& gateway, net::CommandData c, net::ReplyData& out) {
+  const auto r = gateway.command(std::move(c));
+  if (!r)
+    return send_error(conn, 504, "no server answered within the command timeout");
+  if (!r->ok)
+    return send_refusal(conn, *r);
+  out = *r;
+  return 0;
+}
+
 // The host part of a Host header ("127.0.0.1:8080" → "127.0.0.1",
 // "[::1]:8080" → "::1").
 std::string host_name(const std::string& host) {
@@ -321,9 +357,22 @@ int HttpServer::api(mg_connection* conn) {
   }
   if (p.size() < 2 || p[1] != "streams")
     return send_error(conn, 404, "no such API path: " + net::printable(path));
+  if (p.size() == 2 && method == "POST") {
+    // A camera added to a running server (add-stream).
+    Body body;
+    if (const int refused = read_command_body(conn, authorised(conn), body))
+      return refused;
+    auto parsed = parse_add_stream(body.bytes);
+    if (const auto* why = std::get_if<std::string>(&parsed))
+      return send_error(conn, 400, *why);
+    net::ReplyData r;
+    if (const int refused = ask(conn, gateway_, std::move(std::get<net::CommandData>(parsed)), r))
+      return refused;
+    return send_json(conn, 201, {{"ok", true}, {"server", r.server}});
+  }
   if (p.size() == 2) {
     if (method != "GET")
-      return send_error(conn, 405, "GET only", "Allow: GET\r\n");
+      return send_error(conn, 405, "GET or POST only", "Allow: GET, POST\r\n");
     json list = json::array();
     for (const auto& s : gateway_.streams())
       list.push_back(to_json(s));
@@ -332,52 +381,48 @@ int HttpServer::api(mg_connection* conn) {
   const std::string stream = p[2];
   if (const std::string why = net::text_problem(stream, net::kMaxStreamIdLength); !why.empty())
     return send_error(conn, 400, "stream id " + why);
+  if (p.size() == 3) {
+    // A camera stopped and forgotten by its server (remove-stream).
+    if (method != "DELETE")
+      return send_error(conn, 405, "DELETE only", "Allow: DELETE\r\n");
+    if (!authorised(conn))
+      return send_error(conn, 401, "a valid token is required (Authorization: Bearer <token>)");
+    net::CommandData c;
+    c.kind = net::CommandKind::RemoveStream;
+    c.stream_id = stream;
+    net::ReplyData r;
+    if (const int refused = ask(conn, gateway_, std::move(c), r))
+      return refused;
+    return send_json(conn, 200, {{"ok", true}, {"stream", stream}, {"server", r.server}});
+  }
   if (p.size() == 4 && p[3] == "tracks") {
     if (method != "GET")
       return send_error(conn, 405, "GET only", "Allow: GET\r\n");
     net::CommandData c;
     c.kind = net::CommandKind::ListTargets;
     c.stream_id = stream;
-    const auto r = gateway_.command(std::move(c));
-    if (!r)
-      return send_error(conn, 504, "no server answered within the command timeout");
-    if (!r->ok)
-      return send_refusal(conn, *r);
+    net::ReplyData r;
+    if (const int refused = ask(conn, gateway_, std::move(c), r))
+      return refused;
     json tracks = json::array();
-    for (const auto& t : r->targets)
+    for (const auto& t : r.targets)
       tracks.push_back(to_json(t));
     return send_json(conn, 200, {{"ok", true}, {"stream", stream}, {"tracks", std::move(tracks)}});
   }
   if (p.size() == 4 && p[3] == "targets") {
     if (method != "POST")
       return send_error(conn, 405, "POST only", "Allow: POST\r\n");
-    if (!authorised(conn))
-      return send_error(conn, 401, "a valid token is required (Authorization: Bearer <token>)");
-    const char* type = mg_get_header(conn, "Content-Type");
-    if (!type || std::string(type).rfind("application/json", 0) != 0)
-      return send_error(conn, 400, "Content-Type must be application/json");
-    // Refused bodies go out through civetweb's own error reply: it marks
-    // the connection to be closed, where any other reply makes civetweb
-    // drain the rest of the declared body first, at the client's pace.
-    const Body body = read_body(conn, kMaxBody, kBodyDeadline);
-    if (body.outcome == Body::Outcome::TooLarge) {
-      mg_send_http_error(conn, 413, "body over 64 KiB");
-      return 413;
-    }
-    if (body.outcome == Body::Outcome::TooSlow) {
-      mg_send_http_error(conn, 408, "body not received within 5 s");
-      return 408;
-    }
+    Body body;
+    if (const int refused = read_command_body(conn, authorised(conn), body))
+      return refused;
     auto parsed = parse_add_target(body.bytes, stream);
     if (const auto* why = std::get_if<std::string>(&parsed))
       return send_error(conn, 400, *why);
     net::CommandData c = std::move(std::get<net::CommandData>(parsed));
-    const auto r = gateway_.command(std::move(c));
-    if (!r)
-      return send_error(conn, 504, "no server answered within the command timeout");
-    if (!r->ok)
-      return send_refusal(conn, *r);
-    return send_json(conn, 201, {{"ok", true}, {"stream", stream}, {"track_id", r->track_id}});
+    net::ReplyData r;
+    if (const int refused = ask(conn, gateway_, std::move(c), r))
+      return refused;
+    return send_json(conn, 201, {{"ok", true}, {"stream", stream}, {"track_id", r.track_id}});
   }
   if (p.size() == 5 && p[3] == "targets") {
     if (method != "DELETE")
@@ -397,11 +442,9 @@ int HttpServer::api(mg_connection* conn) {
     c.kind = net::CommandKind::RemoveTarget;
     c.stream_id = stream;
     c.track_id = track;
-    const auto r = gateway_.command(std::move(c));
-    if (!r)
-      return send_error(conn, 504, "no server answered within the command timeout");
-    if (!r->ok)
-      return send_refusal(conn, *r);
+    net::ReplyData r;
+    if (const int refused = ask(conn, gateway_, std::move(c), r))
+      return refused;
     return send_json(conn, 200, {{"ok", true}, {"stream", stream}, {"track_id", track}});
   }
   return send_error(conn, 404, "no such API path: " + net::printable(path));

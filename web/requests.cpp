@@ -34,8 +34,10 @@ std::vector<std::string> split_path(std::string_view p) {
   return parts;
 }
 
-std::variant<net::CommandData, std::string> parse_add_target(std::string_view body,
-                                                             const std::string& stream_id) {
+namespace {
+
+// A request body that must be one JSON object, or why it is not.
+std::variant<json, std::string> parse_object(std::string_view body) {
   json j;
   try {
     j = json::parse(body);
@@ -45,6 +47,17 @@ std::variant<net::CommandData, std::string> parse_add_target(std::string_view bo
   }
   if (!j.is_object())
     return std::string("body must be a JSON object");
+  return j;
+}
+
+} // namespace
+
+std::variant<net::CommandData, std::string> parse_add_target(std::string_view body,
+                                                             const std::string& stream_id) {
+  auto parsed = parse_object(body);
+  if (auto* why = std::get_if<std::string>(&parsed))
+    return std::move(*why);
+  const json& j = std::get<json>(parsed);
   net::CommandData c;
   c.kind = net::CommandKind::AddTarget;
   c.stream_id = stream_id;
@@ -71,6 +84,42 @@ std::variant<net::CommandData, std::string> parse_add_target(std::string_view bo
     if (const std::string why = net::text_problem(c.label, net::kMaxLabelLength); !why.empty())
       return "body: 'label' " + why;
   }
+  return c;
+}
+
+std::variant<net::CommandData, std::string> parse_add_stream(std::string_view body) {
+  auto parsed = parse_object(body);
+  if (auto* why = std::get_if<std::string>(&parsed))
+    return std::move(*why);
+  const json& j = std::get<json>(parsed);
+  const auto text = [&](const char* key, std::string& out) -> std::string {
+    const auto it = j.find(key);
+    if (it == j.end())
+      return {};
+    if (!it->is_string())
+      return std::string("body: '") + key + "' must be a string";
+    out = it->get<std::string>();
+    return {};
+  };
+  net::CommandData c;
+  c.kind = net::CommandKind::AddStream;
+  std::string id, uri;
+  for (const auto& [key, out] : {std::pair<const char*, std::string*>{"server", &c.server},
+                                 {"entry", &c.spec},
+                                 {"id", &id},
+                                 {"uri", &uri}})
+    if (std::string why = text(key, *out); !why.empty())
+      return why;
+  if (c.server.empty())
+    return std::string("body: 'server' is missing (the server's server.name)");
+  if (const std::string why = net::text_problem(c.server, net::kMaxServerNameLength); !why.empty())
+    return "body: 'server' " + why;
+  if (c.spec.empty() == (id.empty() || uri.empty()))
+    return std::string("body: give 'entry' (a stream entry in YAML) or 'id' and 'uri'");
+  if (c.spec.empty()) // JSON strings are YAML's double-quoted scalars
+    c.spec = "id: " + json(id).dump() + "\nuri: " + json(uri).dump() + "\n";
+  if (const std::string why = net::spec_problem(c.spec); !why.empty())
+    return "body: 'entry' " + why;
   return c;
 }
 

@@ -2,7 +2,7 @@
 // that every check is in one place, unit-tested and fuzzed
 // (tests/fuzz/fuzz_web_requests.cpp) without a socket:
 // - an API path, percent-decoded and split into its segments;
-// - the JSON body of POST /api/streams/<id>/targets;
+// - the JSON bodies of POST /api/streams/<id>/targets and POST /api/streams;
 // - a WebSocket message subscribing a viewer to streams.
 // Every refusal says what was wrong, naming the field.
 #pragma once
@@ -29,6 +29,11 @@ std::vector<std::string> split_path(std::string_view path);
 // command (kind AddTarget, stream_id set) or the refusal's message.
 std::variant<net::CommandData, std::string> parse_add_target(std::string_view body,
                                                              const std::string& stream_id);
+
+// The body of an add-stream request: {"server": its server.name, and
+// "entry": a stream entry in YAML (a config's keys), or "id" and "uri"}.
+// The entry itself is read by the server, by the config's rules.
+std::variant<net::CommandData, std::string> parse_add_stream(std::string_view body);
 
 struct Subscription {
   std::set<std::string> streams;

@@ -48,14 +48,7 @@ void die(const char* what) {
 
 // The serialised form of one command, as a writer on the domain sends it.
 std::vector<uint8_t> serialise(World& w, const net::CommandData& c) {
-  motiontrack_wire_Command s{};
-  s.client_id = net::wire::cstr(c.client_id);
-  s.request_id = c.request_id;
-  s.kind = motiontrack_wire_CommandKind(c.kind);
-  s.stream_id = net::wire::cstr(c.stream_id);
-  s.box = {c.box.x, c.box.y, c.box.w, c.box.h};
-  s.label = net::wire::cstr(c.label);
-  s.track_id = c.track_id;
+  const motiontrack_wire_Command s = net::wire::to_wire(c);
   ddsi_serdata* sd = ddsi_serdata_from_sample(w.type, SDK_DATA, &s);
   if (!sd)
     die("a seed did not serialise");
@@ -104,6 +97,17 @@ void write_seeds(World& w, const std::string& dir) {
   net::CommandData unknown = list;
   unknown.stream_id = "nope";
   seed("list-unknown", unknown);
+  // Cameras at runtime: this world's handler has no state file, so both
+  // are refused (what is fuzzed is the way there).
+  net::CommandData add_stream;
+  add_stream.kind = net::CommandKind::AddStream;
+  add_stream.server = "";
+  add_stream.spec = "id: cam5\nuri: synthetic\nrealtime: true\n";
+  seed("add-stream", add_stream);
+  net::CommandData remove_stream;
+  remove_stream.kind = net::CommandKind::RemoveStream;
+  remove_stream.stream_id = "s";
+  seed("remove-stream", remove_stream);
 }
 
 World* make_world() {
@@ -120,7 +124,7 @@ World* make_world() {
   motiontrack_wire_Command probe{};
   char probe_id[] = "probe", empty[] = "";
   probe.client_id = probe_id;
-  probe.stream_id = probe.label = empty;
+  probe.stream_id = probe.label = probe.server = probe.spec = empty;
   net::check(dds_write(w->writer, &probe), "write the probe");
   ddsi_serdata* sd = nullptr;
   dds_sample_info_t info;

@@ -24,8 +24,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   } catch (const motiontrack::ConfigError&) {
   }
   // One file per fuzzing process, rewritten for each input.
-  static const std::string state = "/tmp/fuzz-server-config-" + std::to_string(::getpid()) +
-                                   ".streams.yaml";
+  static const std::string state =
+      "/tmp/fuzz-server-config-" + std::to_string(::getpid()) + ".streams.yaml";
   std::ofstream(state, std::ios::binary | std::ios::trunc) << text;
   try {
     const motiontrack::RuntimeStreams streams(state, "/tmp");

@@ -1,6 +1,7 @@
 // libFuzzer target: what the gateway reads from browsers (web/requests.h).
 // The first byte picks the parser: a path (decoded and split), an
-// add-target body, a WebSocket subscription. Checks: an accepted body is a
+// add-target body (and the same bytes as an add-stream body), a WebSocket
+// subscription. Checks: an accepted body is a
 // finite box and a label within its bound; an accepted subscription holds
 // at most the bound of ids, each within its own; a path's segments never
 // hold a '/', and decoding never makes a path longer.
@@ -37,6 +38,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       if (!mt::net::text_problem(c->label, mt::net::kMaxLabelLength).empty())
         std::abort();
     }
+    // The same bytes as an add-stream body: an accepted one names a server
+    // and carries an entry, each within its bound.
+    const auto a = mt::web::parse_add_stream(in);
+    if (const auto* c = std::get_if<mt::net::CommandData>(&a))
+      if (c->server.empty() ||
+          !mt::net::text_problem(c->server, mt::net::kMaxServerNameLength).empty() ||
+          c->spec.empty() || !mt::net::spec_problem(c->spec).empty())
+        std::abort();
     break;
   }
   default:
