@@ -4,6 +4,7 @@
 // Every address is one the lab made; the lab is removed at the end of each
 // test, a failed one too. Skipped with the reason where namespaces cannot
 // be made (not root, no CAP_NET_ADMIN).
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <regex>
@@ -38,9 +39,12 @@ std::string tmp(const std::string& name) {
 
 // A server config: one looping synthetic stream, NCC (the network is what
 // is tested), DDS with the given profile on the given domain.
-std::string server_config(const std::string& stream, const std::string& dds_xml, int domain) {
+std::string server_config(const std::string& stream, const std::string& dds_xml, int domain,
+                          const std::string& name = {}) {
   const std::string path = tmp(stream + ".yaml");
+  std::filesystem::remove(tmp(stream + ".streams.yaml")); // no cameras of an earlier run
   std::ofstream(path) << "server:\n  exit_when_done: false\n  log_interval_s: 0\n"
+                      << (name.empty() ? "" : "  name: " + name + "\n")
                       << "metrics:\n  enabled: false\n"
                       << "dds:\n  config: " << dds_xml << "\n  domain: " << domain << "\n"
                       << "detector:\n  kind: ncc\n"
@@ -74,10 +78,10 @@ Ran client_on(NetLab& lab, int host, const std::string& dds_xml, int domain,
 }
 
 pid_t server_on(NetLab& lab, int host, const std::string& stream, const std::string& dds_xml,
-                int domain) {
-  return lab.spawn(host,
-                   {MOTIONTRACK_SERVER_BIN, "--config", server_config(stream, dds_xml, domain)},
-                   tmp(stream + ".log"));
+                int domain, const std::string& name = {}) {
+  return lab.spawn(
+      host, {MOTIONTRACK_SERVER_BIN, "--config", server_config(stream, dds_xml, domain, name)},
+      tmp(stream + ".log"));
 }
 
 pid_t gateway_on(NetLab& lab, int host, int port, const std::string& dds_xml, int domain) {
@@ -97,6 +101,15 @@ std::string get(const std::string& path) {
 
 std::string unique(const std::string& name) {
   return name + std::to_string(::getpid());
+}
+
+// The state of stream `id` in the gateway's GET /api/streams ("" when not
+// listed). One status object: its keys come sorted, "id" before "state".
+std::string gateway_state(HostThread& host, int port, const std::string& id) {
+  const std::string page = http_on(host, port, get("/api/streams"));
+  std::smatch m;
+  const std::regex rx("\"id\":\"" + id + "\"[^}]*\"state\":\"([a-z ]+)\"");
+  return std::regex_search(page, m, rx) ? m[1].str() : std::string();
 }
 
 } // namespace
@@ -207,13 +220,7 @@ TEST(Lab, ACutOffHostIsLostAndComesBackWithoutRestartingAnything) {
       return state;
     });
   };
-  const auto gateway_state = [&] {
-    const std::string page = http_on(h3, port, get("/api/streams"));
-    std::smatch m;
-    // One status object: its keys come sorted, "id" before "state".
-    const std::regex rx("\"id\":\"" + id + "\"[^}]*\"state\":\"([a-z ]+)\"");
-    return std::regex_search(page, m, rx) ? m[1].str() : std::string();
-  };
+  const auto gateway_state = [&] { return motiontrack::gateway_state(h3, port, id); };
   ASSERT_TRUE(test::wait_for([&] { return client_state() == "live"; }, 40)) << client_state();
   ASSERT_TRUE(test::wait_for([&] { return gateway_state() == "live"; }, 30))
       << http_on(h3, port, get("/api/streams"));
@@ -242,6 +249,43 @@ TEST(Lab, ACutOffHostIsLostAndComesBackWithoutRestartingAnything) {
     w.reset();
     return 0;
   });
+}
+
+// Cameras at runtime across hosts (issue 13, part 6): the host of a
+// camera's server dies; the operator adds the camera, under the same id, to
+// a server on another host, from a third, and the gateway that stayed up
+// shows it live again: nothing restarted, no config edited.
+TEST(Lab, ACameraMovesFromADeadHostToALiveOneWithoutARestart) {
+  MT_REQUIRE_LAB(lab, "mtmove", 3);
+  const std::string cam = unique("moving"), other = unique("other"), b = unique("server-b");
+  const int domain = 44, port = 8092;
+  server_on(lab, 1, cam, kNetwork, domain);
+  server_on(lab, 2, other, kNetwork, domain, b);
+  gateway_on(lab, 3, port, kNetwork, domain);
+  HostThread h3(lab.ns(3));
+  ASSERT_TRUE(h3.ok());
+  ASSERT_TRUE(test::wait_for(
+      [&] {
+        return gateway_state(h3, port, cam) == "live" && gateway_state(h3, port, other) == "live";
+      },
+      90))
+      << http_on(h3, port, get("/api/streams"));
+
+  lab.link(1, false); // host 1 is gone
+  EXPECT_TRUE(test::wait_for([&] { return gateway_state(h3, port, cam) == "server lost"; }, 10))
+      << gateway_state(h3, port, cam);
+  const auto asked = std::chrono::steady_clock::now();
+  const Ran moved =
+      client_on(lab, 3, kNetwork, domain, {"--timeout", "10", "add-stream", b, cam, "synthetic"});
+  ASSERT_EQ(moved.code, 0) << moved.out;
+  EXPECT_NE(moved.out.find("added on server " + b), std::string::npos) << moved.out;
+  EXPECT_TRUE(test::wait_for([&] { return gateway_state(h3, port, cam) == "live"; }, 30))
+      << "the moved camera is not live again: " << gateway_state(h3, port, cam);
+  std::printf("moved: live again in the gateway %.1f s after add-stream was run\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - asked).count());
+  const Ran listed = client_on(lab, 3, kNetwork, domain, {"--timeout", "5", "streams"});
+  EXPECT_NE(listed.out.find(cam + " live"), std::string::npos) << listed.out;
+  EXPECT_NE(listed.out.find(other + " live"), std::string::npos) << listed.out;
 }
 
 } // namespace motiontrack
