@@ -129,6 +129,8 @@ streams:
     read_timeout_s: 3      # a live read stalled this long is a loss
     masks: false           # per-target masks (segmented inside the box), published RLE-encoded
     mask_method: colour    # colour (about 1 ms a target) | grabcut (tens of ms a target)
+    standby: false         # true: this server is the stream's standby: it follows the primary's
+                           # tracks and opens the camera only when the primary is lost
     reconnect:             # after a loss: delays initial_s × factor^attempt, up to max_s, ± jitter
       initial_s: 0.5
       max_s: 10

@@ -243,10 +243,13 @@ void on_data_available(dds_entity_t reader, void* arg) {
 }
 } // namespace
 
-FrameListener::FrameListener(Participant& p, const QosParams& qos, Callback callback)
+FrameListener::FrameListener(Participant& p, const QosParams& qos, Callback callback,
+                             bool others_only)
     : e_(std::make_unique<Entities>()), callback_(std::move(callback)) {
   Qos tq;
   track_qos(tq.q, qos);
+  if (others_only)
+    dds_qset_ignorelocal(tq.q, DDS_IGNORELOCAL_PARTICIPANT);
   dds_listener_t* l = dds_create_listener(this);
   dds_lset_data_available(l, &on_data_available);
   const dds_entity_t reader =

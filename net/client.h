@@ -97,7 +97,10 @@ private:
 class FrameListener {
 public:
   using Callback = std::function<void(const FrameData&)>;
-  FrameListener(Participant& participant, const QosParams& qos, Callback callback);
+  // others_only: frames written by this participant are not delivered (a
+  // standby watching its primary must not see its own).
+  FrameListener(Participant& participant, const QosParams& qos, Callback callback,
+                bool others_only = false);
   ~FrameListener();
   FrameListener(const FrameListener&) = delete;
   FrameListener& operator=(const FrameListener&) = delete;

@@ -97,6 +97,10 @@ struct QosParams {
   int track_history = 1;        // keep-last depth of Track/FrameTracks
   double deadline_s = 2.0;      // a stream that publishes nothing this long misses its deadline
   double liveliness_s = 2.0;    // a server silent this long is reported not alive
+  // Tracks, frames, motion and status are owned exclusively: where two
+  // servers publish the same stream (a primary and its standby), readers
+  // take the stronger one's samples while it is alive. Writers only.
+  int32_t ownership_strength = 100;
 };
 
 // DDS Security (authentication, access control, encryption: the OMG

@@ -16,6 +16,7 @@ Publisher::Publisher(Participant& p, const QosParams& qos) : e_(std::make_unique
   const Topics t = create_topics(p.handle());
   Qos tq;
   track_qos(tq.q, qos);
+  writer_strength(tq.q, qos);
   e_->frames =
       check(dds_create_writer(p.handle(), t.frames, tq.q, nullptr), "create FrameTracks writer");
   e_->tracks = check(dds_create_writer(p.handle(), t.tracks, tq.q, nullptr), "create Track writer");
@@ -23,6 +24,7 @@ Publisher::Publisher(Participant& p, const QosParams& qos) : e_(std::make_unique
       check(dds_create_writer(p.handle(), t.motion, tq.q, nullptr), "create CameraMotion writer");
   Qos sq;
   status_qos(sq.q, qos);
+  writer_strength(sq.q, qos);
   e_->status =
       check(dds_create_writer(p.handle(), t.status, sq.q, nullptr), "create StreamStatus writer");
 }

@@ -71,6 +71,9 @@ inline void track_qos(dds_qos_t* q, const QosParams& p) {
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, p.track_history);
   dds_qset_deadline(q, seconds(p.deadline_s));
   dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, seconds(p.liveliness_s));
+  // Exclusive on both sides (readers and writers must agree to match): a
+  // standby's samples are read only while its primary is not alive.
+  dds_qset_ownership(q, DDS_OWNERSHIP_EXCLUSIVE);
 }
 
 // Status: every reader, late joiners too, gets each stream's current status.
@@ -79,6 +82,12 @@ inline void status_qos(dds_qos_t* q, const QosParams& p) {
   dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
   dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, seconds(p.liveliness_s));
+  dds_qset_ownership(q, DDS_OWNERSHIP_EXCLUSIVE);
+}
+
+// What a writer of an exclusively owned topic adds: its strength.
+inline void writer_strength(dds_qos_t* q, const QosParams& p) {
+  dds_qset_ownership_strength(q, p.ownership_strength);
 }
 
 // Commands and replies: reliable, none lost, none kept for late joiners.

@@ -65,9 +65,11 @@ StreamTracker::StreamTracker(const TrackerParams& params, std::shared_ptr<Detect
     throw std::invalid_argument("StreamTracker needs a detector");
 }
 
-int StreamTracker::add_target(const cv::Mat& bgr, const Box& box, double time) {
+int StreamTracker::add_target(const cv::Mat& bgr, const Box& box, double time, int given_id) {
   if (!box.valid())
     throw std::invalid_argument("target box must have w > 0 and h > 0");
+  if (given_id < 0 || targets_.count(given_id))
+    throw std::invalid_argument("target id " + std::to_string(given_id) + " is in use");
   if (frame_.bgr.data != bgr.data) {
     // Not the frame last processed: only before the first frame, which it
     // then becomes (Internal: the first reference, this box excluded).
@@ -89,7 +91,8 @@ int StreamTracker::add_target(const cv::Mat& bgr, const Box& box, double time) {
   t.last_time = time;
   t.last_frame_box = box;
   t.log_side = 0.5 * std::log(box.area());
-  const int id = next_id_++;
+  const int id = given_id > 0 ? given_id : next_id_;
+  next_id_ = std::max(next_id_, id + 1);
   targets_.emplace(id, std::move(t));
   return id;
 }

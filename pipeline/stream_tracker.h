@@ -153,8 +153,10 @@ public:
   // Adds a target on the frame last processed and returns its id; it is
   // tracked from the next frame on. Before any frame is processed, `bgr`
   // becomes the stream's first frame (and, Internal, its first reference,
-  // with the box kept out of its background). Ids are never reused.
-  int add_target(const cv::Mat& bgr, const Box& box, double time);
+  // with the box kept out of its background). Ids are never reused. A
+  // given id (> 0: a standby taking over keeps the primary's ids) must not
+  // be in use; later ids continue after it.
+  int add_target(const cv::Mat& bgr, const Box& box, double time, int id = 0);
   bool remove_target(int id);
   std::vector<int> target_ids() const;
   // Every target's last output in the frame last processed: what the next

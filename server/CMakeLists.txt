@@ -11,7 +11,8 @@ add_library(motiontrack_server_core
   metrics_server.cpp
   metrics_text.cpp
   runtime_streams.cpp
-  server.cpp)
+  server.cpp
+  standby.cpp)
 target_link_libraries(motiontrack_server_core
   PUBLIC motiontrack_live motiontrack_net yaml-cpp motiontrack_civetweb spdlog::spdlog)
 

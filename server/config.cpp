@@ -315,6 +315,7 @@ StreamParams read_stream(Section s, const fs::path& base) {
   s.get("read_timeout_s", p.source.read_timeout_s, 0.1, 600);
   s.get("masks", p.masks);
   std::string mask_method = mask_method_name(p.mask_method);
+  s.get("standby", p.standby);
   s.get("mask_method", mask_method, {"colour", "grabcut"});
   p.mask_method = parse_mask_method(mask_method);
   // Relative paths are relative to the config file.

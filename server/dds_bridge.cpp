@@ -125,6 +125,8 @@ net::StatusData to_net(const StreamStatus& s) {
 // a fault of "sink dds", reported with a rate limit), and the next frame
 // tries again.
 void DdsTrackSink::on_frame(const FrameTracks& f) {
+  if (!mine(f.stream_id))
+    return;
   const net::FrameData d = to_net(f);
   pub_->publish_frame(d);
   std::vector<int32_t>& live = last_tracks_[f.stream_id];
@@ -142,10 +144,14 @@ void DdsTrackSink::on_frame(const FrameTracks& f) {
 }
 
 void DdsTrackSink::on_status(const StreamStatus& s) {
+  if (!mine(s.id))
+    return;
   pub_->publish_status(to_net(s));
 }
 
 void DdsTrackSink::on_stream_removed(const std::string& stream_id) {
+  if (!mine(stream_id))
+    return;
   const auto it = last_tracks_.find(stream_id);
   std::vector<int32_t> tracks;
   if (it != last_tracks_.end()) {
@@ -181,6 +187,10 @@ void add_stream(CommandTarget& t, const net::CommandData& c, net::ReplyData& r) 
     sp = parse_stream_entry(c.spec, "add-stream", t.base_dir);
   } catch (const ConfigError& e) {
     r.error = e.what();
+    return;
+  }
+  if (sp.standby) {
+    r.error = "add-stream: stream.standby: a standby is configured, not added at runtime";
     return;
   }
   if (std::string why = t.pipeline.add_stream(sp); !why.empty()) {

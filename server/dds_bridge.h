@@ -4,6 +4,7 @@
 // (server/ is where pipeline and net meet; neither knows the other.)
 #pragma once
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -26,7 +27,10 @@ net::StatusData to_net(const StreamStatus& s);
 
 class DdsTrackSink final : public TrackSink {
 public:
-  explicit DdsTrackSink(std::shared_ptr<net::Publisher> publisher) : pub_(std::move(publisher)) {}
+  // `publishes`: which streams go through this publisher (none given: all).
+  explicit DdsTrackSink(std::shared_ptr<net::Publisher> publisher,
+                        std::function<bool(const std::string&)> publishes = {})
+      : pub_(std::move(publisher)), publishes_(std::move(publishes)) {}
   std::string name() const override { return "dds"; }
   void on_frame(const FrameTracks& f) override;
   void on_status(const StreamStatus& s) override;
@@ -34,7 +38,9 @@ public:
   void on_stream_removed(const std::string& stream_id) override;
 
 private:
+  bool mine(const std::string& stream) const { return !publishes_ || publishes_(stream); }
   std::shared_ptr<net::Publisher> pub_;
+  std::function<bool(const std::string&)> publishes_;
   std::map<std::string, std::vector<int32_t>> last_tracks_; // publish thread only
 };
 

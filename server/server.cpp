@@ -30,6 +30,9 @@ std::string folder_of(const std::string& file) {
   return dir.empty() ? "." : dir;
 }
 
+// A standby's writers: below any primary's (the default strength is 100).
+constexpr int32_t kStandbyStrength = 1;
+
 } // namespace
 
 Server::Server(const ServerConfig& config)
@@ -37,11 +40,23 @@ Server::Server(const ServerConfig& config)
       runtime_streams_(
           std::make_unique<RuntimeStreams>(config.state_file, folder_of(config.file))) {
   const ServerConfig& cfg = config_;
-  const std::vector<StreamParams> streams = runtime_streams_->apply(cfg.streams);
+  std::vector<StreamParams> streams, standby;
+  for (auto& s : runtime_streams_->apply(cfg.streams))
+    (s.standby ? standby : streams).push_back(std::move(s));
+  for (const auto& s : standby)
+    standby_ids_.insert(s.id);
+  if (!standby.empty() && !cfg.dds.enabled)
+    throw ConfigError(cfg.file +
+                      ": a standby stream needs DDS (dds.enabled) to follow its primary");
   if (cfg.dds.enabled) {
     dds_ = std::make_unique<net::Participant>(cfg.dds.config, uint32_t(cfg.dds.domain),
                                               cfg.dds.security);
     publisher_ = std::make_shared<net::Publisher>(*dds_, cfg.dds.qos);
+    if (!standby.empty()) {
+      net::QosParams weaker = cfg.dds.qos;
+      weaker.ownership_strength = kStandbyStrength;
+      standby_publisher_ = std::make_shared<net::Publisher>(*dds_, weaker);
+    }
     if (cfg.dds.preview.enabled)
       previews_ = std::make_shared<PreviewSink>(std::make_shared<net::PreviewPublisher>(*dds_),
                                                 cfg.dds.preview);
@@ -54,9 +69,18 @@ Server::Server(const ServerConfig& config)
                  n > 1 ? " (" + std::to_string(n) + " since the last report)" : std::string());
   });
   if (publisher_)
-    pipeline_->add_sink(std::make_shared<DdsTrackSink>(publisher_));
+    pipeline_->add_sink(std::make_shared<DdsTrackSink>(
+        publisher_, [this](const std::string& id) { return !standby_ids_.count(id); }));
+  if (standby_publisher_)
+    pipeline_->add_sink(std::make_shared<DdsTrackSink>(
+        standby_publisher_, [this](const std::string& id) { return standby_ids_.count(id) > 0; }));
   if (previews_)
     pipeline_->add_sink(previews_);
+  if (!standby.empty()) {
+    standby_ = std::make_unique<Standby>(*dds_, cfg.dds.qos, *pipeline_, standby,
+                                         cfg.dds.qos.liveliness_s);
+    spdlog::info("standby for {} streams (opened only when their primary is lost)", standby.size());
+  }
   if (dds_) {
     command_target_ = std::make_unique<CommandTarget>(
         CommandTarget{*pipeline_, name_, runtime_streams_.get(), folder_of(cfg.file)});
@@ -117,6 +141,7 @@ void Server::stop() {
     return;
   stopped_ = true;
   commands_.reset(); // no command may reach a stopping pipeline
+  standby_.reset();  // nor a takeover
   pipeline_->stop();
   if (previews_)
     previews_->stop();
@@ -130,12 +155,18 @@ void Server::publish_statuses() {
   try {
     // Under the publisher's status lock: a stream removed meanwhile is not
     // written back after its dispose.
-    publisher_->publish_statuses([this] {
-      std::vector<net::StatusData> out;
-      for (const auto& st : pipeline_->status())
-        out.push_back(to_net(st));
-      return out;
-    });
+    const auto statuses = [this](bool of_standby) {
+      return [this, of_standby] {
+        std::vector<net::StatusData> out;
+        for (const auto& st : pipeline_->status())
+          if (standby_ids_.count(st.id) > 0 == of_standby)
+            out.push_back(to_net(st));
+        return out;
+      };
+    };
+    publisher_->publish_statuses(statuses(false));
+    if (standby_publisher_)
+      standby_publisher_->publish_statuses(statuses(true));
   } catch (const std::exception& e) {
     spdlog::warn("dds: status not published: {}", e.what());
   }

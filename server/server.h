@@ -9,6 +9,7 @@
 #pragma once
 
 #include <memory>
+#include <set>
 #include <string>
 
 #include "net/command_server.h"
@@ -20,6 +21,7 @@
 #include "server/metrics_server.h"
 #include "server/preview_sink.h"
 #include "server/runtime_streams.h"
+#include "server/standby.h"
 
 namespace motiontrack {
 
@@ -67,8 +69,13 @@ private:
   // In dependency order; see the file comment.
   std::unique_ptr<net::Participant> dds_;
   std::shared_ptr<net::Publisher> publisher_;
+  // The streams this server is the standby of, and their writers (a lower
+  // ownership strength: readers prefer the primary's while it is alive).
+  std::set<std::string> standby_ids_;
+  std::shared_ptr<net::Publisher> standby_publisher_;
   std::shared_ptr<PreviewSink> previews_;
   std::unique_ptr<LivePipeline> pipeline_;
+  std::unique_ptr<Standby> standby_;
   std::unique_ptr<CommandTarget> command_target_;
   std::unique_ptr<net::CommandServer> commands_;
   std::unique_ptr<MetricsServer> metrics_;

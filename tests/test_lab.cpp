@@ -8,6 +8,8 @@
 #include <fstream>
 #include <optional>
 #include <regex>
+#include <set>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -286,6 +288,124 @@ TEST(Lab, ACameraMovesFromADeadHostToALiveOneWithoutARestart) {
   const Ran listed = client_on(lab, 3, kNetwork, domain, {"--timeout", "5", "streams"});
   EXPECT_NE(listed.out.find(cam + " live"), std::string::npos) << listed.out;
   EXPECT_NE(listed.out.find(other + " live"), std::string::npos) << listed.out;
+}
+
+// A standby that takes over (issue 13, part 5): the primary's host is cut
+// off; the standby, which followed the primary's tracks without decoding,
+// opens the camera and publishes the stream under the same stream id and
+// the same track ids; the gateway lists one stream throughout. When the
+// host comes back, the primary is read again (exclusive ownership) and
+// the standby hands the stream back.
+TEST(Lab, AStandbyTakesOverACameraWhoseHostDiesAndHandsItBack) {
+  MT_REQUIRE_LAB(lab, "mtstby", 3);
+  const std::string cam = unique("guarded");
+  const int domain = 45, port = 8093;
+  const auto config = [&](const std::string& file, bool standby) {
+    const std::string path = tmp(file);
+    std::filesystem::remove(tmp(file.substr(0, file.size() - 5) + ".streams.yaml"));
+    std::ofstream(path) << "server:\n  exit_when_done: false\n  log_interval_s: 0\n"
+                        << "metrics:\n  enabled: false\n"
+                        << "dds:\n  config: " << kNetwork << "\n  domain: " << domain << "\n"
+                        << "detector:\n  kind: ncc\n"
+                        << "streams:\n  - id: " << cam << "\n    uri: synthetic\n"
+                        << "    loop: true\n    realtime: true\n    standby: "
+                        << (standby ? "true" : "false")
+                        << "\n    synthetic:\n      targets: 2\n      pan_px: 0\n"
+                        << "      shake_px: 0\n      target_speed: 0.5\n";
+    return path;
+  };
+  lab.spawn(1, {MOTIONTRACK_SERVER_BIN, "--config", config("primary.yaml", false)},
+            tmp("primary.log"));
+  lab.spawn(2, {MOTIONTRACK_SERVER_BIN, "--config", config("standby.yaml", true)},
+            tmp("standby.log"));
+  gateway_on(lab, 3, port, kNetwork, domain);
+  HostThread h3(lab.ns(3));
+  ASSERT_TRUE(h3.ok());
+  struct Watcher {
+    Watcher(int domain, const std::string& cam) : participant(kNetwork, uint32_t(domain)) {
+      client = std::make_unique<net::Client>(participant, net::QosParams{}, cam);
+    }
+    net::Participant participant;
+    std::unique_ptr<net::Client> client;
+  };
+  std::unique_ptr<Watcher> w = h3.run([&] { return std::make_unique<Watcher>(domain, cam); });
+  // Frames of the stream for `seconds`, with the time each arrived.
+  using Clock = std::chrono::steady_clock;
+  struct Seen {
+    Clock::time_point at;
+    net::FrameData frame;
+  };
+  const auto watch = [&](double seconds) {
+    return h3.run([&] {
+      std::vector<Seen> seen;
+      const auto until = Clock::now() + std::chrono::duration<double>(seconds);
+      while (Clock::now() < until)
+        for (auto& f : w->client->frames(0.1))
+          seen.push_back({Clock::now(), std::move(f)});
+      return seen;
+    });
+  };
+  ASSERT_TRUE(test::wait_for([&] { return gateway_state(h3, port, cam) == "live"; }, 90))
+      << http_on(h3, port, get("/api/streams"));
+  std::vector<Seen> before = watch(2);
+  ASSERT_GT(before.size(), 10u) << "the primary's frames do not arrive";
+  std::set<int> ids_before;
+  for (const auto& t : before.back().frame.tracks)
+    ids_before.insert(t.track_id);
+  ASSERT_FALSE(ids_before.empty());
+
+  lab.link(1, false); // the primary's host dies
+  const auto cut = Clock::now();
+  const std::vector<Seen> after = watch(12);
+  ASSERT_FALSE(after.empty()) << "the standby never published the stream";
+  // The first frame more than the primary's last seconds after the cut.
+  const Seen* first = nullptr;
+  for (const auto& s : after)
+    if (s.at - cut > std::chrono::milliseconds(500) || s.frame.frame_seq < 25) {
+      first = &s;
+      break;
+    }
+  ASSERT_NE(first, nullptr);
+  const double failover = std::chrono::duration<double>(first->at - cut).count();
+  std::set<int> ids_after;
+  for (const auto& t : first->frame.tracks)
+    ids_after.insert(t.track_id);
+  EXPECT_EQ(ids_after, ids_before) << "the standby kept the primary's track ids";
+  EXPECT_LT(failover, 8.0) << "within the lease (2 s), the watch (0.1 s) and the camera's open";
+  std::printf("failover: the standby's first frame %.2f s after the primary's host was cut off\n",
+              failover);
+  const std::string page = http_on(h3, port, get("/api/streams"));
+  EXPECT_EQ(gateway_state(h3, port, cam), "live") << page;
+  size_t listed = 0;
+  for (size_t at = page.find("\"" + cam + "\""); at != std::string::npos;
+       at = page.find("\"" + cam + "\"", at + 1))
+    ++listed;
+  EXPECT_EQ(listed, 1u) << "one stream in the gateway: " << page;
+
+  lab.link(1, true); // the primary comes back: read again, and the standby hands back
+  EXPECT_TRUE(test::wait_for(
+      [&] {
+        std::ifstream in(tmp("standby.log"));
+        const std::string log((std::istreambuf_iterator<char>(in)), {});
+        return log.find("handing it back") != std::string::npos;
+      },
+      30))
+      << "the standby did not hand the stream back";
+  watch(3); // what the reader holds from before the hand-back
+  const std::vector<Seen> back = watch(4);
+  // No duplicates: one writer's frames, their numbers only ever growing (the
+  // standby's own numbering started again at 0 when it took over).
+  ASSERT_GT(back.size(), 40u);
+  size_t out_of_order = 0;
+  for (size_t i = 1; i < back.size(); ++i)
+    out_of_order += back[i].frame.frame_seq <= back[i - 1].frame.frame_seq;
+  EXPECT_EQ(out_of_order, 0u) << "frames of both servers reach the reader";
+  EXPECT_LT(double(back.size()) / 4.0, 32.0) << "the camera's 25 fps, not two servers' 50";
+  std::printf("handed back: %.1f frames/s, from one server\n", double(back.size()) / 4.0);
+  h3.run([&] {
+    w.reset();
+    return 0;
+  });
 }
 
 } // namespace motiontrack

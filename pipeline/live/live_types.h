@@ -35,6 +35,7 @@ struct ReconnectParams {
 struct InitialTarget {
   Box box;
   std::string label;
+  int id = 0; // 0: the next id; > 0: kept (a standby taking over keeps the primary's)
 };
 
 struct StreamParams {
@@ -47,6 +48,9 @@ struct StreamParams {
   // workers.
   bool masks = false;
   MaskMethod mask_method = MaskMethod::Colour;
+  // The server's, not the pipeline's: this server is the stream's standby
+  // (server/standby.h); it opens the camera only when the primary is lost.
+  bool standby = false;
 };
 
 // What a live source's frames do when the pipeline is behind. Newest: only

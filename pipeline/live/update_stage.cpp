@@ -18,10 +18,10 @@ void UpdateStage::apply_commands(LiveStream& s, FramePacket& p, std::vector<int>
     s.last_error = why;
   };
   std::string template_error;
-  const auto add = [&](const Box& box, const std::string& label) {
+  const auto add = [&](const Box& box, const std::string& label, int given_id = 0) {
     int id = 0;
     try {
-      id = tr.add_target(p.frame.bgr, box, p.time);
+      id = tr.add_target(p.frame.bgr, box, p.time, given_id);
     } catch (const std::exception& e) {
       ctx_.faults.record("detector template", e.what());
       template_error = std::string("the detector could not start the target: ") + e.what();
@@ -46,7 +46,7 @@ void UpdateStage::apply_commands(LiveStream& s, FramePacket& p, std::vector<int>
     for (const auto& t : s.params.targets) {
       const Box& b = t.box;
       if (b.x >= 0 && b.y >= 0 && b.x + b.w <= size.width && b.y + b.h <= size.height)
-        add(b, t.label);
+        add(b, t.label, t.id);
       else
         refuse("initial target " + std::to_string(b.x) + "," + std::to_string(b.y) + "," +
                std::to_string(b.w) + "," + std::to_string(b.h) + " is not inside the " +

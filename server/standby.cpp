@@ -1,0 +1,107 @@
+#include "server/standby.h"
+
+#include <algorithm>
+
+#include <spdlog/spdlog.h>
+
+#include "net/limits.h"
+
+namespace motiontrack {
+
+Standby::Standby(net::Participant& participant, const net::QosParams& qos, LivePipeline& pipeline,
+                 std::vector<StreamParams> streams, double takeover_after_s)
+    : pipeline_(pipeline), takeover_after_(takeover_after_s) {
+  for (auto& s : streams) {
+    Watched w;
+    w.params = std::move(s);
+    w.params.targets.clear(); // the primary's, when it goes
+    const std::string id = w.params.id;
+    watched_.emplace(id, std::move(w));
+  }
+  // Frames of other participants only: once active, this server's own
+  // frames of the stream must not look like the primary's.
+  listener_ = std::make_unique<net::FrameListener>(
+      participant, qos, [this](const net::FrameData& f) { on_frame(f); }, /*others_only=*/true);
+  thread_ = std::thread([this] { run(); });
+}
+
+Standby::~Standby() {
+  stop_.store(true);
+  thread_.join();
+  listener_.reset(); // no callback after this
+}
+
+bool Standby::active(const std::string& stream_id) const {
+  std::lock_guard lock(mu_);
+  const auto it = watched_.find(stream_id);
+  return it != watched_.end() && it->second.active;
+}
+
+void Standby::on_frame(const net::FrameData& f) {
+  std::lock_guard lock(mu_);
+  const auto it = watched_.find(f.stream_id);
+  if (it == watched_.end())
+    return;
+  Watched& w = it->second;
+  w.last.clear();
+  for (const auto& t : f.tracks) {
+    if (t.state == net::TrackState::Lost || !(t.box.w > 0 && t.box.h > 0))
+      continue;
+    // Inside the primary's frame, as a configured target must be.
+    Box b{t.box.x, t.box.y, t.box.w, t.box.h};
+    b.x = std::clamp(b.x, 0.0, std::max(0.0, double(f.width) - 1));
+    b.y = std::clamp(b.y, 0.0, std::max(0.0, double(f.height) - 1));
+    b.w = std::min(b.w, double(f.width) - b.x);
+    b.h = std::min(b.h, double(f.height) - b.y);
+    if (b.w > 0 && b.h > 0)
+      w.last.push_back({b, t.label, t.track_id});
+  }
+  w.last_seen = Clock::now();
+  w.seen = true;
+}
+
+void Standby::take_over(Watched& w, Clock::time_point now) {
+  StreamParams p = w.params;
+  p.targets = w.last;
+  if (const std::string why = pipeline_.add_stream(p); !why.empty()) {
+    spdlog::warn("standby: stream {} cannot be taken over: {}", net::printable(p.id), why);
+    return;
+  }
+  w.active = true;
+  w.active_since = now;
+  takeovers_.fetch_add(1);
+  spdlog::warn("standby: took over stream {} (no frame of its primary for {:.1f} s), {} targets "
+               "under their ids",
+               net::printable(p.id), takeover_after_.count(), p.targets.size());
+}
+
+void Standby::hand_back(Watched& w) {
+  w.active = false;
+  handbacks_.fetch_add(1);
+  spdlog::info("standby: the primary of stream {} is back; handing it back",
+               net::printable(w.params.id));
+}
+
+void Standby::run() {
+  while (!stop_.load()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    std::vector<std::string> to_remove;
+    {
+      std::lock_guard lock(mu_);
+      const auto now = Clock::now();
+      for (auto& [id, w] : watched_) {
+        if (!w.active && w.seen && now - w.last_seen > takeover_after_)
+          take_over(w, now);
+        else if (w.active && w.last_seen > w.active_since) {
+          hand_back(w);
+          to_remove.push_back(id);
+        }
+      }
+    }
+    // Outside the lock: the removal waits for the stream's last frames.
+    for (const auto& id : to_remove)
+      pipeline_.remove_stream(id).wait_for(std::chrono::seconds(20));
+  }
+}
+
+} // namespace motiontrack
