@@ -59,6 +59,11 @@ target_link_libraries(test_config PRIVATE motiontrack_server_core GTest::gtest G
 target_compile_definitions(test_config PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(test_config DISCOVERY_TIMEOUT 60)
 
+add_executable(test_runtime_streams test_runtime_streams.cpp)
+target_link_libraries(test_runtime_streams PRIVATE motiontrack_server_core GTest::gtest
+  GTest::gtest_main)
+gtest_discover_tests(test_runtime_streams DISCOVERY_TIMEOUT 60)
+
 # RTSP through a real GStreamer RTSP server on 127.0.0.1 (tests/tools/rtsp_server.py).
 add_executable(test_rtsp_source test_rtsp_source.cpp)
 target_link_libraries(test_rtsp_source PRIVATE motiontrack_live motiontrack_eval GTest::gtest GTest::gtest_main)

@@ -334,6 +334,8 @@ TEST(Dds, CamerasAddedAndRemovedAtRuntimeAreKeptAcrossARestart) {
         << r.error;
     r = call(K::AddStream, name, "id: " + b + "\n");
     EXPECT_NE(r.error.find("missing the required key 'uri'"), std::string::npos) << r.error;
+    r = call(K::AddStream, name, "id: s\nuri: synthetic\nstandby: true\n");
+    EXPECT_NE(r.error.find("a standby is configured, not added"), std::string::npos) << r.error;
     r = call(K::AddStream, name, std::string(9000, 'x'));
     EXPECT_NE(r.error.find("spec is 9000 bytes long"), std::string::npos) << r.error;
 

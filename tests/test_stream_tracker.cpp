@@ -70,6 +70,20 @@ TEST(StreamTracker, IdsAreNeverReused) {
   EXPECT_EQ(tracker.target_ids(), (std::vector<int>{b, c}));
 }
 
+// A standby taking over keeps the primary's ids; later ids continue after
+// the largest, and an id in use is refused.
+TEST(StreamTracker, GivenIdsAreKeptAndLaterIdsContinueAfterThem) {
+  SyntheticSceneParams sp;
+  const SyntheticScene scene(sp);
+  StreamTracker tracker(TrackerParams{}, ncc());
+  const cv::Mat f0 = scene.frame(0);
+  EXPECT_EQ(tracker.add_target(f0, scene.truth(0)[0], 0, 7), 7);
+  EXPECT_EQ(tracker.add_target(f0, scene.truth(0)[1], 0, 3), 3);
+  EXPECT_THROW(tracker.add_target(f0, scene.truth(0)[1], 0, 7), std::invalid_argument);
+  EXPECT_EQ(tracker.add_target(f0, scene.truth(0)[1], 0), 8);
+  EXPECT_EQ(tracker.target_ids(), (std::vector<int>{3, 7, 8}));
+}
+
 TEST(StreamTracker, CoastsWhenConfidenceIsLow) {
   SyntheticSceneParams sp;
   sp.targets = 1;
