@@ -1,9 +1,9 @@
-// motiontrack-web-load: N WebSocket viewers of one stream on a gateway, for
-// the viewer benchmark (scripts/benchmark-web.sh). For `seconds` it counts
-// what each viewer receives and how late (capture to receipt), and reads,
-// over the same window, the stream's processed-frame counter (through the
-// gateway's /api/streams: the pipeline's fps) and the CPU time of the
-// processes named by --pid (the gateway, the server). Prints one JSON
+// motiontrack-web-load: N WebSocket viewers of one stream (or of several:
+// --stream repeated, every viewer subscribed to all) on a gateway, for the
+// viewer benchmarks (scripts/benchmark-web.sh, scripts/benchmark-lab-fanout.sh). For `seconds` it
+// counts what each viewer receives and how late (capture to receipt), and reads, over the same
+// window, the stream's processed-frame counter (through the gateway's /api/streams: the pipeline's
+// fps) and the CPU time of the processes named by --pid (the gateway, the server). Prints one JSON
 // object. With 0 viewers it measures the same things with nobody watching.
 #include <unistd.h>
 
@@ -12,7 +12,9 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -30,7 +32,8 @@ namespace {
 struct Viewer {
   std::mutex mu;
   uint64_t pictures = 0, texts = 0, bytes = 0;
-  std::vector<double> latency_ms; // capture to receipt, per picture
+  std::vector<double> latency_ms;         // capture to receipt, per picture
+  std::map<std::string, uint64_t> frames; // tracks messages, by stream
   bool closed = false;
   mg_connection* conn = nullptr;
 };
@@ -52,6 +55,10 @@ int on_data(mg_connection*, int bits, char* data, size_t len, void* user) {
     ++v->pictures;
   } else if (op == MG_WEBSOCKET_OPCODE_TEXT) {
     ++v->texts;
+    const json m = json::parse(std::string(data, len), nullptr, false);
+    if (m.is_object() && m.value("type", "") == "tracks" && m.contains("stream") &&
+        m["stream"].is_string())
+      ++v->frames[m["stream"].get<std::string>()];
   }
   return 1;
 }
@@ -130,10 +137,10 @@ int main(int argc, char** argv) {
   CLI::App app{"N WebSocket viewers of one stream on a MotionTrack web gateway"};
   int port = 8080, viewers = 1, metrics_port = 0;
   double seconds = 20, warmup = 3;
-  std::string stream;
+  std::vector<std::string> streams;
   std::vector<int> pids;
   app.add_option("--port", port, "the gateway's port (on 127.0.0.1)")->required();
-  app.add_option("--stream", stream, "the stream to watch")->required();
+  app.add_option("--stream", streams, "a stream to watch (repeat for several)")->required();
   app.add_option("-n,--viewers", viewers, "WebSocket viewers (0: none)")
       ->check(CLI::Range(0, 1000));
   app.add_option("--seconds", seconds, "measured window");
@@ -141,11 +148,15 @@ int main(int argc, char** argv) {
   app.add_option("--metrics-port", metrics_port,
                  "the server's /metrics port (for the pipeline's fps)");
   app.add_option("--pid", pids, "processes whose CPU time is measured over the window");
+  bool all_tracks = false;
+  app.add_flag("--all-tracks", all_tracks,
+               "every frame's tracks (default: as the page, the tracks of frames with a picture)");
   CLI11_PARSE(app, argc, argv);
   mg_init_library(0);
 
   std::vector<std::unique_ptr<Viewer>> vs;
-  const std::string subscribe = json{{"subscribe", {stream}}}.dump();
+  const std::string& stream = streams.front(); // pictures, pipeline_fps: the first
+  const std::string subscribe = json{{"subscribe", streams}, {"all_tracks", all_tracks}}.dump();
   for (int i = 0; i < viewers; ++i) {
     auto v = std::make_unique<Viewer>();
     char err[256] = {0};
@@ -166,19 +177,27 @@ int main(int argc, char** argv) {
     std::lock_guard lock(v->mu);
     v->pictures = v->texts = v->bytes = 0;
     v->latency_ms.clear();
+    v->frames.clear();
   }
   pids.push_back(int(::getpid())); // this load itself, last: it shares the machine
   std::vector<double> cpu0;
   for (const int pid : pids)
     cpu0.push_back(cpu_seconds(pid));
-  const auto p0 = processed(port, metrics_port, stream);
+  std::vector<std::optional<uint64_t>> each0;
+  for (const auto& s : streams)
+    each0.push_back(processed(port, metrics_port, s));
+  const auto p0 = each0.front();
   const auto t0 = std::chrono::steady_clock::now();
   std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
-  const auto p1 = processed(port, metrics_port, stream);
+  std::vector<std::optional<uint64_t>> each1;
+  for (const auto& s : streams)
+    each1.push_back(processed(port, metrics_port, s));
+  const auto p1 = each1.front();
   const double elapsed =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   json out;
   out["viewers"] = viewers;
+  out["all_tracks"] = all_tracks;
   out["seconds"] = elapsed;
   out["pipeline_fps"] = p0 && p1 ? double(*p1 - *p0) / elapsed : 0.0;
   json cpu = json::array();
@@ -202,6 +221,25 @@ int main(int argc, char** argv) {
   out["receive_latency_ms_p99"] = quantile(all_latency, 0.99);
   out["megabytes_per_s"] = double(bytes) / elapsed / 1e6;
   out["viewers_closed"] = closed;
+  // Per stream: the pipeline's rate and what each viewer got of it (a
+  // viewer keeps the rate when it gets every frame the server published).
+  json per_stream = json::array();
+  for (size_t k = 0; k < streams.size(); ++k) {
+    const double published = each0[k] && each1[k] ? double(*each1[k] - *each0[k]) / elapsed : 0.0;
+    std::vector<double> got;
+    for (auto& v : vs) {
+      std::lock_guard lock(v->mu);
+      const auto it = v->frames.find(streams[k]);
+      got.push_back(it == v->frames.end() ? 0.0 : double(it->second) / elapsed);
+    }
+    const double least = got.empty() ? 0 : *std::min_element(got.begin(), got.end());
+    per_stream.push_back({{"stream", streams[k]},
+                          {"pipeline_fps", published},
+                          {"frames_per_viewer_fps_min", least},
+                          {"frames_per_viewer_fps_median", quantile(got, 0.5)},
+                          {"least_viewer_share", published > 0 ? least / published : 0.0}});
+  }
+  out["streams"] = per_stream;
   std::printf("%s\n", out.dump().c_str());
   for (auto& v : vs)
     mg_close_connection(v->conn);
