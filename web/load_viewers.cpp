@@ -187,17 +187,29 @@ int main(int argc, char** argv) {
   for (const auto& s : streams)
     each0.push_back(processed(port, metrics_port, s));
   const auto p0 = each0.front();
+  // The gateway's own counters: frames it took from DDS, texts it dropped
+  // for viewers that were behind (where a missing frame was lost).
+  const auto gateway = [&] {
+    const json g = json::parse(http_get(port, "/api/gateway"), nullptr, false);
+    return g.is_object() ? g : json::object();
+  };
+  const json g0 = gateway();
   const auto t0 = std::chrono::steady_clock::now();
   std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
   std::vector<std::optional<uint64_t>> each1;
   for (const auto& s : streams)
     each1.push_back(processed(port, metrics_port, s));
   const auto p1 = each1.front();
+  const json g1 = gateway();
   const double elapsed =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   json out;
   out["viewers"] = viewers;
   out["all_tracks"] = all_tracks;
+  for (const char* k : {"frames", "texts_dropped"})
+    if (g0.contains(k) && g1.contains(k) && g0[k].is_number() && g1[k].is_number())
+      out[std::string("gateway_") + k + "_per_s"] =
+          (g1[k].get<double>() - g0[k].get<double>()) / std::max(1e-9, seconds);
   out["seconds"] = elapsed;
   out["pipeline_fps"] = p0 && p1 ? double(*p1 - *p0) / elapsed : 0.0;
   json cpu = json::array();
