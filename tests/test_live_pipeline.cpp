@@ -459,6 +459,37 @@ TEST(LivePipeline, StreamsAreAddedAndRemovedAtRuntimeWhileTheOthersGoOn) {
   EXPECT_EQ(p.add_stream(synthetic_stream("d", 10, 0, 1)), "the server is stopping");
 }
 
+// Churn: a camera added and removed over and over, without waiting for
+// its frames, while another stream runs. Every removal is answered, the
+// list and the target count come back to where they were, and (under
+// ThreadSanitizer, scripts/test.sh) no stage touches a retired stream.
+TEST(LivePipeline, ACameraAddedAndRemovedOverAndOverLeavesNothingBehind) {
+  LivePipelineParams lp;
+  lp.workers = 2;
+  lp.max_targets = 3; // a's 1 and b's 2: room for b only when its last copy gave its back
+  StreamParams a = synthetic_stream("a", 250, 1, 3, /*realtime=*/true);
+  a.source.loop = true;
+  LivePipeline p(lp, TrackerParams::variant("full"), detector_for_tests(false), {a});
+  auto sink = std::make_shared<CollectingSink>();
+  p.add_sink(sink);
+  p.start();
+  StreamParams b = synthetic_stream("b", 250, 2, 5, /*realtime=*/true);
+  b.source.loop = true;
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_EQ(p.add_stream(b), "") << "round " << i;
+    if (i % 2)
+      std::this_thread::sleep_for(std::chrono::milliseconds(30)); // some rounds see frames
+    auto removed = p.remove_stream("b");
+    ASSERT_EQ(removed.wait_for(std::chrono::seconds(30)), std::future_status::ready) << i;
+    ASSERT_TRUE(removed.get().ok) << i;
+  }
+  EXPECT_EQ(p.stream_ids(), std::vector<std::string>{"a"});
+  EXPECT_EQ(sink->removed().size(), 20u);
+  // The targets of every removed copy were given back.
+  EXPECT_EQ(p.add_stream(b), "");
+  p.stop();
+}
+
 // A sink that takes its time (a slow disk, a congested network): the
 // publish stage falls behind the update stage by many frames.
 class SlowSink final : public TrackSink {
