@@ -194,8 +194,7 @@ struct LivePipeline::Impl : live::PipelineContext {
   }
 
   void publish_list(StreamList next) {
-    stream_list.store(std::make_shared<const StreamList>(std::move(next)),
-                      std::memory_order_release);
+    set_streams(std::make_shared<const StreamList>(std::move(next)));
   }
 
   // On the publish thread, once every frame of a removed stream is out: the

@@ -126,20 +126,27 @@ struct LiveStream {
 };
 
 // The streams, as one immutable list: a stage thread takes the current
-// list once per scan (an atomic shared_ptr load) and may use every stream
-// in it for as long as it holds the list, even after the stream is
-// removed from the next one. Adding or removing a stream publishes a new
-// list; a removed stream is freed when the last list holding it goes.
+// list once per scan (a shared_ptr copy under a lock held for just that)
+// and may use every stream in it for as long as it holds the list, even
+// after the stream is removed from the next one. Adding or removing a
+// stream publishes a new list; a removed stream is freed when the last
+// list holding it goes. (Not std::atomic<std::shared_ptr>: GCC 12's is
+// a lock too, one ThreadSanitizer cannot see, and the frames' hand-offs,
+// not this copy, are the hot path.)
 using StreamList = std::vector<std::shared_ptr<LiveStream>>;
 
 // The pipeline-wide hand-offs: who produces and who consumes each.
 struct PipelineContext {
   LivePipelineParams params;
   TrackerParams tracker_params;
-  std::atomic<std::shared_ptr<const StreamList>> stream_list{std::make_shared<const StreamList>()};
-  std::mutex list_mu; // serialises the writers of stream_list (never taken by a stage's scan)
+  std::mutex list_mu; // serialises the writers of the list (add, remove, start, stop)
   std::shared_ptr<const StreamList> streams() const {
-    return stream_list.load(std::memory_order_acquire);
+    std::lock_guard lock(current_mu_);
+    return current_;
+  }
+  void set_streams(std::shared_ptr<const StreamList> next) {
+    std::lock_guard lock(current_mu_);
+    current_.swap(next); // the old list is released outside the lock, below
   }
   std::vector<std::shared_ptr<TrackSink>> sinks;
   FaultLog faults; // sinks, detector calls and masks that threw
@@ -162,6 +169,10 @@ struct PipelineContext {
 
   std::atomic<int> total_targets{0};
   std::atomic<bool> stopping{false}, publish_finished{false};
+
+private:
+  mutable std::mutex current_mu_; // only for the copy of current_
+  std::shared_ptr<const StreamList> current_ = std::make_shared<const StreamList>();
 };
 
 // The stream with that id in the list, or nullptr.
