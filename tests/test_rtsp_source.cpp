@@ -207,7 +207,19 @@ TEST_P(RtspSource, ReconnectsAfterTheServerDiesAndKeepsTrackIds) {
     ASSERT_EQ(f.tracks.size(), 1u);
     EXPECT_EQ(f.tracks[0].id, 1);
   }
-  EXPECT_EQ(frames.back().tracks[0].result.state, TrackState::Tracking);
+  // Tracked again after the gap: most frames since the reconnect are
+  // detections, not coasting, and the target is never lost. (Not "the last
+  // frame": CI met one coasting last frame on a loaded machine, where the
+  // camera resumes further from where the target was.)
+  size_t after = 0, tracking = 0;
+  for (const auto& f : frames)
+    if (f.sequence > last_before) {
+      ++after;
+      tracking += f.tracks[0].result.state == TrackState::Tracking;
+      EXPECT_NE(f.tracks[0].result.state, TrackState::Lost);
+    }
+  ASSERT_GT(after, 0u);
+  EXPECT_GE(double(tracking) / double(after), 0.8) << tracking << " of " << after;
   // The time gap is kept: one step between processed frames spans the outage.
   double longest = 0;
   for (size_t i = 1; i < frames.size(); ++i)
