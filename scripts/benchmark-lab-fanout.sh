@@ -85,9 +85,9 @@ import json; d = json.load(open('benchmarks/lab-fanout.json'))
 print('least share of any stream by any viewer: %.3f; streams within 5%%: %d of 16' %
       (d['least_viewer_share_min'], d['streams_within_5_percent']))
 r = d['result']
-print('gateway: %.1f frames/s from DDS, %.1f texts/s dropped for viewers behind; pipelines %.1f fps in all' %
+print('gateway: %.1f frames/s from DDS, %.1f texts/s dropped for viewers behind; pipelines %.1f fps in all; a viewer received %.1f texts/s (median)' %
       (r.get('gateway_frames_per_s', 0), r.get('gateway_texts_dropped_per_s', 0),
-       sum(s['pipeline_fps'] for s in r['streams'])))
+       sum(s['pipeline_fps'] for s in r['streams']), r.get('texts_per_viewer_per_s_median', 0)))
 for s in d['result']['streams']:
     print('  %-10s pipeline %.1f fps, least viewer %.1f fps' % (s['stream'], s['pipeline_fps'], s['frames_per_viewer_fps_min']))
 "

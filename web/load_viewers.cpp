@@ -217,11 +217,12 @@ int main(int argc, char** argv) {
     cpu.push_back(
         {{"pid", pids[i]}, {"cpu_percent", 100 * (cpu_seconds(pids[i]) - cpu0[i]) / elapsed}});
   out["cpu"] = cpu;
-  std::vector<double> all_latency, per_viewer_fps;
+  std::vector<double> all_latency, per_viewer_fps, per_viewer_texts;
   uint64_t bytes = 0, closed = 0;
   for (auto& v : vs) {
     std::lock_guard lock(v->mu);
     per_viewer_fps.push_back(double(v->pictures) / elapsed);
+    per_viewer_texts.push_back(double(v->texts) / elapsed);
     all_latency.insert(all_latency.end(), v->latency_ms.begin(), v->latency_ms.end());
     bytes += v->bytes;
     closed += v->closed ? 1 : 0;
@@ -229,6 +230,7 @@ int main(int argc, char** argv) {
   out["pictures_per_viewer_fps_min"] =
       per_viewer_fps.empty() ? 0 : *std::min_element(per_viewer_fps.begin(), per_viewer_fps.end());
   out["pictures_per_viewer_fps_median"] = quantile(per_viewer_fps, 0.5);
+  out["texts_per_viewer_per_s_median"] = quantile(per_viewer_texts, 0.5);
   out["receive_latency_ms_p50"] = quantile(all_latency, 0.5);
   out["receive_latency_ms_p99"] = quantile(all_latency, 0.99);
   out["megabytes_per_s"] = double(bytes) / elapsed / 1e6;
