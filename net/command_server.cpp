@@ -60,6 +60,7 @@ void CommandServer::run() {
       w.error = wire::cstr(r.error);
       w.track_id = r.track_id;
       w.server = wire::cstr(r.server);
+      w.note = wire::cstr(r.note);
       w.targets._length = w.targets._maximum = uint32_t(targets.size());
       w.targets._buffer = targets.data();
       dds_write(writer_, &w); // a failed reply is the client's timeout, not the server's crash

@@ -88,6 +88,7 @@ struct ReplyData {
   int32_t track_id = 0;
   std::vector<TrackData> targets;
   std::string server; // which server answered (its server.name)
+  std::string note;   // ok, but still under way (remove-stream draining)
 };
 
 // QoS choices the user can make (the rest is fixed and documented in

@@ -146,6 +146,7 @@ inline ReplyData from_wire(const motiontrack_wire_CommandReply& r) {
   for (uint32_t k = 0; k < r.targets._length; ++k)
     d.targets.push_back(from_wire(r.targets._buffer[k]));
   d.server = str(r.server);
+  d.note = str(r.note);
   return d;
 }
 

@@ -207,6 +207,9 @@ void add_stream(CommandTarget& t, const net::CommandData& c, net::ReplyData& r) 
   r.ok = true;
 }
 
+// How long a remove-stream reply waits for the stream to have gone.
+constexpr std::chrono::milliseconds kRemovalReplyWait{1000};
+
 void remove_stream(CommandTarget& t, const net::CommandData& c, net::ReplyData& r) {
   r.ok = false;
   if (!t.streams) {
@@ -230,11 +233,17 @@ void remove_stream(CommandTarget& t, const net::CommandData& c, net::ReplyData& 
     r.error = std::string(e.what()) + " (the stream is removed, but a restart brings it back)";
     return;
   }
-  if (!result && f.wait_for(std::chrono::seconds(20)) == std::future_status::ready)
+  // Usually drained in tens of milliseconds. The wait is bounded well
+  // under a caller's command timeout (3 s by default) and this thread
+  // answers every command: a stream slow to drain (a busy detector, a
+  // source stuck in a read) is reported as going, and its status says
+  // "removed" when it has gone.
+  if (!result && f.wait_for(kRemovalReplyWait) == std::future_status::ready)
     result = f.get();
   r.ok = true;
   if (!result)
-    r.error = "removal under way: its source did not stop within 20 s";
+    r.note = "removal under way: its last frames have not drained yet; its status says "
+             "\"removed\" when it has gone";
 }
 
 } // namespace

@@ -382,8 +382,8 @@ int main(int argc, char** argv) {
     else if (*add_stream)
       std::printf("added on server %s\n", net::printable(reply->server).c_str());
     else if (*remove_stream)
-      std::printf("removed stream %s%s%s\n", stream.c_str(), reply->error.empty() ? "" : ": ",
-                  reply->error.c_str());
+      std::printf("removed stream %s%s%s\n", stream.c_str(), reply->note.empty() ? "" : ": ",
+                  net::printable(reply->note).c_str());
     else
       for (const auto& t : reply->targets)
         std::printf("%d %s %s %.0f,%.0f,%.0f,%.0f\n", t.track_id,

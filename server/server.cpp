@@ -84,8 +84,17 @@ Server::Server(const ServerConfig& config)
   if (dds_) {
     command_target_ = std::make_unique<CommandTarget>(
         CommandTarget{*pipeline_, name_, runtime_streams_.get(), folder_of(cfg.file)});
-    commands_ = std::make_unique<net::CommandServer>(
-        *dds_, [this](const net::CommandData& c) { return handle_command(*command_target_, c); });
+    commands_ = std::make_unique<net::CommandServer>(*dds_, [this](const net::CommandData& c) {
+      // One thread answers every command: one that took long delays the
+      // rest and may pass its caller's timeout, so it is logged.
+      const auto t0 = std::chrono::steady_clock::now();
+      net::ReplyData r = handle_command(*command_target_, c);
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (s > 1.5)
+        spdlog::warn("dds: command {} for stream '{}' took {:.1f} s to answer", int(c.kind),
+                     net::printable(c.stream_id), s);
+      return r;
+    });
     spdlog::info("dds: server '{}' publishing on domain {} with {}", net::printable(name_),
                  cfg.dds.domain, dds_->config());
     if (runtime_streams_->changes())
@@ -159,7 +168,7 @@ void Server::publish_statuses() {
       return [this, of_standby] {
         std::vector<net::StatusData> out;
         for (const auto& st : pipeline_->status())
-          if (standby_ids_.count(st.id) > 0 == of_standby)
+          if ((standby_ids_.count(st.id) > 0) == of_standby)
             out.push_back(to_net(st));
         return out;
       };

@@ -3,13 +3,17 @@
 // rules (parse_stream_entry).
 #include <unistd.h>
 
+#include <chrono>
+#include <condition_variable>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include <gtest/gtest.h>
 
+#include "pipeline/live/live_pipeline.h"
 #include "server/config.h"
+#include "server/dds_bridge.h"
 #include "server/runtime_streams.h"
 
 namespace motiontrack {
@@ -128,6 +132,66 @@ TEST(StreamEntry, IsReadByTheConfigsRules) {
             std::string::npos)
       << refusal("id: cam\n");
   EXPECT_NE(refusal("id: cam\nuri: http://x/\n").find("stream.uri"), std::string::npos);
+}
+
+// A sink that holds the publish stage until it is let go, so a stream's
+// last frames cannot drain.
+class HeldSink : public TrackSink {
+public:
+  void on_frame(const FrameTracks&) override {
+    std::unique_lock lock(mu_);
+    cv_.wait(lock, [&] { return !held_; });
+  }
+  void let_go() {
+    std::lock_guard lock(mu_);
+    held_ = false;
+    cv_.notify_all();
+  }
+
+private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool held_ = true;
+};
+
+// The command thread answers every command, so a remove-stream whose
+// stream cannot drain is answered within a second as going (callers time
+// out after 3 s by default), and the stream still goes when it can.
+TEST_F(RuntimeStreamsTest, ARemovalSlowToDrainIsAnsweredAsGoingAndStillHappens) {
+  StreamParams s = configured("held");
+  s.source.realtime = true;
+  s.source.loop = true;
+  LivePipelineParams lp;
+  lp.workers = 1;
+  DetectorParams d;
+  d.kind = DetectorKind::Ncc;
+  LivePipeline pipeline(lp, TrackerParams::variant("full"), d, {s});
+  auto sink = std::make_shared<HeldSink>();
+  pipeline.add_sink(sink);
+  RuntimeStreams streams(state(), dir_.string());
+  CommandTarget target{pipeline, "srv", &streams, dir_.string()};
+  pipeline.start();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300)); // frames reach the held sink
+
+  net::CommandData c;
+  c.kind = net::CommandKind::RemoveStream;
+  c.stream_id = "held";
+  const auto t0 = std::chrono::steady_clock::now();
+  const net::ReplyData r = handle_command(target, c);
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_TRUE(r.ok) << r.error;
+  EXPECT_NE(r.note.find("removal under way"), std::string::npos) << r.note;
+  EXPECT_LT(took, 2.5) << "answered before a caller's 3 s timeout";
+  EXPECT_EQ(pipeline.stream_ids(), std::vector<std::string>{"held"}) << "not drained yet";
+  EXPECT_FALSE(handle_command(target, c).ok) << "already being removed";
+
+  sink->let_go();
+  for (int i = 0; i < 200 && !pipeline.stream_ids().empty(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_TRUE(pipeline.stream_ids().empty()) << "the stream went once it could drain";
+  EXPECT_FALSE(RuntimeStreams(state(), dir_.string()).apply({configured("held")}).size())
+      << "and stays removed across a restart";
+  pipeline.stop();
 }
 
 } // namespace

@@ -685,7 +685,9 @@ TEST(WebEndToEnd, TheAPIAddsAndRemovesCamerasAndNamesRefusals) {
   EXPECT_EQ(r.status, 404) << r.body; // no server of that name
 
   r = send_json(port, "DELETE", "/api/streams/" + added_id, "");
-  ASSERT_EQ(r.status, 200) << r.body;
+  // 202 when its last frames had not drained within the server's second
+  // (a loaded machine); either way it goes.
+  ASSERT_TRUE(r.status == 200 || r.status == 202) << r.status << " " << r.body;
   EXPECT_TRUE(wait_for([&] { return !listed(added_id); }, 15)) << "a removed camera goes";
   EXPECT_TRUE(listed(id)) << "and the other stays";
   EXPECT_EQ(send_json(port, "DELETE", "/api/streams/" + added_id, "").status, 404);

@@ -29,6 +29,8 @@ const char* reason(int status) {
     return "OK";
   case 201:
     return "Created";
+  case 202:
+    return "Accepted";
   case 400:
     return "Bad Request";
   case 401:
@@ -393,6 +395,11 @@ int HttpServer::api(mg_connection* conn) {
     net::ReplyData r;
     if (const int refused = ask(conn, gateway_, std::move(c), r))
       return refused;
+    // 202: the server took it and the stream is going, but its last
+    // frames had not drained when it answered (the note says so).
+    if (!r.note.empty())
+      return send_json(conn, 202,
+                       {{"ok", true}, {"stream", stream}, {"server", r.server}, {"note", r.note}});
     return send_json(conn, 200, {{"ok", true}, {"stream", stream}, {"server", r.server}});
   }
   if (p.size() == 4 && p[3] == "tracks") {

@@ -155,7 +155,6 @@ int main(int argc, char** argv) {
   mg_init_library(0);
 
   std::vector<std::unique_ptr<Viewer>> vs;
-  const std::string& stream = streams.front(); // pictures, pipeline_fps: the first
   const std::string subscribe = json{{"subscribe", streams}, {"all_tracks", all_tracks}}.dump();
   for (int i = 0; i < viewers; ++i) {
     auto v = std::make_unique<Viewer>();
