@@ -8,12 +8,21 @@
 
 namespace motiontrack {
 
+namespace {
+// How long a new participant may take to be discovered and to deliver its
+// first frame, beyond the lease, before a primary never seen counts as
+// absent. Cyclone discovers a peer within about a second on a network
+// profile's unicast peers; a margin for a host still starting its server.
+constexpr std::chrono::seconds kDiscoveryGrace{5};
+} // namespace
+
 Standby::Standby(net::Participant& participant, const net::QosParams& qos, LivePipeline& pipeline,
                  std::vector<StreamParams> streams, double takeover_after_s)
     : pipeline_(pipeline), takeover_after_(takeover_after_s) {
   for (auto& s : streams) {
     Watched w;
     w.params = std::move(s);
+    w.configured = std::move(w.params.targets);
     w.params.targets.clear(); // the primary's, when it goes
     const std::string id = w.params.id;
     watched_.emplace(id, std::move(w));
@@ -60,19 +69,35 @@ void Standby::on_frame(const net::FrameData& f) {
   w.seen = true;
 }
 
+bool Standby::due(const Watched& w, Clock::time_point now) const {
+  if (w.active || now < w.next_try)
+    return false;
+  if (w.seen)
+    return now - w.last_seen > takeover_after_;
+  return now - started_ > takeover_after_ + kDiscoveryGrace;
+}
+
 void Standby::take_over(Watched& w, Clock::time_point now) {
   StreamParams p = w.params;
-  p.targets = w.last;
+  p.targets = w.seen ? w.last : w.configured;
   if (const std::string why = pipeline_.add_stream(p); !why.empty()) {
-    spdlog::warn("standby: stream {} cannot be taken over: {}", net::printable(p.id), why);
+    spdlog::warn("standby: stream {} cannot be taken over: {} (tried again in 5 s)",
+                 net::printable(p.id), why);
+    w.next_try = now + std::chrono::seconds(5);
     return;
   }
   w.active = true;
   w.active_since = now;
   takeovers_.fetch_add(1);
-  spdlog::warn("standby: took over stream {} (no frame of its primary for {:.1f} s), {} targets "
-               "under their ids",
-               net::printable(p.id), takeover_after_.count(), p.targets.size());
+  if (w.seen)
+    spdlog::warn("standby: took over stream {} (no frame of its primary for {:.1f} s), {} "
+                 "targets under their ids",
+                 net::printable(p.id), takeover_after_.count(), p.targets.size());
+  else
+    spdlog::warn("standby: took over stream {} (its primary was not seen in the {:.1f} s since "
+                 "this server started), {} configured targets",
+                 net::printable(p.id), std::chrono::duration<double>(now - started_).count(),
+                 p.targets.size());
 }
 
 void Standby::hand_back(Watched& w) {
@@ -90,7 +115,7 @@ void Standby::run() {
       std::lock_guard lock(mu_);
       const auto now = Clock::now();
       for (auto& [id, w] : watched_) {
-        if (!w.active && w.seen && now - w.last_seen > takeover_after_)
+        if (due(w, now))
           take_over(w, now);
         else if (w.active && w.last_seen > w.active_since) {
           hand_back(w);

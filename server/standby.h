@@ -12,8 +12,11 @@
 // once, and the standby, which sees the primary's frames again, hands the
 // stream back (removes it from its pipeline) and follows as before.
 //
-// A primary that was never seen is never taken over: a standby alone does
-// not open the camera.
+// A primary never seen since the standby started (both hosts restarted
+// after an outage, and the primary's did not come back) is taken over too,
+// once the lease and a discovery grace have passed: a camera that must not
+// go dark is opened with the standby entry's own targets, since nobody
+// published any. A primary that then appears gets it back as above.
 //
 // Threading: frames arrive on a DDS listener thread; the decisions are
 // taken on this object's own thread, every 100 ms.
@@ -51,19 +54,23 @@ private:
   using Clock = std::chrono::steady_clock;
   struct Watched {
     StreamParams params;
-    std::vector<InitialTarget> last; // the primary's last frame's targets
+    std::vector<InitialTarget> configured; // the entry's own: for a primary never seen
+    std::vector<InitialTarget> last;       // the primary's last frame's targets
     Clock::time_point last_seen{};
     bool seen = false, active = false;
     Clock::time_point active_since{};
+    Clock::time_point next_try{}; // after a refused take-over: not every 100 ms
   };
 
   void on_frame(const net::FrameData& f);
   void run();
+  bool due(const Watched& w, Clock::time_point now) const;
   void take_over(Watched& w, Clock::time_point now);
   void hand_back(Watched& w);
 
   LivePipeline& pipeline_;
   const std::chrono::duration<double> takeover_after_;
+  const Clock::time_point started_ = Clock::now();
   mutable std::mutex mu_;
   std::map<std::string, Watched> watched_;
   std::atomic<uint64_t> takeovers_{0}, handbacks_{0};

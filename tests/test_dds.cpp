@@ -372,6 +372,65 @@ TEST(Dds, CamerasAddedAndRemovedAtRuntimeAreKeptAcrossARestart) {
   fs::remove_all(dir);
 }
 
+// A standby whose primary is never seen (both hosts restarted, the
+// primary's did not come back) still opens the camera, after the lease
+// and the discovery grace, with its own entry's targets; a primary that
+// then appears gets the stream back.
+TEST(Dds, AStandbyWhosePrimaryIsNeverSeenTakesOverAndHandsBackWhenOneAppears) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / unique("standby-alone");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string cam = unique("cam");
+  const auto config = [&](const std::string& name, bool standby) {
+    const fs::path path = dir / (name + ".yaml");
+    std::ofstream(path) << "server:\n  name: " << name << "\n  log_interval_s: 0\n"
+                        << "metrics:\n  enabled: false\n"
+                        << "dds:\n  liveliness_s: 1\n"
+                        << "detector:\n  kind: ncc\n"
+                        << "streams:\n  - id: " << cam << "\n    uri: synthetic\n"
+                        << "    realtime: true\n    loop: true\n    standby: "
+                        << (standby ? "true" : "false") << "\n    targets:\n"
+                        << "      - {box: [100, 100, 40, 80], label: door}\n";
+    ServerConfig cfg = load_config(path.string());
+    resolve_detector(cfg);
+    return cfg;
+  };
+  net::Participant p;
+  net::Client client(p);
+  Server standby(config(unique("standby"), true));
+  const auto t0 = std::chrono::steady_clock::now();
+  standby.start();
+  EXPECT_TRUE(standby.pipeline().stream_ids().empty()) << "not opened at start";
+  ASSERT_TRUE(wait_for([&] { return !standby.pipeline().stream_ids().empty(); }, 20))
+      << "the standby never took over a stream whose primary it never saw";
+  const double waited =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GE(waited, 5.5) << "taken over before the lease (1 s) and the grace (5 s) had passed";
+  std::vector<std::string> labels;
+  ASSERT_TRUE(wait_for(
+      [&] {
+        for (const auto& f : client.frames(0.1))
+          if (f.stream_id == cam && !f.tracks.empty()) {
+            labels.clear();
+            for (const auto& t : f.tracks)
+              labels.push_back(t.label);
+            return true;
+          }
+        return false;
+      },
+      10))
+      << "the standby publishes the stream";
+  EXPECT_EQ(labels, std::vector<std::string>{"door"}) << "with its entry's own targets";
+
+  Server primary(config(unique("primary"), false));
+  primary.start();
+  EXPECT_TRUE(wait_for([&] { return standby.pipeline().stream_ids().empty(); }, 20))
+      << "the standby hands the stream back to a primary that appears";
+  EXPECT_EQ(primary.pipeline().stream_ids(), std::vector<std::string>{cam});
+  fs::remove_all(dir);
+}
+
 TEST(NetLimits, TextIsCheckedAndMadePrintable) {
   EXPECT_EQ(net::text_problem("cam-1 entrée", 64), "");
   EXPECT_NE(net::text_problem("a\tb", 64), "");
