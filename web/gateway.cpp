@@ -99,6 +99,7 @@ void Gateway::remove_viewer(const std::shared_ptr<Viewer>& v) {
     const Viewer::Counters vc = v->counters();
     departed_.pictures_sent += vc.pictures_sent;
     departed_.pictures_replaced += vc.pictures_replaced;
+    departed_.texts_sent += vc.texts_sent;
     departed_.texts_dropped += vc.texts_dropped;
   }
   retain_previews({}, v->streams());
@@ -211,11 +212,13 @@ Gateway::Counters Gateway::counters() const {
   std::lock_guard lock(viewers_mu_);
   c.pictures_sent = departed_.pictures_sent;
   c.pictures_replaced = departed_.pictures_replaced;
+  c.texts_sent = departed_.texts_sent;
   c.texts_dropped = departed_.texts_dropped;
   for (const auto& v : viewers_) {
     const Viewer::Counters vc = v->counters();
     c.pictures_sent += vc.pictures_sent;
     c.pictures_replaced += vc.pictures_replaced;
+    c.texts_sent += vc.texts_sent;
     c.texts_dropped += vc.texts_dropped;
   }
   return c;

@@ -53,7 +53,7 @@ public:
     uint64_t frames = 0, pictures = 0; // received from DDS
     // Since start, over every viewer: pictures sent, and those a slow
     // viewer lost (replaced before it took them), track messages dropped.
-    uint64_t pictures_sent = 0, pictures_replaced = 0, texts_dropped = 0;
+    uint64_t pictures_sent = 0, pictures_replaced = 0, texts_sent = 0, texts_dropped = 0;
   };
   Counters counters() const;
   const std::string& dds_config() const { return participant_.config(); }

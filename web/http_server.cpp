@@ -353,6 +353,7 @@ int HttpServer::api(mg_connection* conn) {
                       {"pictures", c.pictures},
                       {"pictures_sent", c.pictures_sent},
                       {"pictures_replaced", c.pictures_replaced},
+                      {"texts_sent", c.texts_sent},
                       {"texts_dropped", c.texts_dropped},
                       {"dds_config", gateway_.dds_config()},
                       {"token_required", cfg_.require_token}});
@@ -468,8 +469,14 @@ void HttpServer::on_ws_ready(mg_connection* conn, void* self) {
   auto* s = static_cast<HttpServer*>(self);
   auto* state = new WsState;
   state->viewer = s->gateway_.add_viewer([conn](bool binary, const std::string& bytes) {
-    return mg_websocket_write(conn, binary ? MG_WEBSOCKET_OPCODE_BINARY : MG_WEBSOCKET_OPCODE_TEXT,
-                              bytes.data(), bytes.size()) > 0;
+    // civetweb writes the frame's header, then its payload, each giving up
+    // after request_timeout_ms with what it wrote: a payload written in
+    // part leaves the viewer's stream out of step, so anything short is
+    // a lost viewer, never a sent message.
+    const int n =
+        mg_websocket_write(conn, binary ? MG_WEBSOCKET_OPCODE_BINARY : MG_WEBSOCKET_OPCODE_TEXT,
+                           bytes.data(), bytes.size());
+    return n > 0 && size_t(n) == (bytes.empty() ? 2 : bytes.size());
   });
   mg_set_user_connection_data(conn, state);
 }

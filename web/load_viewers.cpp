@@ -32,6 +32,7 @@ namespace {
 struct Viewer {
   std::mutex mu;
   uint64_t pictures = 0, texts = 0, bytes = 0;
+  uint64_t unreadable = 0;                // texts that are not JSON: a stream out of step
   std::vector<double> latency_ms;         // capture to receipt, per picture
   std::map<std::string, uint64_t> frames; // tracks messages, by stream
   bool closed = false;
@@ -56,6 +57,8 @@ int on_data(mg_connection*, int bits, char* data, size_t len, void* user) {
   } else if (op == MG_WEBSOCKET_OPCODE_TEXT) {
     ++v->texts;
     const json m = json::parse(std::string(data, len), nullptr, false);
+    if (m.is_discarded())
+      ++v->unreadable;
     if (m.is_object() && m.value("type", "") == "tracks" && m.contains("stream") &&
         m["stream"].is_string())
       ++v->frames[m["stream"].get<std::string>()];
@@ -174,7 +177,7 @@ int main(int argc, char** argv) {
   // The window: counters zeroed, CPU and frames read at both ends.
   for (auto& v : vs) {
     std::lock_guard lock(v->mu);
-    v->pictures = v->texts = v->bytes = 0;
+    v->pictures = v->texts = v->bytes = v->unreadable = 0;
     v->latency_ms.clear();
     v->frames.clear();
   }
@@ -205,7 +208,7 @@ int main(int argc, char** argv) {
   json out;
   out["viewers"] = viewers;
   out["all_tracks"] = all_tracks;
-  for (const char* k : {"frames", "texts_dropped"})
+  for (const char* k : {"frames", "texts_sent", "texts_dropped"})
     if (g0.contains(k) && g1.contains(k) && g0[k].is_number() && g1[k].is_number())
       out[std::string("gateway_") + k + "_per_s"] =
           (g1[k].get<double>() - g0[k].get<double>()) / std::max(1e-9, seconds);
@@ -217,7 +220,7 @@ int main(int argc, char** argv) {
         {{"pid", pids[i]}, {"cpu_percent", 100 * (cpu_seconds(pids[i]) - cpu0[i]) / elapsed}});
   out["cpu"] = cpu;
   std::vector<double> all_latency, per_viewer_fps, per_viewer_texts;
-  uint64_t bytes = 0, closed = 0;
+  uint64_t bytes = 0, closed = 0, unreadable = 0;
   for (auto& v : vs) {
     std::lock_guard lock(v->mu);
     per_viewer_fps.push_back(double(v->pictures) / elapsed);
@@ -225,6 +228,7 @@ int main(int argc, char** argv) {
     all_latency.insert(all_latency.end(), v->latency_ms.begin(), v->latency_ms.end());
     bytes += v->bytes;
     closed += v->closed ? 1 : 0;
+    unreadable += v->unreadable;
   }
   out["pictures_per_viewer_fps_min"] =
       per_viewer_fps.empty() ? 0 : *std::min_element(per_viewer_fps.begin(), per_viewer_fps.end());
@@ -234,6 +238,7 @@ int main(int argc, char** argv) {
   out["receive_latency_ms_p99"] = quantile(all_latency, 0.99);
   out["megabytes_per_s"] = double(bytes) / elapsed / 1e6;
   out["viewers_closed"] = closed;
+  out["texts_unreadable"] = unreadable;
   // Per stream: the pipeline's rate and what each viewer got of it (a
   // viewer keeps the rate when it gets every frame the server published).
   json per_stream = json::array();
