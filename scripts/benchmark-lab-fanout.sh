@@ -76,6 +76,9 @@ out = {
              "gateway and 10 viewers (each subscribed to all 16, all_tracks) on a fifth",
     "least_viewer_share_min": min(shares),
     "streams_within_5_percent": sum(1 for s in shares if s >= 0.95),
+    # A viewer the gateway closed during the window makes the shares
+    # meaningless: such a run is not a result.
+    "viewers_closed_in_window": r.get("viewers_closed", 0),
     "result": r,
 }
 print(json.dumps(out, indent=1))
@@ -85,9 +88,12 @@ import json; d = json.load(open('benchmarks/lab-fanout.json'))
 print('least share of any stream by any viewer: %.3f; streams within 5%%: %d of 16' %
       (d['least_viewer_share_min'], d['streams_within_5_percent']))
 r = d['result']
-print('gateway: %.1f frames/s from DDS, %.1f texts/s dropped for viewers behind; pipelines %.1f fps in all; a viewer received %.1f texts/s (median)' %
-      (r.get('gateway_frames_per_s', 0), r.get('gateway_texts_dropped_per_s', 0),
+print('gateway: %.1f frames/s from DDS, %.1f texts/s sent to viewers, %.1f dropped for viewers behind; pipelines %.1f fps in all; a viewer received %.1f texts/s (median)' %
+      (r.get('gateway_frames_per_s', 0), r.get('gateway_texts_sent_per_s', 0),
+       r.get('gateway_texts_dropped_per_s', 0),
        sum(s['pipeline_fps'] for s in r['streams']), r.get('texts_per_viewer_per_s_median', 0)))
+if d['viewers_closed_in_window']:
+    print('NOT A RESULT: %d viewers were closed during the window' % d['viewers_closed_in_window'])
 for s in d['result']['streams']:
     print('  %-10s pipeline %.1f fps, least viewer %.1f fps' % (s['stream'], s['pipeline_fps'], s['frames_per_viewer_fps_min']))
 "

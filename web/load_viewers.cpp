@@ -39,9 +39,17 @@ struct Viewer {
   mg_connection* conn = nullptr;
 };
 
-int on_data(mg_connection*, int bits, char* data, size_t len, void* user) {
+int on_data(mg_connection* conn, int bits, char* data, size_t len, void* user) {
   auto* v = static_cast<Viewer*>(user);
   const int op = bits & 0xf;
+  // The gateway pings a viewer that has sent nothing for 5 s and closes it
+  // after 5 unanswered pings; a browser answers them itself, civetweb's
+  // client passes them here (a load that did not answer lost every viewer
+  // about 30 s in).
+  if (op == MG_WEBSOCKET_OPCODE_PING) {
+    mg_websocket_client_write(conn, MG_WEBSOCKET_OPCODE_PONG, data, len);
+    return 1;
+  }
   const double now = motiontrack::web::wall_ms_now();
   std::lock_guard lock(v->mu);
   v->bytes += len;
