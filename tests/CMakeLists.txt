@@ -126,6 +126,14 @@ if(NODE_EXECUTABLE)
   set_tests_properties(web_browser PROPERTIES
     ENVIRONMENT "MOTIONTRACK_BUILD=${CMAKE_BINARY_DIR};MOTIONTRACK_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts"
     LABELS "web;browser;dds" TIMEOUT 180 SKIP_REGULAR_EXPRESSION "skipped [1-9]")
+  # The same checks against a gateway in a lab of hosts (issue 13): servers
+  # on two hosts, the gateway, chromium and the checking client on a third.
+  # Root only (skipped with the reason otherwise); serial as the lab tests.
+  add_test(NAME web_browser_lab
+    COMMAND ${NODE_EXECUTABLE} --test --test-reporter=spec ${PROJECT_SOURCE_DIR}/web/tests/browser-lab.test.mjs)
+  set_tests_properties(web_browser_lab PROPERTIES
+    ENVIRONMENT "MOTIONTRACK_BUILD=${CMAKE_BINARY_DIR};MOTIONTRACK_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts"
+    LABELS "web;browser;lab" TIMEOUT 240 RUN_SERIAL TRUE SKIP_REGULAR_EXPRESSION "skipped [1-9]")
 else()
   message(STATUS "node not found: the browser test (web_browser) is not registered")
 endif()

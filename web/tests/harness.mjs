@@ -2,7 +2,7 @@
 // DDS domain of its own (loopback-only Cyclone DDS): a motiontrack-server
 // on a config written here, a motiontrack-web gateway on a free port, and
 // Debian's chromium through playwright-core (never a downloaded browser).
-import { spawn, execFile } from 'node:child_process';
+import { spawn, spawnSync, execFile } from 'node:child_process';
 import { mkdtempSync, writeFileSync, existsSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve, dirname } from 'node:path';
@@ -28,8 +28,8 @@ export function missing() {
 }
 
 // A process whose output is kept, with a promise for a line matching re.
-function start(cmd, args, name) {
-  const child = spawn(cmd, args, { env: env(), stdio: ['ignore', 'pipe', 'pipe'] });
+function start(cmd, args, name, childEnv = env()) {
+  const child = spawn(cmd, args, { env: childEnv, stdio: ['ignore', 'pipe', 'pipe'] });
   child.output = '';
   const waiters = [];
   const onData = (d) => {
@@ -64,8 +64,9 @@ export function stop(child) {
 // looping, its scene targets tracked, previews at `previewFps`.
 // `streamYaml` replaces the synthetic stream (indented as a list item's
 // keys, after "id"); `metrics` serves /metrics on a free port (logged).
+// `ddsConfig`: a Cyclone DDS profile other than the process's CYCLONEDDS_URI.
 export function serverConfig({ stream, domain, detector = 'ncc', targets = 2, previewFps = 10,
-                               streamYaml = null, metrics = false }) {
+                               streamYaml = null, metrics = false, ddsConfig = null }) {
   const source = streamYaml ?? `    uri: synthetic
     realtime: true
     loop: true
@@ -84,7 +85,7 @@ metrics:
   enabled: ${metrics}
   port: 0
 dds:
-  domain: ${domain}
+  domain: ${domain}${ddsConfig ? `\n  config: ${ddsConfig}` : ''}
   preview:
     fps: ${previewFps}
     max_width: 640
@@ -117,11 +118,13 @@ export async function stopStack(stack) {
   await stop(stack.server);
 }
 
-export async function launchBrowser() {
+// `executablePath`: another way to start chromium (the lab's wrapper that
+// runs it on a host of the lab).
+export async function launchBrowser({ executablePath = chromiumPath } = {}) {
   const { chromium } = await import(join(repo, 'web/node_modules/playwright-core/index.mjs'));
   const profile = mkdtempSync(join(tmpdir(), 'motiontrack-chromium-'));
   return chromium.launchPersistentContext(profile, {
-    executablePath: chromiumPath,
+    executablePath,
     headless: true,
     viewport: { width: 1280, height: 900 },
     args: ['--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
@@ -130,14 +133,77 @@ export async function launchBrowser() {
 }
 
 // motiontrack-client watch STREAM --json -n count: the frames it printed.
-export function watch(stack, count, timeoutS = 20) {
+// A lab stack runs it on the lab's host of the gateway (stack.onHost) with
+// its DDS profile (stack.clientEnv).
+export function watch(stack, count, timeoutS = 20, stream = stack.stream) {
+  const client = [join(build, 'server/motiontrack-client'),
+    '--domain', String(stack.domain), '--timeout', String(timeoutS), 'watch', stream, '--json', '-n', String(count)];
+  const [cmd, ...args] = [...(stack.onHost || []), ...client];
   return new Promise((res, rej) => {
-    execFile(join(build, 'server/motiontrack-client'),
-      ['--domain', String(stack.domain), '--timeout', String(timeoutS), 'watch', stack.stream, '--json', '-n', String(count)],
-      { env: env(), timeout: (timeoutS + 10) * 1000, maxBuffer: 64 << 20 },
+    execFile(cmd, args,
+      { env: stack.clientEnv || env(), timeout: (timeoutS + 10) * 1000, maxBuffer: 64 << 20 },
       (err, stdout, stderr) => {
         if (err) return rej(new Error(`motiontrack-client watch: ${err.message}\n${stderr}`));
         res(stdout.trim().split('\n').filter(Boolean).map((l) => JSON.parse(l)));
       });
   });
+}
+
+// ---- a lab of hosts (scripts/netlab.sh): issue 13's tests across hosts ----
+
+const netlab = join(repo, 'scripts/netlab.sh');
+const network = join(repo, 'configs/cyclonedds-network.xml');
+
+// Why a lab cannot be made here, or null when it can.
+export function labMissing() {
+  const why = missing();
+  if (why) return why;
+  if (process.getuid() !== 0) return 'a lab of network namespaces needs root';
+  const r = spawnSync('bash', [netlab, 'check'], { encoding: 'utf8' });
+  return r.status === 0 ? null : `network namespaces cannot be made here: ${r.stderr.trim()}`;
+}
+
+// Hosts 1 and 2: a server each, with one synthetic stream (streams[0],
+// streams[1]); host 3: the gateway. Everything on the network profile and
+// a domain of its own; the browser and the DDS client run on host 3 too
+// (the gateway binds 127.0.0.1 there).
+export async function startLabStack({ lab = 'mtbrw', domain = 47 } = {}) {
+  spawnSync('bash', [netlab, 'down', lab]); // what a killed run left
+  const up = spawnSync('bash', [netlab, 'up', lab, '3'], { encoding: 'utf8' });
+  if (up.status !== 0) throw new Error(`netlab up: ${up.stderr}`);
+  const dir = mkdtempSync(join(tmpdir(), 'motiontrack-weblab-'));
+  const clientEnv = { ...process.env, CYCLONEDDS_URI: `file://${network}` };
+  const onHost = (i) => ['ip', 'netns', 'exec', `${lab}-h${i}`];
+  const stack = { lab, domain, dir, clientEnv, onHost: onHost(3), servers: [], streams: [] };
+  try {
+    for (const i of [1, 2]) {
+      const stream = `lab-h${i}-${process.pid}`;
+      const cfg = join(dir, `h${i}.yaml`);
+      writeFileSync(cfg, serverConfig({ stream, domain, ddsConfig: network }));
+      const server = start(onHost(i)[0], [...onHost(i).slice(1), join(build, 'server/motiontrack-server'),
+        '--config', cfg], `motiontrack-server on host ${i}`, clientEnv);
+      stack.servers.push(server);
+      stack.streams.push(stream);
+      await server.waitFor(/starting 1 streams/);
+    }
+    stack.gateway = start(onHost(3)[0], [...onHost(3).slice(1), join(build, 'web/motiontrack-web'),
+      '--port', '0', '--domain', String(domain), '--dds-config', network], 'motiontrack-web on host 3', clientEnv);
+    const m = await stack.gateway.waitFor(/listening on http:\/\/127\.0\.0\.1:(\d+)\//);
+    stack.url = `http://127.0.0.1:${m[1]}/`;
+    // Chromium on host 3: playwright talks to it over pipes, which a
+    // network namespace does not cut.
+    stack.chromium = join(dir, 'chromium-on-host-3');
+    writeFileSync(stack.chromium, `#!/bin/sh\nexec ${onHost(3).join(' ')} ${chromiumPath} "$@"\n`, { mode: 0o755 });
+    return stack;
+  } catch (e) {
+    await stopLabStack(stack);
+    throw e;
+  }
+}
+
+export async function stopLabStack(stack) {
+  if (!stack) return;
+  await stop(stack.gateway);
+  for (const s of stack.servers) await stop(s);
+  spawnSync('bash', [netlab, 'down', stack.lab]); // and whatever still runs on its hosts
 }
