@@ -5,36 +5,42 @@
 
 namespace motiontrack::net {
 
-CommandServer::CommandServer(Participant& p, Handler handler) : handler_(std::move(handler)) {
+// Deleted in reverse order: the waitset before what it waits on.
+struct CommandServer::Entities {
+  Entity reader, writer, guard, waitset;
+};
+
+CommandServer::CommandServer(Participant& p, Handler handler)
+    : handler_(std::move(handler)), e_(std::make_unique<Entities>()) {
   const Topics t = create_topics(p.handle());
   Qos q;
   command_qos(q.q);
-  reader_ = check(dds_create_reader(p.handle(), t.commands, q.q, nullptr), "create Command reader");
-  writer_ =
-      check(dds_create_writer(p.handle(), t.replies, q.q, nullptr), "create CommandReply writer");
-  waitset_ = check(dds_create_waitset(p.handle()), "create waitset");
-  guard_ = check(dds_create_guardcondition(p.handle()), "create guard condition");
+  e_->reader = Entity(
+      check(dds_create_reader(p.handle(), t.commands, q.q, nullptr), "create Command reader"));
+  e_->writer = Entity(
+      check(dds_create_writer(p.handle(), t.replies, q.q, nullptr), "create CommandReply writer"));
+  e_->guard = Entity(check(dds_create_guardcondition(p.handle()), "create guard condition"));
+  e_->waitset = Entity(check(dds_create_waitset(p.handle()), "create waitset"));
+  // The read condition belongs to the reader and goes with it.
   const dds_entity_t cond =
-      check(dds_create_readcondition(reader_, DDS_ANY_STATE), "create read condition");
-  check(dds_waitset_attach(waitset_, cond, 0), "attach read condition");
-  check(dds_waitset_attach(waitset_, guard_, 1), "attach guard condition");
+      check(dds_create_readcondition(e_->reader.get(), DDS_ANY_STATE), "create read condition");
+  check(dds_waitset_attach(e_->waitset.get(), cond, 0), "attach read condition");
+  check(dds_waitset_attach(e_->waitset.get(), e_->guard.get(), 1), "attach guard condition");
   thread_ = std::thread([this] { run(); });
 }
 
 CommandServer::~CommandServer() {
   stop_.store(true);
-  dds_set_guardcondition(guard_, true);
+  dds_set_guardcondition(e_->guard.get(), true);
   thread_.join();
-  for (dds_entity_t e : {waitset_, guard_, reader_, writer_})
-    dds_delete(e);
 }
 
 void CommandServer::run() {
   while (!stop_.load()) {
-    dds_waitset_wait(waitset_, nullptr, 0, DDS_SECS(1));
+    dds_waitset_wait(e_->waitset.get(), nullptr, 0, DDS_SECS(1));
     std::vector<CommandData> commands;
     {
-      const Taken<motiontrack_wire_Command, 16> taken(reader_);
+      const Taken<motiontrack_wire_Command, 16> taken(e_->reader.get());
       for (int i = 0; i < taken.size(); ++i)
         if (taken.info(i).valid_data)
           commands.push_back(wire::from_wire(taken[i]));
@@ -50,20 +56,9 @@ void CommandServer::run() {
       r.client_id = c.client_id;
       r.request_id = c.request_id;
       std::vector<motiontrack_wire_Track> targets;
-      for (const auto& t : r.targets)
-        targets.push_back(wire::to_wire(t));
-      motiontrack_wire_CommandReply w{};
-      w.client_id = wire::cstr(r.client_id);
-      w.request_id = r.request_id;
-      w.ok = r.ok;
-      w.has_stream = r.has_stream;
-      w.error = wire::cstr(r.error);
-      w.track_id = r.track_id;
-      w.server = wire::cstr(r.server);
-      w.note = wire::cstr(r.note);
-      w.targets._length = w.targets._maximum = uint32_t(targets.size());
-      w.targets._buffer = targets.data();
-      dds_write(writer_, &w); // a failed reply is the client's timeout, not the server's crash
+      const motiontrack_wire_CommandReply w = wire::to_wire(r, targets);
+      dds_write(e_->writer.get(),
+                &w); // a failed reply is the client's timeout, not the server's crash
     }
   }
 }

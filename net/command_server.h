@@ -23,12 +23,14 @@ public:
   CommandServer(const CommandServer&) = delete;
   CommandServer& operator=(const CommandServer&) = delete;
 
+  struct Entities;
+
 private:
   void run();
   Handler handler_;
-  int32_t reader_ = 0, writer_ = 0, waitset_ = 0, guard_ = 0;
+  std::unique_ptr<Entities> e_;
   std::atomic<bool> stop_{false};
-  std::thread thread_;
+  std::thread thread_; // last: it uses the rest
 };
 
 } // namespace motiontrack::net

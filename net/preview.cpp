@@ -33,31 +33,55 @@ dds_entity_t create_preview_topic(dds_entity_t participant, const std::string& s
 }
 
 // Best-effort keep-last 1 on both sides (see the header).
+// Best-effort keep-last 1, exclusively owned, on both sides (see the
+// header; readers and writers must agree on the ownership kind to match).
 void preview_qos(dds_qos_t* q) {
   dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+  dds_qset_ownership(q, DDS_OWNERSHIP_EXCLUSIVE);
 }
+
+// One stream's writer and the topic handle it was made on (members go in
+// reverse: the writer first).
+struct StreamWriter {
+  Entity topic, writer;
+};
 
 } // namespace
 
-PreviewPublisher::PreviewPublisher(Participant& participant) : participant_(participant) {}
+struct PreviewPublisher::Entities {
+  std::map<std::string, StreamWriter> writers;
+};
 
-PreviewPublisher::~PreviewPublisher() {
-  for (const auto& [id, w] : writers_)
-    dds_delete(w);
-}
+PreviewPublisher::PreviewPublisher(Participant& participant, StrengthOf strength_of)
+    : participant_(participant), strength_of_(std::move(strength_of)),
+      e_(std::make_unique<Entities>()) {}
+
+PreviewPublisher::~PreviewPublisher() = default;
 
 int32_t PreviewPublisher::writer(const std::string& stream_id) {
-  auto it = writers_.find(stream_id);
-  if (it != writers_.end())
-    return it->second;
-  const dds_entity_t topic = create_preview_topic(participant_.handle(), stream_id);
+  auto it = e_->writers.find(stream_id);
+  if (it != e_->writers.end())
+    return it->second.writer.get();
+  StreamWriter w;
+  w.topic = Entity(create_preview_topic(participant_.handle(), stream_id));
   Qos q;
   preview_qos(q.q);
-  const dds_entity_t w = check(dds_create_writer(participant_.handle(), topic, q.q, nullptr),
-                               "create Preview writer for " + stream_id);
-  writers_.emplace(stream_id, w);
-  return w;
+  dds_qset_ownership_strength(q.q, strength_of_ ? strength_of_(stream_id)
+                                                : QosParams{}.ownership_strength);
+  w.writer = Entity(check(dds_create_writer(participant_.handle(), w.topic.get(), q.q, nullptr),
+                          "create Preview writer for " + stream_id));
+  return e_->writers.emplace(stream_id, std::move(w)).first->second.writer.get();
+}
+
+void PreviewPublisher::forget(const std::string& stream_id) {
+  std::lock_guard lock(mu_);
+  e_->writers.erase(stream_id);
+}
+
+size_t PreviewPublisher::writers() const {
+  std::lock_guard lock(mu_);
+  return e_->writers.size();
 }
 
 int PreviewPublisher::readers(const std::string& stream_id) {
@@ -86,22 +110,25 @@ void on_preview(dds_entity_t reader, void* arg) {
 
 } // namespace
 
+// The reader goes first (members in reverse), which waits for a listener
+// call in progress.
+struct PreviewSubscription::Entities {
+  Entity topic, reader;
+};
+
 PreviewSubscription::PreviewSubscription(Participant& participant, const std::string& stream_id,
                                          Callback callback)
-    : callback_(std::move(callback)) {
-  topic_ = create_preview_topic(participant.handle(), stream_id);
+    : callback_(std::move(callback)), e_(std::make_unique<Entities>()) {
+  e_->topic = Entity(create_preview_topic(participant.handle(), stream_id));
   Qos q;
   preview_qos(q.q);
   dds_listener_t* l = dds_create_listener(this);
   dds_lset_data_available(l, &on_preview);
-  reader_ = dds_create_reader(participant.handle(), topic_, q.q, l);
+  const dds_entity_t reader = dds_create_reader(participant.handle(), e_->topic.get(), q.q, l);
   dds_delete_listener(l);
-  check(reader_, "create Preview reader for " + stream_id);
+  e_->reader = Entity(check(reader, "create Preview reader for " + stream_id));
 }
 
-PreviewSubscription::~PreviewSubscription() {
-  dds_delete(reader_); // waits for a listener call in progress to finish
-  dds_delete(topic_);
-}
+PreviewSubscription::~PreviewSubscription() = default;
 
 } // namespace motiontrack::net

@@ -22,10 +22,15 @@ namespace motiontrack::net {
 std::string preview_topic_name(const std::string& stream_id);
 
 // The server side: one writer per stream, created on first use.
+// Previews are owned exclusively, as tracks and status are: a standby's
+// pictures of a stream reach viewers only while its primary's do not.
 // Thread-safe.
 class PreviewPublisher {
 public:
-  explicit PreviewPublisher(Participant& participant);
+  // The ownership strength of a stream's writer (a standby's are weaker);
+  // unset: QosParams' default for every stream.
+  using StrengthOf = std::function<int32_t(const std::string& stream_id)>;
+  explicit PreviewPublisher(Participant& participant, StrengthOf strength_of = {});
   ~PreviewPublisher();
   PreviewPublisher(const PreviewPublisher&) = delete;
   PreviewPublisher& operator=(const PreviewPublisher&) = delete;
@@ -33,12 +38,19 @@ public:
   // Readers matched to the stream's preview topic now (0: nobody watches).
   int readers(const std::string& stream_id);
   void publish(const PreviewData& preview);
+  // A stream removed: its writer (and topic handle) deleted; a later
+  // publish or readers() of the id makes a new one.
+  void forget(const std::string& stream_id);
+  size_t writers() const; // streams with a writer now
+
+  struct Entities;
 
 private:
   int32_t writer(const std::string& stream_id); // (with mu_ held)
   Participant& participant_;
-  std::mutex mu_;
-  std::map<std::string, int32_t> writers_;
+  StrengthOf strength_of_;
+  mutable std::mutex mu_;
+  std::unique_ptr<Entities> e_;
 };
 
 // The viewer side: a reader of one stream's previews, with each picture
@@ -54,9 +66,11 @@ public:
   PreviewSubscription& operator=(const PreviewSubscription&) = delete;
   void deliver(PreviewData&& p) { callback_(std::move(p)); } // (called by the listener)
 
+  struct Entities;
+
 private:
-  int32_t topic_ = 0, reader_ = 0;
   Callback callback_;
+  std::unique_ptr<Entities> e_; // after the callback the listener calls
 };
 
 } // namespace motiontrack::net

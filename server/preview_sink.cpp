@@ -67,10 +67,21 @@ void PreviewSink::run() {
     if (stopping_)
       return;
     auto node = pending_.extract(pending_.begin());
+    publishing_ = node.key();
     lock.unlock();
     encode_and_publish(node.key(), node.mapped());
     lock.lock();
+    publishing_.clear();
+    cv_.notify_all(); // on_stream_removed may wait for this stream
   }
+}
+
+void PreviewSink::on_stream_removed(const std::string& stream_id) {
+  next_due_ns_.erase(stream_id); // the publish stage's, as on_frame's
+  std::unique_lock lock(mu_);
+  pending_.erase(stream_id);
+  cv_.wait(lock, [&] { return stopping_ || publishing_ != stream_id; });
+  pub_->forget(stream_id); // no picture of it can be published after this
 }
 
 void PreviewSink::encode_and_publish(const std::string& stream_id, const Job& job) {

@@ -29,6 +29,10 @@ public:
   ~PreviewSink() override;
   std::string name() const override { return "preview"; }
   void on_frame(const FrameTracks& frame) override;
+  // Its pending picture dropped, and its writer deleted once no picture of
+  // it is being published (a camera added and removed over and over keeps
+  // no writer).
+  void on_stream_removed(const std::string& stream_id) override;
   void stop(); // drains nothing: pending pictures are dropped
 
   struct Counters {
@@ -53,6 +57,7 @@ private:
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::map<std::string, Job> pending_; // one slot per stream
+  std::string publishing_;             // the stream being encoded and published now
   bool stopping_ = false;
   std::atomic<uint64_t> published_{0}, replaced_{0}, encode_ns_{0};
   std::thread thread_;

@@ -57,9 +57,16 @@ Server::Server(const ServerConfig& config)
       weaker.ownership_strength = kStandbyStrength;
       standby_publisher_ = std::make_shared<net::Publisher>(*dds_, weaker);
     }
-    if (cfg.dds.preview.enabled)
-      previews_ = std::make_shared<PreviewSink>(std::make_shared<net::PreviewPublisher>(*dds_),
-                                                cfg.dds.preview);
+    if (cfg.dds.preview.enabled) {
+      // A standby's pictures are weaker, as its tracks are (the set is
+      // fixed before the first writer is made).
+      const int32_t strength = cfg.dds.qos.ownership_strength;
+      auto strength_of = [this, strength](const std::string& id) {
+        return standby_ids_.count(id) > 0 ? kStandbyStrength : strength;
+      };
+      previews_ = std::make_shared<PreviewSink>(
+          std::make_shared<net::PreviewPublisher>(*dds_, strength_of), cfg.dds.preview);
+    }
   }
   pipeline_ = std::make_unique<LivePipeline>(cfg.pipeline, cfg.tracker, cfg.detector, streams);
   pipeline_->add_sink(std::make_shared<LogSink>());

@@ -467,8 +467,8 @@ struct InProcessServer {
     // publish only about 10 frames a second, and the all_tracks check needs
     // frames that have no picture.
     pc.fps = 5;
-    previews =
-        std::make_shared<PreviewSink>(std::make_shared<net::PreviewPublisher>(*participant), pc);
+    preview_writers = std::make_shared<net::PreviewPublisher>(*participant);
+    previews = std::make_shared<PreviewSink>(preview_writers, pc);
     pipeline->add_sink(previews);
     if (!name.empty()) {
       state_file = std::filesystem::temp_directory_path() / (name + ".streams.yaml");
@@ -505,6 +505,7 @@ struct InProcessServer {
   std::unique_ptr<CommandTarget> target;
   std::unique_ptr<LivePipeline> pipeline;
   std::unique_ptr<net::Participant> participant;
+  std::shared_ptr<net::PreviewPublisher> preview_writers;
   std::shared_ptr<PreviewSink> previews;
   std::unique_ptr<net::CommandServer> commands;
   std::atomic<bool> stopping{false};
@@ -690,6 +691,8 @@ TEST(WebEndToEnd, TheAPIAddsAndRemovesCamerasAndNamesRefusals) {
   ASSERT_TRUE(r.status == 200 || r.status == 202) << r.status << " " << r.body;
   EXPECT_TRUE(wait_for([&] { return !listed(added_id); }, 15)) << "a removed camera goes";
   EXPECT_TRUE(listed(id)) << "and the other stays";
+  EXPECT_TRUE(wait_for([&] { return server.preview_writers->writers() == 1; }, 15))
+      << "with its preview writer (" << server.preview_writers->writers() << " left)";
   EXPECT_EQ(send_json(port, "DELETE", "/api/streams/" + added_id, "").status, 404);
 }
 
