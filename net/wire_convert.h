@@ -73,14 +73,24 @@ inline TrackData from_wire(const motiontrack_wire_Track& w) {
   return t;
 }
 
-// To the wire, pointing into f and into `tracks` (its tracks converted,
-// kept by the caller while the sample is written).
+// A sample's sequence of tracks: converted into `storage` (kept by the
+// caller while the sample is written), and the sequence pointing into it.
+inline dds_sequence_motiontrack_wire_Track to_wire(const std::vector<TrackData>& tracks,
+                                                   std::vector<motiontrack_wire_Track>& storage) {
+  storage.clear();
+  storage.reserve(tracks.size());
+  for (const auto& t : tracks)
+    storage.push_back(to_wire(t));
+  dds_sequence_motiontrack_wire_Track seq{};
+  seq._length = seq._maximum = uint32_t(storage.size());
+  seq._buffer = storage.data();
+  seq._release = false;
+  return seq;
+}
+
+// To the wire, pointing into f and into `tracks` (its tracks converted).
 inline motiontrack_wire_FrameTracks to_wire(const FrameData& f,
                                             std::vector<motiontrack_wire_Track>& tracks) {
-  tracks.clear();
-  tracks.reserve(f.tracks.size());
-  for (const auto& t : f.tracks)
-    tracks.push_back(to_wire(t));
   motiontrack_wire_FrameTracks w{};
   w.stream_id = cstr(f.stream_id);
   w.frame_seq = f.frame_seq;
@@ -88,8 +98,7 @@ inline motiontrack_wire_FrameTracks to_wire(const FrameData& f,
   w.publish_ns = f.publish_ns;
   w.width = f.width;
   w.height = f.height;
-  w.tracks._length = w.tracks._maximum = uint32_t(tracks.size());
-  w.tracks._buffer = tracks.data();
+  w.tracks = to_wire(f.tracks, tracks);
   w.ended._length = w.ended._maximum = uint32_t(f.ended.size());
   w.ended._buffer = const_cast<int32_t*>(f.ended.data());
   return w;
@@ -120,9 +129,6 @@ inline motiontrack_wire_CameraMotion to_wire(const MotionData& m) {
 // To the wire, pointing into r and into `targets` (as for FrameTracks).
 inline motiontrack_wire_CommandReply to_wire(const ReplyData& r,
                                              std::vector<motiontrack_wire_Track>& targets) {
-  targets.clear();
-  for (const auto& t : r.targets)
-    targets.push_back(to_wire(t));
   motiontrack_wire_CommandReply w{};
   w.client_id = cstr(r.client_id);
   w.request_id = r.request_id;
@@ -132,8 +138,7 @@ inline motiontrack_wire_CommandReply to_wire(const ReplyData& r,
   w.track_id = r.track_id;
   w.server = cstr(r.server);
   w.note = cstr(r.note);
-  w.targets._length = w.targets._maximum = uint32_t(targets.size());
-  w.targets._buffer = targets.data();
+  w.targets = to_wire(r.targets, targets);
   return w;
 }
 
