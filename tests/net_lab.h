@@ -25,6 +25,8 @@
 #include <thread>
 #include <vector>
 
+#include "tests/child_process.h"
+
 namespace motiontrack::test {
 
 inline std::string netlab_script() {
@@ -92,18 +94,7 @@ public:
     std::vector<std::string> all = {"/usr/sbin/ip", "netns", "exec", ns(host), "/usr/bin/env"};
     all.insert(all.end(), env.begin(), env.end());
     all.insert(all.end(), argv.begin(), argv.end());
-    const pid_t pid = ::fork();
-    if (pid == 0) {
-      const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      ::dup2(fd, 1);
-      ::dup2(fd, 2);
-      std::vector<char*> args;
-      for (auto& a : all)
-        args.push_back(a.data());
-      args.push_back(nullptr);
-      ::execv(args[0], args.data());
-      std::_Exit(127);
-    }
+    const pid_t pid = spawn_logged(std::move(all), log);
     children_.push_back(pid);
     return pid;
   }

@@ -24,6 +24,7 @@ namespace {
 
 using test::HostThread;
 using test::NetLab;
+using test::Ran;
 
 const std::string kSource = MOTIONTRACK_SOURCE_DIR;
 const std::string kNetwork = kSource + "/configs/cyclonedds-network.xml";
@@ -55,28 +56,14 @@ std::string server_config(const std::string& stream, const std::string& dds_xml,
   return path;
 }
 
-struct Ran {
-  int code = -1;
-  std::string out;
-};
-
 // motiontrack-client on a host, to its end (killed after timeout_s).
 Ran client_on(NetLab& lab, int host, const std::string& dds_xml, int domain,
               std::vector<std::string> args, double timeout_s = 20) {
   std::vector<std::string> argv = {MOTIONTRACK_CLIENT_BIN, "--domain", std::to_string(domain)};
   argv.insert(argv.end(), args.begin(), args.end());
   const std::string log = tmp("client.log");
-  const pid_t pid = lab.spawn(host, argv, log, {"CYCLONEDDS_URI=file://" + dds_xml});
-  int status = 0;
-  const bool ended =
-      test::wait_for([&] { return ::waitpid(pid, &status, WNOHANG) == pid; }, timeout_s);
-  if (!ended)
-    NetLab::stop(pid, SIGKILL);
-  std::ifstream in(log);
-  Ran r;
-  r.out.assign(std::istreambuf_iterator<char>(in), {});
-  r.code = ended && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return test::finish(lab.spawn(host, argv, log, {"CYCLONEDDS_URI=file://" + dds_xml}), log,
+                      timeout_s);
 }
 
 pid_t server_on(NetLab& lab, int host, const std::string& stream, const std::string& dds_xml,

@@ -19,42 +19,17 @@
 namespace motiontrack {
 namespace {
 
+using test::Ran;
+
 namespace fs = std::filesystem;
 const std::string kSource = MOTIONTRACK_SOURCE_DIR;
 constexpr int kDomain = 63;
 
-struct Ran {
-  int code = -1;
-  std::string out;
-};
-
 // A program to its end, stdout and stderr together (killed after timeout_s).
 Ran run(std::vector<std::string> argv, double timeout_s = 30) {
-  const std::string log =
-      testing::TempDir() + "motiontrack_sec_run_" + std::to_string(::getpid()) + ".log";
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    std::freopen(log.c_str(), "w", stdout);
-    ::dup2(1, 2);
-    std::vector<char*> args;
-    for (auto& a : argv)
-      args.push_back(a.data());
-    args.push_back(nullptr);
-    ::execv(args[0], args.data());
-    std::_Exit(127);
-  }
-  int status = 0;
-  const bool ended =
-      test::wait_for([&] { return ::waitpid(pid, &status, WNOHANG) == pid; }, timeout_s);
-  if (!ended) {
-    ::kill(pid, SIGKILL);
-    ::waitpid(pid, nullptr, 0);
-  }
-  std::ifstream in(log);
-  Ran r;
-  r.out.assign(std::istreambuf_iterator<char>(in), {});
-  r.code = ended && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return test::run_logged(
+      std::move(argv),
+      testing::TempDir() + "motiontrack_sec_run_" + std::to_string(::getpid()) + ".log", timeout_s);
 }
 
 // motiontrack-client with an identity of a security folder ("" dir: none).
@@ -84,13 +59,7 @@ protected:
                           << "streams:\n  - id: " << stream_ << "\n    uri: synthetic\n"
                           << "    loop: true\n    synthetic:\n      targets: 1\n";
     server_log_ = root_ + "/server.log";
-    server_ = ::fork();
-    if (server_ == 0) {
-      std::freopen(server_log_.c_str(), "w", stdout);
-      ::dup2(1, 2);
-      ::execl(MOTIONTRACK_SERVER_BIN, MOTIONTRACK_SERVER_BIN, "--config", config.c_str(), nullptr);
-      std::_Exit(127);
-    }
+    server_ = test::spawn_logged({MOTIONTRACK_SERVER_BIN, "--config", config}, server_log_);
   }
   void TearDown() override {
     if (server_ > 0) {
