@@ -10,6 +10,9 @@ web:
   require_token: false     # true: also on loopback
   static_root: ""          # the page's files; "": web/static of the source tree
   max_viewers: 64          # WebSocket clients at once; more are refused
+  max_connections_per_address: 96  # requests and viewers one client address may have served at
+                           # once; past it 503 (0: no limit, e.g. behind a proxy, where every
+                           # browser has the proxy's address)
   viewer_queue: 64         # track messages waiting per viewer before the oldest are dropped
   command_timeout_s: 3.0   # a command with no reply this long answers 504
   status_interval_s: 1.0   # stream statuses pushed to viewers this often

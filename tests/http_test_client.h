@@ -12,8 +12,19 @@
 namespace motiontrack::test {
 
 // A TCP connection to 127.0.0.1:port, or -1.
-inline int connect_loopback(int port) {
+// From another loopback address when `from` is given ("127.0.0.2"): the
+// gateway sees another client.
+inline int connect_loopback(int port, const char* from = nullptr) {
   const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (from) {
+    sockaddr_in self{};
+    self.sin_family = AF_INET;
+    ::inet_pton(AF_INET, from, &self.sin_addr);
+    if (::bind(fd, reinterpret_cast<sockaddr*>(&self), sizeof self) != 0) {
+      ::close(fd);
+      return -1;
+    }
+  }
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_port = htons(uint16_t(port));
@@ -29,8 +40,8 @@ inline int connect_loopback(int port) {
 // exactly as given (so the test, not a client library, decides what the
 // path looks like), and the whole response, headers included ("" when the
 // connection is refused).
-inline std::string http_exchange(int port, const std::string& request) {
-  const int fd = connect_loopback(port);
+inline std::string http_exchange(int port, const std::string& request, const char* from = nullptr) {
+  const int fd = connect_loopback(port, from);
   if (fd < 0)
     return {};
   for (size_t sent = 0; sent < request.size();) {

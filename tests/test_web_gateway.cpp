@@ -49,9 +49,9 @@ struct HttpReply {
   std::string headers, body;
 };
 
-HttpReply http(int port, const std::string& request) {
+HttpReply http(int port, const std::string& request, const char* from = nullptr) {
   HttpReply r;
-  const std::string all = test::http_exchange(port, request);
+  const std::string all = test::http_exchange(port, request, from);
   const size_t end = all.find("\r\n\r\n");
   if (all.rfind("HTTP/1.1 ", 0) != 0 || end == std::string::npos)
     return r;
@@ -61,8 +61,9 @@ HttpReply http(int port, const std::string& request) {
   return r;
 }
 
-HttpReply get(int port, const std::string& path) {
-  return http(port, "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
+HttpReply get(int port, const std::string& path, const char* from = nullptr) {
+  return http(port, "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n",
+              from);
 }
 
 HttpReply send_json(int port, const std::string& method, const std::string& path,
@@ -168,6 +169,7 @@ TEST(WebConfig, ShippedFileRepeatsTheDefaults) {
   EXPECT_EQ(c.require_token, d.require_token);
   EXPECT_EQ(c.static_root, d.static_root);
   EXPECT_EQ(c.max_viewers, d.max_viewers);
+  EXPECT_EQ(c.max_connections_per_address, d.max_connections_per_address);
   EXPECT_EQ(c.viewer_queue, d.viewer_queue);
   EXPECT_DOUBLE_EQ(c.command_timeout_s, d.command_timeout_s);
   EXPECT_DOUBLE_EQ(c.status_interval_s, d.status_interval_s);
@@ -348,7 +350,7 @@ TEST_F(WebHttp, TwoHundredIdleConnectionsDoNotStallThePage) {
   start(gateway_config());
   std::vector<int> idle;
   for (int i = 0; i < 200; ++i) {
-    const int fd = connect_loopback(port);
+    const int fd = connect_loopback(port, "127.0.0.2"); // another client than the page's
     ASSERT_GE(fd, 0);
     idle.push_back(fd);
   }
@@ -360,6 +362,39 @@ TEST_F(WebHttp, TwoHundredIdleConnectionsDoNotStallThePage) {
     ::close(fd);
   EXPECT_EQ(r.status, 200);
   EXPECT_LT(s, 2.0) << "the page took " << s << " s with 200 idle connections open";
+}
+
+// Issue 12, part 3: one client address gets at most its share of the
+// gateway's workers (here three viewers, each holding one); past it, its
+// requests are answered 503 at once while other addresses are served, and
+// it is served again when its connections close.
+TEST_F(WebHttp, OneAddressIsServedAtMostItsShareOfConnections) {
+  web::GatewayConfig c = gateway_config();
+  c.max_connections_per_address = 3;
+  start(c);
+  std::vector<int> held;
+  for (int i = 0; i < 3; ++i) {
+    const int fd = connect_loopback(port, "127.0.0.3");
+    ASSERT_GE(fd, 0);
+    const std::string upgrade = "GET /ws HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\n"
+                                "Connection: Upgrade\r\nSec-WebSocket-Version: 13\r\n"
+                                "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n\r\n";
+    ASSERT_EQ(::send(fd, upgrade.data(), upgrade.size(), MSG_NOSIGNAL), ssize_t(upgrade.size()));
+    char buf[512];
+    const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+    ASSERT_GT(n, 12);
+    ASSERT_EQ(std::string(buf, 12), "HTTP/1.1 101") << "viewer " << i << " is a WebSocket";
+    held.push_back(fd);
+  }
+  const HttpReply over = get(port, "/", "127.0.0.3");
+  EXPECT_EQ(over.status, 503) << over.body;
+  EXPECT_NE(over.body.find("more than 3 connections from this address"), std::string::npos)
+      << over.body;
+  EXPECT_EQ(get(port, "/").status, 200) << "another address is served";
+  for (const int fd : held)
+    ::close(fd);
+  EXPECT_TRUE(wait_for([&] { return get(port, "/", "127.0.0.3").status == 200; }, 5))
+      << "served again once its connections closed";
 }
 
 // Issue 12, row 19: a body that trickles in (a byte a second, each within

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "net/limits.h"
+#include "web/connection_limit.h"
 #include "web/requests.h"
 
 namespace motiontrack::web {
@@ -71,6 +72,33 @@ TEST(WebRequests, ASubscriptionIsReadAndOnePastTheLimitsIgnoredWhole) {
   ASSERT_TRUE(none);
   EXPECT_TRUE(none->streams.empty());
   EXPECT_FALSE(none->all_tracks);
+}
+
+// Connections per client address: counted at their first request, the
+// ones past the limit refused for all their requests, and nothing kept for
+// an address once its connections have closed.
+TEST(WebConnectionLimit, CountsConnectionsPerAddressAndForgetsClosedOnes) {
+  ConnectionLimit limit(2);
+  int a1, a2, a3, b1;
+  EXPECT_TRUE(limit.opened(&a1, "10.0.0.1"));
+  EXPECT_TRUE(limit.opened(&a1, "10.0.0.1")) << "a second request of the same connection";
+  EXPECT_TRUE(limit.opened(&a2, "10.0.0.1"));
+  EXPECT_FALSE(limit.opened(&a3, "10.0.0.1"));
+  EXPECT_FALSE(limit.opened(&a3, "10.0.0.1")) << "past the limit for all its requests";
+  EXPECT_TRUE(limit.over(&a3));
+  EXPECT_TRUE(limit.opened(&b1, "10.0.0.2")) << "another address";
+  EXPECT_EQ(limit.open_from("10.0.0.1"), 3);
+  limit.closed(&a3);
+  limit.closed(&a1);
+  EXPECT_TRUE(limit.opened(&a3, "10.0.0.1")) << "a new connection fits again";
+  for (int* k : {&a2, &a3, &b1})
+    limit.closed(k);
+  limit.closed(&a1); // closed twice: nothing happens
+  EXPECT_EQ(limit.open_from("10.0.0.1"), 0);
+  EXPECT_EQ(limit.open_from("10.0.0.2"), 0);
+  ConnectionLimit none(0);
+  for (int i = 0; i < 1000; ++i)
+    EXPECT_TRUE(none.opened(reinterpret_cast<void*>(uintptr_t(i + 1)), "10.0.0.1"));
 }
 
 } // namespace

@@ -2,6 +2,7 @@
 # HTTP and WebSocket through civetweb) and its executable. Depends on net/
 # only.
 add_library(motiontrack_web
+  connection_limit.cpp
   gateway.cpp
   gateway_config.cpp
   http_server.cpp

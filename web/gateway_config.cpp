@@ -137,6 +137,7 @@ GatewayConfig parse_gateway_config(const std::string& text, const std::string& n
     w.read("require_token", c.require_token);
     w.read("static_root", c.static_root);
     w.read("max_viewers", c.max_viewers, 1, 1000);
+    w.read("max_connections_per_address", c.max_connections_per_address, 0, 100000);
     w.read("viewer_queue", c.viewer_queue, 1, 10000);
     w.read("command_timeout_s", c.command_timeout_s, 0.1, 60);
     w.read("status_interval_s", c.status_interval_s, 0.05, 3600);

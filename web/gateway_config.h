@@ -29,7 +29,12 @@ struct GatewayConfig {
   bool require_token = false;
   std::string static_root; // the page's files; "": web/static of the source tree
   int max_viewers = 64;    // WebSocket clients at once; more are refused
-  int viewer_queue = 64;   // track messages waiting per viewer (oldest dropped past it)
+  // Connections one client address may have served at once (requests and
+  // viewers); past it, 503. The default leaves most of the gateway's
+  // max_viewers + 256 workers to other addresses. 0: no limit (behind a
+  // proxy every browser has the proxy's address).
+  int max_connections_per_address = 96;
+  int viewer_queue = 64; // track messages waiting per viewer (oldest dropped past it)
   double command_timeout_s = 3;
   double status_interval_s = 1; // stream statuses pushed to viewers this often
   // DDS: the domain and Cyclone DDS XML ("": CYCLONEDDS_URI, else the

@@ -200,7 +200,7 @@ std::string default_static_root() {
 }
 
 HttpServer::HttpServer(const GatewayConfig& config, Gateway& gateway)
-    : cfg_(config), gateway_(gateway),
+    : cfg_(config), gateway_(gateway), per_address_(config.max_connections_per_address),
       static_root_(config.static_root.empty() ? default_static_root() : config.static_root) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(std::filesystem::path(static_root_) / "index.html", ec))
@@ -232,6 +232,8 @@ HttpServer::HttpServer(const GatewayConfig& config, Gateway& gateway)
                            // served index.html).
                            "decode_url", "no", nullptr};
   mg_callbacks callbacks{};
+  callbacks.connection_closed = &HttpServer::on_connection_closed;
+  callbacks.begin_request = &HttpServer::on_begin_request;
   ctx_ = mg_start(&callbacks, this, options);
   if (!ctx_)
     throw std::runtime_error("web: cannot listen on " + listen +
@@ -243,6 +245,28 @@ HttpServer::HttpServer(const GatewayConfig& config, Gateway& gateway)
   mg_set_request_handler(ctx_, "/", &HttpServer::on_static, this);
   mg_set_websocket_handler(ctx_, "/ws", &HttpServer::on_ws_connect, &HttpServer::on_ws_ready,
                            &HttpServer::on_ws_data, &HttpServer::on_ws_close, this);
+}
+
+// The server from a connection's context (mg_start's user data).
+static HttpServer* server_of(const mg_connection* conn) {
+  return static_cast<HttpServer*>(mg_get_user_data(mg_get_context(conn)));
+}
+
+void HttpServer::on_connection_closed(const mg_connection* conn) {
+  server_of(conn)->per_address_.closed(conn);
+}
+
+// Every request (WebSocket upgrades too) before civetweb's handlers: a
+// connection is counted from its first request (civetweb gives no address
+// before one), and one past its address's limit is answered 503 and closed.
+int HttpServer::on_begin_request(mg_connection* conn) {
+  HttpServer* s = server_of(conn);
+  const mg_request_info* ri = mg_get_request_info(conn);
+  if (s->per_address_.opened(conn, ri ? ri->remote_addr : ""))
+    return 0; // civetweb goes on to the handlers
+  mg_send_http_error(conn, 503, "more than %d connections from this address",
+                     s->cfg_.max_connections_per_address);
+  return 503;
 }
 
 HttpServer::~HttpServer() {

@@ -16,7 +16,9 @@
 // Content-Type application/json, so another site's page cannot send one
 // without a CORS preflight (which is never granted). On loopback, the Host
 // header must name a loopback host (no DNS rebinding); a WebSocket from a
-// browser must come from the gateway's own origin.
+// browser must come from the gateway's own origin. One client address has
+// at most max_connections_per_address connections served at once; a
+// request on one past that is answered 503 (web/connection_limit.h).
 //
 // civetweb's threads serve requests and hold each WebSocket's read loop;
 // writes to a WebSocket come from its Viewer's own thread.
@@ -24,6 +26,7 @@
 
 #include <string>
 
+#include "web/connection_limit.h"
 #include "web/gateway.h"
 #include "web/gateway_config.h"
 
@@ -49,6 +52,8 @@ private:
   static void on_ws_ready(mg_connection* conn, void* self);
   static int on_ws_data(mg_connection* conn, int bits, char* data, size_t len, void* self);
   static void on_ws_close(const mg_connection* conn, void* self);
+  static void on_connection_closed(const mg_connection* conn);
+  static int on_begin_request(mg_connection* conn);
 
   int api(mg_connection* conn);
   bool authorised(mg_connection* conn) const;
@@ -57,6 +62,7 @@ private:
 
   GatewayConfig cfg_;
   Gateway& gateway_;
+  ConnectionLimit per_address_;
   std::string static_root_;
   mg_context* ctx_ = nullptr;
   int port_ = 0;

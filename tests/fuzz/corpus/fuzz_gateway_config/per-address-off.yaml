@@ -1,0 +1,2 @@
+web:
+  max_connections_per_address: 0
