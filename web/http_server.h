@@ -3,6 +3,10 @@
 // statuses to each browser.
 //
 //   GET    /api/streams                        every stream's status
+//   POST   /api/streams                        {"server","id","uri"} or {"server","entry"}:
+//                                              a camera added (ADD_STREAM) → 201 {"server"}
+//   DELETE /api/streams/{id}                   the camera removed (REMOVE_STREAM) → 200, or
+//                                              202 with a note while it still drains
 //   GET    /api/streams/{id}/tracks            its targets (a LIST_TARGETS command)
 //   POST   /api/streams/{id}/targets           {"x","y","w","h","label"?} → 201 {"track_id"}
 //   DELETE /api/streams/{id}/targets/{track}   → 200
@@ -10,8 +14,9 @@
 //
 // Errors are JSON {"ok": false, "error": "..."} with a status that says
 // who is wrong: 400 a malformed request, 401 a missing or wrong token, 404
-// an unknown stream or track, 405 a wrong method, 422 a target the server
-// refused (outside the frame, limits...), 504 no server answered.
+// an unknown stream or track, 405 a wrong method, 422 a target or camera
+// the server refused (outside the frame, limits...), 504 no server
+// answered; 503 (civetweb's text) a client address past its connections.
 // Control actions need the token when the config requires it; POST needs
 // Content-Type application/json, so another site's page cannot send one
 // without a CORS preflight (which is never granted). On loopback, the Host
