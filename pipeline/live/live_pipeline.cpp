@@ -206,7 +206,8 @@ struct LivePipeline::Impl : live::PipelineContext {
     {
       std::lock_guard lock(list_mu);
       StreamList next;
-      for (const auto& x : *streams())
+      const auto current = streams(); // held: a temporary would go before the loop runs
+      for (const auto& x : *current)
         if (x.get() != &s)
           next.push_back(x);
       publish_list(std::move(next));
@@ -489,7 +490,8 @@ bool LivePipeline::list_targets(const std::string& stream, std::vector<TrackReco
 
 std::vector<std::string> LivePipeline::stream_ids() const {
   std::vector<std::string> ids;
-  for (const auto& s : *impl_->streams())
+  const auto list = impl_->streams(); // held for the loop (see status())
+  for (const auto& s : *list)
     ids.push_back(s->params.id);
   return ids;
 }
@@ -551,14 +553,19 @@ std::future<AddTargetResult> LivePipeline::remove_stream(const std::string& stre
 
 std::vector<StreamStatus> LivePipeline::status() const {
   std::vector<StreamStatus> out;
-  for (const auto& s : *impl_->streams())
+  // The list held for the loop: `*impl_->streams()` in the range would free
+  // the shared_ptr before the first iteration (a stream removed meanwhile
+  // then freed the vector under the loop; TSan caught it).
+  const auto list = impl_->streams();
+  for (const auto& s : *list)
     out.push_back(impl_->status_of(*s));
   return out;
 }
 
 std::vector<StreamMetrics> LivePipeline::metrics() const {
   std::vector<StreamMetrics> out;
-  for (const auto& sp : *impl_->streams()) {
+  const auto list = impl_->streams(); // held for the loop (see status())
+  for (const auto& sp : *list) {
     const LiveStream& s = *sp;
     StreamMetrics m;
     m.keep = sp; // the histograms below are the stream's
