@@ -57,8 +57,8 @@ void CommandServer::run() {
       r.request_id = c.request_id;
       std::vector<motiontrack_wire_Track> targets;
       const motiontrack_wire_CommandReply w = wire::to_wire(r, targets);
-      dds_write(e_->writer.get(),
-                &w); // a failed reply is the client's timeout, not the server's crash
+      // A failed reply is the client's timeout, not the server's crash.
+      dds_write(e_->writer.get(), &w);
     }
   }
 }

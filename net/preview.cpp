@@ -32,7 +32,6 @@ dds_entity_t create_preview_topic(dds_entity_t participant, const std::string& s
                "create topic " + preview_topic_name(stream_id));
 }
 
-// Best-effort keep-last 1 on both sides (see the header).
 // Best-effort keep-last 1, exclusively owned, on both sides (see the
 // header; readers and writers must agree on the ownership kind to match).
 void preview_qos(dds_qos_t* q) {

@@ -173,7 +173,7 @@ export async function startLabStack({ lab = 'mtbrw', domain = 47 } = {}) {
   if (up.status !== 0) throw new Error(`netlab up: ${up.stderr}`);
   const dir = mkdtempSync(join(tmpdir(), 'motiontrack-weblab-'));
   const clientEnv = { ...process.env, CYCLONEDDS_URI: `file://${network}` };
-  const onHost = (i) => ['ip', 'netns', 'exec', `${lab}-h${i}`];
+  const onHost = (i) => ['bash', netlab, 'exec', lab, String(i)]; // netlab.sh execs the program
   const stack = { lab, domain, dir, clientEnv, onHost: onHost(3), servers: [], streams: [] };
   try {
     for (const i of [1, 2]) {
@@ -193,7 +193,7 @@ export async function startLabStack({ lab = 'mtbrw', domain = 47 } = {}) {
     // Chromium on host 3: playwright talks to it over pipes, which a
     // network namespace does not cut.
     stack.chromium = join(dir, 'chromium-on-host-3');
-    writeFileSync(stack.chromium, `#!/bin/sh\nexec ${onHost(3).join(' ')} ${chromiumPath} "$@"\n`, { mode: 0o755 });
+    writeFileSync(stack.chromium, `#!/bin/sh\nexec ${onHost(3).map((a) => `'${a}'`).join(' ')} ${chromiumPath} "$@"\n`, { mode: 0o755 });
     return stack;
   } catch (e) {
     await stopLabStack(stack);
