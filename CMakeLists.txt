@@ -66,6 +66,7 @@ endif()
 if(MOTIONTRACK_TSAN)
   target_compile_options(motiontrack_settings INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
   target_link_options(motiontrack_settings INTERFACE -fsanitize=thread)
+  target_compile_definitions(motiontrack_settings INTERFACE MOTIONTRACK_TSAN=1)
 endif()
 
 add_subdirectory(pipeline)

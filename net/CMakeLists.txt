@@ -4,6 +4,7 @@ idlc_generate(TARGET motiontrack_idl FILES motiontrack.idl WARNINGS no-implicit-
 add_library(motiontrack_net
   client.cpp
   command_server.cpp
+  heap_use.cpp
   participant.cpp
   preview.cpp
   publisher.cpp)

@@ -12,7 +12,9 @@ second, for MINUTES minutes:
 Measured:
   - the resident memory (VmRSS) of the server and the gateway every 10 s;
     the growth from the end of the first minute to the end must be < 5 MB
-    for each (issue 12);
+    for each (issue 12); with it the heap each holds and the freed heap its
+    allocator keeps (the server's /metrics, the gateway's /api/gateway), so
+    that a leak (in use grows) is told from memory kept for reuse;
   - each watching client's CPU from 2 s after its start (its start-up, DDS
     discovery and library loading, left out) to just before it is told to
     stop (8-28 s, so that the 10 ms clock tick is < 0.2 % of it): < 2 % of
@@ -25,6 +27,7 @@ import argparse
 import json
 import os
 import random
+import re
 import shutil
 import signal
 import socket
@@ -118,6 +121,28 @@ def main():
         time.sleep(0.1)
     else:
         sys.exit("soak: the stream never showed live on the gateway (logs in %s)" % work)
+    server_log.flush()
+    with open(os.path.join(work, "server.log")) as f:
+        found = re.search(r"metrics: (http://127\.0\.0\.1:\d+/metrics)", f.read())
+    metrics_url = found.group(1) if found else None
+
+    def heap_mib():
+        """(server in use, server kept, gateway in use, gateway kept) in MiB."""
+        out = [None] * 4
+        try:
+            if metrics_url:
+                with urllib.request.urlopen(metrics_url, timeout=10) as r:
+                    text = r.read().decode()
+                for i, name in ((0, "motiontrack_heap_in_use_bytes"),
+                                (1, "motiontrack_heap_free_kept_bytes")):
+                    m = re.search(r"^%s (\d+)$" % name, text, re.M)
+                    out[i] = m and round(int(m.group(1)) / 2**20, 2)
+            g = http("GET", api + "/gateway")[1]
+            out[2] = round(g.get("heap_in_use_bytes", 0) / 2**20, 2)
+            out[3] = round(g.get("heap_free_kept_bytes", 0) / 2**20, 2)
+        except OSError:
+            pass
+        return out
 
     client = [os.path.join(b, "server", "motiontrack-client"), "--domain", str(DOMAIN)]
     watchers = []  # (proc, start, stop_at, (time, cpu) at 2 s)
@@ -125,6 +150,7 @@ def main():
     viewers = []
     commands = {"sent": 0, "answered": 0, "refused": []}
     rss = {"server": [], "gateway": []}  # (minute, KiB)
+    heap = []  # (minute, server in use, server kept, gateway in use, gateway kept), MiB
     pending_remove = None
     t0 = time.monotonic()
     end = t0 + args.minutes * 60
@@ -151,6 +177,7 @@ def main():
             minute = (now - t0) / 60
             rss["server"].append((round(minute, 2), rss_kib(server.pid)))
             rss["gateway"].append((round(minute, 2), rss_kib(gateway.pid)))
+            heap.append([round(minute, 2)] + heap_mib())
             next_rss += 10
         # A watcher joins; those whose time is up leave (their CPU measured first).
         p = subprocess.Popen(client + ["watch", "soak"], stdout=subprocess.DEVNULL,
@@ -205,6 +232,7 @@ def main():
         v.wait(30)
     rss["server"].append((round((time.monotonic() - t0) / 60, 2), rss_kib(server.pid)))
     rss["gateway"].append((round((time.monotonic() - t0) / 60, 2), rss_kib(gateway.pid)))
+    heap.append([round((time.monotonic() - t0) / 60, 2)] + heap_mib())
     codes = {}
     for name, p in (("gateway", gateway), ("server", server)):
         p.send_signal(signal.SIGTERM)
@@ -218,12 +246,20 @@ def main():
         after_first = [k for m, k in series if m >= 1]
         return (after_first[-1] - after_first[0]) / 1024 if len(after_first) > 1 else None
 
+    def heap_growth(column):
+        after_first = [h[column] for h in heap if h[0] >= 1 and h[column] is not None]
+        return round(after_first[-1] - after_first[0], 2) if len(after_first) > 1 else None
+
     report = {"date": time.strftime("%Y-%m-%dT%H:%MZ", time.gmtime()),
               "minutes": args.minutes, "ticks": tick,
               "exit_codes": codes, "commands": {**commands, "refused": commands["refused"][:10],
                                                 "refused_count": len(commands["refused"])},
               "rss_growth_mb_after_first_minute": {k: growth(v) for k, v in rss.items()},
               "rss_kib": rss,
+              "heap_growth_mib_after_first_minute": {
+                  "server_in_use": heap_growth(1), "server_free_kept": heap_growth(2),
+                  "gateway_in_use": heap_growth(3), "gateway_free_kept": heap_growth(4)},
+              "heap_mib": heap,
               "watchers_measured": len(watcher_cpu),
               "watcher_cpu_percent_median": round(statistics.median(watcher_cpu), 2)
               if watcher_cpu else None,

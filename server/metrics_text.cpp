@@ -26,6 +26,13 @@ void header(std::ostringstream& o, const char* name, const char* type, const cha
   o << "# HELP " << name << ' ' << help << "\n# TYPE " << name << ' ' << type << '\n';
 }
 
+// A metric with one value and no labels.
+template <typename T>
+void single(std::ostringstream& o, const char* name, const char* type, const char* help, T value) {
+  header(o, name, type, help);
+  o << name << ' ' << value << '\n';
+}
+
 void summary(std::ostringstream& o, const char* name, const std::string& labels,
              const LatencyHistogram& h) {
   for (double q : {0.5, 0.9, 0.99})
@@ -116,15 +123,12 @@ std::string status_line(const StreamMetrics& m) {
 std::string preview_prometheus_text(uint64_t published, uint64_t replaced, double encode_ms_mean) {
   std::ostringstream o;
   o.precision(6);
-  header(o, "motiontrack_preview_pictures_total", "counter",
-         "Preview pictures encoded and published (only for watched streams).");
-  o << "motiontrack_preview_pictures_total " << published << '\n';
-  header(o, "motiontrack_preview_replaced_total", "counter",
-         "Preview pictures replaced by a newer one before they were encoded.");
-  o << "motiontrack_preview_replaced_total " << replaced << '\n';
-  header(o, "motiontrack_preview_encode_seconds_mean", "gauge",
-         "Mean time to downscale and JPEG-encode one preview picture.");
-  o << "motiontrack_preview_encode_seconds_mean " << encode_ms_mean / 1000 << '\n';
+  single(o, "motiontrack_preview_pictures_total", "counter",
+         "Preview pictures encoded and published (only for watched streams).", published);
+  single(o, "motiontrack_preview_replaced_total", "counter",
+         "Preview pictures replaced by a newer one before they were encoded.", replaced);
+  single(o, "motiontrack_preview_encode_seconds_mean", "gauge",
+         "Mean time to downscale and JPEG-encode one preview picture.", encode_ms_mean / 1000);
   return o.str();
 }
 
@@ -135,6 +139,16 @@ std::string faults_prometheus_text(const std::map<std::string, uint64_t>& faults
          "the frame went on.");
   for (const auto& [where, n] : faults)
     o << "motiontrack_faults_total{where=\"" << where << "\"} " << n << '\n';
+  return o.str();
+}
+
+std::string heap_prometheus_text(size_t in_use, size_t free_kept) {
+  std::ostringstream o;
+  single(o, "motiontrack_heap_in_use_bytes", "gauge",
+         "Heap bytes the server holds (glibc's count; a leak grows this).", in_use);
+  single(o, "motiontrack_heap_free_kept_bytes", "gauge",
+         "Heap bytes freed and kept by the allocator for reuse (counted in resident memory).",
+         free_kept);
   return o.str();
 }
 

@@ -14,7 +14,10 @@
 //                                    draws each frame's tracks on the same video, live
 //                                    from DDS or replayed from a `watch --out` recording
 // Exit status: 0 on success, 1 when the server refused (its reason on
-// stderr), 2 on a usage error, 3 when no server answered in time.
+// stderr), 2 on a usage error, 3 when no server answered in time. watch and
+// overlay run until told to stop: SIGINT or SIGTERM ends them with 0 (an
+// overlay's video finished) within half a second.
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <functional>
@@ -38,6 +41,25 @@ namespace net = motiontrack::net;
 namespace mt = motiontrack;
 
 namespace {
+
+// Set by SIGINT and SIGTERM while watch or overlay runs. They stop by leaving
+// their loop, so that the participant is deleted: servers and the other
+// clients drop it at once instead of sending to it until its lease runs out
+// (with many clients coming and going, that traffic was most of a watcher's
+// CPU).
+volatile std::sig_atomic_t stop_requested = 0;
+
+void request_stop(int) {
+  stop_requested = 1;
+}
+
+void stop_on_signals() {
+  struct sigaction sa {};
+  sa.sa_handler = request_stop;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
 
 cv::Scalar colour_of(int id) {
   static const cv::Scalar palette[] = {{255, 80, 80}, {80, 200, 80}, {80, 80, 255}, {0, 200, 255},
@@ -250,11 +272,15 @@ int main(int argc, char** argv) {
     net::QosParams qos;
     qos.reliable_tracks = reliable;
     net::Client client(participant, qos, *watch || *overlay ? stream : std::string());
+    if (*watch || *overlay)
+      stop_on_signals();
     if (*overlay) {
       auto last = std::chrono::steady_clock::now();
       return run_overlay(
           stream, source, out_file, count, [&]() -> std::optional<std::vector<net::FrameData>> {
             for (;;) {
+              if (stop_requested)
+                return std::nullopt;
               auto frames = client.frames(0.5);
               if (!frames.empty()) {
                 last = std::chrono::steady_clock::now();
@@ -295,6 +321,8 @@ int main(int argc, char** argv) {
       int seen = 0;
       auto last = std::chrono::steady_clock::now();
       for (;;) {
+        if (stop_requested)
+          return 0;
         const auto frames = client.frames(0.5);
         if (frames.empty()) {
           if (std::chrono::steady_clock::now() - last > std::chrono::duration<double>(timeout)) {

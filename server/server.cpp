@@ -8,6 +8,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "net/heap_use.h"
 #include "net/limits.h"
 #include "server/dds_bridge.h"
 #include "server/log_sink.h"
@@ -133,7 +134,9 @@ std::string Server::metrics_text() const {
     const auto c = previews_->counters();
     text += preview_prometheus_text(c.published, c.replaced, c.encode_ms_mean);
   }
-  return text + faults_prometheus_text(pipeline_->faults());
+  const auto heap = net::heap_use();
+  return text + faults_prometheus_text(pipeline_->faults()) +
+         heap_prometheus_text(heap.in_use, heap.free_kept);
 }
 
 void Server::start() {

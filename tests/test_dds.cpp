@@ -24,6 +24,7 @@
 
 #include "net/client.h"
 #include "net/command_server.h"
+#include "net/heap_use.h"
 #include "net/limits.h"
 #include "net/participant.h"
 #include "net/publisher.h"
@@ -431,6 +432,22 @@ TEST(Dds, AStandbyWhosePrimaryIsNeverSeenTakesOverAndHandsBackWhenOneAppears) {
   fs::remove_all(dir);
 }
 
+TEST(HeapUse, CountsABlockWhileItIsHeldAndNotAfterItIsFreed) {
+#if defined(MOTIONTRACK_ASAN) || defined(MOTIONTRACK_TSAN)
+  GTEST_SKIP() << "a sanitizer's allocator replaces glibc's, whose counts these are";
+#endif
+  constexpr size_t kBlock = 8 << 20;
+  const net::HeapUse before = net::heap_use();
+  auto* block = static_cast<volatile char*>(std::malloc(kBlock));
+  ASSERT_NE(block, nullptr);
+  block[0] = 1;
+  const net::HeapUse held = net::heap_use();
+  std::free(const_cast<char*>(block));
+  const net::HeapUse after = net::heap_use();
+  EXPECT_GE(held.in_use, before.in_use + kBlock);
+  EXPECT_LT(after.in_use, held.in_use - kBlock / 2);
+}
+
 TEST(NetLimits, TextIsCheckedAndMadePrintable) {
   EXPECT_EQ(net::text_problem("cam-1 entrée", 64), "");
   EXPECT_NE(net::text_problem("a\tb", 64), "");
@@ -611,6 +628,29 @@ TEST(Dds, OverlayDrawsEachFramesTracksOnTheSameVideo) {
   EXPECT_EQ(frames, 30) << "one output frame per source frame";
   EXPECT_GT(edge, 3 * elsewhere + 30) << "the box is drawn where the track is";
   std::filesystem::remove_all(dir);
+}
+
+// A watcher stopped by SIGTERM (or Ctrl-C) deletes its participant before it
+// exits, so the server drops its reader at once; a killed one would stay
+// matched, and be sent to, until its lease ran out (10 s). With clients
+// coming and going every second, that traffic was most of every other
+// watcher's CPU (the soak run of issue 12).
+TEST(Dds, AWatcherStoppedBySignalLeavesAtOnceAndExitsZero) {
+  const std::string id = unique("leave");
+  InProcessServer server({synthetic(id, 1000, true)}, {});
+  server.pipeline->start();
+  for (const int sig : {SIGTERM, SIGINT}) {
+    const pid_t watcher = spawn({MOTIONTRACK_CLIENT_BIN, "--timeout", "10", "watch", id});
+    ASSERT_TRUE(wait_for([&] { return server.publisher->frame_readers() == 1; }, 10))
+        << "the watcher's reader was not matched";
+    ::kill(watcher, sig);
+    int status = 0;
+    ASSERT_TRUE(wait_for([&] { return ::waitpid(watcher, &status, WNOHANG) == watcher; }, 3))
+        << "the watcher did not stop on signal " << sig;
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "signal " << sig;
+    EXPECT_TRUE(wait_for([&] { return server.publisher->frame_readers() == 0; }, 1.5))
+        << "the watcher's reader was still matched after it left (signal " << sig << ")";
+  }
 }
 
 TEST(Dds, WatchWritesMotAndARecordingThatReadBackToTheSameBoxes) {

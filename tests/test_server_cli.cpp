@@ -126,6 +126,9 @@ TEST(ServerCli, SigtermDrainsPublishesFinalStatesAndExitsZero) {
   // Contained faults are a metric of their own (none here).
   EXPECT_NE(metrics.find("# TYPE motiontrack_faults_total counter"), std::string::npos) << metrics;
   EXPECT_NE(metrics.find("# TYPE motiontrack_frames_dropped_total counter"), std::string::npos);
+  // The heap, to tell a leak (in use) from memory the allocator keeps.
+  EXPECT_NE(metrics.find("\nmotiontrack_heap_in_use_bytes "), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("\nmotiontrack_heap_free_kept_bytes "), std::string::npos) << metrics;
   EXPECT_NE(metrics.find(
                 "motiontrack_stage_seconds{stream=\"cam\",stage=\"detection\",quantile=\"0.99\"}"),
             std::string::npos);

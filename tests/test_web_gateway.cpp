@@ -621,6 +621,9 @@ TEST(WebHostile, OversizedSubscriptionsAreIgnored) {
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const HttpReply r = get(http_server.port(), "/api/gateway");
   EXPECT_EQ(r.status, 200) << r.body;
+  const json g = json::parse(r.body);
+  EXPECT_TRUE(g["heap_in_use_bytes"].is_number_unsigned()) << r.body;
+  EXPECT_TRUE(g["heap_free_kept_bytes"].is_number_unsigned()) << r.body;
 }
 
 TEST(WebEndToEnd, TheAPIAddsListsAndRemovesTargetsAndNamesRefusals) {

@@ -1,5 +1,6 @@
 #include "web/http_server.h"
 
+#include "net/heap_use.h"
 #include "net/limits.h"
 
 #include <chrono>
@@ -371,6 +372,7 @@ int HttpServer::api(mg_connection* conn) {
     if (method != "GET")
       return send_error(conn, 405, "GET only", "Allow: GET\r\n");
     const auto c = gateway_.counters();
+    const auto heap = net::heap_use();
     return send_json(conn, 200,
                      {{"viewers", gateway_.viewers()},
                       {"frames", c.frames},
@@ -379,6 +381,8 @@ int HttpServer::api(mg_connection* conn) {
                       {"pictures_replaced", c.pictures_replaced},
                       {"texts_sent", c.texts_sent},
                       {"texts_dropped", c.texts_dropped},
+                      {"heap_in_use_bytes", heap.in_use},
+                      {"heap_free_kept_bytes", heap.free_kept},
                       {"dds_config", gateway_.dds_config()},
                       {"token_required", cfg_.require_token}});
   }
