@@ -1,5 +1,9 @@
 #include "net/heap_use.h"
 
+#include <unistd.h>
+
+#include <fstream>
+
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
@@ -15,6 +19,30 @@ HeapUse heap_use() {
   h.free_kept = m.fordblks;
 #endif
   return h;
+}
+
+namespace {
+
+size_t resident_bytes() {
+  std::ifstream statm("/proc/self/statm");
+  size_t size = 0, resident = 0;
+  statm >> size >> resident;
+  return resident * size_t(::sysconf(_SC_PAGESIZE));
+}
+
+} // namespace
+
+size_t trim_heap() {
+#if defined(__GLIBC__)
+  // The pages of free chunks are given back (madvise), the chunks stay the
+  // allocator's: the resident size says what was returned, not mallinfo2.
+  const size_t before = resident_bytes();
+  malloc_trim(0);
+  const size_t after = resident_bytes();
+  return before > after ? before - after : 0;
+#else
+  return 0;
+#endif
 }
 
 } // namespace motiontrack::net

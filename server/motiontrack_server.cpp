@@ -12,6 +12,7 @@
 
 #include <filesystem>
 
+#include "net/heap_use.h"
 #include "server/config.h"
 #include "server/runtime_streams.h"
 #include "server/server.h"
@@ -52,6 +53,7 @@ int run(const std::string& config_path, const std::string& models, double durati
   const auto start = std::chrono::steady_clock::now();
   auto next_log = start + std::chrono::duration<double>(cfg.log_interval_s);
   auto next_status = start;
+  auto next_trim = start + std::chrono::seconds(mt::net::kTrimIntervalS);
   for (;;) {
     const timespec tick{0, 100'000'000};
     const int sig = sigtimedwait(&signals, nullptr, &tick);
@@ -77,6 +79,11 @@ int run(const std::string& config_path, const std::string& models, double durati
     if (cfg.log_interval_s > 0 && now >= next_log) {
       server.log_status_lines();
       next_log = now + std::chrono::duration<double>(cfg.log_interval_s);
+    }
+    if (now >= next_trim) {
+      if (const size_t given = mt::net::trim_heap())
+        spdlog::debug("heap: {:.1f} MB of freed memory given back", double(given) / 1e6);
+      next_trim = now + std::chrono::seconds(mt::net::kTrimIntervalS);
     }
   }
   server.stop();

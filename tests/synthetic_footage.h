@@ -46,7 +46,7 @@ inline std::string synthetic_footage(int targets, int frames, unsigned seed = 7,
                                      double target_speed = 5.0) {
   namespace fs = std::filesystem;
   const fs::path dir =
-      fs::temp_directory_path() /
+      motiontrack::test::scratch_dir() /
       ("motiontrack-footage-" + std::to_string(::getpid()) + "-" + std::to_string(targets) + "x" +
        std::to_string(frames) + "-s" + std::to_string(seed));
   if (fs::exists(dir / "done"))

@@ -5,6 +5,7 @@
 // process id, so that another test process on the same domain is not
 // mistaken for this one.
 #include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -276,7 +277,7 @@ TEST(Dds, AServerLeftWithoutStopPublishesItsFinalStatesAndJoins) {
 // the state file, so a restarted server runs what the last one ran.
 TEST(Dds, CamerasAddedAndRemovedAtRuntimeAreKeptAcrossARestart) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / unique("runtime-streams");
+  const fs::path dir = test::scratch_dir() / unique("runtime-streams");
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string name = unique("srv"), a = unique("cfg-cam"), b = unique("new-cam");
@@ -379,7 +380,7 @@ TEST(Dds, CamerasAddedAndRemovedAtRuntimeAreKeptAcrossARestart) {
 // then appears gets the stream back.
 TEST(Dds, AStandbyWhosePrimaryIsNeverSeenTakesOverAndHandsBackWhenOneAppears) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / unique("standby-alone");
+  const fs::path dir = test::scratch_dir() / unique("standby-alone");
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string cam = unique("cam");
@@ -446,6 +447,30 @@ TEST(HeapUse, CountsABlockWhileItIsHeldAndNotAfterItIsFreed) {
   const net::HeapUse after = net::heap_use();
   EXPECT_GE(held.in_use, before.in_use + kBlock);
   EXPECT_LT(after.in_use, held.in_use - kBlock / 2);
+}
+
+TEST(HeapUse, TrimGivesBackThePagesOfFreedBlocksThatAKeptOnePins) {
+#if defined(MOTIONTRACK_ASAN) || defined(MOTIONTRACK_TSAN)
+  GTEST_SKIP() << "a sanitizer's allocator replaces glibc's, whose pages these are";
+#endif
+  // 48 MB of small blocks from a thread of its own (an arena of its own, as
+  // DDS's and the stages' threads have), every 64th kept: the freed ones
+  // stay resident, since the kept ones pin the arena's top.
+  size_t given = 0;
+  std::thread([&] {
+    std::vector<void*> blocks(48 << 10);
+    for (auto& b : blocks) {
+      b = std::malloc(1000);
+      std::memset(b, 1, 1000);
+    }
+    for (size_t i = 0; i < blocks.size(); ++i)
+      if (i % 64 != 0)
+        std::free(blocks[i]);
+    given = net::trim_heap();
+    for (size_t i = 0; i < blocks.size(); i += 64)
+      std::free(blocks[i]);
+  }).join();
+  EXPECT_GE(given, size_t(24) << 20);
 }
 
 TEST(NetLimits, TextIsCheckedAndMadePrintable) {
@@ -549,7 +574,7 @@ TEST(Dds, AClientThatComesAndGoesAHundredTimesLeaksNothing) {
 TEST(Dds, ClientsNoticeWhenTheServerIsKilled) {
   // The real server in its own process, killed without a chance to say goodbye.
   const std::string id = unique("kill");
-  const std::string cfg = "/tmp/motiontrack_dds_kill_" + std::to_string(::getpid()) + ".yaml";
+  const std::string cfg = test::scratch("dds_kill.yaml");
   std::ofstream(cfg) << "metrics:\n  enabled: false\ndetector:\n  kind: ncc\n"
                         "dds:\n  liveliness_s: 1\nserver:\n  log_interval_s: 0\n"
                         "streams:\n  - id: "
@@ -580,7 +605,7 @@ TEST(Dds, ClientsNoticeWhenTheServerIsKilled) {
 TEST(Dds, OverlayDrawsEachFramesTracksOnTheSameVideo) {
   // A 30-frame video, the server tracking its targets over reliable DDS,
   // and `motiontrack-client overlay` writing the same video with boxes.
-  const std::string dir = "/tmp/motiontrack_overlay_" + std::to_string(::getpid());
+  const std::string dir = test::scratch("overlay");
   std::filesystem::create_directories(dir);
   SyntheticSceneParams sp;
   sp.frames = 30;
@@ -658,7 +683,7 @@ TEST(Dds, WatchWritesMotAndARecordingThatReadBackToTheSameBoxes) {
   // another writes MOT lines; both read back (the MOT file with the
   // evaluator's own MOT reader) to the same boxes; the recording is then
   // replayed by overlay with no server running.
-  const std::string dir = "/tmp/motiontrack_formats_" + std::to_string(::getpid());
+  const std::string dir = test::scratch("formats");
   std::filesystem::create_directories(dir);
   SyntheticSceneParams sp;
   sp.frames = 30;
@@ -751,7 +776,7 @@ TEST(Dds, ARecordingWithNumbersOutOfRangeIsRefusedNotConverted) {
 }
 
 TEST(Dds, ARecordingThatIsNotOneIsRefusedWithItsLine) {
-  const std::string file = "/tmp/motiontrack_badrec_" + std::to_string(::getpid()) + ".jsonl";
+  const std::string file = test::scratch("badrec.jsonl");
   std::ofstream(file) << "\n{\"stream\": \"s\"}\n";
   RecordingReader reader(file);
   net::FrameData f;

@@ -8,6 +8,7 @@
 #include "pipeline/eval/sequence.h"
 #include "pipeline/synthetic_scene.h"
 #include "tests/synthetic_footage.h"
+#include "tests/test_support.h"
 
 namespace motiontrack {
 namespace {
@@ -83,13 +84,13 @@ void expect_create_error(const std::filesystem::path& dir,
 }
 
 TEST(Detector, MissingModelFileIsNamed) {
-  const auto dir = std::filesystem::temp_directory_path() / "motiontrack-test-nomodel";
+  const auto dir = motiontrack::test::scratch_dir() / "motiontrack-test-nomodel";
   std::filesystem::create_directories(dir);
   expect_create_error(dir, {"backbone.onnx", "not found"});
 }
 
 TEST(Detector, CorruptModelFileIsNamed) {
-  const auto dir = std::filesystem::temp_directory_path() / "motiontrack-test-corrupt";
+  const auto dir = motiontrack::test::scratch_dir() / "motiontrack-test-corrupt";
   std::filesystem::create_directories(dir);
   for (const char* name : {"backbone.onnx", "head.onnx"}) {
     std::ofstream(dir / name) << "this is not an ONNX file";

@@ -12,6 +12,7 @@
 
 #include "pipeline/eval/sequence.h"
 #include "tests/synthetic_footage.h"
+#include "tests/test_support.h"
 
 namespace motiontrack {
 namespace {
@@ -29,7 +30,7 @@ nlohmann::json read_json(const fs::path& file) {
 }
 
 TEST(EvalCli, SyntheticDefaultNeedsNoFiles) {
-  const fs::path out = fs::temp_directory_path() / "motiontrack-eval-synthetic.json";
+  const fs::path out = motiontrack::test::scratch_dir() / "motiontrack-eval-synthetic.json";
   ASSERT_EQ(
       run("--detector ncc --synthetic-frames 40 --variants baseline,full --json " + out.string()),
       0);
@@ -51,8 +52,8 @@ TEST_P(EvalCliOn, FolderWithPeersAndPlot) {
   const std::string dir = test::footage_dir(GetParam(), 1, 40);
   const eval::Sequence seq = eval::load_sequence(dir);
   const std::string name = test::footage_test_name(GetParam());
-  const fs::path out = fs::temp_directory_path() / ("motiontrack-eval-" + name + ".json");
-  const fs::path png = fs::temp_directory_path() / ("motiontrack-eval-" + name + ".png");
+  const fs::path out = motiontrack::test::scratch_dir() / ("motiontrack-eval-" + name + ".json");
+  const fs::path png = motiontrack::test::scratch_dir() / ("motiontrack-eval-" + name + ".png");
   fs::remove(png);
   ASSERT_EQ(run(dir + " --detector ncc --stride 2 --variants baseline,full,kcf --json " +
                 out.string() + " --plot " + png.string()),
@@ -70,7 +71,8 @@ MT_FOOTAGE_SUITE(EvalCliOn, "davis_drift-chicane");
 TEST(EvalCli, ExportMotWritesTracksAndTruthThatReadBack) {
   const std::string dir = test::synthetic_footage(3, 30);
   const eval::Sequence seq = eval::load_sequence(dir);
-  const fs::path out = fs::temp_directory_path() / ("motiontrack-mot-" + std::to_string(getpid()));
+  const fs::path out =
+      motiontrack::test::scratch_dir() / ("motiontrack-mot-" + std::to_string(getpid()));
   ASSERT_EQ(run(dir + " --detector ncc --variants baseline,full --export-mot " + out.string()), 0);
   // The truth reads back exactly (to the printed precision).
   const auto gt = eval::read_mot_file((out / "gt" / (seq.name + ".txt")).string());

@@ -37,7 +37,7 @@ const std::string kLoopback = kSource + "/configs/cyclonedds-loopback.xml";
   ASSERT_TRUE(lab.ok()) << "scripts/netlab.sh up failed"
 
 std::string tmp(const std::string& name) {
-  return testing::TempDir() + "motiontrack_lab_" + std::to_string(::getpid()) + "_" + name;
+  return motiontrack::test::scratch("lab_" + name);
 }
 
 // A server config: one looping synthetic stream, NCC (the network is what

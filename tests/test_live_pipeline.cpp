@@ -337,7 +337,7 @@ TEST(LivePipeline, BrokenStreamFailsAloneWhileTheOthersGoOn) {
 
 // A folder of six frames with the given ones corrupt, through the pipeline.
 StreamStatus run_folder_with_corrupt(const std::string& name, std::initializer_list<int> corrupt) {
-  const fs::path dir = fs::temp_directory_path() / ("motiontrack_test_" + name);
+  const fs::path dir = motiontrack::test::scratch_dir() / ("motiontrack_test_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   SyntheticSceneParams sp;
@@ -684,7 +684,7 @@ TEST(LivePipeline, CorruptFirstImagesOfAFolderAreSkippedToo) {
 // already read as finished, or a flow stage woken by it can go back to
 // sleep for ever. Deterministic, unlike the repeat below.
 TEST(StreamCapture, IsFinishedWhenItReportsItsFinalState) {
-  const fs::path dir = fs::temp_directory_path() / "motiontrack_test_capture_end";
+  const fs::path dir = motiontrack::test::scratch_dir() / "motiontrack_test_capture_end";
   fs::remove_all(dir);
   fs::create_directories(dir);
   cv::imwrite((dir / "00000001.png").string(), cv::Mat(48, 64, CV_8UC3, cv::Scalar(9, 9, 9)));
@@ -715,7 +715,7 @@ TEST(StreamCapture, IsFinishedWhenItReportsItsFinalState) {
 // thread marks itself finished before the state change wakes the flow
 // stage (the other order lost that wake-up in 2 runs of 3 of the server).
 TEST(LivePipeline, AnEndedStreamAlwaysDrains) {
-  const fs::path dir = fs::temp_directory_path() / "motiontrack_test_drain";
+  const fs::path dir = motiontrack::test::scratch_dir() / "motiontrack_test_drain";
   fs::remove_all(dir);
   fs::create_directories(dir);
   const cv::Mat img(48, 64, CV_8UC3, cv::Scalar(40, 80, 120));
@@ -742,7 +742,7 @@ TEST(LivePipeline, AnEndedStreamAlwaysDrains) {
 }
 
 TEST(LivePipeline, TruncatedVideoFileEndsTheStreamWithoutHarm) {
-  const fs::path file = fs::temp_directory_path() / "motiontrack_test_truncated.avi";
+  const fs::path file = motiontrack::test::scratch_dir() / "motiontrack_test_truncated.avi";
   SyntheticSceneParams sp;
   sp.frames = 40;
   const SyntheticScene scene(sp);

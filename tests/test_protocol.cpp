@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "tests/synthetic_footage.h"
+#include "tests/test_support.h"
 
 namespace motiontrack::eval {
 namespace {
@@ -53,8 +54,8 @@ private:
 // image on disk (the scripted tracker never looks at it).
 Sequence straight_line(int frames) {
   // Per process: ctest runs the cases of this file side by side.
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("motiontrack-protocol-" + std::to_string(::getpid()));
+  const auto dir =
+      motiontrack::test::scratch_dir() / ("motiontrack-protocol-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string blank = (dir / "blank.png").string();
   cv::imwrite(blank, cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(0)));

@@ -15,6 +15,7 @@
 #include "server/config.h"
 #include "server/dds_bridge.h"
 #include "server/runtime_streams.h"
+#include "tests/test_support.h"
 
 namespace motiontrack {
 namespace {
@@ -24,9 +25,9 @@ namespace fs = std::filesystem;
 class RuntimeStreamsTest : public testing::Test {
 protected:
   void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() / ("motiontrack-state-" + std::to_string(::getpid()) + "-" +
-                                     testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = motiontrack::test::scratch_dir() /
+           ("motiontrack-state-" + std::to_string(::getpid()) + "-" +
+            testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }

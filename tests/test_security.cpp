@@ -27,9 +27,7 @@ constexpr int kDomain = 63;
 
 // A program to its end, stdout and stderr together (killed after timeout_s).
 Ran run(std::vector<std::string> argv, double timeout_s = 30) {
-  return test::run_logged(
-      std::move(argv),
-      testing::TempDir() + "motiontrack_sec_run_" + std::to_string(::getpid()) + ".log", timeout_s);
+  return test::run_logged(std::move(argv), motiontrack::test::scratch("sec_run.log"), timeout_s);
 }
 
 // motiontrack-client with an identity of a security folder ("" dir: none).
@@ -46,7 +44,7 @@ protected:
   void SetUp() override {
     if (test::shell("command -v openssl").empty())
       GTEST_SKIP() << "openssl not found (scripts/install-deps.sh installs it)";
-    root_ = testing::TempDir() + "motiontrack_sec_" + std::to_string(::getpid());
+    root_ = motiontrack::test::scratch("sec");
     fs::remove_all(root_);
     const std::string make = kSource + "/scripts/make-dds-security.sh ";
     ASSERT_EQ(std::system((make + root_ + "/site > /dev/null").c_str()), 0);

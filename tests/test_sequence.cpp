@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "tests/test_support.h"
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
@@ -15,7 +16,7 @@ namespace fs = std::filesystem;
 class SequenceFolder : public ::testing::Test {
 protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
+    dir_ = motiontrack::test::scratch_dir() /
            ("motiontrack-seq-" +
             std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);

@@ -16,6 +16,7 @@
 
 #include "http_test_client.h"
 #include "rtsp_test_server.h"
+#include "tests/test_support.h"
 
 namespace {
 
@@ -27,7 +28,7 @@ struct Child {
 };
 
 std::string write_config(const std::string& name, const std::string& text) {
-  const fs::path p = fs::temp_directory_path() / ("motiontrack_cli_" + name + ".yaml");
+  const fs::path p = motiontrack::test::scratch_dir() / ("motiontrack_cli_" + name + ".yaml");
   std::ofstream(p) << text;
   return p.string();
 }
@@ -35,8 +36,8 @@ std::string write_config(const std::string& name, const std::string& text) {
 // Starts the server with its output in a log file.
 Child start(const std::vector<std::string>& args) {
   Child c;
-  c.log = (fs::temp_directory_path() / ("motiontrack_cli_" + std::to_string(::getpid()) + "_" +
-                                        std::to_string(std::rand()) + ".log"))
+  c.log = (motiontrack::test::scratch_dir() / ("motiontrack_cli_" + std::to_string(::getpid()) +
+                                               "_" + std::to_string(std::rand()) + ".log"))
               .string();
   c.pid = ::fork();
   if (c.pid == 0) {

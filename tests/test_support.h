@@ -2,8 +2,12 @@
 // clear skip when they are absent.
 #pragma once
 
+#include <stdlib.h>
+
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
@@ -28,6 +32,41 @@ inline std::string model_dir(const std::string& name) {
     return {};
   const auto p = std::filesystem::path(models) / name;
   return has_nanotrack_model(p) ? p.string() : std::string{};
+}
+
+// Where a test process writes its files: a folder of its own under the
+// system's temporary folder, removed when the process ends with every test
+// passed, kept (and named on stderr) when one failed, for reading. Every
+// test's scratch files go here, so that a run of the suite leaves nothing
+// behind.
+inline const std::filesystem::path& scratch_dir() {
+  struct Cleanup : testing::Environment {
+    explicit Cleanup(std::filesystem::path d) : dir(std::move(d)) {}
+    void TearDown() override {
+      if (testing::UnitTest::GetInstance()->Passed()) {
+        std::error_code ec;
+        std::filesystem::remove_all(dir, ec);
+      } else {
+        std::fprintf(stderr, "the failed test's files are kept in %s\n", dir.c_str());
+      }
+    }
+    std::filesystem::path dir;
+  };
+  static const std::filesystem::path dir = [] {
+    std::string pattern = std::filesystem::temp_directory_path() / "motiontrack-test-XXXXXX";
+    if (!::mkdtemp(pattern.data()))
+      throw std::runtime_error("cannot make a scratch folder " + pattern);
+    testing::AddGlobalTestEnvironment(new Cleanup(pattern));
+    return std::filesystem::path(pattern);
+  }();
+  // Made again after a passing round of --gtest_repeat removed it.
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// A path in this process's scratch folder.
+inline std::string scratch(const std::string& name) {
+  return (scratch_dir() / name).string();
 }
 
 // Polls pred every 10 ms until it holds (true) or seconds pass (false).

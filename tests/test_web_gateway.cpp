@@ -97,7 +97,8 @@ web::GatewayConfig gateway_config() {
 // ---- static files, alone ----
 
 TEST(WebStatic, ServesFilesInsideTheRootAndRefusesEveryWayOut) {
-  const fs::path root = fs::temp_directory_path() / ("mt-static-" + std::to_string(::getpid()));
+  const fs::path root =
+      motiontrack::test::scratch_dir() / ("mt-static-" + std::to_string(::getpid()));
   fs::remove_all(root);
   fs::create_directories(root / "sub");
   std::ofstream(root / "index.html") << "<p>hi</p>";
@@ -506,7 +507,7 @@ struct InProcessServer {
     previews = std::make_shared<PreviewSink>(preview_writers, pc);
     pipeline->add_sink(previews);
     if (!name.empty()) {
-      state_file = std::filesystem::temp_directory_path() / (name + ".streams.yaml");
+      state_file = motiontrack::test::scratch_dir() / (name + ".streams.yaml");
       std::filesystem::remove(state_file);
       runtime = std::make_unique<RuntimeStreams>(state_file.string(), "/tmp");
     }
@@ -803,7 +804,7 @@ TEST(WebEndToEnd, AStreamWhoseServerIsKilledIsShownAsServerLost) {
   // goodbye: its status writer's liveliness lapses (1 s) and the gateway
   // reports the stream's server lost instead of a stale "live".
   const std::string id = "web-lost-" + std::to_string(::getpid());
-  const std::string cfg = (fs::temp_directory_path() / (id + ".yaml")).string();
+  const std::string cfg = (motiontrack::test::scratch_dir() / (id + ".yaml")).string();
   std::ofstream(cfg) << "metrics:\n  enabled: false\ndetector:\n  kind: ncc\n"
                         "dds:\n  liveliness_s: 1\n  domain: "
                      << test_domain()

@@ -19,6 +19,7 @@
 #include "pipeline/onnx/protobuf_wire.h"
 #include "pipeline/onnx/xnnpack_program.h"
 #include "tests/synthetic_footage.h"
+#include "tests/test_support.h"
 
 using namespace motiontrack;
 
@@ -251,7 +252,7 @@ TEST(XnnpackBackend, AutoChoosesXnnpackAndSaysWhy) {
 TEST(XnnpackBackend, AnUnknownOperatorFallsBackUnderAutoAndIsRefusedOtherwise) {
   namespace fs = std::filesystem;
   const fs::path dir =
-      fs::temp_directory_path() / ("motiontrack-xnn-" + std::to_string(::getpid()));
+      motiontrack::test::scratch_dir() / ("motiontrack-xnn-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   fs::copy_file(kModels / "nanotrack-v2" / "backbone.onnx", dir / "backbone.onnx",
                 fs::copy_options::overwrite_existing);

@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "net/heap_use.h"
 #include "web/gateway.h"
 #include "web/gateway_config.h"
 #include "web/http_server.h"
@@ -76,6 +77,7 @@ int main(int argc, char** argv) {
     std::printf("web: listening on http://%s:%d/\n", cfg.address.c_str(), http.port());
     std::fflush(stdout);
     const auto start = std::time(nullptr);
+    auto next_trim = std::time(nullptr) + motiontrack::net::kTrimIntervalS;
     for (;;) {
       const timespec tick{0, 200'000'000};
       const int sig = sigtimedwait(&signals, nullptr, &tick);
@@ -85,6 +87,11 @@ int main(int argc, char** argv) {
       }
       if (duration > 0 && std::difftime(std::time(nullptr), start) >= duration)
         break;
+      if (std::time(nullptr) >= next_trim) {
+        if (const size_t given = motiontrack::net::trim_heap())
+          spdlog::debug("heap: {:.1f} MB of freed memory given back", double(given) / 1e6);
+        next_trim = std::time(nullptr) + motiontrack::net::kTrimIntervalS;
+      }
     }
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());

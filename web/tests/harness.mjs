@@ -3,7 +3,7 @@
 // on a config written here, a motiontrack-web gateway on a free port, and
 // Debian's chromium through playwright-core (never a downloaded browser).
 import { spawn, spawnSync, execFile } from 'node:child_process';
-import { mkdtempSync, writeFileSync, existsSync } from 'node:fs';
+import { mkdtempSync, writeFileSync, existsSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve, dirname } from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -116,6 +116,7 @@ export async function stopStack(stack) {
   if (!stack) return;
   await stop(stack.gateway);
   await stop(stack.server);
+  rmSync(stack.dir, { recursive: true, force: true }); // a run leaves nothing in /tmp
 }
 
 // `executablePath`: another way to start chromium (the lab's wrapper that
@@ -123,13 +124,15 @@ export async function stopStack(stack) {
 export async function launchBrowser({ executablePath = chromiumPath } = {}) {
   const { chromium } = await import(join(repo, 'web/node_modules/playwright-core/index.mjs'));
   const profile = mkdtempSync(join(tmpdir(), 'motiontrack-chromium-'));
-  return chromium.launchPersistentContext(profile, {
+  const context = await chromium.launchPersistentContext(profile, {
     executablePath,
     headless: true,
     viewport: { width: 1280, height: 900 },
     args: ['--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
            '--disable-sync', '--no-first-run', '--disable-quic'],
   });
+  context.on('close', () => rmSync(profile, { recursive: true, force: true }));
+  return context;
 }
 
 // motiontrack-client watch STREAM --json -n count: the frames it printed.
@@ -206,4 +209,5 @@ export async function stopLabStack(stack) {
   await stop(stack.gateway);
   for (const s of stack.servers) await stop(s);
   spawnSync('bash', [netlab, 'down', stack.lab]); // and whatever still runs on its hosts
+  rmSync(stack.dir, { recursive: true, force: true });
 }
