@@ -11,7 +11,10 @@ if ! command -v fastddsgen > /dev/null; then
 fi
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-if ! fastddsgen -d "$out" -replace "$idl" > "$out/log" 2>&1 || grep -qi "error" "$out/log"; then
+# Its temporary files (the preprocessed IDL) go there too, and the JVM
+# writes no perf data into /tmp.
+export JAVA_TOOL_OPTIONS=-XX:-UsePerfData
+if ! fastddsgen -d "$out" -t "$out" -replace "$idl" > "$out/log" 2>&1 || grep -qi "error" "$out/log"; then
   cat "$out/log"
   echo "FAIL: fastddsgen refused $idl"
   exit 1
