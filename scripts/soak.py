@@ -126,8 +126,8 @@ def main():
         found = re.search(r"metrics: (http://127\.0\.0\.1:\d+/metrics)", f.read())
     metrics_url = found.group(1) if found else None
 
-    def heap_mib():
-        """(server in use, server kept, gateway in use, gateway kept) in MiB."""
+    def heap_mb():
+        """(server in use, server kept, gateway in use, gateway kept) in MB (10^6 bytes)."""
         out = [None] * 4
         try:
             if metrics_url:
@@ -136,10 +136,10 @@ def main():
                 for i, name in ((0, "motiontrack_heap_in_use_bytes"),
                                 (1, "motiontrack_heap_free_kept_bytes")):
                     m = re.search(r"^%s (\d+)$" % name, text, re.M)
-                    out[i] = m and round(int(m.group(1)) / 2**20, 2)
+                    out[i] = m and round(int(m.group(1)) / 1e6, 2)
             g = http("GET", api + "/gateway")[1]
-            out[2] = round(g.get("heap_in_use_bytes", 0) / 2**20, 2)
-            out[3] = round(g.get("heap_free_kept_bytes", 0) / 2**20, 2)
+            out[2] = round(g.get("heap_in_use_bytes", 0) / 1e6, 2)
+            out[3] = round(g.get("heap_free_kept_bytes", 0) / 1e6, 2)
         except OSError:
             pass
         return out
@@ -150,7 +150,7 @@ def main():
     viewers = []
     commands = {"sent": 0, "answered": 0, "refused": []}
     rss = {"server": [], "gateway": []}  # (minute, KiB)
-    heap = []  # (minute, server in use, server kept, gateway in use, gateway kept), MiB
+    heap = []  # (minute, server in use, server kept, gateway in use, gateway kept), MB
     pending_remove = None
     t0 = time.monotonic()
     end = t0 + args.minutes * 60
@@ -177,7 +177,7 @@ def main():
             minute = (now - t0) / 60
             rss["server"].append((round(minute, 2), rss_kib(server.pid)))
             rss["gateway"].append((round(minute, 2), rss_kib(gateway.pid)))
-            heap.append([round(minute, 2)] + heap_mib())
+            heap.append([round(minute, 2)] + heap_mb())
             next_rss += 10
         # A watcher joins; those whose time is up leave (their CPU measured first).
         p = subprocess.Popen(client + ["watch", "soak"], stdout=subprocess.DEVNULL,
@@ -232,7 +232,7 @@ def main():
         v.wait(30)
     rss["server"].append((round((time.monotonic() - t0) / 60, 2), rss_kib(server.pid)))
     rss["gateway"].append((round((time.monotonic() - t0) / 60, 2), rss_kib(gateway.pid)))
-    heap.append([round((time.monotonic() - t0) / 60, 2)] + heap_mib())
+    heap.append([round((time.monotonic() - t0) / 60, 2)] + heap_mb())
     codes = {}
     for name, p in (("gateway", gateway), ("server", server)):
         p.send_signal(signal.SIGTERM)
@@ -244,7 +244,7 @@ def main():
 
     def growth(series):
         after_first = [k for m, k in series if m >= 1]
-        return (after_first[-1] - after_first[0]) / 1024 if len(after_first) > 1 else None
+        return round((after_first[-1] - after_first[0]) * 1024 / 1e6, 2) if len(after_first) > 1 else None
 
     def heap_growth(column):
         after_first = [h[column] for h in heap if h[0] >= 1 and h[column] is not None]
@@ -256,10 +256,10 @@ def main():
                                                 "refused_count": len(commands["refused"])},
               "rss_growth_mb_after_first_minute": {k: growth(v) for k, v in rss.items()},
               "rss_kib": rss,
-              "heap_growth_mib_after_first_minute": {
+              "heap_growth_mb_after_first_minute": {
                   "server_in_use": heap_growth(1), "server_free_kept": heap_growth(2),
                   "gateway_in_use": heap_growth(3), "gateway_free_kept": heap_growth(4)},
-              "heap_mib": heap,
+              "heap_mb": heap,
               "watchers_measured": len(watcher_cpu),
               "watcher_cpu_percent_median": round(statistics.median(watcher_cpu), 2)
               if watcher_cpu else None,
