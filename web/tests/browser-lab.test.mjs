@@ -20,7 +20,7 @@ let stack, browser, page;
 before(async () => {
   if (why) return;
   stack = await startLabStack();
-  browser = await launchBrowser({ executablePath: stack.chromium });
+  browser = await launchBrowser({ executablePath: stack.chromium, under: stack.dir });
   page = await browser.newPage();
   page.on('pageerror', (e) => console.error('page error:', e.message));
   await page.goto(stack.url);

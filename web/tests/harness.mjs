@@ -116,14 +116,26 @@ export async function stopStack(stack) {
   if (!stack) return;
   await stop(stack.gateway);
   await stop(stack.server);
-  rmSync(stack.dir, { recursive: true, force: true }); // a run leaves nothing in /tmp
+  removeQuietly(stack.dir);
+}
+
+// A run leaves nothing in /tmp. Never an error: a browser may still be
+// writing into its profile as it goes (a lab's runs on another host), and
+// then what it left stays for the system's cleaner.
+function removeQuietly(path) {
+  try {
+    rmSync(path, { recursive: true, force: true, maxRetries: 5, retryDelay: 100 });
+  } catch {
+    // left behind, see above
+  }
 }
 
 // `executablePath`: another way to start chromium (the lab's wrapper that
-// runs it on a host of the lab).
-export async function launchBrowser({ executablePath = chromiumPath } = {}) {
+// runs it on a host of the lab). `under`: the folder for its profile (a lab
+// stack's own, removed once the lab's hosts, the browser's too, are down).
+export async function launchBrowser({ executablePath = chromiumPath, under = tmpdir() } = {}) {
   const { chromium } = await import(join(repo, 'web/node_modules/playwright-core/index.mjs'));
-  const profile = mkdtempSync(join(tmpdir(), 'motiontrack-chromium-'));
+  const profile = mkdtempSync(join(under, 'motiontrack-chromium-'));
   const context = await chromium.launchPersistentContext(profile, {
     executablePath,
     headless: true,
@@ -131,7 +143,13 @@ export async function launchBrowser({ executablePath = chromiumPath } = {}) {
     args: ['--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
            '--disable-sync', '--no-first-run', '--disable-quic'],
   });
-  context.on('close', () => rmSync(profile, { recursive: true, force: true }));
+  // Removed once close() has seen the browser end (its 'close' event comes
+  // while the browser may still write into the profile).
+  const close = context.close.bind(context);
+  context.close = async (...args) => {
+    await close(...args);
+    removeQuietly(profile);
+  };
   return context;
 }
 
@@ -209,5 +227,5 @@ export async function stopLabStack(stack) {
   await stop(stack.gateway);
   for (const s of stack.servers) await stop(s);
   spawnSync('bash', [netlab, 'down', stack.lab]); // and whatever still runs on its hosts
-  rmSync(stack.dir, { recursive: true, force: true });
+  removeQuietly(stack.dir);
 }
