@@ -18,12 +18,12 @@ struct HeapUse {
 // All arenas together; zero where the C library is not glibc.
 HeapUse heap_use();
 
-// Returns the free pages of every arena to the system (glibc's malloc_trim);
-// the resident bytes it gave back. glibc gives a thread's
-// arena back only from its top, so a long-running program whose threads
+// Returns the free pages of every arena to the system (glibc's malloc_trim)
+// and says how many resident bytes that gave back. By itself glibc returns a
+// thread's arena only from its top, so a long-running program whose threads
 // allocate and free in turn (DDS discovery as clients come and go, the
-// stages' frames) keeps growing its resident size with memory it does not
-// use; the server and the gateway call this once a minute (kTrimIntervalS).
+// stages' frames) grows its resident size with memory it does not use; the
+// server and the gateway call this once a minute (kTrimIntervalS).
 size_t trim_heap();
 inline constexpr int kTrimIntervalS = 60;
 
