@@ -1,18 +1,17 @@
 // libFuzzer target: the MOTChallenge reader (ground truth, exported tracks,
 // `watch --format mot` output). Input is read or refused with
 // std::runtime_error naming file:line.
-#include <unistd.h>
-
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <string>
 
 #include "pipeline/eval/sequence.h"
+#include "tests/fuzz/scratch_file.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  static const std::string path =
-      "/tmp/motiontrack-fuzz-mot-" + std::to_string(::getpid()) + ".txt";
+  static const motiontrack::fuzz::ScratchFile file("motiontrack-fuzz-mot", ".txt");
+  const std::string& path = file.path();
   std::FILE* f = std::fopen(path.c_str(), "wb");
   if (!f)
     return 0;

@@ -3,8 +3,6 @@
 // state file of the cameras added at runtime. Each must either be read or
 // be refused with a ConfigError; anything else (another exception, a
 // crash, a sanitizer report) is a bug.
-#include <unistd.h>
-
 #include <cstddef>
 #include <cstdint>
 #include <fstream>
@@ -12,6 +10,7 @@
 
 #include "server/config.h"
 #include "server/runtime_streams.h"
+#include "tests/fuzz/scratch_file.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
@@ -23,12 +22,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     motiontrack::parse_stream_entry(text, "add-stream", "/tmp");
   } catch (const motiontrack::ConfigError&) {
   }
-  // One file per fuzzing process, rewritten for each input.
-  static const std::string state =
-      "/tmp/fuzz-server-config-" + std::to_string(::getpid()) + ".streams.yaml";
-  std::ofstream(state, std::ios::binary | std::ios::trunc) << text;
+  static const motiontrack::fuzz::ScratchFile state("fuzz-server-config", ".streams.yaml");
+  std::ofstream(state.path(), std::ios::binary | std::ios::trunc) << text;
   try {
-    const motiontrack::RuntimeStreams streams(state, "/tmp");
+    const motiontrack::RuntimeStreams streams(state.path(), "/tmp");
     streams.apply({});
   } catch (const motiontrack::ConfigError&) {
   }
