@@ -125,7 +125,13 @@ std::optional<ReplyData> CommandCaller::call(CommandData c, double timeout_s) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   first_call_ = false;
+  // Unregistered once written: each command is an instance of its own
+  // (client, request), and one left registered stays in this writer's
+  // history index and in every server's reader until this client goes.
+  // Unregistered, each reader drops it once taken (the sample itself is
+  // still delivered, in order, before the unregistration).
   check(dds_write(e_->commands.get(), &w), "write Command");
+  check(dds_unregister_instance(e_->commands.get(), &w), "unregister Command");
   // Every server on the domain answers. One that does not have the stream
   // says so (has_stream false), so such a refusal is held back briefly in
   // case the server that has the stream answers; that server's answer,

@@ -58,7 +58,12 @@ void CommandServer::run() {
       std::vector<motiontrack_wire_Track> targets;
       const motiontrack_wire_CommandReply w = wire::to_wire(r, targets);
       // A failed reply is the client's timeout, not the server's crash.
-      dds_write(e_->writer.get(), &w);
+      // Unregistered once written, as the command was: a reply is an
+      // instance of its own, which a live server would otherwise keep for
+      // ever, and so would every client's reader (memory grew with every
+      // command).
+      if (dds_write(e_->writer.get(), &w) == DDS_RETCODE_OK)
+        dds_unregister_instance(e_->writer.get(), &w);
     }
   }
 }

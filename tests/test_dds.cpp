@@ -473,6 +473,45 @@ TEST(HeapUse, TrimGivesBackThePagesOfFreedBlocksThatAKeptOnePins) {
   EXPECT_GE(given, size_t(24) << 20);
 }
 
+// Each command is an instance of its own (its key: client and request id),
+// and so is each reply. Left registered by their writers, each stayed in the
+// writer's history index, in every matched reader and in the domain's key
+// map for as long as the writers lived (about 1.6 KB a command, server and
+// caller together, by heaptrack): a server's and a gateway's memory grew with
+// every command (the soak run's slow growth). A server and a caller in this
+// process, no pipeline (whose frames in flight would blur the count).
+TEST(Dds, AThousandCommandsDoNotGrowTheHeap) {
+#if defined(MOTIONTRACK_ASAN) || defined(MOTIONTRACK_TSAN)
+  GTEST_SKIP() << "a sanitizer's allocator replaces glibc's, whose counts these are";
+#endif
+  net::Participant server_side;
+  const net::CommandServer server(server_side, [](const net::CommandData& c) {
+    net::ReplyData r;
+    r.ok = c.stream_id == "known";
+    r.error = r.ok ? "" : "unknown stream " + c.stream_id;
+    return r;
+  });
+  net::Participant p;
+  net::Client client(p);
+  net::CommandData list;
+  list.kind = net::CommandKind::ListTargets;
+  list.stream_id = "known";
+  const auto calls = [&](int n) {
+    for (int i = 0; i < n; ++i) {
+      const auto r = client.call(list, 10);
+      ASSERT_TRUE(r && r->ok) << "command " << i << ": " << (r ? r->error : "no reply");
+    }
+  };
+  calls(200); // warm-up: the allocator's pools, DDS's own caches
+  const net::HeapUse before = net::heap_use();
+  calls(1000);
+  const net::HeapUse after = net::heap_use();
+  const long long grown = (long long)after.in_use - (long long)before.in_use;
+  std::printf("1000 commands: heap in use %+lld bytes\n", grown);
+  // Before the fix: +890 KB; after: about +10 KB.
+  EXPECT_LT(grown, 200 * 1024) << "the heap grew by " << grown << " bytes over 1000 commands";
+}
+
 TEST(NetLimits, TextIsCheckedAndMadePrintable) {
   EXPECT_EQ(net::text_problem("cam-1 entrée", 64), "");
   EXPECT_NE(net::text_problem("a\tb", 64), "");
