@@ -1,6 +1,7 @@
 # motiontrack_pipeline: the tracking core (pure math, camera motion,
 # detectors, the per-stream tracker). Knows nothing of DDS or HTTP.
 add_library(motiontrack_pipeline
+  binary_match.cpp
   camera_motion.cpp
   downscale.cpp
   crop.cpp

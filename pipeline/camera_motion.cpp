@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include "pipeline/binary_match.h"
 #include "pipeline/downscale.h"
 
 namespace motiontrack {
@@ -149,13 +150,9 @@ Correspondences CameraMotion::correspond(const cv::Mat& bgr, const std::vector<B
     compute_features();
   }
   if (params_.use_features && !ref_desc_.empty() && !cur_desc_.empty()) {
-    std::vector<std::vector<cv::DMatch>> knn;
-    matcher_.knnMatch(ref_desc_, cur_desc_, knn, 2);
-    for (const auto& m : knn) {
-      if (m.size() < 2 || m[0].distance >= params_.match_ratio * m[1].distance)
-        continue;
-      c.src.push_back(ref_keys_[m[0].queryIdx].pt);
-      c.dst.push_back(cur_keys_[m[0].trainIdx].pt);
+    for (const auto& [r, k] : ratio_matches(ref_desc_, cur_desc_, params_.match_ratio)) {
+      c.src.push_back(ref_keys_[r].pt);
+      c.dst.push_back(cur_keys_[k].pt);
     }
     c.feature_matches = int(c.src.size());
   }

@@ -123,7 +123,6 @@ private:
   CameraMotionParams params_;
   double scale_ = 1.0; // work pixels per frame pixel
   cv::Ptr<cv::ORB> orb_;
-  cv::BFMatcher matcher_{cv::NORM_HAMMING};
 
   // The reference (work resolution).
   cv::Mat ref_grey_;

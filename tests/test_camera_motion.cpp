@@ -1,8 +1,10 @@
+#include "pipeline/binary_match.h"
 #include "pipeline/camera_motion.h"
 
 #include <chrono>
 
 #include <gtest/gtest.h>
+#include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -148,6 +150,55 @@ TEST_P(CameraMotionOn, IgnoresAMovingTargetInsideItsBox) {
   const MotionEstimate est = cm.estimate(cur, {in_cur});
   ASSERT_TRUE(est.applied);
   EXPECT_LT(max_grid_error(est.H, H, ref.size()), 0.5);
+}
+
+// The matcher of our own gives exactly the pairs that OpenCV's brute-force
+// matcher and the ratio test gave before it: on ORB's descriptors of two
+// views of the footage, and on short random descriptors, where equal
+// distances are common (the first of them must win, as in OpenCV).
+std::vector<std::pair<int, int>> opencv_ratio_matches(const cv::Mat& q, const cv::Mat& t,
+                                                      double ratio) {
+  std::vector<std::vector<cv::DMatch>> knn;
+  cv::BFMatcher(cv::NORM_HAMMING).knnMatch(q, t, knn, 2);
+  std::vector<std::pair<int, int>> out;
+  for (const auto& m : knn)
+    if (m.size() == 2 && !(m[0].distance >= ratio * m[1].distance))
+      out.emplace_back(m[0].queryIdx, m[0].trainIdx);
+  return out;
+}
+
+TEST_P(CameraMotionOn, RatioMatchesAreOpenCvsBruteForceMatches) {
+  const cv::Mat a = first_frame();
+  const cv::Mat b = warp(a, cv::Matx33d(1.02, 0.01, 6, -0.01, 1.0, -4, 0, 0, 1));
+  const auto orb = cv::ORB::create(300);
+  std::vector<cv::KeyPoint> ka, kb;
+  cv::Mat da, db;
+  orb->detectAndCompute(a, cv::noArray(), ka, da);
+  orb->detectAndCompute(b, cv::noArray(), kb, db);
+  ASSERT_GT(da.rows, 100);
+  ASSERT_GT(db.rows, 100);
+  for (const double ratio : {0.6, 0.8, 1.0}) {
+    const auto ours = ratio_matches(da, db, ratio);
+    EXPECT_EQ(ours, opencv_ratio_matches(da, db, ratio)) << "ratio " << ratio;
+    EXPECT_FALSE(ours.empty());
+  }
+}
+
+TEST(RatioMatches, TiesGoToTheFirstAsInOpenCv) {
+  cv::RNG rng(7);
+  for (int trial = 0; trial < 20; ++trial) {
+    cv::Mat q(40, 8, CV_8U), t(30 + trial, 8, CV_8U);
+    rng.fill(q, cv::RNG::UNIFORM, 0, 4); // few bits set: many equal distances
+    rng.fill(t, cv::RNG::UNIFORM, 0, 4);
+    for (const double ratio : {0.8, 1.0, 1.5})
+      EXPECT_EQ(ratio_matches(q, t, ratio), opencv_ratio_matches(q, t, ratio))
+          << "trial " << trial << ", ratio " << ratio;
+  }
+  // Fewer than two to choose from: no pair (OpenCV's matches have one element).
+  const cv::Mat one(1, 32, CV_8U, cv::Scalar(5));
+  EXPECT_TRUE(ratio_matches(one, one, 0.8).empty());
+  EXPECT_THROW(ratio_matches(cv::Mat(2, 12, CV_8U), cv::Mat(2, 12, CV_8U), 0.8),
+               std::invalid_argument);
 }
 
 TEST(CameraMotion, FallsBackOnFeaturelessFrame) {
