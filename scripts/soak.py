@@ -147,6 +147,7 @@ def main():
     client = [os.path.join(b, "server", "motiontrack-client"), "--domain", str(DOMAIN)]
     watchers = []  # (proc, start, stop_at, (time, cpu) at 2 s)
     watcher_cpu = []  # % of a core, per finished watcher
+    watcher_minute = []  # the minute of the run it left in
     viewers = []
     commands = {"sent": 0, "answered": 0, "refused": []}
     rss = {"server": [], "gateway": []}  # (minute, KiB)
@@ -190,6 +191,7 @@ def main():
             c = cpu_s(w[0].pid)
             if w[3] and w[3][1] is not None and c is not None and now > w[3][0]:
                 watcher_cpu.append(100 * (c - w[3][1]) / (now - w[3][0]))
+                watcher_minute.append(int((now - t0) // 60))
             # SIGTERM: a background shell starts its jobs with SIGINT ignored.
             w[0].send_signal(signal.SIGTERM)
             w[0].wait(10)
@@ -264,6 +266,10 @@ def main():
               "watcher_cpu_percent_median": round(statistics.median(watcher_cpu), 2)
               if watcher_cpu else None,
               "watcher_cpu_percent_max": round(max(watcher_cpu), 2) if watcher_cpu else None,
+              # per minute of the run, so that a peak can be set against what else ran then
+              "watcher_cpu_percent_max_by_minute": [
+                  round(max([c for c, m in zip(watcher_cpu, watcher_minute) if m == minute],
+                            default=0), 2) for minute in range(int(args.minutes) + 1)],
               "logs": work}
     g = report["rss_growth_mb_after_first_minute"]
     report["passed"] = (codes == {"gateway": 0, "server": 0} and not commands["refused"]
