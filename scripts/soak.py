@@ -50,12 +50,17 @@ def free_port():
         return s.getsockname()[1]
 
 
-def rss_kib(pid):
+def rss_kib(pid, field="VmRSS"):
     with open("/proc/%d/status" % pid) as f:
         for line in f:
-            if line.startswith("VmRSS:"):
+            if line.startswith(field + ":"):
                 return int(line.split()[1])
     return None
+
+
+def rss_parts_kib(pid):
+    """Anonymous memory (heap, stacks) and file pages (code as it is first run)."""
+    return [rss_kib(pid, "RssAnon"), rss_kib(pid, "RssFile")]
 
 
 def cpu_s(pid):
@@ -151,6 +156,7 @@ def main():
     viewers = []
     commands = {"sent": 0, "answered": 0, "refused": []}
     rss = {"server": [], "gateway": []}  # (minute, KiB)
+    rss_parts = {"server": [], "gateway": []}  # [minute, RssAnon KiB, RssFile KiB]
     heap = []  # (minute, server in use, server kept, gateway in use, gateway kept), MB
     pending_remove = None
     t0 = time.monotonic()
@@ -178,6 +184,8 @@ def main():
             minute = (now - t0) / 60
             rss["server"].append((round(minute, 2), rss_kib(server.pid)))
             rss["gateway"].append((round(minute, 2), rss_kib(gateway.pid)))
+            for name, proc in (("server", server), ("gateway", gateway)):
+                rss_parts[name].append([round(minute, 2)] + rss_parts_kib(proc.pid))
             heap.append([round(minute, 2)] + heap_mb())
             next_rss += 10
         # A watcher joins; those whose time is up leave (their CPU measured first).
@@ -258,6 +266,8 @@ def main():
                                                 "refused_count": len(commands["refused"])},
               "rss_growth_mb_after_first_minute": {k: growth(v) for k, v in rss.items()},
               "rss_kib": rss,
+              # [minute, RssAnon, RssFile]: what the resident growth is made of
+              "rss_anon_file_kib": rss_parts,
               "heap_growth_mb_after_first_minute": {
                   "server_in_use": heap_growth(1), "server_free_kept": heap_growth(2),
                   "gateway_in_use": heap_growth(3), "gateway_free_kept": heap_growth(4)},
