@@ -13,11 +13,9 @@ struct Nearest {
   int d1 = INT_MAX, d2 = INT_MAX, j1 = -1;
 };
 
-// The nearest two of `rows` train rows to one query row. Built twice, with
-// the CPU's popcount instruction and without; the loader picks the one this
-// CPU runs (GCC's function multiversioning).
-__attribute__((target_clones("popcnt", "default"))) Nearest
-nearest_two(const uint64_t* query, const uint64_t* train, int rows, int words) {
+// The nearest two of `rows` train rows to one query row.
+inline __attribute__((always_inline)) Nearest
+nearest_two_body(const uint64_t* query, const uint64_t* train, int rows, int words) {
   Nearest n;
   for (int j = 0; j < rows; ++j, train += words) {
     int d = 0;
@@ -30,6 +28,23 @@ nearest_two(const uint64_t* query, const uint64_t* train, int rows, int words) {
       n.d2 = d;
   }
   return n;
+}
+
+// Built twice, with the CPU's popcount instruction and without, and chosen
+// once at run time. Not by GCC's target_clones: its resolver runs while the
+// loader relocates, before a sanitizer's runtime is up, and crashed every
+// ThreadSanitizer build's start.
+__attribute__((target("popcnt"))) Nearest nearest_two_popcnt(const uint64_t* q, const uint64_t* t,
+                                                             int rows, int words) {
+  return nearest_two_body(q, t, rows, words);
+}
+Nearest nearest_two_portable(const uint64_t* q, const uint64_t* t, int rows, int words) {
+  return nearest_two_body(q, t, rows, words);
+}
+using NearestTwo = Nearest (*)(const uint64_t*, const uint64_t*, int, int);
+NearestTwo pick_nearest_two() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("popcnt") ? nearest_two_popcnt : nearest_two_portable;
 }
 
 // The rows as 64-bit words, contiguous (a cv::Mat row need not be aligned).
@@ -51,6 +66,7 @@ std::vector<std::pair<int, int>> ratio_matches(const cv::Mat& query, const cv::M
       query.cols % 8 != 0)
     throw std::invalid_argument("ratio_matches: CV_8U rows of the same multiple of 8 bytes");
   const int words = query.cols / 8;
+  static const NearestTwo nearest_two = pick_nearest_two();
   const std::vector<uint64_t> q = words_of(query, words), t = words_of(train, words);
   for (int i = 0; i < query.rows; ++i) {
     const Nearest n = nearest_two(&q[size_t(i) * words], t.data(), train.rows, words);
