@@ -508,7 +508,7 @@ TEST(Dds, AThousandCommandsDoNotGrowTheHeap) {
   const net::HeapUse after = net::heap_use();
   const long long grown = (long long)after.in_use - (long long)before.in_use;
   std::printf("1000 commands: heap in use %+lld bytes\n", grown);
-  // Before the fix: +890 KB; after: about +10 KB.
+  // Measured: +890 KB before the fix, +18 KB after.
   EXPECT_LT(grown, 200 * 1024) << "the heap grew by " << grown << " bytes over 1000 commands";
 }
 
