@@ -4,6 +4,7 @@ add_library(motiontrack_pipeline
   binary_match.cpp
   camera_motion.cpp
   downscale.cpp
+  buffer_pool.cpp
   crop.cpp
   data_paths.cpp
   detector.cpp

@@ -230,6 +230,12 @@ cv::Point2d SyntheticScene::world_position(const Mover& m, int index) const {
 }
 
 cv::Mat SyntheticScene::frame(int index) const {
+  cv::Mat out;
+  render(index, out);
+  return out;
+}
+
+void SyntheticScene::render(int index, cv::Mat& out) const {
   const int margin = (world_->size().width - params_.width) / 2;
   const cv::Point2d cam = camera_offset(index) + cv::Point2d(margin, margin);
   // Only the part of the world the view samples (plus 2 px for the
@@ -250,11 +256,9 @@ cv::Mat SyntheticScene::frame(int index) const {
       continue;
     m.texture(part - r.tl()).copyTo(canvas(part - view.tl()));
   }
-  cv::Mat out;
   const cv::Matx23d A(1, 0, -(cam.x - view.x), 0, 1, -(cam.y - view.y));
   cv::warpAffine(canvas, out, A, {params_.width, params_.height}, cv::INTER_LINEAR,
                  cv::BORDER_REFLECT);
-  return out;
 }
 
 std::vector<Box> SyntheticScene::truth(int index) const {

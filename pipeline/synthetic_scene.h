@@ -39,6 +39,9 @@ public:
   const SyntheticSceneParams& params() const { return params_; }
   // Frame `index` (BGR) and the targets' true boxes in it.
   cv::Mat frame(int index) const;
+  // The same frame drawn into `out`, whose buffer is used again when it has
+  // the frame's size and type (a pooled frame).
+  void render(int index, cv::Mat& out) const;
   std::vector<Box> truth(int index) const;
 
 private:

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "pipeline/crop.h"
 #include "pipeline/score_window.h"
 
 namespace motiontrack {
@@ -80,6 +81,24 @@ TEST(ScoreWindow, NarrowerAndShiftedWindow) {
   cv::minMaxLoc(w, nullptr, nullptr, nullptr, &peak);
   EXPECT_EQ(peak, cv::Point(4, 10));
   EXPECT_FLOAT_EQ(w.at<float>(10, 9), 0.f); // 5 cells off: outside a half-width of 3.75
+}
+
+// Crops go into buffers used again (a pool per thread): one still held is
+// never written by the next crop, one let go of is used again.
+TEST(CropSquare, ACropStillHeldIsNeverOverwrittenAndOneDroppedIsReused) {
+  cv::Mat image(120, 160, CV_8UC3);
+  cv::randu(image, 0, 256);
+  const cv::Mat first = crop_square(image, {40, 40}, 30, 16, cv::Scalar::all(0));
+  const cv::Mat kept = first.clone();
+  cv::Mat second = crop_square(image, {100, 70}, 50, 16, cv::Scalar::all(0));
+  EXPECT_NE(second.data, first.data);
+  EXPECT_EQ(cv::norm(first, kept, cv::NORM_INF), 0) << "a held crop was written again";
+  const uchar* buffer = second.data;
+  const cv::Mat expected = second.clone();
+  second.release(); // nobody holds it now
+  const cv::Mat third = crop_square(image, {100, 70}, 50, 16, cv::Scalar::all(0));
+  EXPECT_EQ(third.data, buffer) << "a free buffer was not used again";
+  EXPECT_EQ(cv::norm(third, expected, cv::NORM_INF), 0);
 }
 
 } // namespace

@@ -5,10 +5,12 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <set>
 #include <stdexcept>
 
 #include <gtest/gtest.h>
@@ -780,6 +782,92 @@ TEST(LivePipeline, RefusesTooManyStreamsOrTargetsAtStart) {
   EXPECT_THROW(LivePipeline(lt, TrackerParams{}, detector_for_tests(false),
                             {synthetic_stream("a", 5, 3, 1)}),
                std::invalid_argument);
+}
+
+// The capture reads frames into a pool's buffers (pipeline/buffer_pool.h):
+// a buffer is used again only once nobody else holds it.
+TEST(BufferPool, UsesABufferAgainOnlyOnceNobodyElseHoldsIt) {
+  BufferPool pool(4);
+  cv::Mat a = pool.acquire({64, 48}, CV_8UC3);
+  const uchar* first = a.data;
+  cv::Mat b = pool.acquire({64, 48}, CV_8UC3);
+  EXPECT_NE(b.data, first) << "a buffer still held was handed out again";
+  cv::Mat roi = a(cv::Rect(0, 0, 8, 8)); // a view holds the buffer too
+  a.release();
+  cv::Mat c = pool.acquire({64, 48}, CV_8UC3);
+  EXPECT_NE(c.data, first) << "a buffer held through a view was handed out again";
+  roi.release();
+  cv::Mat d = pool.acquire({64, 48}, CV_8UC3);
+  EXPECT_EQ(d.data, first) << "a free buffer was not used again";
+  EXPECT_EQ(pool.pooled(), 3u);
+}
+
+TEST(BufferPool, BeyondItsCapacityFramesAreNewAndASizeChangeReplacesFreeBuffers) {
+  BufferPool pool(2);
+  std::vector<cv::Mat> held;
+  for (int i = 0; i < 3; ++i)
+    held.push_back(pool.acquire({64, 48}, CV_8UC3));
+  EXPECT_EQ(pool.pooled(), 2u);
+  EXPECT_NE(held[2].data, held[0].data);
+  EXPECT_NE(held[2].data, held[1].data);
+  held.clear();
+  const cv::Mat small = pool.acquire({32, 24}, CV_8UC3);
+  EXPECT_EQ(small.size(), cv::Size(32, 24));
+  EXPECT_EQ(small.type(), CV_8UC3);
+  EXPECT_EQ(pool.pooled(), 1u) << "free buffers of the old size were kept";
+}
+
+TEST(SyntheticScene, RenderingIntoABufferGivesTheFrameAndKeepsTheBuffer) {
+  SyntheticSceneParams p;
+  p.width = 160, p.height = 120, p.frames = 10;
+  const SyntheticScene scene(p);
+  cv::Mat out(120, 160, CV_8UC3, cv::Scalar(1, 2, 3));
+  const uchar* buffer = out.data;
+  for (int i : {0, 7}) {
+    scene.render(i, out);
+    EXPECT_EQ(out.data, buffer);
+    EXPECT_EQ(cv::norm(out, scene.frame(i), cv::NORM_INF), 0) << "frame " << i;
+  }
+}
+
+// End to end on the capture thread: frames held downstream (here a window of
+// the last six, as queues and stages hold them) are never written again,
+// and the capture does use its buffers again.
+TEST(StreamCapture, FramesHeldDownstreamAreNeverOverwrittenAndBuffersAreReused) {
+  StreamParams s;
+  s.id = "pool";
+  s.source.uri = "synthetic";
+  s.source.synthetic.width = 160;
+  s.source.synthetic.height = 120;
+  s.source.synthetic.frames = 80;
+  const SyntheticScene scene(s.source.synthetic);
+  std::deque<CapturedFrame> window;
+  std::set<const uchar*> buffers;
+  std::atomic<int> frames{0}, changed{0};
+  std::atomic<bool> done{false};
+  StreamCapture capture(
+      s,
+      [&](CapturedFrame&& f) {
+        buffers.insert(f.bgr.data);
+        window.push_back(std::move(f));
+        if (window.size() > 6) {
+          const CapturedFrame& old = window.front();
+          changed += cv::norm(old.bgr, scene.frame(int(old.number)), cv::NORM_INF) != 0;
+          window.pop_front();
+        }
+        ++frames;
+      },
+      [&](StreamState st, const std::string&) {
+        if (st == StreamState::Ended || st == StreamState::Failed)
+          done = true;
+      },
+      [](const std::string&) {});
+  capture.start();
+  ASSERT_TRUE(test::wait_for([&] { return done.load(); }, 30));
+  capture.join();
+  EXPECT_EQ(frames.load(), 80);
+  EXPECT_EQ(changed.load(), 0) << "a frame was written while it was still held";
+  EXPECT_LE(buffers.size(), StreamCapture::kPooledFrames) << "buffers were not used again";
 }
 
 } // namespace motiontrack

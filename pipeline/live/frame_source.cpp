@@ -301,7 +301,7 @@ public:
     if (p_.realtime)
       pacer_.wait_for(number_, info_.fps);
     const int64_t t0 = steady_now_ns();
-    out.bgr = scene_->frame(int(number_ % frames));
+    scene_->render(int(number_ % frames), out.bgr);
     out.capture_ns = steady_now_ns();
     out.decode_ns = out.capture_ns - t0;
     out.number = number_++;

@@ -73,9 +73,14 @@ void StreamCapture::run() {
     ever_opened = true;
     attempt = 0;
     on_state_(StreamState::Live, {});
+    // The size this opening says its frames have (it may differ after a
+    // reconnect); a source that delivers another size reallocates.
+    const cv::Size frame_size = source_->info().size;
     ReadStatus status = ReadStatus::Ok;
     while (!stop_.load(std::memory_order_relaxed)) {
       CapturedFrame f;
+      if (frame_size.area() > 0)
+        f.bgr = pool_.acquire(frame_size, CV_8UC3);
       status = source_->read(f, error);
       if (status == ReadStatus::Skipped) {
         on_skip_(error);

@@ -19,6 +19,7 @@
 #include <string>
 #include <thread>
 
+#include "pipeline/buffer_pool.h"
 #include "pipeline/live/frame_source.h"
 #include "pipeline/live/live_types.h"
 
@@ -26,6 +27,11 @@ namespace motiontrack {
 
 class StreamCapture {
 public:
+  // Frames read into pooled buffers (pipeline/buffer_pool.h): enough for
+  // every frame a stream has in flight (two per queue between stages, one in
+  // each stage, the publisher's and the preview's); beyond it frames are new.
+  static constexpr size_t kPooledFrames = 16;
+
   using Deliver = std::function<void(CapturedFrame&&)>;
   using OnState = std::function<void(StreamState, const std::string& error)>;
   using OnSkip = std::function<void(const std::string& error)>;
@@ -59,6 +65,7 @@ private:
   OnSkip on_skip_;
   std::unique_ptr<FrameSource> source_; // this thread's only
   SourceInfo info_;
+  BufferPool pool_{kPooledFrames}; // the capture thread's: frames are read into its buffers
   std::atomic<bool> stop_{false}, finished_{false};
   std::atomic<uint64_t> reconnects_{0};
   std::mt19937 rng_;

@@ -1,0 +1,41 @@
+// Image buffers used again once nobody else holds them: a stream's frames
+// (its capture thread's pool) and the detector's crops (one pool per thread).
+//
+// Why: these large blocks are allocated many times a second (a frame per
+// frame, a 255 px crop per target-frame) and freed soon after, often by
+// another thread. With glibc's allocator they share the threads' arenas with
+// small long-lived blocks, and the server's resident size crept up by about
+// 0.16 MB a minute in the soak run (issue 12) although the heap in use did
+// not grow. Mapping every large block on its own instead (a fixed
+// M_MMAP_THRESHOLD) cut the creep to 0.07 MB a minute but doubled the
+// server's CPU (21 000 page faults a second for one 640x480 stream).
+// Reusing the buffers costs neither.
+//
+// A pool is used by one thread; the buffers it hands out may be held and
+// dropped by any thread, through ordinary cv::Mat references.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace motiontrack {
+
+class BufferPool {
+public:
+  explicit BufferPool(size_t capacity) : capacity_(capacity) {}
+
+  // A Mat of `size` and `type` that nobody else holds: a pooled one when one
+  // is free, otherwise a new one (kept in the pool while there is room).
+  // Writing into it is safe until it is handed on.
+  cv::Mat acquire(cv::Size size, int type);
+
+  size_t pooled() const { return mats_.size(); }
+
+private:
+  size_t capacity_;
+  std::vector<cv::Mat> mats_;
+};
+
+} // namespace motiontrack
