@@ -2,12 +2,12 @@
 # detectors, the per-stream tracker). Knows nothing of DDS or HTTP.
 add_library(motiontrack_pipeline
   binary_match.cpp
-  camera_motion.cpp
-  downscale.cpp
   buffer_pool.cpp
+  camera_motion.cpp
   crop.cpp
   data_paths.cpp
   detector.cpp
+  downscale.cpp
   geometry.cpp
   kalman_filter.cpp
   mask_segmenter.cpp

@@ -15,19 +15,22 @@ bool held_by_pool_alone(const cv::Mat& m) {
 } // namespace
 
 cv::Mat BufferPool::acquire(cv::Size size, int type) {
-  for (size_t i = 0; i < mats_.size(); ++i) {
-    cv::Mat& m = mats_[i];
-    if (!held_by_pool_alone(m))
-      continue;
-    if (m.size() == size && m.type() == type)
+  for (const cv::Mat& m : mats_)
+    if (m.size() == size && m.type() == type && held_by_pool_alone(m))
       return m;
-    // A free buffer of another size (the source reopened at a new size):
-    // its place goes to the frames of the size read now.
-    mats_.erase(mats_.begin() + std::ptrdiff_t(i--));
-  }
   cv::Mat fresh(size, type);
-  if (mats_.size() < capacity_)
+  if (mats_.size() < capacity_) {
     mats_.push_back(fresh);
+    return fresh;
+  }
+  // Full: a free buffer of another size gives its place to the size asked
+  // for now (the source reopened at a new size). Not earlier: a thread that
+  // crops at two sizes keeps buffers of both.
+  for (cv::Mat& m : mats_)
+    if (held_by_pool_alone(m)) {
+      m = fresh;
+      break;
+    }
   return fresh;
 }
 

@@ -811,10 +811,38 @@ TEST(BufferPool, BeyondItsCapacityFramesAreNewAndASizeChangeReplacesFreeBuffers)
   EXPECT_NE(held[2].data, held[0].data);
   EXPECT_NE(held[2].data, held[1].data);
   held.clear();
-  const cv::Mat small = pool.acquire({32, 24}, CV_8UC3);
+  // The source reopened at a smaller size: the full pool's free buffers of
+  // the old size give their places to the new size, one by one.
+  cv::Mat small = pool.acquire({32, 24}, CV_8UC3);
   EXPECT_EQ(small.size(), cv::Size(32, 24));
   EXPECT_EQ(small.type(), CV_8UC3);
-  EXPECT_EQ(pool.pooled(), 1u) << "free buffers of the old size were kept";
+  cv::Mat second = pool.acquire({32, 24}, CV_8UC3);
+  const uchar* kept[] = {small.data, second.data};
+  small.release(), second.release();
+  for (int round = 0; round < 3; ++round) {
+    cv::Mat a = pool.acquire({32, 24}, CV_8UC3);
+    cv::Mat b = pool.acquire({32, 24}, CV_8UC3);
+    EXPECT_TRUE((a.data == kept[0] && b.data == kept[1]) ||
+                (a.data == kept[1] && b.data == kept[0]))
+        << "round " << round << ": the new size's buffers were not used again";
+  }
+  EXPECT_EQ(pool.pooled(), 2u);
+}
+
+// A detection worker crops at two sizes (the 127 px template, the 255 px
+// search region): with room in the pool, each size keeps its buffer.
+TEST(BufferPool, TwoSizesInTurnBothKeepTheirBuffers) {
+  BufferPool pool(4);
+  cv::Mat t = pool.acquire({127, 127}, CV_8UC3);
+  cv::Mat s = pool.acquire({255, 255}, CV_8UC3);
+  const uchar* template_buffer = t.data;
+  const uchar* search_buffer = s.data;
+  t.release(), s.release();
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(pool.acquire({127, 127}, CV_8UC3).data, template_buffer) << i;
+    EXPECT_EQ(pool.acquire({255, 255}, CV_8UC3).data, search_buffer) << i;
+  }
+  EXPECT_EQ(pool.pooled(), 2u);
 }
 
 TEST(SyntheticScene, RenderingIntoABufferGivesTheFrameAndKeepsTheBuffer) {
