@@ -1,5 +1,6 @@
 // Image buffers used again once nobody else holds them: a stream's frames
-// (its capture thread's pool) and the detector's crops (one pool per thread).
+// (its capture thread's pool) and the 8-bit crops (one pool per thread;
+// NanoTrack's search crops go straight into its network's input instead).
 //
 // Why: these large blocks are allocated many times a second (a frame per
 // frame, a 255 px crop per target-frame) and freed soon after, often by

@@ -14,4 +14,19 @@ namespace motiontrack {
 cv::Mat crop_square(const cv::Mat& image, cv::Point2d centre, double side, int out_size,
                     const cv::Scalar& fill);
 
+// The same square with the same values, written as floats into `out`
+// (out_size x out_size, CV_32F with the image's channels; made so when it is
+// not): warpAffine's bilinear fixed point reproduced exactly, but computed
+// by rows and columns. For a network's input, which is float: cropping into
+// the input buffer itself skips the conversion pass, and because the square
+// is axis-aligned every output row reads the same two source rows and every
+// column the same two columns, with no per-pixel table: about half the
+// warp's time (BENCHMARKS.md, issue 11). Exact, not merely close: a float
+// crop with other roundings moved the tracking figures of the 20 clips by
+// more than their noise, and let the server's and the evaluator's paths
+// part (their centres differ in the last bits). 8-bit images of 1 to 4
+// channels.
+void crop_square_float(const cv::Mat& image, cv::Point2d centre, double side, int out_size,
+                       const cv::Scalar& fill, cv::Mat& out);
+
 } // namespace motiontrack

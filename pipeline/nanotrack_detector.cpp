@@ -70,8 +70,9 @@ public:
   std::unique_ptr<TargetTemplate> make_template(const DetectorFrame& frame,
                                                 const Box& box) override {
     const double s_z = context_side(box.w, box.h);
-    const cv::Mat crop =
-        crop_square(frame.bgr, to_pixel_index(box.centre()), s_z, kTemplateSize, frame.fill);
+    cv::Mat crop; // float, the 8-bit crop's values, as the search crops are
+    crop_square_float(frame.bgr, to_pixel_index(box.centre()), s_z, kTemplateSize, frame.fill,
+                      crop);
     auto t = std::make_unique<NanoTemplate>();
     t->feature = nets_->template_features(crop);
     t->backend = nets_->backend();
@@ -87,8 +88,13 @@ public:
     const double pw = req.prior.width, ph = req.prior.height;
     const double s_x = req.crop_side > 0 ? req.crop_side : standard_crop_side(req.prior);
     const double scale = kSearchSize / s_x; // crop pixels per frame pixel
-    const cv::Mat crop =
-        crop_square(frame.bgr, to_pixel_index(req.centre), s_x, kSearchSize, frame.fill);
+    // Cropped straight into the network's input: the 8-bit crop's values,
+    // with no conversion pass.
+    cv::Mat crop = nets_->search_input();
+    const uchar* input = crop.data;
+    crop_square_float(frame.bgr, to_pixel_index(req.centre), s_x, kSearchSize, frame.fill, crop);
+    if (crop.data != input)
+      throw std::logic_error("NanoTrack: the search crop left the network's input");
     const NanoTrackMaps maps = nets_->search(crop, t.feature);
     const int n = maps.n;
     const int cells = n * n;

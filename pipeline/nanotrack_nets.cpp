@@ -39,6 +39,11 @@ public:
 
   cv::Mat template_features(const cv::Mat& crop) override { return backbone(crop).clone(); }
 
+  cv::Mat search_input() override {
+    input_.create(255, 255, CV_32FC3);
+    return input_;
+  }
+
   NanoTrackMaps search(const cv::Mat& crop, const cv::Mat& zf) override {
     const cv::Mat xf = backbone(crop);
     head_.setInput(zf, "input1");
@@ -85,6 +90,7 @@ private:
   }
 
   std::string target_;
+  cv::Mat input_;
   cv::dnn::Net backbone_, head_;
   std::vector<cv::Mat> outs_;
 };
@@ -114,6 +120,11 @@ public:
     cv::Mat features(1, int(out.size()), CV_32F);
     std::memcpy(features.ptr<float>(), out.data, out.size() * sizeof(float));
     return features;
+  }
+
+  cv::Mat search_input() override {
+    const auto in = search_->input("input");
+    return cv::Mat(int(in.dims[2]), int(in.dims[3]), CV_32FC3, in.data); // NHWC
   }
 
   NanoTrackMaps search(const cv::Mat& crop, const cv::Mat& zf) override {
@@ -169,10 +180,12 @@ private:
     if (crop.rows != side || crop.cols != side || crop.channels() != 3)
       throw std::invalid_argument("NanoTrack: crop is not " + std::to_string(side) + "x" +
                                   std::to_string(side) + " BGR");
-    cv::Mat wrapped(side, side, CV_32FC3, in.data);
-    crop.convertTo(wrapped, CV_32F); // writes in place: same size and type
-    if (wrapped.data != reinterpret_cast<uchar*>(in.data))
-      throw std::logic_error("NanoTrack: crop conversion reallocated");
+    if (crop.data != reinterpret_cast<const uchar*>(in.data) || crop.type() != CV_32FC3) {
+      cv::Mat wrapped(side, side, CV_32FC3, in.data);
+      crop.convertTo(wrapped, CV_32F); // writes in place: same size and type
+      if (wrapped.data != reinterpret_cast<uchar*>(in.data))
+        throw std::logic_error("NanoTrack: crop conversion reallocated");
+    }
     program.run();
   }
 

@@ -28,8 +28,13 @@ public:
   // The backbone's features of a 127 x 127 template crop (CV_8UC3 or
   // CV_32FC3), in this backend's own layout: only this backend reads them.
   virtual cv::Mat template_features(const cv::Mat& crop) = 0;
-  // The maps for a 255 x 255 search crop against a template's features;
-  // valid until the next call.
+  // A 255 x 255 CV_32FC3 buffer to crop the search region into: the
+  // network's own input where the backend has one in host memory, so that
+  // search() reads the crop where it was written.
+  virtual cv::Mat search_input() = 0;
+  // The maps for a 255 x 255 search crop (CV_8UC3 or CV_32FC3; at best
+  // search_input() itself) against a template's features; valid until the
+  // next call.
   virtual NanoTrackMaps search(const cv::Mat& crop, const cv::Mat& template_features) = 0;
 };
 

@@ -10,6 +10,11 @@
 //     backbone, head, post-processing) on one thread, backend 0 = OpenCV
 //     DNN, 1 = XNNPACK; DetectorTemplate: one template (127 crop and
 //     backbone); DetectorLoad: a detector made (models read, converted);
+//   SearchCrop/<kind>/<side>: one 255 px search crop of a square `side`
+//     frame pixels across (640x480 synthetic frame, cropped around its
+//     centre) as the detector's input: 0 = 8-bit warpAffine then conversion
+//     to float (before issue 11's float crop), 1 = crop_square_float into
+//     the buffer (now);
 //   CameraMotion/<parts>: one frame's camera-motion estimate (correspondences
 //     and homography) against a reference 5 frames back, on the synthetic
 //     scene (640x480, panning and shaking), with both kinds of
@@ -37,6 +42,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "pipeline/camera_motion.h"
+#include "pipeline/crop.h"
 #include "pipeline/data_paths.h"
 #include "pipeline/detector.h"
 #include "pipeline/eval/sequence.h"
@@ -125,6 +131,23 @@ static void DetectorSearch(benchmark::State& state) {
   set_label(state);
 }
 BENCHMARK(DetectorSearch)->ArgsProduct({{2, 3}, {0, 1}})->Unit(benchmark::kMillisecond);
+
+static void SearchCrop(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const DetectorScene s;
+  const double side = double(state.range(1));
+  const cv::Point2d centre(s.frame.bgr.cols / 2.0 + 0.3, s.frame.bgr.rows / 2.0 + 0.6);
+  cv::Mat input(255, 255, CV_32FC3);
+  for (auto _ : state) {
+    if (state.range(0) == 0)
+      mt::crop_square(s.frame.bgr, centre, side, 255, s.frame.fill).convertTo(input, CV_32F);
+    else
+      mt::crop_square_float(s.frame.bgr, centre, side, 255, s.frame.fill, input);
+    benchmark::DoNotOptimize(input.data);
+  }
+  state.SetLabel(state.range(0) == 0 ? "warp+convert" : "float");
+}
+BENCHMARK(SearchCrop)->ArgsProduct({{0, 1}, {128, 255, 400, 800}})->Unit(benchmark::kMillisecond);
 
 static void DetectorTemplate(benchmark::State& state) {
   cv::setNumThreads(1);

@@ -1,6 +1,10 @@
 #include "pipeline/geometry.h"
 
+#include <cmath>
+#include <vector>
+
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include "pipeline/crop.h"
 #include "pipeline/score_window.h"
@@ -99,6 +103,63 @@ TEST(CropSquare, ACropStillHeldIsNeverOverwrittenAndOneDroppedIsReused) {
   const cv::Mat third = crop_square(image, {100, 70}, 50, 16, cv::Scalar::all(0));
   EXPECT_EQ(third.data, buffer) << "a free buffer was not used again";
   EXPECT_EQ(cv::norm(third, expected, cv::NORM_INF), 0);
+}
+
+// The float crop holds the 8-bit crop's values exactly (it reproduces
+// warpAffine's fixed point): inside, across the border, outside, enlarged
+// and reduced (both of its ways: rows blended, taps read directly), at
+// random centres and sides.
+TEST(CropSquare, TheFloatCropHoldsTheEightBitCropsValuesExactly) {
+  cv::RNG rng(11);
+  for (int cn : {3, 1, 4}) {
+    cv::Mat image(90, 130, CV_8UC(cn));
+    cv::randu(image, 0, 256);
+    int cases = 0;
+    for (int i = 0; i < 300; ++i) {
+      const cv::Point2d centre(rng.uniform(-60.0, 190.0), rng.uniform(-60.0, 150.0));
+      const double side = std::exp(rng.uniform(std::log(4.0), std::log(600.0)));
+      const int out = i % 3 == 0 ? 255 : rng.uniform(1, 80);
+      const cv::Scalar fill(rng.uniform(0.0, 255.0), rng.uniform(0.0, 255.0),
+                            rng.uniform(0.0, 255.0), rng.uniform(0.0, 255.0));
+      cv::Mat got, expected;
+      crop_square_float(image, centre, side, out, fill, got);
+      ASSERT_EQ(got.type(), CV_MAKETYPE(CV_32F, cn));
+      ASSERT_EQ(got.size(), cv::Size(out, out));
+      crop_square(image, centre, side, out, fill).convertTo(expected, CV_32F);
+      ASSERT_EQ(cv::norm(got, expected, cv::NORM_INF), 0)
+          << cn << " channel(s), centre " << centre << ", side " << side << ", out " << out;
+      ++cases;
+    }
+    EXPECT_EQ(cases, 300);
+  }
+}
+
+// The crop a tracker makes: a real frame's size, the search crop's 255 px,
+// and sides from a small target's to a large one's.
+TEST(CropSquare, TheFloatSearchCropOfAFrameIsTheEightBitOne) {
+  cv::Mat frame(480, 640, CV_8UC3);
+  cv::randu(frame, 0, 256);
+  cv::GaussianBlur(frame, frame, {5, 5}, 1.5);
+  const cv::Scalar mean = cv::mean(frame);
+  for (const double side : {60.3, 254.9, 255.0, 400.7, 1500.2})
+    for (const cv::Point2d centre :
+         {cv::Point2d(320.4, 240.6), cv::Point2d(616.3, 154.6), cv::Point2d(5.5, 470.25)}) {
+      cv::Mat got, expected;
+      crop_square_float(frame, centre, side, 255, mean, got);
+      crop_square(frame, centre, side, 255, mean).convertTo(expected, CV_32F);
+      EXPECT_EQ(cv::norm(got, expected, cv::NORM_INF), 0) << "side " << side << " at " << centre;
+    }
+}
+
+// The detector crops straight into the network's input buffer.
+TEST(CropSquare, TheFloatCropWritesIntoTheBufferItIsGiven) {
+  cv::Mat image(40, 50, CV_8UC3, cv::Scalar(1, 2, 3));
+  std::vector<float> buffer(21 * 21 * 3, -1.f);
+  cv::Mat into(21, 21, CV_32FC3, buffer.data());
+  crop_square_float(image, {25, 20}, 10, 21, cv::Scalar::all(0), into);
+  EXPECT_EQ(into.data, reinterpret_cast<uchar*>(buffer.data()));
+  EXPECT_EQ(buffer.front(), 1.f);
+  EXPECT_EQ(buffer.back(), 3.f);
 }
 
 } // namespace
