@@ -1,7 +1,12 @@
 #include "net/client.h"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
+#include <cstring>
+#include <map>
 #include <random>
+#include <set>
 #include <thread>
 
 #include <unistd.h>
@@ -21,6 +26,32 @@ std::chrono::steady_clock::time_point after(double seconds) {
   return std::chrono::steady_clock::now() +
          std::chrono::duration_cast<std::chrono::steady_clock::duration>(
              std::chrono::duration<double>(seconds));
+}
+
+using ParticipantKey = std::array<uint8_t, 16>;
+
+// The participants owning the endpoints matched to `entity`: a writer's
+// readers, or a reader's writers. At most kMaxMatched of them are looked at
+// (the domain is not trusted to be small).
+constexpr size_t kMaxMatched = 1024;
+std::set<ParticipantKey> matched_participants(dds_entity_t entity, bool of_writer) {
+  std::vector<dds_instance_handle_t> handles(kMaxMatched);
+  const dds_return_t n = of_writer
+                             ? dds_get_matched_subscriptions(entity, handles.data(), handles.size())
+                             : dds_get_matched_publications(entity, handles.data(), handles.size());
+  std::set<ParticipantKey> keys;
+  for (size_t i = 0; n > 0 && i < std::min(size_t(n), handles.size()); ++i) {
+    dds_builtintopic_endpoint_t* e = of_writer
+                                         ? dds_get_matched_subscription_data(entity, handles[i])
+                                         : dds_get_matched_publication_data(entity, handles[i]);
+    if (e == nullptr)
+      continue; // gone since
+    ParticipantKey k;
+    std::memcpy(k.data(), e->participant_key.v, k.size());
+    keys.insert(k);
+    dds_builtintopic_free_endpoint(e);
+  }
+  return keys;
 }
 } // namespace
 
@@ -79,6 +110,10 @@ std::vector<StatusData> StatusReader::streams(double timeout_s) {
 
 struct CommandCaller::Entities {
   Entity commands, replies;
+  // When each participant with a Command reader was first seen matched: one
+  // whose CommandReply writer has not matched 500 ms later is taken for a
+  // reader that never answers (a recorder, a monitor), not a server.
+  std::map<ParticipantKey, std::chrono::steady_clock::time_point> command_readers;
 };
 
 CommandCaller::CommandCaller(Participant& p)
@@ -95,6 +130,30 @@ CommandCaller::CommandCaller(Participant& p)
 
 CommandCaller::~CommandCaller() = default;
 
+// Each server's reply writer must know our reply reader, or its reply is
+// written before it is matched and lost. A server is a participant with a
+// Command reader and a CommandReply writer; its two endpoints may be
+// discovered apart, so a participant whose Command reader matched but whose
+// reply writer has not waits, for 500 ms: a Command reader that never
+// answers (a recorder or monitor on the domain) must not hold every call
+// back until its timeout. At least one server must hear back.
+bool CommandCaller::every_server_hears_back(std::chrono::steady_clock::time_point now) {
+  const std::set<ParticipantKey> readers = matched_participants(e_->commands.get(), true);
+  const std::set<ParticipantKey> answering = matched_participants(e_->replies.get(), false);
+  auto& seen = e_->command_readers;
+  for (auto it = seen.begin(); it != seen.end();)
+    it = readers.count(it->first) ? std::next(it) : seen.erase(it);
+  bool some_server = false;
+  for (const ParticipantKey& k : readers) {
+    const auto first = seen.emplace(k, now).first->second;
+    if (answering.count(k))
+      some_server = true;
+    else if (now - first < std::chrono::milliseconds(500))
+      return false; // its reply writer may still be on its way
+  }
+  return some_server;
+}
+
 std::optional<ReplyData> CommandCaller::call(CommandData c, double timeout_s) {
   c.client_id = client_id_;
   c.request_id = next_request_++;
@@ -110,14 +169,10 @@ std::optional<ReplyData> CommandCaller::call(CommandData c, double timeout_s) {
   for (;;) {
     dds_publication_matched_status_t m{};
     dds_get_publication_matched_status(e_->commands.get(), &m);
-    // Each server's reply writer must know our reply reader too, or its
-    // reply is written before it is matched and lost.
-    dds_subscription_matched_status_t r{};
-    dds_get_subscription_matched_status(e_->replies.get(), &r);
     const auto now = std::chrono::steady_clock::now();
     if (m.current_count != last)
       last = m.current_count, stable_since = now;
-    if (m.current_count > 0 && r.current_count >= m.current_count &&
+    if (m.current_count > 0 && every_server_hears_back(now) &&
         (!first_call_ || now - stable_since >= std::chrono::milliseconds(200)))
       break;
     if (now >= until)

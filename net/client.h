@@ -10,6 +10,7 @@
 // runs on DDS's thread).
 #pragma once
 
+#include <chrono>
 #include <functional>
 #include <map>
 #include <memory>
@@ -57,6 +58,8 @@ public:
   struct Entities;
 
 private:
+  bool every_server_hears_back(std::chrono::steady_clock::time_point now);
+
   std::unique_ptr<Entities> e_;
   std::string client_id_;
   int64_t next_request_ = 1;

@@ -83,7 +83,8 @@ gtest_discover_tests(test_server_cli DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli
 # DDS on real Cyclone DDS, loopback only. Serial: the tests of one process
 # must not see another test process's servers on the same domain.
 add_executable(test_dds test_dds.cpp)
-target_link_libraries(test_dds PRIVATE motiontrack_server_core motiontrack_track_formats GTest::gtest GTest::gtest_main)
+target_link_libraries(test_dds PRIVATE motiontrack_server_core motiontrack_track_formats motiontrack_idl
+  CycloneDDS::ddsc GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_dds PRIVATE MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>"
   MOTIONTRACK_CLIENT_BIN="$<TARGET_FILE:motiontrack-client>")
 add_dependencies(test_dds motiontrack-server motiontrack-client)

@@ -29,6 +29,7 @@
 #include "net/limits.h"
 #include "net/participant.h"
 #include "net/publisher.h"
+#include "net/topics.h"
 #include "pipeline/eval/sequence.h"
 #include "pipeline/live/live_pipeline.h"
 #include "server/config.h"
@@ -181,6 +182,39 @@ TEST(Dds, TwoClientsReceiveEveryFrameInOrderAndALateJoinerGetsTheStatus) {
   EXPECT_EQ(it->state, "ended");
   EXPECT_EQ(it->processed, 60u);
   EXPECT_EQ(it->kind, "synthetic");
+}
+
+// A participant that reads the Command topic and never answers (a recorder
+// or a monitor on the domain) must not hold every command back until its
+// timeout: the caller waited for as many reply writers as Command readers.
+TEST(Dds, ACommandReaderThatNeverAnswersDoesNotStallCommands) {
+  const std::string id = unique("quiet");
+  InProcessServer server({synthetic(id, 300, true)}, {});
+  server.pipeline->start();
+  ASSERT_TRUE(wait_for([&] { return server.pipeline->status()[0].size.width > 0; }, 10));
+  net::Participant quiet_participant;
+  net::Qos q;
+  net::command_qos(q.q);
+  const net::Entity quiet(net::check(
+      dds_create_reader(quiet_participant.handle(),
+                        net::create_topic(quiet_participant.handle(), net::TopicKind::Commands),
+                        q.q, nullptr),
+      "create the quiet Command reader"));
+  net::Participant p;
+  net::Client client(p);
+  net::CommandData list;
+  list.kind = net::CommandKind::ListTargets;
+  list.stream_id = id;
+  for (int i = 0; i < 3; ++i) {
+    const auto r = client.call(list, 5);
+    ASSERT_TRUE(r.has_value()) << "call " << i << " timed out";
+    EXPECT_TRUE(r->ok) << r->error;
+    EXPECT_EQ(r->targets.size(), 2u);
+  }
+  // Not vacuous: the quiet reader was there and matched the client's writer.
+  dds_subscription_matched_status_t m{};
+  dds_get_subscription_matched_status(quiet.get(), &m);
+  EXPECT_GE(m.current_count, 1u);
 }
 
 TEST(Dds, BadCommandsAreRefusedWithTheProblemNamedAndChangeNothing) {
