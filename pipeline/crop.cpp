@@ -147,14 +147,14 @@ void crop_square_float(const cv::Mat& image, cv::Point2d centre, double side, in
   // crop_square's matrix, inverted as warpAffine inverts it.
   const double s = out_size / side, half = (out_size - 1) / 2.0;
   const double tx = half - s * centre.x, ty = half - s * centre.y;
-  const double d = 1.0 / (s * s);
-  const double ax = s * d, ay = s * d; // frame pixels per crop pixel
-  const double bx = -ax * tx, by = -ay * ty;
+  // warpAffine's inverse of diag(s, s): s / (s * s), not 1 / s, to the bit.
+  const double step = s * (1.0 / (s * s)); // frame pixels per crop pixel
+  const double bx = -step * tx, by = -step * ty;
   // The columns' taps: warpAffine rounds the offset and the step apart.
   std::vector<Tap> xs(out_size);
   const int x_offset = int(std::lrint(bx * kAbScale)) + kRoundDelta;
   for (int u = 0; u < out_size; ++u)
-    xs[u] = tap_of(x_offset + int(std::lrint(ax * u * kAbScale)));
+    xs[u] = tap_of(x_offset + int(std::lrint(step * u * kAbScale)));
   uchar border[4];
   for (int k = 0; k < 4; ++k)
     border[k] = cv::saturate_cast<uchar>(fill[k]);
@@ -173,7 +173,7 @@ void crop_square_float(const cv::Mat& image, cv::Point2d centre, double side, in
       for (int k = 0; k < cn; ++k)
         row[size_t(c - first) * cn + k] = int16_t(kSteps * border[k]);
   for (int v = 0; v < out_size; ++v) {
-    const Tap y = tap_of(int(std::lrint((ay * v + by) * kAbScale)) + kRoundDelta);
+    const Tap y = tap_of(int(std::lrint((step * v + by) * kAbScale)) + kRoundDelta);
     const auto image_row = [&](int r) {
       return r >= 0 && r < image.rows ? image.ptr<uchar>(r) : nullptr;
     };
