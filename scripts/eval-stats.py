@@ -22,6 +22,12 @@ at the start can move a clip's accuracy by 0.05); averaging replicates
 shrinks it, so a gain that survives is the method's, not the seed's.
 
     scripts/eval-stats.py run1.json run2.json ... [--against other1.json other2.json ...]
+
+--within-clips (with replicates on both sides): the bootstrap also
+resamples each clip's replicates, on each side apart, so the interval holds
+the seed noise of every clip's mean as well as the choice of clips. Without
+it, two seed sets of one unchanged configuration differ "significantly" now
+and then (benchmarks/camera-motion/width-fit/README.md).
 """
 import argparse
 import json
@@ -36,6 +42,25 @@ def bootstrap(deltas, reps=10000, level=0.90, seed=1):
     lo = means[int((1 - level) / 2 * reps)]
     hi = means[int((1 + level) / 2 * reps) - 1]
     return sum(deltas) / n, lo, hi
+
+
+def bootstrap_within(pairs, reps=4000, level=0.90, seed=1):
+    """Percentile interval of the mean difference over clips, resampling the
+    clips and, inside each clip drawn, each side's replicates.
+    pairs: per clip, (replicate values of the first side, of the second)."""
+    rng = random.Random(seed)
+    n = len(pairs)
+    means = []
+    for _ in range(reps):
+        total = 0.0
+        for _ in range(n):
+            a, b = pairs[rng.randrange(n)]
+            total += sum(rng.choices(b, k=len(b))) / len(b) - sum(rng.choices(a, k=len(a))) / len(a)
+        means.append(total / n)
+    means.sort()
+    lo = means[int((1 - level) / 2 * reps)]
+    hi = means[int((1 + level) / 2 * reps) - 1]
+    return sum(sum(b) / len(b) - sum(a) / len(a) for a, b in pairs) / n, lo, hi
 
 
 def sequences(doc, variant):
@@ -69,15 +94,22 @@ def verdict(mean, lo, hi, better_is_higher=True):
     return "within noise"
 
 
-def compare(doc, base, variant, other=None):
-    """variant (of other, when given) against base (of doc)."""
+def compare(doc, base, variant, other=None, replicates=None):
+    """variant (of other, when given) against base (of doc). replicates: the
+    two sides' lists of documents, for the bootstrap within clips."""
     other = other or doc
     a, b = sequences(doc, base), sequences(other, variant)
     names = sorted(set(a) & set(b))
-    d_acc = [b[n]["accuracy"] - a[n]["accuracy"] for n in names]
-    d_fail = [b[n]["failures_per_100"] - a[n]["failures_per_100"] for n in names]
-    acc = bootstrap(d_acc)
-    fail = bootstrap(d_fail)
+    if replicates:
+        docs_a, docs_b = replicates
+        def pairs(key):
+            return [([sequences(d, base)[n][key] for d in docs_a],
+                     [sequences(d, variant)[n][key] for d in docs_b]) for n in names]
+        acc = bootstrap_within(pairs("accuracy"))
+        fail = bootstrap_within(pairs("failures_per_100"))
+    else:
+        acc = bootstrap([b[n]["accuracy"] - a[n]["accuracy"] for n in names])
+        fail = bootstrap([b[n]["failures_per_100"] - a[n]["failures_per_100"] for n in names])
     s = other["variants"][variant]["summary"]
     zv = s["pos_err_zero_velocity"]
     return {
@@ -99,14 +131,26 @@ def main():
     ap.add_argument("--json", help="write the comparisons here")
     ap.add_argument("--against", nargs="+",
                     help="compare each variant of this run (or replicates) with the same one of json_file")
+    ap.add_argument("--within-clips", action="store_true",
+                    help="resample each clip's replicates too (needs replicates on both sides)")
     args = ap.parse_args()
-    doc = averaged([json.load(open(f)) for f in args.json_file])
+    docs = [json.load(open(f)) for f in args.json_file]
+    doc = averaged(docs)
     if args.against:
-        other = averaged([json.load(open(f)) for f in args.against])
-        rows = [compare(doc, v, v, other) for v in other["variants"] if v in doc["variants"]]
+        others = [json.load(open(f)) for f in args.against]
+        other = averaged(others)
+        if args.within_clips and (len(docs) < 2 or len(others) < 2):
+            ap.error("--within-clips needs replicates on both sides")
+        reps = (docs, others) if args.within_clips else None
+        rows = [compare(doc, v, v, other, reps) for v in other["variants"]
+                if v in doc["variants"] and all(v in d["variants"] for d in docs + others)]
         label = "variant: second file vs first"
     else:
-        rows = [compare(doc, args.baseline, v) for v in doc["variants"] if v != args.baseline]
+        if args.within_clips and len(docs) < 2:
+            ap.error("--within-clips needs replicates")
+        reps = (docs, docs) if args.within_clips else None
+        rows = [compare(doc, args.baseline, v, None, reps) for v in doc["variants"]
+                if v != args.baseline]
         label = f"variant vs {args.baseline}"
     print(f"| {label} | failures | Δ accuracy [90 % CI] | | Δ fail/100 [90 % CI] | | pred / zero-vel |")
     print("|---|---|---|---|---|---|---|")
