@@ -168,7 +168,8 @@ bool CameraMotion::robust_fit(const std::vector<cv::Point2f>& src,
   const int n = int(src.size());
   if (n < params_.min_correspondences || n < 4)
     return false;
-  H = cv::findHomography(src, dst, cv::RHO, params_.ransac_threshold, inliers, 2000, 0.995);
+  H = cv::findHomography(src, dst, params_.lo_ransac ? cv::USAC_DEFAULT : cv::RHO,
+                         params_.ransac_threshold, inliers, 2000, 0.995);
   const int good = cv::countNonZero(inliers);
   return !H.empty() && 1.0 - double(good) / n <= params_.max_outlier_ratio &&
          good >= params_.min_correspondences;
@@ -186,9 +187,10 @@ MotionEstimate CameraMotion::fit(const Correspondences& c) {
   est.flow_vectors = c.flow_vectors;
   const double scale = c.scale;
 
-  // 3. RANSAC over both sets together (PROSAC-based RHO: the same robust
-  // fit as RANSAC at a tenth of its time when half the vectors are outliers);
-  // a poor fit is not applied. The flow stage may have fitted already.
+  // 3. A robust fit over both sets together (PROSAC-based RHO: the same
+  // robust fit as RANSAC at a tenth of its time when half the vectors are
+  // outliers; or LO-RANSAC); a poor fit is not applied. The flow stage may
+  // have fitted already.
   const int n = int(src.size());
   std::vector<uchar> inlier = c.flow_inliers;
   cv::Mat Hm = c.flow_fit;

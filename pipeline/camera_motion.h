@@ -30,7 +30,10 @@
 namespace motiontrack {
 
 struct CameraMotionParams {
-  int work_width = 256;          // frames are downscaled to this width (never up)
+  // Frames are downscaled to this width (never up). 160 px makes a 640x480 stream's motion
+  // cost half a detection (issue 11) with the tracking within noise, but the published H
+  // twice as imprecise on known warps (BENCHMARKS.md, 2026-12-20).
+  int work_width = 256;
   bool use_features = true;      // ORB matches
   bool use_flow = true;          // LK flow vectors
   int orb_features = 100;        // ORB keypoints per frame
@@ -39,7 +42,12 @@ struct CameraMotionParams {
   int flow_corners = 100;        // Shi-Tomasi corners of the reference for LK
   int flow_levels = 3;           // LK pyramid levels
   double ransac_threshold = 1.5; // reprojection error, work-image pixels
-  int min_correspondences = 16;  // fewer: decoupling not applied
+  // The robust fit: false, RHO (PROSAC); true, OpenCV's USAC (LO-RANSAC: each new best model
+  // is re-fitted on its inliers). LO-RANSAC is the more precise on known warps (90th percentile
+  // 0.54 against 0.88 px) and cheaper, but its larger consensus lets more doubtful fits pass
+  // max_outlier_ratio (chosen under RHO) and raised the failures (BENCHMARKS.md, 2026-12-20).
+  bool lo_ransac = false;
+  int min_correspondences = 16; // fewer: decoupling not applied
   // More rejected by RANSAC: not applied. 0.5 by cross-validation over
   // clips: 0.8 wins in sample (vot_car1) and loses on held-out clips.
   double max_outlier_ratio = 0.5;

@@ -154,6 +154,9 @@ void add_method_options(CLI::App& app, mt::TrackerParams& p) {
   app.add_flag("--features-on-demand,!--features-every-frame", p.motion.features_on_demand,
                "camera motion: ORB only when LK alone does not fit, or on every frame (default)")
       ->group(g);
+  app.add_flag("--lo-ransac,!--rho", p.motion.lo_ransac,
+               "camera motion: robust fit by LO-RANSAC (OpenCV's USAC) or by RHO (default)")
+      ->group(g);
   app.add_flag("--exact-area,!--halving-downscale", p.motion.exact_area,
                "camera motion: downscale with one INTER_AREA resize, or by halvings (default)")
       ->group(g);

@@ -27,11 +27,20 @@
 //     60 frames of a developer clip of each frame size (../shared or
 //     MOTIONTRACK_DATA; skipped without). mode 0: one INTER_AREA downscale
 //     (before issue 11, part 3); 1: the default (halvings, then bilinear);
-//     2: halvings and ORB on demand (off by default: more failures).
+//     2: halvings and ORB on demand (off by default: more failures); 3: the
+//     default with LO-RANSAC (lo_ransac); 4: the default at a 160 px work
+//     width; 5: 160 px and LO-RANSAC (3-5 tried 2026-12-20, not adopted).
 //     frame_s: seconds per frame.
+//   CameraMotionOnKnownWarps/<width>/<fit>: the estimate's error against a
+//     known homography (8 random hand-held warps of each developer clip's
+//     first frame; counters err_p50_px, err_p90_px, err_max_px: the worst
+//     grid displacement in frame pixels) at a work width, fit 0 = RHO (the
+//     default), 1 = LO-RANSAC (OpenCV's USAC); estimate_s: seconds per
+//     estimate.
 //   MaskInBox/<method>/<side>: one target's mask (0: colour, 1: grabcut) for
 //     a box of that many pixels a side on a 854x480 frame (a disc on a
 //     texture: DAVIS's frame size; 48 px is a pedestrian of the crowd clip).
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -46,6 +55,7 @@
 #include "pipeline/data_paths.h"
 #include "pipeline/detector.h"
 #include "pipeline/eval/sequence.h"
+#include "pipeline/geometry.h"
 #include "pipeline/mask_segmenter.h"
 #include "pipeline/onnx/clip_rewrite.h"
 #include "pipeline/stream_motion.h"
@@ -229,6 +239,9 @@ static void StreamMotionOnClip(benchmark::State& state) {
   mt::CameraMotionParams p;
   p.exact_area = state.range(1) == 0;
   p.features_on_demand = state.range(1) == 2;
+  p.lo_ransac = state.range(1) == 3 || state.range(1) == 5;
+  if (state.range(1) >= 4)
+    p.work_width = 160;
   int applied = 0, with_features = 0, total = 0;
   for (auto _ : state) {
     mt::StreamMotion motion(p, true, 3);
@@ -246,7 +259,76 @@ static void StreamMotionOnClip(benchmark::State& state) {
   state.counters["with_orb"] = double(with_features) / total;
 }
 BENCHMARK(StreamMotionOnClip)
-    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1, 2}})
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1, 2, 3, 4, 5}})
+    ->Unit(benchmark::kMillisecond);
+
+// How close the estimate comes to a known camera motion: the first frame of
+// every developer clip warped by 8 random hand-held-camera homographies
+// (rotation and zoom up to 2 %, shift up to 10 px, a little perspective; the
+// same set for every configuration), the worst displacement over a 40 px grid
+// between where the estimate and the truth send the frame's points, in frame
+// pixels. Timed: the estimates alone.
+static void CameraMotionOnKnownWarps(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const std::string data = mt::resolve_data_dir("");
+  if (data.empty()) {
+    state.SkipWithError("no developer clips (../shared/data or MOTIONTRACK_DATA)");
+    return;
+  }
+  std::vector<std::string> clips; // in name order: the same warp for the same frame every run
+  for (const auto& entry : std::filesystem::directory_iterator(data + "/sequences"))
+    if (entry.is_directory())
+      clips.push_back(entry.path().string());
+  std::sort(clips.begin(), clips.end());
+  std::vector<cv::Mat> firsts;
+  for (const std::string& clip : clips)
+    firsts.push_back(mt::eval::load_sequence(clip).load_frame(0));
+  mt::CameraMotionParams p;
+  p.work_width = int(state.range(0));
+  p.lo_ransac = state.range(1) == 1;
+  std::vector<double> errors;
+  int applied = 0;
+  bool first_pass = true;
+  for (auto _ : state) {
+    cv::RNG rng(20261220);
+    for (const cv::Mat& ref : firsts)
+      for (int k = 0; k < 8; ++k) {
+        state.PauseTiming();
+        const double a = rng.uniform(-0.02, 0.02), z = 1 + rng.uniform(-0.02, 0.02);
+        const double tx = rng.uniform(-10.0, 10.0), ty = rng.uniform(-10.0, 10.0);
+        const double px = rng.uniform(-2e-5, 2e-5), py = rng.uniform(-2e-5, 2e-5);
+        const cv::Matx33d H(z * std::cos(a), -z * std::sin(a), tx, z * std::sin(a), z * std::cos(a),
+                            ty, px, py, 1);
+        cv::Mat cur;
+        cv::warpPerspective(ref, cur, H, ref.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+        mt::CameraMotion motion(p);
+        motion.set_reference(ref, {});
+        state.ResumeTiming();
+        const mt::MotionEstimate est = motion.estimate(cur, {});
+        if (!first_pass)
+          continue;
+        double worst = 0;
+        for (int y = 20; y < ref.rows - 20; y += 40)
+          for (int x = 20; x < ref.cols - 20; x += 40)
+            worst = std::max(worst, cv::norm(mt::map_point(est.H, {double(x), double(y)}) -
+                                             mt::map_point(H, {double(x), double(y)})));
+        errors.push_back(worst);
+        applied += est.applied;
+      }
+    first_pass = false;
+  }
+  std::sort(errors.begin(), errors.end());
+  const auto at = [&](double q) { return errors[size_t(q * double(errors.size() - 1))]; };
+  state.counters["err_p50_px"] = at(0.5);
+  state.counters["err_p90_px"] = at(0.9);
+  state.counters["err_max_px"] = errors.back();
+  state.counters["applied"] = double(applied) / double(errors.size());
+  state.counters["estimate_s"] =
+      benchmark::Counter(double(errors.size()), benchmark::Counter::kIsIterationInvariantRate |
+                                                    benchmark::Counter::kInvert);
+}
+BENCHMARK(CameraMotionOnKnownWarps)
+    ->ArgsProduct({{256, 192, 160}, {0, 1}})
     ->Unit(benchmark::kMillisecond);
 
 static void MaskInBox(benchmark::State& state) {

@@ -84,6 +84,30 @@ TEST_P(CameraMotionOn, RecoversKnownWarp) {
     }
 }
 
+// LO-RANSAC (`lo_ransac: true`, off by default) against RHO (the default).
+// On this warp RHO settles on a 4-point sample's consensus (fewer inliers,
+// about 1 px off at a corner); LO-RANSAC re-fits its best models on their
+// inliers and keeps the whole background, within 0.5 px.
+TEST_P(CameraMotionOn, LoRansacKeepsTheWholeConsensus) {
+  const cv::Mat ref = first_frame();
+  ASSERT_FALSE(ref.empty());
+  const cv::Matx33d H(0.995, -0.012, -7.0, 0.012, 0.995, 4.0, -8e-6, 6e-6, 1.0);
+  const cv::Mat cur = warp(ref, H);
+  MotionEstimate est[2];
+  for (const bool lo_ransac : {true, false}) {
+    CameraMotionParams p;
+    p.lo_ransac = lo_ransac;
+    CameraMotion cm(p);
+    cm.set_reference(ref, {});
+    est[lo_ransac] = cm.estimate(cur, {});
+    ASSERT_TRUE(est[lo_ransac].applied) << "lo_ransac " << lo_ransac;
+  }
+  EXPECT_LT(max_grid_error(est[1].H, H, ref.size()), 0.5);
+  EXPECT_LT(max_grid_error(est[0].H, H, ref.size()), 1.5);
+  EXPECT_GE(est[1].inliers, est[0].inliers);
+  EXPECT_LE(max_grid_error(est[1].H, H, ref.size()), max_grid_error(est[0].H, H, ref.size()));
+}
+
 // ORB on demand: a frame LK fits alone gets no ORB (and the same H as with
 // it, within the same bound); a jump LK cannot follow from its start gets ORB's matches.
 TEST_P(CameraMotionOn, ComputesFeaturesOnlyWhenFlowAloneCannotFit) {

@@ -99,6 +99,7 @@ tracker:
     flow_corners: 100
     flow_levels: 3
     ransac_threshold: 1.5  # reprojection error, work pixels
+    lo_ransac: false       # true: LO-RANSAC (more precise H, more failures); false: RHO
     min_correspondences: 16 # fewer: decoupling not applied to the frame
     max_outlier_ratio: 0.5 # more rejected: not applied (the last H stands)
     box_margin: 0.3        # target boxes (grown by this) are not background
