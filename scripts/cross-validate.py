@@ -20,8 +20,9 @@ score minus the held-out score of the reference value (the paper's or
 upstream's where there is one, else the earlier default), with a 90 %
 bootstrap interval over clips. The tuned value stays only where that
 interval excludes 0: on the tracking score, or on the prediction score
-while tracking loses nothing (its mean gain is not negative). Otherwise
-the reference value is kept.
+while tracking loses nothing (the held-out tracking gain of the values
+chosen for prediction is not negative on average). Otherwise the
+reference value is kept.
 
     scripts/cross-validate.py [--build build] [--out benchmarks/cv] [--params a,b] [--jobs 2]
                               [--replicates N]
@@ -128,6 +129,31 @@ def clip_scores(path, kind="track"):
     return out
 
 
+def decide(track, predict, ref):
+    """The value that stays, from the tracking and prediction rows: the
+    tracking choice where its cross-validated gain excludes 0; else the
+    prediction choice where its gain excludes 0 and the clips it is chosen
+    for lose no tracking; else the reference. (Before 2026-12-21 the second
+    case read the tracking choices' gain, which is 0 whenever those keep the
+    reference, whatever the prediction's choice does to tracking.)"""
+    if track["cv_gain_ci90"][0] > 0:
+        return track["chosen_all"]
+    if (predict["cv_gain_ci90"][0] > 0 and predict["tracking_gain"] >= 0
+            and predict["tracking_gain_ci90"][1] >= 0):
+        return predict["chosen_all"]
+    return ref
+
+
+def best_value(score, clips, cands, ref, exclude):
+    """The candidate with the best mean score[v][clip] over the clips but
+    `exclude`; ties (within 1e-9) go to the reference."""
+    def mean(v):
+        cs = [c for c in clips if c != exclude]
+        return sum(score[v][c] for c in cs) / len(cs)
+    top = max(mean(v) for v in cands)
+    return ref if mean(ref) >= top - 1e-9 else max(cands, key=mean)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--build", default="build")
@@ -165,6 +191,7 @@ def main():
         flag, cands, ref, why = PARAMS[n]
         row = {"parameter": n, "reference": ref, "reference_why": why, "candidates": cands}
         cells = []
+        track_score = None
         for kind in ("track", "predict"):
             # score[value][clip], averaged over strides
             score = {}
@@ -172,35 +199,26 @@ def main():
                 per = [averaged_scores(n, v, s, kind) for s in STRIDES]
                 score[v] = {c: sum(p[c] for p in per) / len(per) for c in per[0]}
             clips = sorted(score[ref])
+            if kind == "track":
+                track_score = score
 
-            def best(exclude):
-                def mean(v):
-                    cs = [c for c in clips if c != exclude]
-                    return sum(score[v][c] for c in cs) / len(cs)
-                top = max(mean(v) for v in cands)
-                # ties (within 1e-9) go to the reference
-                return ref if mean(ref) >= top - 1e-9 else max(cands, key=mean)
-
-            chosen_all = best(None)
-            choices = {c: best(c) for c in clips}
+            chosen_all = best_value(score, clips, cands, ref, None)
+            choices = {c: best_value(score, clips, cands, ref, c) for c in clips}
             deltas = [score[choices[c]][c] - score[ref][c] for c in clips]
             mean, lo, hi = stats.bootstrap(deltas)
             counts = {}
             for c in clips:
                 counts[str(choices[c])] = counts.get(str(choices[c]), 0) + 1
+            # What this score's held-out choices do to tracking: a value chosen
+            # for its prediction must not lose tracking on the clips it is chosen for.
+            on_track = stats.bootstrap([track_score[choices[c]][c] - track_score[ref][c]
+                                        for c in clips])
             row[kind] = {"chosen_all": chosen_all, "loo_choices": choices, "cv_gain": mean,
-                         "cv_gain_ci90": [lo, hi],
+                         "cv_gain_ci90": [lo, hi], "tracking_gain": on_track[0],
+                         "tracking_gain_ci90": [on_track[1], on_track[2]],
                          "in_sample": {str(v): sum(score[v].values()) / len(clips) for v in cands}}
             cells.append((chosen_all, counts, mean, lo, hi))
-        t, p = row["track"], row["predict"]
-        # The tuned value stays where its cross-validated gain excludes 0: on
-        # tracking, or on prediction without a significant tracking loss.
-        if t["cv_gain_ci90"][0] > 0:
-            decision = t["chosen_all"]
-        elif p["cv_gain_ci90"][0] > 0 and t["cv_gain"] >= 0 and t["cv_gain_ci90"][1] >= 0:
-            decision = p["chosen_all"]
-        else:
-            decision = ref
+        decision = decide(row["track"], row["predict"], ref)
         row["decision"] = decision
         results.append(row)
         (tc, tn, tm, tl, th), (pc, pn, pm, pl, ph) = cells

@@ -25,7 +25,9 @@ shrinks it, so a gain that survives is the method's, not the seed's.
 
 --within-clips (with replicates on both sides): the bootstrap also
 resamples each clip's replicates, on each side apart, so the interval holds
-the seed noise of every clip's mean as well as the choice of clips. Without
+the seed noise of every clip's mean as well as the choice of clips. Apart
+means unpaired: for runs paired by seed it is conservative (a variant that
+did not change still gets an interval around its 0). Without
 it, two seed sets of one unchanged configuration differ "significantly" now
 and then (benchmarks/camera-motion/width-fit/README.md).
 """

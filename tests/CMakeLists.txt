@@ -97,6 +97,12 @@ add_test(NAME Idl.FastDdsGenAcceptsIt
     ${PROJECT_SOURCE_DIR}/net/motiontrack.idl)
 set_tests_properties(Idl.FastDdsGenAcceptsIt PROPERTIES SKIP_RETURN_CODE 77 LABELS "dds")
 
+# The statistics that the tracker's tuned values and claims rest on
+# (scripts/eval-stats.py, scripts/cross-validate.py), on made-up scores.
+add_test(NAME StatsScripts.BootstrapAndCrossValidationRule
+  COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/tools/test_stats_scripts.py)
+set_tests_properties(StatsScripts.BootstrapAndCrossValidationRule PROPERTIES LABELS "cli")
+
 add_executable(test_mask_segmenter test_mask_segmenter.cpp)
 target_link_libraries(test_mask_segmenter PRIVATE motiontrack_server_core GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_mask_segmenter DISCOVERY_TIMEOUT 60)
