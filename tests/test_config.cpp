@@ -41,6 +41,7 @@ TEST(Config, ShippedDefaultLoadsWithTheDocumentedValues) {
   EXPECT_DOUBLE_EQ(c.tracker.motion.ransac_threshold, d.motion.ransac_threshold);
   EXPECT_EQ(c.tracker.motion.features_on_demand, d.motion.features_on_demand);
   EXPECT_EQ(c.tracker.motion.exact_area, d.motion.exact_area);
+  EXPECT_EQ(c.tracker.motion.lo_ransac, d.motion.lo_ransac);
   EXPECT_EQ(c.streams[0].mask_method, StreamParams{}.mask_method);
   EXPECT_EQ(c.pipeline.queue_capacity, LivePipelineParams{}.queue_capacity);
   EXPECT_EQ(c.dds.domain, DdsConfig{}.domain);
@@ -201,6 +202,20 @@ TEST(Config, RefusesHostileValuesOfTheNewTrackerKeys) {
     const std::string key =
         std::string("tracker.") + std::string(bad).substr(0, std::string(bad).find(':'));
     EXPECT_NE(e.find(key + ": "), std::string::npos) << bad << " → " << e;
+  }
+}
+
+// The robust fit's switch (2026-12-20): read where given, refused naming
+// its path and line when it is not a boolean.
+TEST(Config, ReadsTheRobustFitAndRefusesAValueThatIsNotABoolean) {
+  const ServerConfig c = parse_config(
+      std::string("tracker:\n  camera_motion:\n    lo_ransac: true\n") + kStream, "f.yaml");
+  EXPECT_TRUE(c.tracker.motion.lo_ransac);
+  for (const char* bad : {"7", "maybe", "[true]", "{a: 1}", "\"\""}) {
+    const std::string e =
+        refusal(std::string("tracker:\n  camera_motion:\n    lo_ransac: ") + bad + "\n" + kStream);
+    EXPECT_NE(e.find("bad.yaml:3:"), std::string::npos) << bad << " → " << e;
+    EXPECT_NE(e.find("tracker.camera_motion.lo_ransac: "), std::string::npos) << bad << " → " << e;
   }
 }
 
