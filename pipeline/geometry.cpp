@@ -45,6 +45,19 @@ cv::Point2d map_point(const cv::Matx33d& H, cv::Point2d p) {
   return {u / w, v / w};
 }
 
+double grid_displacement(const cv::Matx33d& A, const cv::Matx33d& B, cv::Size size, bool mean) {
+  double worst = 0, sum = 0;
+  int n = 0;
+  for (int y = 20; y < size.height - 20; y += 40)
+    for (int x = 20; x < size.width - 20; x += 40) {
+      const double d =
+          cv::norm(map_point(A, {double(x), double(y)}) - map_point(B, {double(x), double(y)}));
+      worst = std::max(worst, d);
+      sum += d, ++n;
+    }
+  return mean ? (n ? sum / n : 0.0) : worst;
+}
+
 std::array<cv::Point2d, 4> corners(const Box& b) {
   return {cv::Point2d{b.x, b.y}, cv::Point2d{b.x + b.w, b.y}, cv::Point2d{b.x + b.w, b.y + b.h},
           cv::Point2d{b.x, b.y + b.h}};

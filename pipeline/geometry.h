@@ -40,6 +40,13 @@ double fraction_inside(const Box& b, int image_w, int image_h);
 // Maps a point through a 3x3 homography (CV_64F).
 cv::Point2d map_point(const cv::Matx33d& H, cv::Point2d p);
 
+// How far apart two homographies send an image's points: the largest (or,
+// with `mean`, the mean) distance between A's and B's images of a grid over
+// a `size` image, every 40 px from 20 px in. The measure of a homography
+// estimate against a known one (tests, motiontrack-microbench).
+double grid_displacement(const cv::Matx33d& A, const cv::Matx33d& B, cv::Size size,
+                         bool mean = false);
+
 // The four corners of a box, clockwise from the top-left.
 std::array<cv::Point2d, 4> corners(const Box& b);
 

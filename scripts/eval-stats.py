@@ -103,10 +103,11 @@ def compare(doc, base, variant, other=None, replicates=None):
     a, b = sequences(doc, base), sequences(other, variant)
     names = sorted(set(a) & set(b))
     if replicates:
-        docs_a, docs_b = replicates
+        seqs_a = [sequences(d, base) for d in replicates[0]]
+        seqs_b = [sequences(d, variant) for d in replicates[1]]
+
         def pairs(key):
-            return [([sequences(d, base)[n][key] for d in docs_a],
-                     [sequences(d, variant)[n][key] for d in docs_b]) for n in names]
+            return [([s[n][key] for s in seqs_a], [s[n][key] for s in seqs_b]) for n in names]
         acc = bootstrap_within(pairs("accuracy"))
         fail = bootstrap_within(pairs("failures_per_100"))
     else:

@@ -307,12 +307,7 @@ static void CameraMotionOnKnownWarps(benchmark::State& state) {
         const mt::MotionEstimate est = motion.estimate(cur, {});
         if (!first_pass)
           continue;
-        double worst = 0;
-        for (int y = 20; y < ref.rows - 20; y += 40)
-          for (int x = 20; x < ref.cols - 20; x += 40)
-            worst = std::max(worst, cv::norm(mt::map_point(est.H, {double(x), double(y)}) -
-                                             mt::map_point(H, {double(x), double(y)})));
-        errors.push_back(worst);
+        errors.push_back(mt::grid_displacement(est.H, H, ref.size()));
         applied += est.applied;
       }
     first_pass = false;

@@ -8,26 +8,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "pipeline/geometry.h"
 #include "tests/synthetic_footage.h"
 
 namespace motiontrack {
 namespace {
-
-// Largest (or mean) displacement between where two homographies send the
-// points of a grid over the image.
-double max_grid_error(const cv::Matx33d& A, const cv::Matx33d& B, cv::Size size,
-                      bool mean = false) {
-  double worst = 0, sum = 0;
-  int n = 0;
-  for (int y = 20; y < size.height - 20; y += 40)
-    for (int x = 20; x < size.width - 20; x += 40) {
-      const cv::Point2d a = map_point(A, {double(x), double(y)});
-      const cv::Point2d b = map_point(B, {double(x), double(y)});
-      worst = std::max(worst, cv::norm(a - b));
-      sum += cv::norm(a - b), ++n;
-    }
-  return mean ? sum / n : worst;
-}
 
 cv::Mat warp(const cv::Mat& img, const cv::Matx33d& H) {
   cv::Mat out;
@@ -72,9 +57,9 @@ TEST_P(CameraMotionOn, RecoversKnownWarp) {
       // keypoints sit on the integer grid of a downscaled pyramid level, so
       // features alone are held to 2 px on average (they bring robustness).
       if (flow)
-        EXPECT_LT(max_grid_error(est.H, H, ref.size()), 0.5) << "features " << features;
+        EXPECT_LT(grid_displacement(est.H, H, ref.size()), 0.5) << "features " << features;
       else
-        EXPECT_LT(max_grid_error(est.H, H, ref.size(), true), 2.0) << "features only";
+        EXPECT_LT(grid_displacement(est.H, H, ref.size(), true), 2.0) << "features only";
       if (features) {
         EXPECT_GT(est.feature_matches, 20);
       }
@@ -102,10 +87,10 @@ TEST_P(CameraMotionOn, LoRansacKeepsTheWholeConsensus) {
     est[lo_ransac] = cm.estimate(cur, {});
     ASSERT_TRUE(est[lo_ransac].applied) << "lo_ransac " << lo_ransac;
   }
-  EXPECT_LT(max_grid_error(est[1].H, H, ref.size()), 0.5);
-  EXPECT_LT(max_grid_error(est[0].H, H, ref.size()), 1.5);
+  EXPECT_LT(grid_displacement(est[1].H, H, ref.size()), 0.5);
+  EXPECT_LT(grid_displacement(est[0].H, H, ref.size()), 1.5);
   EXPECT_GE(est[1].inliers, est[0].inliers);
-  EXPECT_LE(max_grid_error(est[1].H, H, ref.size()), max_grid_error(est[0].H, H, ref.size()));
+  EXPECT_LE(grid_displacement(est[1].H, H, ref.size()), grid_displacement(est[0].H, H, ref.size()));
 }
 
 // ORB on demand: a frame LK fits alone gets no ORB (and the same H as with
@@ -122,7 +107,7 @@ TEST_P(CameraMotionOn, ComputesFeaturesOnlyWhenFlowAloneCannotFit) {
   ASSERT_TRUE(est.applied);
   EXPECT_EQ(est.feature_matches, 0);
   EXPECT_GT(est.flow_vectors, 20);
-  EXPECT_LT(max_grid_error(est.H, small, ref.size()), 0.5);
+  EXPECT_LT(grid_displacement(est.H, small, ref.size()), 0.5);
   p.features_on_demand = false;
   CameraMotion every_frame(p);
   every_frame.set_reference(ref, {});
@@ -131,7 +116,7 @@ TEST_P(CameraMotionOn, ComputesFeaturesOnlyWhenFlowAloneCannotFit) {
   EXPECT_GT(both.feature_matches, 20);
   // RANSAC's inlier set among the flow vectors may differ with ORB's
   // matches in the draw; both fits are held to the same bound.
-  EXPECT_LT(max_grid_error(both.H, small, ref.size()), 0.5);
+  EXPECT_LT(grid_displacement(both.H, small, ref.size()), 0.5);
 
   // A quarter of the frame's width in one step: beyond LK's pyramid.
   const cv::Matx33d jump(1, 0, ref.cols / 4.0, 0, 1, 0, 0, 0, 1);
@@ -173,7 +158,7 @@ TEST_P(CameraMotionOn, IgnoresAMovingTargetInsideItsBox) {
   const Box in_cur{170, 170, 160, 140};
   const MotionEstimate est = cm.estimate(cur, {in_cur});
   ASSERT_TRUE(est.applied);
-  EXPECT_LT(max_grid_error(est.H, H, ref.size()), 0.5);
+  EXPECT_LT(grid_displacement(est.H, H, ref.size()), 0.5);
 }
 
 // The matcher of our own gives exactly the pairs that OpenCV's brute-force
@@ -243,7 +228,7 @@ TEST_P(CameraMotionOn, KeepsLastAcceptedHomographyWhenFitIsPoor) {
   ASSERT_TRUE(cm.estimate(warp(ref, H), {}).applied);
   const MotionEstimate blank = cm.estimate(cv::Mat(ref.size(), CV_8UC3, cv::Scalar(0, 0, 0)), {});
   EXPECT_FALSE(blank.applied);
-  EXPECT_LT(max_grid_error(blank.H, H, ref.size()), 0.5);
+  EXPECT_LT(grid_displacement(blank.H, H, ref.size()), 0.5);
 }
 
 MT_FOOTAGE_SUITE(CameraMotionOn, "vot_book");
