@@ -103,12 +103,14 @@ tracker:
     use_features: true     # ORB matches
     use_flow: true         # LK flow vectors
     orb_features: 100
-    orb_levels: 2
+    orb_levels: 1          # ORB pyramid levels (2: twice the cost, no better tracking)
     match_ratio: 0.8       # Lowe's ratio test
     flow_corners: 100
     flow_levels: 3
+    corner_level: 0        # pyramid level of the reference's corners (1: half size, cheaper)
     ransac_threshold: 1.5  # reprojection error, work pixels
     lo_ransac: false       # true: LO-RANSAC (more precise H, more failures); false: RHO
+    refit_rounds: 1        # refits of H on the flow vectors its refit explains (precision only)
     min_correspondences: 16 # fewer: decoupling not applied to the frame
     max_outlier_ratio: 0.5 # more rejected: not applied (the last H stands)
     box_margin: 0.3        # target boxes (grown by this) are not background

@@ -9,6 +9,7 @@ add_library(motiontrack_pipeline
   detector.cpp
   downscale.cpp
   geometry.cpp
+  homography_fit.cpp
   kalman_filter.cpp
   mask_segmenter.cpp
   model_files.cpp

@@ -8,6 +8,7 @@
 
 #include "pipeline/binary_match.h"
 #include "pipeline/downscale.h"
+#include "pipeline/homography_fit.h"
 
 namespace motiontrack {
 
@@ -17,8 +18,8 @@ constexpr int kFlowWindow = 11;
 
 CameraMotion::CameraMotion(const CameraMotionParams& params)
     : params_(params),
-      // Two pyramid levels cover the scale change between frames a few
-      // apart at a fraction of the cost of ORB's default eight.
+      // Frames a few apart hardly change scale: one pyramid level by default
+      // (orb_levels), not ORB's usual eight; two cost nearly twice as much.
       orb_(cv::ORB::create(params.orb_features, 1.2f, params.orb_levels, 15, 0, 2,
                            cv::ORB::FAST_SCORE, 15)) {}
 
@@ -88,11 +89,40 @@ void CameraMotion::adopt_current_as_reference() {
   ref_corners_.clear();
   ref_pyramid_.clear();
   if (params_.use_flow) {
-    cv::goodFeaturesToTrack(ref_grey_, ref_corners_, params_.flow_corners, 0.01, 8, cur_mask_);
     cv::buildOpticalFlowPyramid(ref_grey_, ref_pyramid_, cv::Size(kFlowWindow, kFlowWindow),
                                 params_.flow_levels - 1);
+    find_corners();
   }
   H_work_ = cv::Matx33d::eye();
+}
+
+void CameraMotion::find_corners() {
+  constexpr double kQuality = 0.01, kMinDistance = 8; // work-image pixels
+  if (params_.corner_level <= 0) {
+    cv::goodFeaturesToTrack(ref_grey_, ref_corners_, params_.flow_corners, kQuality, kMinDistance,
+                            cur_mask_);
+    return;
+  }
+  // The level's image: the LK pyramid's own (image and derivatives
+  // alternate in it), or halvings of the reference when the pyramid is
+  // shallower. A coarse pixel is background only when all its fine pixels are.
+  const int level = params_.corner_level;
+  cv::Mat image;
+  if (size_t(2 * level) < ref_pyramid_.size()) {
+    image = ref_pyramid_[size_t(2 * level)];
+  } else {
+    image = ref_grey_;
+    for (int l = 0; l < level; ++l)
+      cv::pyrDown(image, image);
+  }
+  cv::Mat coverage, mask;
+  cv::resize(cur_mask_, coverage, image.size(), 0, 0, cv::INTER_AREA);
+  cv::compare(coverage, 255, mask, cv::CMP_EQ);
+  const double up = double(1 << level);
+  cv::goodFeaturesToTrack(image, ref_corners_, params_.flow_corners, kQuality, kMinDistance / up,
+                          mask);
+  for (cv::Point2f& p : ref_corners_) // pyrDown's pixel x is the finer level's 2x
+    p *= float(up);
 }
 
 MotionEstimate CameraMotion::estimate(const cv::Mat& bgr, const std::vector<Box>& exclude) {
@@ -206,12 +236,29 @@ MotionEstimate CameraMotion::fit(const Correspondences& c) {
     for (int i = est.feature_matches; i < n; ++i)
       if (inlier[i])
         fs.push_back(src[i]), fd.push_back(dst[i]);
-    if (int(fs.size()) >= std::max(8, params_.min_correspondences / 2)) {
-      const cv::Mat refined = cv::findHomography(fs, fd, 0);
-      if (!refined.empty())
-        Hm = refined;
-    }
     H_work_ = cv::Matx33d(Hm);
+    const size_t enough = size_t(std::max(8, params_.min_correspondences / 2));
+    cv::Matx33d refined;
+    if (fs.size() >= enough && fit_homography_least_squares(fs, fd, refined)) {
+      H_work_ = refined;
+      // The consensus again, by the refit: RHO's inliers are those of its
+      // best 4-point sample, whose noise can leave true background vectors
+      // near the frame's edges outside the threshold. Which fits are applied
+      // does not change (that stays RHO's outlier test); only H's precision.
+      const double t2 = params_.ransac_threshold * params_.ransac_threshold;
+      for (int round = 0; round < params_.refit_rounds; ++round) {
+        std::vector<cv::Point2f> rs, rd;
+        for (int i = est.feature_matches; i < n; ++i) {
+          const cv::Point2d e = map_point(H_work_, src[i]) - cv::Point2d(dst[i]);
+          if (e.dot(e) <= t2)
+            rs.push_back(src[i]), rd.push_back(dst[i]);
+        }
+        if (rs == fs || rs.size() < enough || !fit_homography_least_squares(rs, rd, refined))
+          break;
+        H_work_ = refined;
+        fs = std::move(rs), fd = std::move(rd);
+      }
+    }
     est.applied = true;
     if (params_.static_ratio > 0) {
       int still = 0;

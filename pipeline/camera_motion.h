@@ -3,7 +3,8 @@
 // correspondences combined, as the paper does: ORB feature matches
 // (reference descriptors against the current frame's) and pyramidal
 // Lucas-Kanade flow vectors of the reference's corners; the final fit is
-// refined on the sub-pixel flow inliers. Target boxes, grown
+// refined on the sub-pixel flow inliers, and again on the flow vectors the
+// refit explains (refit_rounds). Target boxes, grown
 // by a margin, are excluded from both; RANSAC fits H on a downscaled grey
 // image and H is rescaled to full resolution. When correspondences are too
 // few or RANSAC rejects too many of them, decoupling is not applied to the
@@ -14,7 +15,9 @@
 // which costs up to 25x more at a non-integer factor (1.7 ms at 1210x681). ORB on demand
 // (features_on_demand: only on frames LK alone cannot fit) saves another 0.5 ms a frame but is off:
 // it raised the failures on the developer clips (BENCHMARKS.md), ORB's matches also being what
-// refuses a doubtful fit.
+// refuses a doubtful fit. ORB runs on one pyramid level (half the cost of two) and the
+// least-squares refit is our own (pipeline/homography_fit.h, the same H as OpenCV's at a fifth
+// of its cost), 2026-12-21.
 //
 // One instance per stream; called by one thread at a time. Not thread-safe
 // (it keeps the reference's features and the current frame's scratch).
@@ -34,19 +37,32 @@ struct CameraMotionParams {
   // cost half a detection (issue 11) with the tracking within noise, but the published H
   // twice as imprecise on known warps (BENCHMARKS.md, 2026-12-20).
   int work_width = 256;
-  bool use_features = true;      // ORB matches
-  bool use_flow = true;          // LK flow vectors
-  int orb_features = 100;        // ORB keypoints per frame
-  int orb_levels = 2;            // ORB pyramid levels
-  double match_ratio = 0.8;      // Lowe ratio test on Hamming distances
-  int flow_corners = 100;        // Shi-Tomasi corners of the reference for LK
-  int flow_levels = 3;           // LK pyramid levels
+  bool use_features = true; // ORB matches
+  bool use_flow = true;     // LK flow vectors
+  int orb_features = 100;   // ORB keypoints per frame
+  // ORB pyramid levels. 1 since 2026-12-21 (was 2): OpenCV's ORB costs nearly twice as much on
+  // two levels (0.42 against 0.23 ms at 256x192); frames a few apart hardly change scale, and
+  // the tracking stayed within noise (BENCHMARKS.md).
+  int orb_levels = 1;
+  double match_ratio = 0.8; // Lowe ratio test on Hamming distances
+  int flow_corners = 100;   // Shi-Tomasi corners of the reference for LK
+  int flow_levels = 3;      // LK pyramid levels
+  // The pyramid level of the reference whose Shi-Tomasi corners LK follows: 0, the work image;
+  // 1, its half (a quarter of the pixels: the corners cost a quarter as much), the corners
+  // scaled back to the work image, where LK follows them at full precision.
+  int corner_level = 0;
   double ransac_threshold = 1.5; // reprojection error, work-image pixels
   // The robust fit: false, RHO (PROSAC); true, OpenCV's USAC (LO-RANSAC: each new best model
   // is re-fitted on its inliers). LO-RANSAC is the more precise on known warps (90th percentile
   // 0.54 against 0.88 px) and cheaper, but its larger consensus lets more doubtful fits pass
   // max_outlier_ratio (chosen under RHO) and raised the failures (BENCHMARKS.md, 2026-12-20).
   bool lo_ransac = false;
+  // After the least-squares refit on RHO's flow inliers: this many rounds of taking the flow
+  // vectors within ransac_threshold of the refit as the inliers and fitting again (until the
+  // set stops changing). Precision only: which fits are applied is RHO's decision either way.
+  // 1 since 2026-12-21: on known warps the error's 90th percentile fell from 0.88 to 0.54 px and
+  // the worst from 3.2 to 1.5 px, the tracking within noise (BENCHMARKS.md).
+  int refit_rounds = 1;
   int min_correspondences = 16; // fewer: decoupling not applied
   // More rejected by RANSAC: not applied. 0.5 by cross-validation over
   // clips: 0.8 wins in sample (vot_car1) and loses on held-out clips.
@@ -101,6 +117,10 @@ public:
   explicit CameraMotion(const CameraMotionParams& params);
 
   bool has_reference() const { return !ref_grey_.empty(); }
+  // The reference's corners that LK follows, in work-image pixels.
+  const std::vector<cv::Point2f>& reference_corners() const { return ref_corners_; }
+  // Work-image pixels per frame pixel (of the last frame seen).
+  double work_scale() const { return scale_; }
   // Makes `bgr` the reference.
   void set_reference(const cv::Mat& bgr, const std::vector<Box>& exclude);
   // Makes the frame last passed to estimate() the reference, reusing its ORB
@@ -126,6 +146,8 @@ private:
   bool robust_fit(const std::vector<cv::Point2f>& src, const std::vector<cv::Point2f>& dst,
                   cv::Mat& H, std::vector<uchar>& inliers) const;
   void adopt_current_as_reference();
+  // The reference's corners for LK (after its pyramid is built).
+  void find_corners();
   cv::Mat background_mask(cv::Size size, const std::vector<Box>& exclude) const;
 
   CameraMotionParams params_;

@@ -193,8 +193,10 @@ void read_motion(Section s, CameraMotionParams& m) {
   s.get("match_ratio", m.match_ratio, 0.01, 1);
   s.get("flow_corners", m.flow_corners, 8, 100000);
   s.get("flow_levels", m.flow_levels, 1, 8);
+  s.get("corner_level", m.corner_level, 0, 3);
   s.get("ransac_threshold", m.ransac_threshold, 0.01, 100);
   s.get("lo_ransac", m.lo_ransac);
+  s.get("refit_rounds", m.refit_rounds, 0, 10);
   s.get("min_correspondences", m.min_correspondences, 4, 100000);
   s.get("max_outlier_ratio", m.max_outlier_ratio, 0, 1);
   s.get("box_margin", m.box_margin, 0, 5);

@@ -145,6 +145,33 @@ void add_method_options(CLI::App& app, mt::TrackerParams& p) {
       ->check(CLI::Range(64, 4096))
       ->group(g)
       ->capture_default_str();
+  app.add_option("--orb-levels", p.motion.orb_levels, "camera motion: ORB pyramid levels")
+      ->check(CLI::Range(1, 8))
+      ->group(g)
+      ->capture_default_str();
+  app.add_option("--orb-features", p.motion.orb_features, "camera motion: ORB keypoints per frame")
+      ->check(CLI::Range(8, 100000))
+      ->group(g)
+      ->capture_default_str();
+  app.add_option("--flow-levels", p.motion.flow_levels, "camera motion: LK pyramid levels")
+      ->check(CLI::Range(1, 8))
+      ->group(g)
+      ->capture_default_str();
+  app.add_option("--corner-level", p.motion.corner_level,
+                 "camera motion: the pyramid level of the reference's corners (0: the work image)")
+      ->check(CLI::Range(0, 3))
+      ->group(g)
+      ->capture_default_str();
+  app.add_option("--refit-rounds", p.motion.refit_rounds,
+                 "camera motion: rounds of refitting H on the flow vectors its refit explains")
+      ->check(CLI::Range(0, 10))
+      ->group(g)
+      ->capture_default_str();
+  app.add_option("--flow-corners", p.motion.flow_corners,
+                 "camera motion: the reference's corners followed by LK")
+      ->check(CLI::Range(8, 100000))
+      ->group(g)
+      ->capture_default_str();
   app.add_flag("--motion-features,!--no-motion-features", p.motion.use_features,
                "camera motion: use ORB matches")
       ->group(g);

@@ -26,17 +26,27 @@
 //     reference every 3 frames, the target's box kept out), over the first
 //     60 frames of a developer clip of each frame size (../shared or
 //     MOTIONTRACK_DATA; skipped without). mode 0: one INTER_AREA downscale
-//     (before issue 11, part 3); 1: the default (halvings, then bilinear);
+//     (before issue 11, part 3); 1: today's defaults (halvings, then bilinear);
 //     2: halvings and ORB on demand (off by default: more failures); 3: the
 //     default with LO-RANSAC (lo_ransac); 4: the default at a 160 px work
-//     width; 5: 160 px and LO-RANSAC (3-5 tried 2026-12-20, not adopted).
+//     width; 5: 160 px and LO-RANSAC (3-5 tried 2026-12-20, not adopted);
+//     6: ORB on one pyramid level; 7: that and LK on two levels; 8: ORB on
+//     one level, one refit round (refit_rounds) and the reference's corners
+//     from pyramid level 1; 9: ORB on one level and one refit round (the
+//     defaults since 2026-12-21); 10: ORB on two levels and one refit round;
+//     11: ORB on two levels, no refit (the defaults before). Modes 0 and 2-5
+//     run on two ORB levels with no refit, as measured on 2026-12-20.
 //     frame_s: seconds per frame.
 //   CameraMotionOnKnownWarps/<width>/<fit>: the estimate's error against a
 //     known homography (8 random hand-held warps of each developer clip's
 //     first frame; counters err_p50_px, err_p90_px, err_max_px: the worst
 //     grid displacement in frame pixels) at a work width, fit 0 = RHO (the
-//     default), 1 = LO-RANSAC (OpenCV's USAC); estimate_s: seconds per
-//     estimate.
+//     default before 2026-12-21, with ORB on two levels and no refit round),
+//     1 = LO-RANSAC (OpenCV's USAC), 2 = RHO with ORB on one
+//     level, 3 = that with one refit round and the corners of pyramid
+//     level 1, 4 = RHO and one refit round, 5 = ORB on one level and one
+//     refit round (the default since 2026-12-21; 2-5 tried that day);
+//     estimate_s: seconds per estimate.
 //   MaskInBox/<method>/<side>: one target's mask (0: colour, 1: grabcut) for
 //     a box of that many pixels a side on a 854x480 frame (a disc on a
 //     texture: DAVIS's frame size; 48 px is a pedestrian of the crowd clip).
@@ -237,11 +247,20 @@ static void StreamMotionOnClip(benchmark::State& state) {
     boxes.push_back(b ? std::vector<mt::Box>{*b} : std::vector<mt::Box>{});
   }
   mt::CameraMotionParams p;
+  const int mode = int(state.range(1));
+  // Each mode sets what it measures whatever today's defaults: 0 and 2-5 as
+  // measured on 2026-12-20, on two ORB levels and with no refit round.
+  p.orb_levels = mode == 1 ? p.orb_levels : (mode >= 6 && mode <= 9) ? 1 : 2;
+  p.refit_rounds = mode == 1 ? p.refit_rounds : (mode >= 8 && mode <= 10) ? 1 : 0;
   p.exact_area = state.range(1) == 0;
   p.features_on_demand = state.range(1) == 2;
   p.lo_ransac = state.range(1) == 3 || state.range(1) == 5;
-  if (state.range(1) >= 4)
+  if (state.range(1) == 4 || state.range(1) == 5)
     p.work_width = 160;
+  if (mode == 7)
+    p.flow_levels = 2;
+  if (mode == 8)
+    p.corner_level = 1;
   int applied = 0, with_features = 0, total = 0;
   for (auto _ : state) {
     mt::StreamMotion motion(p, true, 3);
@@ -259,7 +278,7 @@ static void StreamMotionOnClip(benchmark::State& state) {
   state.counters["with_orb"] = double(with_features) / total;
 }
 BENCHMARK(StreamMotionOnClip)
-    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1, 2, 3, 4, 5}})
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11}})
     ->Unit(benchmark::kMillisecond);
 
 // How close the estimate comes to a known camera motion: the first frame of
@@ -286,6 +305,10 @@ static void CameraMotionOnKnownWarps(benchmark::State& state) {
   mt::CameraMotionParams p;
   p.work_width = int(state.range(0));
   p.lo_ransac = state.range(1) == 1;
+  // Every configuration set in full, whatever today's defaults.
+  p.orb_levels = state.range(1) == 2 || state.range(1) == 3 || state.range(1) == 5 ? 1 : 2;
+  p.corner_level = state.range(1) == 3 ? 1 : 0;
+  p.refit_rounds = state.range(1) >= 3 ? 1 : 0;
   std::vector<double> errors;
   int applied = 0;
   bool first_pass = true;
@@ -324,6 +347,7 @@ static void CameraMotionOnKnownWarps(benchmark::State& state) {
 }
 BENCHMARK(CameraMotionOnKnownWarps)
     ->ArgsProduct({{256, 192, 160}, {0, 1}})
+    ->ArgsProduct({{256}, {2, 3, 4, 5}})
     ->Unit(benchmark::kMillisecond);
 
 static void MaskInBox(benchmark::State& state) {

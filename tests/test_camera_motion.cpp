@@ -69,27 +69,56 @@ TEST_P(CameraMotionOn, RecoversKnownWarp) {
     }
 }
 
-// LO-RANSAC (`lo_ransac: true`, off by default) against RHO (the default).
-// On this warp RHO settles on a 4-point sample's consensus (fewer inliers,
-// about 1 px off at a corner); LO-RANSAC re-fits its best models on their
-// inliers and keeps the whole background, within 0.5 px.
+// A hand-held warp on which RHO settles on a 4-point sample's consensus, and
+// the estimate of it by a fresh CameraMotion with these parameters.
+const cv::Matx33d kSampleBoundWarp(0.995, -0.012, -7.0, 0.012, 0.995, 4.0, -8e-6, 6e-6, 1.0);
+
+MotionEstimate estimate_of_warp(const cv::Mat& ref, const cv::Matx33d& H,
+                                const CameraMotionParams& p) {
+  CameraMotion cm(p);
+  cm.set_reference(ref, {});
+  return cm.estimate(warp(ref, H), {});
+}
+
+// LO-RANSAC (`lo_ransac: true`, off by default) against RHO with no refit
+// round. On this warp RHO settles on a 4-point sample's consensus (fewer
+// inliers, about 1 px off at a corner); LO-RANSAC re-fits its best models on
+// their inliers and keeps the whole background, within 0.5 px.
 TEST_P(CameraMotionOn, LoRansacKeepsTheWholeConsensus) {
   const cv::Mat ref = first_frame();
   ASSERT_FALSE(ref.empty());
-  const cv::Matx33d H(0.995, -0.012, -7.0, 0.012, 0.995, 4.0, -8e-6, 6e-6, 1.0);
-  const cv::Mat cur = warp(ref, H);
+  const cv::Matx33d& H = kSampleBoundWarp;
   MotionEstimate est[2];
   for (const bool lo_ransac : {true, false}) {
     CameraMotionParams p;
     p.lo_ransac = lo_ransac;
-    CameraMotion cm(p);
-    cm.set_reference(ref, {});
-    est[lo_ransac] = cm.estimate(cur, {});
+    p.refit_rounds = 0;
+    est[lo_ransac] = estimate_of_warp(ref, H, p);
     ASSERT_TRUE(est[lo_ransac].applied) << "lo_ransac " << lo_ransac;
   }
   EXPECT_LT(grid_displacement(est[1].H, H, ref.size()), 0.5);
   EXPECT_LT(grid_displacement(est[0].H, H, ref.size()), 1.5);
   EXPECT_GE(est[1].inliers, est[0].inliers);
+  EXPECT_LE(grid_displacement(est[1].H, H, ref.size()), grid_displacement(est[0].H, H, ref.size()));
+}
+
+// refit_rounds (1 by default): on the same warp, RHO's fit refitted on the
+// flow vectors its least-squares refit explains comes as close as
+// LO-RANSAC's, while RHO's consensus, and so whether the fit is applied,
+// stays as it was.
+TEST_P(CameraMotionOn, RefittingOnTheRefitsConsensusMakesRhoPrecise) {
+  const cv::Mat ref = first_frame();
+  ASSERT_FALSE(ref.empty());
+  const cv::Matx33d& H = kSampleBoundWarp;
+  MotionEstimate est[2];
+  for (const int rounds : {0, 1}) {
+    CameraMotionParams p;
+    p.refit_rounds = rounds;
+    est[rounds] = estimate_of_warp(ref, H, p);
+    ASSERT_TRUE(est[rounds].applied) << "rounds " << rounds;
+  }
+  EXPECT_EQ(est[1].inliers, est[0].inliers);
+  EXPECT_LT(grid_displacement(est[1].H, H, ref.size()), 0.5);
   EXPECT_LE(grid_displacement(est[1].H, H, ref.size()), grid_displacement(est[0].H, H, ref.size()));
 }
 
@@ -159,6 +188,43 @@ TEST_P(CameraMotionOn, IgnoresAMovingTargetInsideItsBox) {
   const MotionEstimate est = cm.estimate(cur, {in_cur});
   ASSERT_TRUE(est.applied);
   EXPECT_LT(grid_displacement(est.H, H, ref.size()), 0.5);
+}
+
+// corner_level 1: the reference's corners found on the half-size level of
+// its pyramid (a quarter of the cost), scaled back. They keep to the
+// background and to the minimum distance on the work image, and LK's vectors
+// from them fit a known warp as precisely as the default's. Level 3, deeper
+// than the 3-level pyramid, is made by halvings; on its 32 px image only the
+// background rule and the spacing are held.
+TEST_P(CameraMotionOn, CornersOfACoarserLevelKeepToTheBackgroundAndFitAsPrecisely) {
+  const cv::Mat ref = first_frame();
+  ASSERT_FALSE(ref.empty());
+  const cv::Matx33d H(1.008, -0.01, 6.0, 0.01, 1.008, -4.0, 6e-6, -4e-6, 1.0);
+  const cv::Mat cur = warp(ref, H);
+  const Box target{200, 150, 160, 140};
+  for (const int level : {0, 1, 2, 3}) {
+    CameraMotionParams p;
+    p.use_features = false; // LK's vectors alone decide
+    p.corner_level = level;
+    CameraMotion cm(p);
+    cm.set_reference(ref, {target});
+    const auto& corners = cm.reference_corners();
+    EXPECT_GT(corners.size(), level < 2 ? 60u : level < 3 ? 40u : 10u) << "level " << level;
+    const double s = cm.work_scale(), mx = target.w * p.box_margin, my = target.h * p.box_margin;
+    const cv::Rect2d kept_out((target.x - mx) * s, (target.y - my) * s, (target.w + 2 * mx) * s,
+                              (target.h + 2 * my) * s);
+    for (size_t i = 0; i < corners.size(); ++i) {
+      EXPECT_FALSE(kept_out.contains(corners[i])) << "level " << level << " " << corners[i];
+      for (size_t j = 0; j < i; ++j)
+        EXPECT_GE(cv::norm(corners[i] - corners[j]), 8.0 - 1e-4) << "level " << level;
+    }
+    if (level == 3)
+      continue;
+    const MotionEstimate est = cm.estimate(cur, {map_box(H, target)});
+    ASSERT_TRUE(est.applied) << "level " << level;
+    EXPECT_GT(est.flow_vectors, 30) << "level " << level;
+    EXPECT_LT(grid_displacement(est.H, H, ref.size()), 0.5) << "level " << level;
+  }
 }
 
 // The matcher of our own gives exactly the pairs that OpenCV's brute-force

@@ -1,6 +1,7 @@
 // The YAML config: the shipped default loads, and bad files are refused
 // with the file, line and key named.
 #include <filesystem>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -42,6 +43,10 @@ TEST(Config, ShippedDefaultLoadsWithTheDocumentedValues) {
   EXPECT_EQ(c.tracker.motion.features_on_demand, d.motion.features_on_demand);
   EXPECT_EQ(c.tracker.motion.exact_area, d.motion.exact_area);
   EXPECT_EQ(c.tracker.motion.lo_ransac, d.motion.lo_ransac);
+  EXPECT_EQ(c.tracker.motion.orb_levels, d.motion.orb_levels);
+  EXPECT_EQ(c.tracker.motion.flow_levels, d.motion.flow_levels);
+  EXPECT_EQ(c.tracker.motion.corner_level, d.motion.corner_level);
+  EXPECT_EQ(c.tracker.motion.refit_rounds, d.motion.refit_rounds);
   EXPECT_EQ(c.streams[0].mask_method, StreamParams{}.mask_method);
   EXPECT_EQ(c.pipeline.queue_capacity, LivePipelineParams{}.queue_capacity);
   EXPECT_EQ(c.dds.domain, DdsConfig{}.domain);
@@ -216,6 +221,29 @@ TEST(Config, ReadsTheRobustFitAndRefusesAValueThatIsNotABoolean) {
         refusal(std::string("tracker:\n  camera_motion:\n    lo_ransac: ") + bad + "\n" + kStream);
     EXPECT_NE(e.find("bad.yaml:3:"), std::string::npos) << bad << " → " << e;
     EXPECT_NE(e.find("tracker.camera_motion.lo_ransac: "), std::string::npos) << bad << " → " << e;
+  }
+}
+
+// The level of the reference's corners and the refit's rounds (2026-12-21):
+// read where given, refused outside their ranges (0-3, 0-10) or when not an
+// integer, naming the path and line.
+TEST(Config, ReadsTheCornerLevelAndRefitRoundsAndRefusesValuesOutsideTheirRanges) {
+  for (const auto& [key, good, out_of_range] :
+       {std::tuple{"corner_level", 2, "4"}, std::tuple{"refit_rounds", 3, "11"}}) {
+    const ServerConfig c = parse_config(std::string("tracker:\n  camera_motion:\n    ") + key +
+                                            ": " + std::to_string(good) + "\n" + kStream,
+                                        "f.yaml");
+    EXPECT_EQ(std::string(key) == "corner_level" ? c.tracker.motion.corner_level
+                                                 : c.tracker.motion.refit_rounds,
+              good);
+    for (const char* bad :
+         {"-1", out_of_range, "1.5", "one", "[1]", "{a: 1}", "\"\"", "99999999999999"}) {
+      const std::string e = refusal(std::string("tracker:\n  camera_motion:\n    ") + key + ": " +
+                                    bad + "\n" + kStream);
+      EXPECT_NE(e.find("bad.yaml:3:"), std::string::npos) << key << " " << bad << " → " << e;
+      EXPECT_NE(e.find(std::string("tracker.camera_motion.") + key + ": "), std::string::npos)
+          << bad << " → " << e;
+    }
   }
 }
 

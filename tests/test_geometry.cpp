@@ -4,9 +4,11 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "pipeline/crop.h"
+#include "pipeline/homography_fit.h"
 #include "pipeline/score_window.h"
 
 namespace motiontrack {
@@ -67,6 +69,73 @@ TEST(Geometry, JacobianMatchesFiniteDifferences) {
   EXPECT_NEAR(J(1, 0), dx.y, 1e-6);
   EXPECT_NEAR(J(0, 1), dy.x, 1e-6);
   EXPECT_NEAR(J(1, 1), dy.y, 1e-6);
+}
+
+// Point pairs through a hand-held camera's homography on a 256x192 work
+// image, with Gaussian noise of `sigma` px on the destinations.
+void pairs_through(const cv::Matx33d& H, double sigma, int n, std::vector<cv::Point2f>& src,
+                   std::vector<cv::Point2f>& dst) {
+  cv::RNG rng(7);
+  src.clear(), dst.clear();
+  for (int i = 0; i < n; ++i) {
+    const cv::Point2d p(rng.uniform(0.0, 256.0), rng.uniform(0.0, 192.0));
+    const cv::Point2d q = map_point(H, p);
+    src.emplace_back(p);
+    dst.emplace_back(float(q.x + rng.gaussian(sigma)), float(q.y + rng.gaussian(sigma)));
+  }
+}
+
+double reprojection_error(const cv::Matx33d& H, const std::vector<cv::Point2f>& src,
+                          const std::vector<cv::Point2f>& dst) {
+  double e = 0;
+  for (size_t i = 0; i < src.size(); ++i) {
+    const cv::Point2d d = map_point(H, src[i]) - cv::Point2d(dst[i]);
+    e += d.dot(d);
+  }
+  return e;
+}
+
+const cv::Matx33d kHandHeld(1.012, -0.015, 4.2, 0.013, 0.995, -2.7, 2e-5, -1.5e-5, 1);
+
+TEST(HomographyFit, RecoversAnExactHomography) {
+  std::vector<cv::Point2f> src, dst;
+  pairs_through(kHandHeld, 0.0, 40, src, dst);
+  cv::Matx33d H;
+  ASSERT_TRUE(fit_homography_least_squares(src, dst, H));
+  // The points are float: the exact H is found to their rounding.
+  EXPECT_LT(grid_displacement(H, kHandHeld, {256, 192}), 1e-3);
+  EXPECT_DOUBLE_EQ(H(2, 2), 1.0);
+}
+
+TEST(HomographyFit, FindsOpenCVsLeastSquaresMinimumOnNoisyPoints) {
+  for (const double sigma : {0.2, 0.7, 2.0}) {
+    std::vector<cv::Point2f> src, dst;
+    pairs_through(kHandHeld, sigma, 100, src, dst);
+    cv::Matx33d ours;
+    ASSERT_TRUE(fit_homography_least_squares(src, dst, ours));
+    const cv::Matx33d opencv(cv::findHomography(src, dst, 0));
+    // The same objective: ours is at least as low, and the two fits send
+    // the work image's points to the same places.
+    EXPECT_LE(reprojection_error(ours, src, dst), reprojection_error(opencv, src, dst) * (1 + 1e-9))
+        << "sigma " << sigma;
+    EXPECT_LT(grid_displacement(ours, opencv, {256, 192}), 1e-5) << "sigma " << sigma;
+    EXPECT_GT(grid_displacement(ours, kHandHeld, {256, 192}), 0.0); // the noise is fitted
+  }
+}
+
+TEST(HomographyFit, RefusesPointsThatDoNotDetermineAHomography) {
+  const cv::Matx33d untouched(2, 0, 0, 0, 2, 0, 0, 0, 1);
+  cv::Matx33d H = untouched;
+  std::vector<cv::Point2f> src{{0, 0}, {10, 0}, {0, 10}}, dst = src;
+  EXPECT_FALSE(fit_homography_least_squares(src, dst, H)) << "three pairs";
+  src.push_back({10, 10});
+  EXPECT_FALSE(fit_homography_least_squares(src, dst, H)) << "sizes differ";
+  std::vector<cv::Point2f> line, same(12, cv::Point2f(5, 5));
+  for (int i = 0; i < 12; ++i)
+    line.emplace_back(float(i), float(2 * i));
+  EXPECT_FALSE(fit_homography_least_squares(line, line, H)) << "collinear";
+  EXPECT_FALSE(fit_homography_least_squares(same, same, H)) << "one point";
+  EXPECT_EQ(cv::norm(cv::Mat(H), cv::Mat(untouched)), 0.0);
 }
 
 TEST(ScoreWindow, StandardWindowIsNumpyHanningOuter) {

@@ -1,14 +1,20 @@
 #!/usr/bin/env python3
 """Unit checks of the statistics scripts that the tracker's decisions rest on:
-eval-stats.py's bootstrap within clips, and cross-validate.py's choice and rule."""
+eval-stats.py's bootstrap within clips, cross-validate.py's choice and rule,
+and crowd-summary.py's mean and spread over replicates."""
+import io
+import json
 import os
 import sys
+import tempfile
 import unittest
+from contextlib import redirect_stdout
 from importlib import import_module
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
 stats = import_module("eval-stats")
 cv = import_module("cross-validate")
+crowd = import_module("crowd-summary")
 
 
 class BootstrapWithinClips(unittest.TestCase):
@@ -65,6 +71,22 @@ class CrossValidationRule(unittest.TestCase):
         self.assertEqual(cv.best_value(score, clips, ["a", "b"], "a", "x"), "a")
         tie = {"a": {"x": 0.5}, "b": {"x": 0.5}}
         self.assertEqual(cv.best_value(tie, ["x"], ["a", "b"], "a", None), "a")
+
+
+class CrowdSummary(unittest.TestCase):
+    def test_mean_and_spread_of_the_whole_clip_over_replicates(self):
+        with tempfile.TemporaryDirectory() as d:
+            for k, (acc, swaps) in enumerate([(0.6, 100), (0.7, 110)]):
+                run = {"variants": {"full": {"sequences": {
+                    "clip": {"accuracy": acc, "eao": 0.2, "failures": 10 + k, "id_swaps": swaps},
+                    "clip/id1": {"accuracy": 0.0, "eao": 0.0, "failures": 99, "id_swaps": 0}}}}}
+                json.dump(run, open(os.path.join(d, f"r-{k}.json"), "w"))
+            out = io.StringIO()
+            sys.argv = ["crowd-summary.py", f"x={d}/r-*.json"]
+            with redirect_stdout(out):
+                crowd.main()
+        row = out.getvalue().splitlines()[-1]
+        self.assertEqual(row, "| x | 2 | 0.650 ± 0.071 | 0.200 ± 0.000 | 10.5 ± 0.7 | 105.0 ± 7.1 |")
 
 
 if __name__ == "__main__":
