@@ -22,6 +22,7 @@ add_library(motiontrack_pipeline
   onnx/protobuf_wire.cpp
   onnx/xnnpack_program.cpp
   score_window.cpp
+  shi_tomasi.cpp
   stream_motion.cpp
   stream_tracker.cpp
   synthetic_scene.cpp)
@@ -30,6 +31,9 @@ target_link_libraries(motiontrack_pipeline
   PRIVATE motiontrack_xnnpack)
 target_compile_definitions(motiontrack_pipeline
   PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The corners' eigenvalue loop takes a square root per pixel: without errno
+# (never read), the compiler can vectorise it.
+set_source_files_properties(shi_tomasi.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 
 # motiontrack_eval: sequences, the VOT protocol, metrics and plots.
 add_library(motiontrack_eval

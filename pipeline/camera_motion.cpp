@@ -9,6 +9,7 @@
 #include "pipeline/binary_match.h"
 #include "pipeline/downscale.h"
 #include "pipeline/homography_fit.h"
+#include "pipeline/shi_tomasi.h"
 
 namespace motiontrack {
 
@@ -99,8 +100,8 @@ void CameraMotion::adopt_current_as_reference() {
 void CameraMotion::find_corners() {
   constexpr double kQuality = 0.01, kMinDistance = 8; // work-image pixels
   if (params_.corner_level <= 0) {
-    cv::goodFeaturesToTrack(ref_grey_, ref_corners_, params_.flow_corners, kQuality, kMinDistance,
-                            cur_mask_);
+    shi_tomasi_.detect(ref_grey_, cur_mask_, params_.flow_corners, kQuality, kMinDistance,
+                       ref_corners_);
     return;
   }
   // The level's image: the LK pyramid's own (image and derivatives
@@ -119,8 +120,7 @@ void CameraMotion::find_corners() {
   cv::resize(cur_mask_, coverage, image.size(), 0, 0, cv::INTER_AREA);
   cv::compare(coverage, 255, mask, cv::CMP_EQ);
   const double up = double(1 << level);
-  cv::goodFeaturesToTrack(image, ref_corners_, params_.flow_corners, kQuality, kMinDistance / up,
-                          mask);
+  shi_tomasi_.detect(image, mask, params_.flow_corners, kQuality, kMinDistance / up, ref_corners_);
   for (cv::Point2f& p : ref_corners_) // pyrDown's pixel x is the finer level's 2x
     p *= float(up);
 }

@@ -17,7 +17,8 @@
 // it raised the failures on the developer clips (BENCHMARKS.md), ORB's matches also being what
 // refuses a doubtful fit. ORB runs on one pyramid level (half the cost of two) and the
 // least-squares refit is our own (pipeline/homography_fit.h, the same H as OpenCV's at a fifth
-// of its cost), 2026-12-21.
+// of its cost), and so are the reference's corners (pipeline/shi_tomasi.h, OpenCV's corners),
+// 2026-12-21.
 //
 // One instance per stream; called by one thread at a time. Not thread-safe
 // (it keeps the reference's features and the current frame's scratch).
@@ -29,6 +30,7 @@
 #include <opencv2/features2d.hpp>
 
 #include "pipeline/geometry.h"
+#include "pipeline/shi_tomasi.h"
 
 namespace motiontrack {
 
@@ -160,6 +162,7 @@ private:
   std::vector<cv::KeyPoint> ref_keys_;
   cv::Mat ref_desc_;
   std::vector<cv::Point2f> ref_corners_;
+  ShiTomasiCorners shi_tomasi_;             // finds them (OpenCV's corners, its buffers kept)
   cv::Matx33d H_work_ = cv::Matx33d::eye(); // last accepted, work resolution
 
   // The frame last passed to estimate() (or set_reference()).

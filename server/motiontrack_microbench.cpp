@@ -21,6 +21,8 @@
 //     correspondences (3), LK flow only (1), ORB only (2), neither (0: the
 //     grey conversion, downscale and mask alone); CameraMotionReference: a
 //     frame made the reference (once per slice of n frames).
+//   ShiTomasiOnWorkImage/<impl>: the reference's corners at the work size,
+//     0 ours (pipeline/shi_tomasi), 1 OpenCV's goodFeaturesToTrack.
 //   StreamMotionOnClip/<clip>/<mode>: the camera motion of a stream as the
 //     tracker runs it (StreamMotion: a frame's correspondences and fit, a new
 //     reference every 3 frames, the target's box kept out), over the first
@@ -68,6 +70,7 @@
 #include "pipeline/geometry.h"
 #include "pipeline/mask_segmenter.h"
 #include "pipeline/onnx/clip_rewrite.h"
+#include "pipeline/shi_tomasi.h"
 #include "pipeline/stream_motion.h"
 #include "pipeline/synthetic_scene.h"
 
@@ -223,6 +226,30 @@ static void CameraMotionReference(benchmark::State& state) {
     motion.set_reference(frame, scene.truth(0));
 }
 BENCHMARK(CameraMotionReference)->Unit(benchmark::kMillisecond);
+
+// The reference's Shi-Tomasi corners on the synthetic scene's frame at the
+// work size (256x192), a box masked out as camera motion does: 0, ours
+// (pipeline/shi_tomasi); 1, OpenCV's goodFeaturesToTrack. The same corners.
+static void ShiTomasiOnWorkImage(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const mt::SyntheticScene scene{mt::SyntheticSceneParams{}};
+  cv::Mat grey, work;
+  cv::cvtColor(scene.frame(0), grey, cv::COLOR_BGR2GRAY);
+  cv::resize(grey, work, cv::Size(256, 192), 0, 0, cv::INTER_AREA);
+  cv::Mat mask(work.size(), CV_8U, cv::Scalar(255));
+  mask(cv::Rect(80, 60, 60, 50)).setTo(0);
+  mt::ShiTomasiCorners ours;
+  std::vector<cv::Point2f> corners;
+  for (auto _ : state) {
+    if (state.range(0) == 0)
+      ours.detect(work, mask, 100, 0.01, 8, corners);
+    else
+      cv::goodFeaturesToTrack(work, corners, 100, 0.01, 8, mask);
+    benchmark::DoNotOptimize(corners.data());
+  }
+  state.counters["corners"] = double(corners.size());
+}
+BENCHMARK(ShiTomasiOnWorkImage)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 namespace {
 const char* const kMotionClips[] = {"vot_ball1", "vot_traffic", "davis_dog", "vot_car1",

@@ -2,6 +2,7 @@
 #include "pipeline/camera_motion.h"
 
 #include <chrono>
+#include <tuple>
 
 #include <gtest/gtest.h>
 #include <opencv2/features2d.hpp>
@@ -9,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "pipeline/geometry.h"
+#include "pipeline/shi_tomasi.h"
 #include "tests/synthetic_footage.h"
 
 namespace motiontrack {
@@ -274,6 +276,69 @@ TEST(RatioMatches, TiesGoToTheFirstAsInOpenCv) {
   EXPECT_TRUE(ratio_matches(one, one, 0.8).empty());
   EXPECT_THROW(ratio_matches(cv::Mat(2, 12, CV_8U), cv::Mat(2, 12, CV_8U), 0.8),
                std::invalid_argument);
+}
+
+// The corners of our own are OpenCV's goodFeaturesToTrack's, the same list
+// in the same order: on the footage at the work size and at full size, with
+// and without a mask, on a view into a larger image (whose borders are its
+// own, mirrored, as on a copy), with the settings camera motion uses and
+// others.
+std::vector<cv::Point2f> opencv_corners(const cv::Mat& grey, const cv::Mat& mask, int max_corners,
+                                        double quality, double min_distance) {
+  std::vector<cv::Point2f> c;
+  cv::goodFeaturesToTrack(grey, c, max_corners, quality, min_distance, mask);
+  return c;
+}
+
+TEST_P(CameraMotionOn, ShiTomasiCornersAreOpenCvsGoodFeaturesToTrack) {
+  const cv::Mat frame = first_frame();
+  ASSERT_FALSE(frame.empty());
+  cv::Mat grey, work;
+  cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+  cv::resize(grey, work, cv::Size(256, grey.rows * 256 / grey.cols), 0, 0, cv::INTER_AREA);
+  ShiTomasiCorners ours;
+  for (const cv::Mat& img : {work, grey, cv::Mat(grey, cv::Rect(7, 5, 301, 203))}) {
+    cv::Mat mask(img.size(), CV_8U, cv::Scalar(255));
+    mask(cv::Rect(img.cols / 3, img.rows / 4, img.cols / 3, img.rows / 2)).setTo(0);
+    for (const cv::Mat& m : {cv::Mat(), mask})
+      for (const auto& [max_corners, quality, min_distance] : {std::tuple{100, 0.01, 8.0},
+                                                               {0, 0.05, 3.0},
+                                                               {50, 0.01, 0.0},
+                                                               {300, 0.001, 1.5},
+                                                               {200, 0.01, 2.5}}) {
+        std::vector<cv::Point2f> c;
+        ours.detect(img, m, max_corners, quality, min_distance, c);
+        // A view's borders are its own, mirrored: OpenCV's on a copy of it.
+        const auto expected = opencv_corners(img.clone(), m, max_corners, quality, min_distance);
+        EXPECT_FALSE(expected.empty());
+        EXPECT_EQ(c, expected) << img.size() << " mask " << !m.empty() << " max " << max_corners
+                               << " quality " << quality << " distance " << min_distance;
+      }
+  }
+}
+
+TEST(ShiTomasiCorners, FindOpenCvsCornersOnNoiseAndNoneWhereThereAreNone) {
+  ShiTomasiCorners ours;
+  std::vector<cv::Point2f> c;
+  cv::RNG rng(11);
+  for (const cv::Size size : {cv::Size(64, 48), cv::Size(17, 9), cv::Size(3, 3)}) {
+    cv::Mat noise(size, CV_8U);
+    rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+    ours.detect(noise, {}, 40, 0.01, 4, c);
+    EXPECT_EQ(c, opencv_corners(noise, {}, 40, 0.01, 4)) << size;
+  }
+  ours.detect(cv::Mat(40, 40, CV_8U, cv::Scalar(90)), {}, 10, 0.01, 4, c);
+  EXPECT_TRUE(c.empty()) << "a flat image";
+  ours.detect(cv::Mat(2, 40, CV_8U, cv::Scalar(90)), {}, 10, 0.01, 4, c);
+  EXPECT_TRUE(c.empty()) << "no interior pixel";
+  cv::Mat checker(40, 40, CV_8U);
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 40; ++x)
+      checker.at<uchar>(y, x) = ((x / 8 + y / 8) % 2) * 200;
+  ours.detect(checker, cv::Mat(40, 40, CV_8U, cv::Scalar(0)), 10, 0.01, 4, c);
+  EXPECT_TRUE(c.empty()) << "a mask that allows nothing";
+  ours.detect(checker, {}, 10, 0.01, 4, c);
+  EXPECT_EQ(c, opencv_corners(checker, {}, 10, 0.01, 4)) << "equal values: ties";
 }
 
 TEST(CameraMotion, FallsBackOnFeaturelessFrame) {
