@@ -9,7 +9,9 @@
 //
 // 1. The detector-bound limit, measured first in the same run: one NanoTrack
 //    detection on one thread takes d ms (median), so the machine can do at
-//    most cores × 1000 / d target-frames per second.
+//    most cores × 1000 / d target-frames per second. Reported beside it, not
+//    judged: the same with every core detecting at once, the limit the
+//    machine's own scaling leaves.
 // 2. Saturation: an N×M offered well above that limit; the sustained
 //    target-frames per second must reach ≥ 85 % of it.
 // 3. 70 % load: N×M chosen to offer 70 % of the limit; zero drops and p99
@@ -66,20 +68,30 @@ double quantile(std::vector<double> v, double q) {
 }
 
 // Every capture-to-publish latency, exactly (not the histogram's buckets),
-// from the moment `armed` is set (after the warm-up).
+// from the moment `armed` is set (after the warm-up), with when and where
+// each frame was captured, so that the slowest can be told apart: one
+// stream's or all of them at once, in step with the clip's loop or not.
+struct LatencySample {
+  int64_t capture_ns = 0;
+  double ms = 0;
+  std::string stream;
+  int64_t sequence = 0; // the frame's number in the looped clip
+};
+
 class LatencySink final : public mt::TrackSink {
 public:
   void on_frame(const mt::FrameTracks& f) override {
     if (!armed.load(std::memory_order_relaxed))
       return;
     std::lock_guard lock(mu_);
-    latency_ms_.push_back(double(f.publish_ns - f.capture_ns) * 1e-6);
+    samples_.push_back(
+        {f.capture_ns, double(f.publish_ns - f.capture_ns) * 1e-6, f.stream_id, f.sequence});
     target_frames_ += f.tracks.size();
     frames_[f.stream_id]++;
   }
-  std::vector<double> latencies() {
+  std::vector<LatencySample> samples() {
     std::lock_guard lock(mu_);
-    return latency_ms_;
+    return samples_;
   }
   uint64_t target_frames() {
     std::lock_guard lock(mu_);
@@ -93,7 +105,7 @@ public:
 
 private:
   std::mutex mu_;
-  std::vector<double> latency_ms_;
+  std::vector<LatencySample> samples_;
   uint64_t target_frames_ = 0;
   std::map<std::string, uint64_t> frames_;
 };
@@ -167,6 +179,33 @@ private:
   mt::SearchRequest q_;
 };
 
+// The same detections on every core at once, one detector per thread: the
+// median over all of them. One thread alone has the memory bus and the
+// shared cache to itself, and on a virtual machine it may run on the one
+// core that is not being lent elsewhere at that moment; all cores at once
+// is what the pipeline gets. Beside the one-thread figure it tells how much
+// of a shortfall at saturation is the machine's own scaling.
+class AllCoreCalibration {
+public:
+  AllCoreCalibration(const mt::DetectorParams& dp, const std::string& data, int cores) {
+    for (int i = 0; i < cores; ++i)
+      each_.push_back(std::make_unique<DetectorCalibration>(dp, data));
+  }
+
+  double median_ms(int repeats) {
+    std::vector<double> medians(each_.size());
+    std::vector<std::thread> threads;
+    for (size_t i = 0; i < each_.size(); ++i)
+      threads.emplace_back([&, i] { medians[i] = each_[i]->median_ms(repeats); });
+    for (auto& t : threads)
+      t.join();
+    return quantile(medians, 0.5);
+  }
+
+private:
+  std::vector<std::unique_ptr<DetectorCalibration>> each_;
+};
+
 struct Result {
   int streams = 0, targets = 0;
   double seconds = 0;
@@ -179,6 +218,11 @@ struct Result {
   double fps = 25;
   std::array<double, 2> detector_ms{}; // calibration before and after the run
   double limit = 0;                    // cores × 1000 / the faster of the two
+  // The same with every core detecting at once (AllCoreCalibration).
+  std::array<double, 2> detector_ms_all_cores{};
+  double limit_all_cores = 0;
+  std::vector<LatencySample> slowest; // the slowest frames, slowest first
+  int64_t armed_ns = 0;               // when measuring began (steady clock)
   int attempts = 1;
   bool steady = true; // the two calibrations agreed within 10 %
   json to_json() const {
@@ -198,8 +242,20 @@ struct Result {
             {"fps", fps},
             {"detector_ms_before_after", detector_ms},
             {"limit_target_fps", limit},
+            {"detector_ms_all_cores_before_after", detector_ms_all_cores},
+            {"limit_all_cores_target_fps", limit_all_cores},
+            {"slowest_frames", slowest_json()},
             {"attempts", attempts},
             {"steady", steady}};
+  }
+  json slowest_json() const {
+    json a = json::array();
+    for (const auto& f : slowest)
+      a.push_back({{"captured_s", double(f.capture_ns - armed_ns) * 1e-9},
+                   {"stream", f.stream},
+                   {"sequence", f.sequence},
+                   {"latency_ms", f.ms}});
+    return a;
   }
 };
 
@@ -234,6 +290,8 @@ Result run(int n, int m, const Clip& clip, const mt::DetectorParams& dp, double 
   const auto before = p.status();
   const double cpu0 = cpu_seconds();
   const auto t0 = std::chrono::steady_clock::now();
+  const int64_t armed_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(t0.time_since_epoch()).count();
   sink->armed = true;
   std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
   sink->armed = false;
@@ -260,9 +318,18 @@ Result run(int n, int m, const Clip& clip, const mt::DetectorParams& dp, double 
     r.fps_min = std::min(r.fps_min, fps);
     r.fps_mean += fps / n;
   }
-  const auto lat = sink->latencies();
+  auto samples = sink->samples();
+  std::vector<double> lat;
+  for (const auto& x : samples)
+    lat.push_back(x.ms);
   r.p50_ms = quantile(lat, 0.5);
   r.p99_ms = quantile(lat, 0.99);
+  // The eight slowest frames: what the top of the distribution is made of.
+  const size_t worst = std::min(samples.size(), size_t(8));
+  std::partial_sort(samples.begin(), samples.begin() + ptrdiff_t(worst), samples.end(),
+                    [](const auto& a, const auto& b) { return a.ms > b.ms; });
+  r.slowest.assign(samples.begin(), samples.begin() + ptrdiff_t(worst));
+  r.armed_ns = armed_ns;
   r.realtime = r.dropped == 0 && r.fps_min >= 0.99 * fps;
   spdlog::info("{}x{} at {:.1f} fps: offered {:.0f} tf/s, sustained {:.1f} tf/s, fps min {:.1f}, "
                "dropped {} of {}, "
@@ -319,6 +386,7 @@ int main(int argc, char** argv) {
     const Clip clip = make_clip(data, work);
     DetectorCalibration calibration(dp, data);
     const int cores = int(std::max(1u, std::thread::hardware_concurrency()));
+    AllCoreCalibration all_cores(dp, data, cores);
 
     // This shared machine's speed drifts, at times by tens of per cent within
     // a minute. So every run is bracketed by a detector calibration (100
@@ -340,12 +408,19 @@ int main(int argc, char** argv) {
     const auto steady_run = [&](int n, int m, const std::function<double(double)>& fps_for_limit) {
       Result r;
       for (int attempt = 1; attempt <= kAttempts; ++attempt) {
+        const double a0 = all_cores.median_ms(100);
         const double d0 = calibration.median_ms(100);
         const double fps = fps_for_limit(cores * 1000.0 / d0);
         r = run(n, m, clip, dp, warmup, seconds, workers, fps);
         const double d1 = calibration.median_ms(100);
+        const double a1 = all_cores.median_ms(100);
         r.detector_ms = {d0, d1};
         r.limit = cores * 1000.0 / std::min(d0, d1);
+        r.detector_ms_all_cores = {a0, a1};
+        r.limit_all_cores = cores * 1000.0 / std::min(a0, a1);
+        spdlog::info(
+            "  detector {:.2f} → {:.2f} ms alone, {:.2f} → {:.2f} ms on all {} cores at once", d0,
+            d1, a0, a1, cores);
         r.attempts = attempt;
         r.steady = std::abs(d1 / d0 - 1) <= 0.10;
         if (r.steady)
@@ -394,6 +469,7 @@ int main(int argc, char** argv) {
     out["limit_target_fps"] = limit;
     out["saturation"] = sat.to_json();
     out["saturation"]["ratio_to_limit"] = sat.sustained_tfps / limit;
+    out["saturation"]["ratio_to_all_cores_limit"] = sat.sustained_tfps / sat.limit_all_cores;
 
     // 70 % load: two streams, M targets each, paced at the frame rate that
     // offers exactly 70 % of the limit measured just before the run.
@@ -448,6 +524,10 @@ int main(int argc, char** argv) {
     spdlog::info(
         "saturation {}x{}: {:.1f} of {:.1f} target-frames/s = {:.0f} % of the limit (≥ 85 %: {})",
         sat_n, people, sat.sustained_tfps, limit, 100 * ratio, sat_ok ? "met" : "NOT met");
+    spdlog::info("  beside it, with every core detecting at once: {:.2f} ms a detection, limit "
+                 "{:.1f} target-frames/s, saturation {:.0f} % of that",
+                 std::min(sat.detector_ms_all_cores[0], sat.detector_ms_all_cores[1]),
+                 sat.limit_all_cores, 100 * sat.sustained_tfps / sat.limit_all_cores);
     spdlog::info(
         "70 % load {}x{} ({:.0f} %): {} drops, p50 {:.1f} ms, p99 {:.1f} ms = {:.2f} × p50 ({})",
         light_n, light_m, 100 * light.offered_tfps / light.limit, light.dropped, light.p50_ms,
