@@ -46,6 +46,11 @@ add_library(motiontrack_xnnpack INTERFACE)
 target_include_directories(motiontrack_xnnpack INTERFACE ${XNNPACK_INCLUDE_DIR} ${PTHREADPOOL_INCLUDE_DIR})
 target_link_libraries(motiontrack_xnnpack INTERFACE ${XNNPACK_LIBRARY})
 
+# FFmpeg's libraries (libavformat-dev & co.), for files and RTSP: through
+# pkg-config, as Debian ships them.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+
 # Common compile settings, applied per target (never as global flags).
 add_library(motiontrack_settings INTERFACE)
 target_compile_features(motiontrack_settings INTERFACE cxx_std_20)

@@ -62,6 +62,7 @@ target_link_libraries(motiontrack_eval
 add_library(motiontrack_live
   live/detection_worker.cpp
   live/fault_log.cpp
+  live/ffmpeg_video.cpp
   live/flow_stage.cpp
   live/frame_source.cpp
   live/homography_stage.cpp
@@ -70,4 +71,5 @@ add_library(motiontrack_live
   live/publish_stage.cpp
   live/stream_capture.cpp
   live/update_stage.cpp)
-target_link_libraries(motiontrack_live PUBLIC motiontrack_pipeline Threads::Threads)
+target_link_libraries(motiontrack_live PUBLIC motiontrack_pipeline Threads::Threads
+  PRIVATE PkgConfig::FFMPEG)

@@ -29,8 +29,14 @@ public:
 
   // A Mat of `size` and `type` that nobody else holds: a pooled one when one
   // is free, otherwise a new one (kept in the pool while there is room).
-  // Writing into it is safe until it is handed on.
+  // Writing into it is safe until it is handed on. It is continuous, and its
+  // block has kSlack bytes to spare after its last row (it is a view of the
+  // first rows of a slightly taller block), so that a vector writer may run
+  // past the end: FFmpeg's swscale converts a decoded frame straight into it
+  // (pipeline/live/ffmpeg_video). Mind that a view's dataend is its block's.
   cv::Mat acquire(cv::Size size, int type);
+
+  static constexpr size_t kSlack = 64;
 
   size_t pooled() const { return mats_.size(); }
 

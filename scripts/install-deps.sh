@@ -21,6 +21,9 @@ packages=(
   libssl-dev                            # SHA-256 of the shipped models (their test)
   cyclonedds-dev cyclonedds-tools       # Eclipse Cyclone DDS (C API, idlc; ddsperf for the benchmark)
   fastddsgen                            # a second vendor's IDL generator: the IDL's portability test
+  # Files and RTSP decoded by FFmpeg's libraries directly (one decoder thread
+  # per stream: pipeline/live/ffmpeg_video.h).
+  libavformat-dev libavcodec-dev libswscale-dev libavutil-dev
   # Video decode through OpenCV's FFmpeg and GStreamer backends, and a real
   # RTSP server (GStreamer's, driven from Python) for the RTSP tests.
   gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good

@@ -55,6 +55,13 @@
 //     level 1, 4 = RHO and one refit round, 5 = ORB on one level and one
 //     refit round (the default since 2026-12-21; 2-5 tried that day);
 //     estimate_s: seconds per estimate.
+//   DecodeClip/<clip>/<impl>: a whole H.264 file read to BGR frames, open to
+//     end: the first 100 frames of the crowd clip (0, 640x480, what
+//     motiontrack-bench streams) or of vot_ball1 (1, 1280x720), encoded once
+//     by OpenCV's writer (x264's defaults), read by 0 ours
+//     (pipeline/live/ffmpeg_video: one decoder thread) or 1 cv::VideoCapture
+//     (OpenCV 4.6: a frame thread per core). The same pixels. CPU time is the
+//     process's (all threads); items_per_second: frames per CPU second.
 //   MaskInBox/<method>/<side>: one target's mask (0: colour, 1: grabcut) for
 //     a box of that many pixels a side on a 854x480 frame (a disc on a
 //     texture: DAVIS's frame size; 48 px is a pedestrian of the crowd clip).
@@ -67,6 +74,7 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "pipeline/camera_motion.h"
 #include "pipeline/crop.h"
@@ -75,6 +83,7 @@
 #include "pipeline/eval/sequence.h"
 #include "pipeline/geometry.h"
 #include "pipeline/grey_halve.h"
+#include "pipeline/live/ffmpeg_video.h"
 #include "pipeline/mask_segmenter.h"
 #include "pipeline/onnx/clip_rewrite.h"
 #include "pipeline/orb_features.h"
@@ -450,6 +459,62 @@ static void CameraMotionOnKnownWarps(benchmark::State& state) {
 BENCHMARK(CameraMotionOnKnownWarps)
     ->ArgsProduct({{256, 192, 160}, {0, 1}})
     ->ArgsProduct({{256}, {2, 3, 4, 5}})
+    ->Unit(benchmark::kMillisecond);
+
+static void DecodeClip(benchmark::State& state) {
+  namespace fs = std::filesystem;
+  const std::string data = developer_data(state);
+  if (data.empty())
+    return;
+  const bool crowd = state.range(0) == 0;
+  const std::string folder =
+      crowd ? data + "/multi/tud_stadtmitte_a" : data + "/sequences/vot_ball1";
+  const fs::path file =
+      fs::temp_directory_path() / (std::string("motiontrack-microbench-") +
+                                   (crowd ? "tud_stadtmitte_a" : "vot_ball1") + ".mp4");
+  constexpr int kFrames = 100;
+  if (!fs::exists(file)) {
+    const mt::eval::Sequence seq = mt::eval::load_sequence(folder);
+    const std::string part = file.string() + ".part.mp4";
+    cv::VideoWriter w(part, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('a', 'v', 'c', '1'), 25,
+                      seq.frame_size);
+    if (!w.isOpened()) {
+      state.SkipWithError("no H.264 writer (FFmpeg without libx264?)");
+      return;
+    }
+    for (size_t i = 0; i < std::min(seq.frames.size(), size_t(kFrames)); ++i)
+      w.write(seq.load_frame(i));
+    w.release();
+    fs::rename(part, file);
+  }
+  const bool ours = state.range(1) == 0;
+  int64_t frames = 0;
+  cv::Mat f;
+  for (auto _ : state) {
+    if (ours) {
+      mt::FfmpegVideo video;
+      mt::FfmpegVideoOptions o;
+      o.uri = file.string();
+      std::string error;
+      if (!video.open(o, error)) {
+        state.SkipWithError(error.c_str());
+        return;
+      }
+      while (video.read(f, error) == mt::VideoRead::Frame)
+        ++frames;
+    } else {
+      cv::VideoCapture cap(file.string(), cv::CAP_FFMPEG);
+      while (cap.read(f))
+        ++frames;
+    }
+  }
+  state.SetItemsProcessed(frames);
+  state.SetLabel(std::string(crowd ? "tud_stadtmitte_a 640x480" : "vot_ball1 1280x720") +
+                 (ours ? ", ours, 1 thread" : ", cv::VideoCapture"));
+}
+BENCHMARK(DecodeClip)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->MeasureProcessCPUTime()
     ->Unit(benchmark::kMillisecond);
 
 static void MaskInBox(benchmark::State& state) {

@@ -800,6 +800,9 @@ TEST(BufferPool, UsesABufferAgainOnlyOnceNobodyElseHoldsIt) {
   cv::Mat d = pool.acquire({64, 48}, CV_8UC3);
   EXPECT_EQ(d.data, first) << "a free buffer was not used again";
   EXPECT_EQ(pool.pooled(), 3u);
+  // Continuous, with room for a vector writer past its end (FFmpeg's swscale).
+  EXPECT_TRUE(d.isContinuous());
+  EXPECT_GE(size_t(d.datalimit - (d.data + d.total() * d.elemSize())), BufferPool::kSlack);
 }
 
 TEST(BufferPool, BeyondItsCapacityFramesAreNewAndASizeChangeReplacesFreeBuffers) {

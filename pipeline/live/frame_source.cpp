@@ -12,6 +12,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "pipeline/live/ffmpeg_video.h"
+
 namespace motiontrack {
 
 namespace fs = std::filesystem;
@@ -82,50 +84,111 @@ private:
   int64_t start_ns_ = 0;
 };
 
-// OpenCV's FFmpeg backend reads its demuxer options from an environment
-// variable at open time; this lock keeps two capture threads that open
-// RTSP streams with different transports from racing on it.
-std::mutex& ffmpeg_options_lock() {
-  static std::mutex m;
-  return m;
-}
-
-// Video files, RTSP and V4L2 cameras, through cv::VideoCapture (FFmpeg for
-// files and RTSP, V4L2 for cameras).
-class VideoCaptureSource final : public FrameSource {
+// What a video source reads its frames from.
+class VideoReader {
 public:
-  VideoCaptureSource(const SourceParams& p, SourceKind kind) : p_(p), kind_(kind) {}
+  virtual ~VideoReader() = default;
+  virtual bool open(std::string& error) = 0;
+  virtual VideoRead read(cv::Mat& bgr, std::string& error) = 0;
+  virtual bool rewind() = 0; // files: back to the first frame
+  virtual cv::Size size() const = 0;
+  virtual double fps() const = 0; // 0: the stream does not say
+  virtual void close() = 0;
+};
+
+// Files and RTSP: FFmpeg's libraries, one decoder thread (ffmpeg_video.h).
+class FfmpegReader final : public VideoReader {
+public:
+  FfmpegReader(const SourceParams& p, SourceKind kind) {
+    options_.uri = p.uri;
+    options_.network = kind == SourceKind::Rtsp;
+    options_.rtsp_transport = p.rtsp_transport;
+    options_.open_timeout_s = p.open_timeout_s;
+    options_.read_timeout_s = p.read_timeout_s;
+  }
+  bool open(std::string& error) override {
+    if (!options_.network) {
+      std::error_code ec;
+      if (!fs::exists(options_.uri, ec)) {
+        error = "no such file: " + options_.uri;
+        return false;
+      }
+    }
+    if (video_.open(options_, error))
+      return true;
+    error = kind_name() + " source: " + error;
+    return false;
+  }
+  VideoRead read(cv::Mat& bgr, std::string& error) override {
+    const VideoRead r = video_.read(bgr, error);
+    if (r == VideoRead::Error)
+      error = kind_name() + " source " + error;
+    return r;
+  }
+  bool rewind() override { return video_.rewind(); }
+  cv::Size size() const override { return video_.size(); }
+  double fps() const override { return video_.fps(); }
+  void close() override { video_.close(); }
+
+private:
+  std::string kind_name() const { return options_.network ? "rtsp" : "file"; }
+
+  FfmpegVideoOptions options_;
+  FfmpegVideo video_;
+};
+
+// V4L2 cameras: OpenCV's capture.
+class V4l2Reader final : public VideoReader {
+public:
+  explicit V4l2Reader(const SourceParams& p) : p_(p) {}
+  bool open(std::string& error) override {
+    cap_.open(p_.uri, cv::CAP_V4L2,
+              {cv::CAP_PROP_OPEN_TIMEOUT_MSEC, int(p_.open_timeout_s * 1000),
+               cv::CAP_PROP_READ_TIMEOUT_MSEC, int(p_.read_timeout_s * 1000)});
+    if (!cap_.isOpened()) {
+      error = "cannot open v4l2 source " + p_.uri;
+      return false;
+    }
+    return true;
+  }
+  VideoRead read(cv::Mat& bgr, std::string& error) override {
+    if (cap_.read(bgr) && !bgr.empty())
+      return VideoRead::Frame;
+    error = "v4l2 source " + p_.uri + ": read failed (camera lost)";
+    return VideoRead::Error;
+  }
+  bool rewind() override { return false; }
+  cv::Size size() const override {
+    return {int(cap_.get(cv::CAP_PROP_FRAME_WIDTH)), int(cap_.get(cv::CAP_PROP_FRAME_HEIGHT))};
+  }
+  double fps() const override { return cap_.get(cv::CAP_PROP_FPS); }
+  void close() override {
+    if (cap_.isOpened())
+      cap_.release();
+  }
+
+private:
+  SourceParams p_;
+  cv::VideoCapture cap_;
+};
+
+// Video files, RTSP and V4L2 cameras: frame numbers, media time, pacing
+// and looping over a VideoReader.
+class VideoSource final : public FrameSource {
+public:
+  VideoSource(const SourceParams& p, SourceKind kind) : p_(p), kind_(kind) {
+    if (kind == SourceKind::V4l2)
+      reader_ = std::make_unique<V4l2Reader>(p);
+    else
+      reader_ = std::make_unique<FfmpegReader>(p, kind);
+  }
 
   bool open(std::string& error) override {
     close();
-    const bool network = kind_ == SourceKind::Rtsp;
-    std::vector<int> props;
-    if (kind_ != SourceKind::File)
-      props = {cv::CAP_PROP_OPEN_TIMEOUT_MSEC, int(p_.open_timeout_s * 1000),
-               cv::CAP_PROP_READ_TIMEOUT_MSEC, int(p_.read_timeout_s * 1000)};
-    if (kind_ == SourceKind::V4l2) {
-      cap_.open(p_.uri, cv::CAP_V4L2, props);
-    } else if (network) {
-      std::lock_guard lock(ffmpeg_options_lock());
-      const std::string opts = "rtsp_transport;" + p_.rtsp_transport;
-      ::setenv("OPENCV_FFMPEG_CAPTURE_OPTIONS", opts.c_str(), 1);
-      cap_.open(p_.uri, cv::CAP_FFMPEG, props);
-      ::unsetenv("OPENCV_FFMPEG_CAPTURE_OPTIONS");
-    } else {
-      std::error_code ec;
-      if (!fs::exists(p_.uri, ec)) {
-        error = "no such file: " + p_.uri;
-        return false;
-      }
-      cap_.open(p_.uri, cv::CAP_FFMPEG);
-    }
-    if (!cap_.isOpened()) {
-      error = std::string("cannot open ") + to_string(kind_) + " source " + p_.uri;
+    if (!reader_->open(error))
       return false;
-    }
-    info_.size = {int(cap_.get(cv::CAP_PROP_FRAME_WIDTH)),
-                  int(cap_.get(cv::CAP_PROP_FRAME_HEIGHT))};
-    const double fps = cap_.get(cv::CAP_PROP_FPS);
+    info_.size = reader_->size();
+    const double fps = reader_->fps();
     info_.fps = p_.fps > 0 ? p_.fps : (fps > 0 && fps < 1000 ? fps : 25);
     info_.live = kind_ != SourceKind::File || p_.realtime;
     number_ = 0;
@@ -140,27 +203,22 @@ public:
     if (kind_ == SourceKind::File && p_.realtime)
       pacer_.wait_for(number_, info_.fps);
     read_start_ns_ = steady_now_ns();
-    if (!cap_.read(out.bgr) || out.bgr.empty()) {
-      if (kind_ == SourceKind::File && p_.loop && number_ > 0) {
-        // Start the file again; media time goes on from where it was.
-        loop_offset_s_ += double(number_ - loop_start_) / info_.fps;
-        loop_start_ = number_;
-        cap_.set(cv::CAP_PROP_POS_FRAMES, 0);
-        if (cap_.read(out.bgr) && !out.bgr.empty())
-          return finish(out);
-      }
-      if (kind_ == SourceKind::File)
-        return ReadStatus::End;
-      error = std::string(to_string(kind_)) + " source " + p_.uri + ": read failed (stream lost)";
+    const VideoRead r = reader_->read(out.bgr, error);
+    if (r == VideoRead::Frame)
+      return finish(out);
+    if (kind_ != SourceKind::File)
       return ReadStatus::Error;
+    if (r == VideoRead::End && p_.loop && number_ > 0 && reader_->rewind()) {
+      // Start the file again; media time goes on from where it was.
+      loop_offset_s_ += double(number_ - loop_start_) / info_.fps;
+      loop_start_ = number_;
+      if (reader_->read(out.bgr, error) == VideoRead::Frame)
+        return finish(out);
     }
-    return finish(out);
+    return ReadStatus::End;
   }
 
-  void close() override {
-    if (cap_.isOpened())
-      cap_.release();
-  }
+  void close() override { reader_->close(); }
 
 private:
   ReadStatus finish(CapturedFrame& out) {
@@ -182,7 +240,7 @@ private:
 
   SourceParams p_;
   SourceKind kind_;
-  cv::VideoCapture cap_;
+  std::unique_ptr<VideoReader> reader_;
   SourceInfo info_;
   int64_t number_ = 0, first_ns_ = -1, loop_start_ = 0, read_start_ns_ = 0;
   double loop_offset_s_ = 0;
@@ -333,7 +391,7 @@ std::unique_ptr<FrameSource> FrameSource::create(const SourceParams& params) {
   case SourceKind::Synthetic:
     return std::make_unique<SyntheticSource>(params);
   default:
-    return std::make_unique<VideoCaptureSource>(params, kind);
+    return std::make_unique<VideoSource>(params, kind);
   }
 }
 
