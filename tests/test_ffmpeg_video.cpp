@@ -3,6 +3,7 @@
 // with its own packet (no frames held back by decoder threads), and what is
 // not a readable video is refused with its name.
 #include <arpa/inet.h>
+#include <fcntl.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -220,6 +221,25 @@ TEST(FfmpegVideo, ANetworkOpenThatGetsNoAnswerTimesOut) {
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_LT(s, 5.0) << "the open timeout was not kept";
   EXPECT_NE(error.find("timed out"), std::string::npos) << error;
+}
+
+// A file source reads files only: a playlist in a file that names a
+// network address is refused, and nothing connects to it.
+TEST(FfmpegVideo, AFileThatNamesTheNetworkOpensNoConnection) {
+  const SilentListener listener;
+  ASSERT_GT(listener.port, 0) << "cannot listen on 127.0.0.1";
+  const std::string playlist = test::scratch("remote.m3u8");
+  std::ofstream(playlist) << "#EXTM3U\n#EXT-X-TARGETDURATION:2\n#EXTINF:2.0,\nhttp://127.0.0.1:"
+                          << listener.port << "/segment0.ts\n#EXT-X-ENDLIST\n";
+  FfmpegVideo video;
+  std::string error;
+  EXPECT_FALSE(video.open(file_options(playlist), error));
+  EXPECT_NE(error.find(playlist), std::string::npos) << error;
+  ::fcntl(listener.fd, F_SETFL, O_NONBLOCK);
+  const int peer = ::accept(listener.fd, nullptr, nullptr);
+  EXPECT_LT(peer, 0) << "the file source connected to the address its playlist names";
+  if (peer >= 0)
+    ::close(peer);
 }
 
 } // namespace

@@ -1,7 +1,10 @@
 #include "pipeline/live/ffmpeg_video.h"
 
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <mutex>
+#include <thread>
 
 #include <opencv2/core.hpp>
 
@@ -39,6 +42,15 @@ cv::Mat with_slack(cv::Size size) {
   const size_t row = size_t(size.width) * 3;
   const int spare = int((kSlack + row - 1) / row);
   return cv::Mat(size.height + spare, size.width, CV_8UC3).rowRange(0, size.height);
+}
+
+// Read attempts a file's demuxer may answer "not yet" before it is ended.
+constexpr int kMaxWaits = 1000;
+
+std::string seconds_text(double s) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g", s);
+  return text;
 }
 
 // A run of this many video packets that give the decoder nothing it can
@@ -167,6 +179,7 @@ bool FfmpegVideo::open(const FfmpegVideoOptions& options, std::string& error) {
   std::call_once(quiet, [] {
     if (av_log_get_level() == AV_LOG_INFO)
       av_log_set_level(AV_LOG_FATAL);
+    avformat_network_init(); // once, before any thread opens a network stream
   });
   close();
   State& s = *s_;
@@ -184,6 +197,11 @@ bool FfmpegVideo::open(const FfmpegVideoOptions& options, std::string& error) {
   AVDictionary* demuxer_options = nullptr;
   if (options.network)
     av_dict_set(&demuxer_options, "rtsp_transport", options.rtsp_transport.c_str(), 0);
+  // What a source may open beyond its own uri: a file only files (not the
+  // network a playlist or a concat list could name), RTSP only what RTSP
+  // runs over.
+  av_dict_set(&demuxer_options, "protocol_whitelist",
+              options.network ? "tcp,udp,rtp,srtp,tls,http,https,crypto" : "file", 0);
   s.arm(options.open_timeout_s);
   int r = avformat_open_input(&s.format, options.uri.c_str(), nullptr, &demuxer_options);
   av_dict_free(&demuxer_options);
@@ -247,7 +265,7 @@ VideoRead FfmpegVideo::read(cv::Mat& bgr, std::string& error) {
     return file ? VideoRead::End : VideoRead::Error;
   };
   s.arm(s.options.read_timeout_s); // the whole read, whatever else the stream carries
-  int refused = 0;
+  int refused = 0, waits = 0;
   for (;;) {
     int r = avcodec_receive_frame(s.codec, s.frame);
     if (r == 0) {
@@ -266,9 +284,15 @@ VideoRead FfmpegVideo::read(cv::Mat& bgr, std::string& error) {
     if (s.draining) // nothing more will come
       return file ? VideoRead::End : damaged("the stream ended");
     r = av_read_frame(s.format, s.packet);
+    // No data yet: wait while the deadline (network) or a bound (files,
+    // where it should not happen) allows.
+    if (r == AVERROR(EAGAIN) && !s.timed_out() && (!file || ++waits <= kMaxWaits)) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      continue;
+    }
     if (r < 0) {
       if (s.timed_out())
-        return damaged("no frame for " + std::to_string(s.options.read_timeout_s) + " s");
+        return damaged("no frame for " + seconds_text(s.options.read_timeout_s) + " s");
       if (r != AVERROR_EOF && !file)
         return damaged("read failed (" + av_error(r) + ")");
       // The end of the data (or damage in a file): what the decoder holds
