@@ -82,7 +82,7 @@ tracker:
   max_crop_growth: 1.0     # ASR may widen the crop up to this × the standard crop
   mix_static: true         # mix the Kalman prediction with "still in image/world" hypotheses
   mix_memory: 0.3          # weight of the newest error in those hypotheses' running means
-  mix_power: 3.0           # hypothesis weight 1/error^power (1: inverse variance; larger: lean on the best)
+  mix_power: 1.0           # hypothesis weight 1/error^power (1: inverse variance; larger: lean on the best)
   predict_scale: false     # with MP, the size prior from a filter of the side and its growth rate
   scale_alpha: 0.5         # that filter's side gain
   scale_beta: 0.1          # and its growth-rate gain
@@ -92,7 +92,7 @@ tracker:
   output_posterior: false  # output the Kalman posterior instead of the detection
   lost_after: 50           # frames of coasting before a track is lost (then removed)
   kalman:                  # noise, relative to the target's scale
-    q_accel: 0.20          # process: white acceleration, std per frame²
+    q_accel: 0.10          # process: white acceleration, std per frame²
     q_size: 0.02           # process: random walk of w and h, std per frame
     r_pos: 0.02            # measurement: centre std
     r_size: 0.01           # measurement: size std

@@ -20,7 +20,7 @@ using Measurement = Eigen::Matrix<double, 4, 1>;
 // nominal frame intervals (dt = 1 for consecutive frames, 3 at stride 3, or
 // the true gap when a live source drops frames).
 struct KalmanParams {
-  double q_accel = 0.20;  // process: white acceleration, std per frame² (× scale); cross-validated (BENCHMARKS.md)
+  double q_accel = 0.10;  // process: white acceleration, std per frame² (× scale); fitted (BENCHMARKS.md)
   double q_size = 0.02;   // process: random walk of w and h, std per frame (× side)
   double r_pos = 0.02;    // measurement: centre std (× scale)
   double r_size = 0.01;   // measurement: size std (× side)

@@ -71,7 +71,7 @@ struct TrackerParams {
   double mix_memory = 0.3; // weight of the newest error in the running mean
   // Each hypothesis weighs 1 / error^mix_power: 1 is inverse-variance
   // weighting, larger values lean harder on the best one (→ winner takes all).
-  double mix_power = 3.0; // cross-validated with replicates (BENCHMARKS.md)
+  double mix_power = 1.0; // 3 is no gain held out at the shipped values (BENCHMARKS.md)
   // Where the detector's size prior comes from: the Kalman state carried
   // through H (true), or the last output's size in the image (false), so
   // that the size is smoothed once, by the detector, and a homography that

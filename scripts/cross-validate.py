@@ -35,7 +35,8 @@ at the start can move a clip by several hundredths); averaging replicates
 shrinks it, so a decision does not hang on one seed.
 
 Results: OUT/<param>=<value>-s<stride>.json (motiontrack-eval output, reused
-when present) and OUT/cv.json, OUT/cv.md (the decisions).
+when present), OUT/centre.json (the centre they were run around: a folder of
+another centre is refused) and OUT/cv.json, OUT/cv.md (the decisions).
 """
 import argparse
 import concurrent.futures as cf
@@ -68,13 +69,17 @@ PARAMS = {
 }
 # The centre of the one-at-a-time search: every run passes all of these,
 # with the one parameter under test replaced, so the results do not depend
-# on the binary's defaults. They are the tracker's defaults before this
-# cross-validation (commit 63f6b00 plus the one tracking loop); a candidate
-# equal to its centre value is the one shared "default" run.
-HELD = {"theta_d": 0.35, "velocity_damping": 0.75, "mix_static": True, "avoid_others": True,
-            "region_sigmas": 3.0, "theta_v": 4.0, "q_accel": 0.1, "r_pos": 0.02,
-            "static_ratio": 0.9, "max_outlier_ratio": 0.8, "mix_power": 1.0,
-            "predict_scale": False}
+# on the binary's defaults. They are the tracker's shipped defaults
+# (TrackerParams, KalmanParams, CameraMotionParams), so each decision is
+# made next to the values it ships with; a candidate equal to its centre
+# value is the one shared "default" run. benchmarks/cv-centre/ (2026-12-21)
+# ran around the values shipped before its own decisions, q_accel 0.2 and
+# mix_power 3, which it sent back to 0.1 and 1. (Until then the centre was
+# the defaults of commit 63f6b00, which differed in seven values.)
+HELD = {"theta_d": 0.35, "velocity_damping": 1.0, "mix_static": True, "avoid_others": False,
+        "region_sigmas": 0.0, "theta_v": 4.0, "q_accel": 0.1, "r_pos": 0.02,
+        "static_ratio": 0.0, "max_outlier_ratio": 0.5, "mix_power": 1.0,
+        "predict_scale": False}
 STRIDES = [1, 3]
 SENSITIVITY = 30.0
 
@@ -165,6 +170,14 @@ def main():
     ap.add_argument("--replicates", type=int, default=1)
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
+    # A folder's runs are reused by name, so they must all be around one
+    # centre: OUT/centre.json records it, and a folder of another is refused.
+    centre_file = os.path.join(args.out, "centre.json")
+    if os.path.exists(centre_file):
+        if json.load(open(centre_file)) != HELD:
+            sys.exit(f"{args.out} was run around another centre ({centre_file}); use a new --out")
+    else:
+        json.dump(HELD, open(centre_file, "w"), indent=1)
     names = [p for p in args.params.split(",") if p]
     for n in names:
         if n not in PARAMS:
