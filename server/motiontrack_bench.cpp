@@ -21,6 +21,9 @@
 // --max-targets above 7 tracks people more than once (each a target of its
 // own, the same work): a fast detector needs more targets per stream than
 // the clip has people to reach its limit.
+// The streams' frames are evenly spread over a frame period (--phases
+// spread, the default since 2026-12-21), as independent cameras' would be;
+// before, their phases were whatever the streams' opening times made them.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -261,6 +264,9 @@ struct Result {
 
 // Masks for every target (masks: true) with this method, or none.
 std::optional<mt::MaskMethod> g_masks;
+// Streams start a fraction of a frame period apart (--phases spread), or
+// together (--phases together).
+bool g_phases_spread = true;
 
 Result run(int n, int m, const Clip& clip, const mt::DetectorParams& dp, double warmup_s,
            double seconds, int workers, double fps = 25) {
@@ -282,10 +288,24 @@ Result run(int n, int m, const Clip& clip, const mt::DetectorParams& dp, double 
   }
   mt::LivePipelineParams lp;
   lp.workers = workers;
-  mt::LivePipeline p(lp, mt::TrackerParams::variant("full"), dp, streams);
+  // Independent cameras' frames arrive at unrelated moments. Streams
+  // started together would have every frame of every stream due at once,
+  // each queueing behind the others', which is the worst case, not the
+  // usual one. So (g_phases_spread) stream i starts i/N of a frame period
+  // after the first, their frames evenly spread; otherwise all at once.
+  mt::LivePipeline p(lp, mt::TrackerParams::variant("full"), dp,
+                     g_phases_spread ? std::vector<mt::StreamParams>{streams[0]} : streams);
   auto sink = std::make_shared<LatencySink>();
   p.add_sink(sink);
+  const auto started = std::chrono::steady_clock::now();
   p.start();
+  if (g_phases_spread)
+    for (int i = 1; i < n; ++i) {
+      std::this_thread::sleep_until(started + std::chrono::duration<double>(i / (n * fps)));
+      const std::string refused = p.add_stream(streams[size_t(i)]);
+      if (!refused.empty())
+        throw std::runtime_error("cannot add stream " + streams[size_t(i)].id + ": " + refused);
+    }
   std::this_thread::sleep_for(std::chrono::duration<double>(warmup_s));
   const auto before = p.status();
   const double cpu0 = cpu_seconds();
@@ -366,11 +386,18 @@ int main(int argc, char** argv) {
   std::string masks;
   app.add_option("--masks", masks, "every target gets a mask by this method: colour | grabcut")
       ->check(CLI::IsMember({"colour", "grabcut"}));
+  std::string phases = "spread";
+  app.add_option("--phases", phases,
+                 "spread: stream i starts i/N of a frame period after the first (independent "
+                 "cameras); together: all at once, every frame of every stream due together")
+      ->check(CLI::IsMember({"spread", "together"}))
+      ->capture_default_str();
   std::vector<std::string> only;
   app.add_option("--only", only,
                  "run just these NxM configurations at 25 fps (e.g. 2x4), no saturation or sweep")
       ->delimiter(',');
   CLI11_PARSE(app, argc, argv);
+  g_phases_spread = phases == "spread";
   try {
     cv::setNumThreads(1);
     models = mt::resolve_models_dir(models);
@@ -404,6 +431,7 @@ int main(int argc, char** argv) {
     out["backend"] = dp.backend;
     out["cores"] = cores;
     out["seconds_per_run"] = seconds;
+    out["phases"] = phases;
     constexpr int kAttempts = 6;
     const auto steady_run = [&](int n, int m, const std::function<double(double)>& fps_for_limit) {
       Result r;
