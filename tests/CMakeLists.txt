@@ -44,7 +44,9 @@ foreach(name test_spsc_ring test_live_pipeline)
 endforeach()
 # Files read by FFmpeg's libraries against OpenCV's reader.
 add_executable(test_ffmpeg_video test_ffmpeg_video.cpp)
-target_link_libraries(test_ffmpeg_video PRIVATE motiontrack_live GTest::gtest GTest::gtest_main)
+# (FFmpeg itself too: one test writes a clip with a display matrix.)
+target_link_libraries(test_ffmpeg_video PRIVATE motiontrack_live PkgConfig::FFMPEG GTest::gtest
+  GTest::gtest_main)
 gtest_discover_tests(test_ffmpeg_video DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "pipeline")
 # The shipped models: checksums, the Clip rewrite, loading.
 find_package(OpenSSL REQUIRED)

@@ -21,6 +21,11 @@
 
 #include "pipeline/buffer_pool.h"
 #include "pipeline/live/ffmpeg_video.h"
+
+extern "C" {
+#include <libavformat/avformat.h>
+#include <libavutil/display.h>
+}
 #include "pipeline/synthetic_scene.h"
 #include "tests/test_support.h"
 
@@ -240,6 +245,72 @@ TEST(FfmpegVideo, AFileThatNamesTheNetworkOpensNoConnection) {
   EXPECT_LT(peer, 0) << "the file source connected to the address its playlist names";
   if (peer >= 0)
     ::close(peer);
+}
+
+// `in` copied to `out` (packets as they are) with a display matrix that
+// rotates it counter-clockwise by `degrees`, as a phone writes one.
+bool remux_rotated(const std::string& in, const std::string& out, double degrees) {
+  AVFormatContext* src = nullptr;
+  if (avformat_open_input(&src, in.c_str(), nullptr, nullptr) < 0)
+    return false;
+  bool ok = avformat_find_stream_info(src, nullptr) >= 0;
+  AVFormatContext* dst = nullptr;
+  ok = ok && avformat_alloc_output_context2(&dst, nullptr, "mp4", out.c_str()) >= 0;
+  AVStream* st = ok ? avformat_new_stream(dst, nullptr) : nullptr;
+  ok = st != nullptr && avcodec_parameters_copy(st->codecpar, src->streams[0]->codecpar) >= 0;
+  if (ok) {
+    st->codecpar->codec_tag = 0;
+    st->time_base = src->streams[0]->time_base;
+    auto* matrix = reinterpret_cast<int32_t*>(
+        av_stream_new_side_data(st, AV_PKT_DATA_DISPLAYMATRIX, 9 * sizeof(int32_t)));
+    ok = matrix != nullptr;
+    if (ok)
+      av_display_rotation_set(matrix, degrees);
+  }
+  ok = ok && avio_open(&dst->pb, out.c_str(), AVIO_FLAG_WRITE) >= 0 &&
+       avformat_write_header(dst, nullptr) >= 0;
+  AVPacket* pkt = av_packet_alloc();
+  while (ok && av_read_frame(src, pkt) >= 0) {
+    if (pkt->stream_index == 0) {
+      av_packet_rescale_ts(pkt, src->streams[0]->time_base, st->time_base);
+      pkt->stream_index = 0;
+      ok = av_interleaved_write_frame(dst, pkt) >= 0;
+    }
+    av_packet_unref(pkt);
+  }
+  ok = ok && av_write_trailer(dst) >= 0;
+  av_packet_free(&pkt);
+  if (dst != nullptr && dst->pb != nullptr)
+    avio_closep(&dst->pb);
+  avformat_free_context(dst);
+  avformat_close_input(&src);
+  return ok;
+}
+
+// A clip with a display matrix comes out turned as OpenCV turns it (its
+// default, CAP_PROP_ORIENTATION_AUTO), pixel for pixel, at the turned size.
+TEST(FfmpegVideo, TurnsAFrameAsItsDisplayMatrixSaysAsOpenCvDoes) {
+  const std::string plain =
+      write_clip("upright.mp4", cv::VideoWriter::fourcc('a', 'v', 'c', '1'), {320, 240}, 5);
+  if (plain.empty())
+    GTEST_SKIP() << "OpenCV cannot write H.264 here";
+  for (const double degrees : {-90.0, 90.0, 180.0}) {
+    const std::string turned = test::scratch("turned" + std::to_string(int(degrees)) + ".mp4");
+    ASSERT_TRUE(remux_rotated(plain, turned, degrees)) << degrees;
+    const std::vector<cv::Mat> expected = frames_by_opencv(turned);
+    ASSERT_EQ(expected.size(), 5u);
+    FfmpegVideo video;
+    std::string error;
+    ASSERT_TRUE(video.open(file_options(turned), error)) << error;
+    EXPECT_EQ(video.size(), expected[0].size()) << degrees;
+    EXPECT_EQ(video.size(), degrees == 180.0 ? cv::Size(320, 240) : cv::Size(240, 320));
+    cv::Mat f;
+    for (size_t i = 0; i < expected.size(); ++i) {
+      ASSERT_EQ(video.read(f, error), VideoRead::Frame) << error;
+      ASSERT_EQ(f.size(), expected[i].size()) << degrees;
+      EXPECT_EQ(cv::norm(f, expected[i], cv::NORM_INF), 0.0) << degrees << " frame " << i;
+    }
+  }
 }
 
 } // namespace

@@ -99,8 +99,9 @@ struct FfmpegVideo::State {
     packets = frames = 0;
   }
 
-  // The display matrix's rotation, as OpenCV 4.6 reads it (its default
-  // CAP_PROP_ORIENTATION_AUTO): clockwise degrees.
+  // The display matrix's rotation, as OpenCV 4.6 reads and applies it (its
+  // default CAP_PROP_ORIENTATION_AUTO): the matrix's angle, taken as
+  // clockwise degrees (tested against OpenCV on clips of all three turns).
   void read_rotation() {
     rotation = 0;
     const uint8_t* matrix =
@@ -108,7 +109,7 @@ struct FfmpegVideo::State {
     if (matrix == nullptr)
       return;
     int degrees =
-        -int(std::lround(av_display_rotation_get(reinterpret_cast<const int32_t*>(matrix))));
+        int(std::lround(av_display_rotation_get(reinterpret_cast<const int32_t*>(matrix))));
     degrees = ((degrees % 360) + 360) % 360;
     rotation = degrees == 90 || degrees == 180 || degrees == 270 ? degrees : 0;
   }
