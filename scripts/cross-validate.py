@@ -176,6 +176,8 @@ def main():
     if os.path.exists(centre_file):
         if json.load(open(centre_file)) != HELD:
             sys.exit(f"{args.out} was run around another centre ({centre_file}); use a new --out")
+    elif glob.glob(os.path.join(args.out, "*-s[0-9]*.json")):
+        sys.exit(f"{args.out} holds runs of an unrecorded centre (no centre.json); use a new --out")
     else:
         json.dump(HELD, open(centre_file, "w"), indent=1)
     names = [p for p in args.params.split(",") if p]
