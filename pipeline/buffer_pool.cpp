@@ -14,15 +14,13 @@ bool held_by_pool_alone(const cv::Mat& m) {
   return m.u != nullptr && __atomic_load_n(&m.u->refcount, __ATOMIC_ACQUIRE) == 1;
 }
 
-// A new buffer with BufferPool::kSlack bytes to spare after its end: the
-// first rows of a slightly taller block (still one continuous Mat).
-cv::Mat with_slack(cv::Size size, int type) {
+} // namespace
+
+cv::Mat BufferPool::with_slack(cv::Size size, int type) {
   const size_t row = size_t(std::max(1, size.width)) * CV_ELEM_SIZE(type);
-  const int spare = int((BufferPool::kSlack + row - 1) / row);
+  const int spare = int((kSlack + row - 1) / row);
   return cv::Mat(size.height + spare, size.width, type).rowRange(0, size.height);
 }
-
-} // namespace
 
 cv::Mat BufferPool::acquire(cv::Size size, int type) {
   for (const cv::Mat& m : mats_)

@@ -37,6 +37,9 @@ public:
   cv::Mat acquire(cv::Size size, int type);
 
   static constexpr size_t kSlack = 64;
+  // A new Mat as acquire() makes them: kSlack bytes to spare after its end,
+  // the first rows of a slightly taller block (still one continuous Mat).
+  static cv::Mat with_slack(cv::Size size, int type);
 
   size_t pooled() const { return mats_.size(); }
 

@@ -35,15 +35,6 @@ std::string av_error(int code) {
 // the capture's buffers have as many to spare.
 constexpr size_t kSlack = BufferPool::kSlack;
 
-// A BGR frame of `size` with kSlack bytes to spare after its end: a view of
-// the first rows of a slightly taller block, so that swscale can write it
-// in place.
-cv::Mat with_slack(cv::Size size) {
-  const size_t row = size_t(size.width) * 3;
-  const int spare = int((kSlack + row - 1) / row);
-  return cv::Mat(size.height + spare, size.width, CV_8UC3).rowRange(0, size.height);
-}
-
 // Read attempts a file's demuxer may answer "not yet" before it is ended.
 constexpr int kMaxWaits = 1000;
 
@@ -78,10 +69,7 @@ struct FfmpegVideo::State {
   // calls through interrupt_callback.
   int64_t deadline_ns = 0;
 
-  static int interrupt(void* self) {
-    const auto* s = static_cast<const State*>(self);
-    return s->deadline_ns != 0 && steady_now_ns() > s->deadline_ns ? 1 : 0;
-  }
+  static int interrupt(void* self) { return static_cast<const State*>(self)->timed_out() ? 1 : 0; }
   void arm(double seconds) {
     deadline_ns = options.network ? steady_now_ns() + int64_t(seconds * 1e9) : 0;
   }
@@ -134,7 +122,7 @@ struct FfmpegVideo::State {
     }
     cv::Mat& target = rotation != 0 ? rotated : bgr;
     if (target.size() != size || target.type() != CV_8UC3)
-      target = with_slack(size);
+      target = BufferPool::with_slack(size, CV_8UC3); // so that swscale writes it in place
     // swscale's SIMD converters want 16-byte rows, and write up to a vector
     // past a row's end (a 362 px frame overran its buffer by 16 bytes). So
     // a frame is converted in place only into rows of 16-byte multiples
