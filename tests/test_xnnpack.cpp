@@ -3,6 +3,7 @@
 // inputs, and graphs it must refuse, with the node and operator named.
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -99,6 +100,97 @@ TEST(HostOps, GroupedConvolutionWithPadding) {
   EXPECT_FLOAT_EQ(out[16], -1.0f);
   // Channel 1, output (2, 2): taps (1,2) and (2,1) of channel 1 = in[9+5] + in[9+7].
   EXPECT_FLOAT_EQ(out[16 + 2 * 4 + 2], 15 + 17 - 1.0f);
+}
+
+// The convolution as ONNX defines it, one output value at a time: the
+// oracle for host::conv2d, which must give the same sums to the bit.
+std::vector<float> reference_conv(const std::vector<float>& in, const host::Dims& id,
+                                  const std::vector<float>& w, const host::Dims& wd,
+                                  const std::vector<float>& bias, const host::ConvShape& s,
+                                  const host::Dims& od) {
+  const size_t C = id[1], H = id[2], W = id[3], O = wd[0], CG = wd[1], KH = wd[2], KW = wd[3];
+  const size_t OH = od[2], OW = od[3], OG = O / s.groups;
+  std::vector<float> out(host::elements(od));
+  for (size_t n = 0; n < id[0]; ++n)
+    for (size_t o = 0; o < O; ++o)
+      for (size_t y = 0; y < OH; ++y)
+        for (size_t x = 0; x < OW; ++x) {
+          float acc = bias.empty() ? 0.0f : bias[o];
+          for (size_t c = 0; c < CG; ++c)
+            for (size_t ky = 0; ky < KH; ++ky)
+              for (size_t kx = 0; kx < KW; ++kx) {
+                const int64_t iy = int64_t(y * s.stride_h + ky * s.dilation_h) - int64_t(s.pad_top);
+                const int64_t ix =
+                    int64_t(x * s.stride_w + kx * s.dilation_w) - int64_t(s.pad_left);
+                if (iy < 0 || iy >= int64_t(H) || ix < 0 || ix >= int64_t(W))
+                  continue;
+                const size_t ci = (o / OG) * CG + c;
+                acc += in[((n * C + ci) * H + size_t(iy)) * W + size_t(ix)] *
+                       w[((o * CG + c) * KH + ky) * KW + kx];
+              }
+          out[((n * O + o) * OH + y) * OW + x] = acc;
+        }
+  return out;
+}
+
+TEST(HostOps, ConvolutionEqualsThePerValueSumsToTheBit) {
+  // Random shapes around NanoTrack v3's correlation (96 channels, 4 x 4
+  // kernels, pad 1 on 16 x 16), with strides, dilations, groups and
+  // paddings that leave some taps wholly outside.
+  cv::RNG rng(11);
+  for (int trial = 0; trial < 300; ++trial) {
+    host::ConvShape s;
+    const size_t groups = size_t(rng.uniform(1, 4));
+    s.groups = groups;
+    const size_t cg = size_t(rng.uniform(1, 4)), og = size_t(rng.uniform(1, 4));
+    const size_t kh = size_t(rng.uniform(1, 6)), kw = size_t(rng.uniform(1, 6));
+    s.stride_h = size_t(rng.uniform(1, 4)), s.stride_w = size_t(rng.uniform(1, 4));
+    s.dilation_h = size_t(rng.uniform(1, 3)), s.dilation_w = size_t(rng.uniform(1, 3));
+    s.pad_top = size_t(rng.uniform(0, 7)), s.pad_left = size_t(rng.uniform(0, 7));
+    const size_t pad_bottom = size_t(rng.uniform(0, 7)), pad_right = size_t(rng.uniform(0, 7));
+    const host::Dims id{size_t(rng.uniform(1, 3)), groups * cg, size_t(rng.uniform(1, 20)),
+                        size_t(rng.uniform(1, 20))};
+    const host::Dims wd{groups * og, cg, kh, kw};
+    host::Dims od;
+    try {
+      od = host::conv_dims(id, wd, s, pad_bottom, pad_right);
+    } catch (const std::invalid_argument&) {
+      continue; // a kernel larger than the padded input
+    }
+    std::vector<float> in(host::elements(id)), w(host::elements(wd)), bias;
+    for (float& v : in)
+      v = rng.uniform(-2.0f, 2.0f);
+    for (float& v : w)
+      v = rng.uniform(-1.0f, 1.0f);
+    if (trial % 2 == 0)
+      for (size_t o = 0; o < wd[0]; ++o)
+        bias.push_back(rng.uniform(-1.0f, 1.0f));
+    std::vector<float> out(host::elements(od), std::nanf(""));
+    host::conv2d(in.data(), id, w.data(), wd, bias.empty() ? nullptr : bias.data(), s, out.data(),
+                 od);
+    const std::vector<float> want = reference_conv(in, id, w, wd, bias, s, od);
+    ASSERT_EQ(0, std::memcmp(out.data(), want.data(), out.size() * sizeof(float)))
+        << "trial " << trial << ": input " << id[1] << "x" << id[2] << "x" << id[3] << ", kernel "
+        << kh << "x" << kw << ", stride " << s.stride_h << "," << s.stride_w << ", dilation "
+        << s.dilation_h << "," << s.dilation_w << ", pads " << s.pad_top << "," << s.pad_left << ","
+        << pad_bottom << "," << pad_right << ", groups " << groups;
+  }
+  // NanoTrack v3's shape itself.
+  host::ConvShape s;
+  s.pad_top = s.pad_left = 1;
+  s.groups = 96;
+  const host::Dims id{1, 96, 16, 16}, wd{96, 1, 4, 4};
+  const host::Dims od = host::conv_dims(id, wd, s, 1, 1);
+  ASSERT_EQ(od, (host::Dims{1, 96, 15, 15}));
+  std::vector<float> in(host::elements(id)), w(host::elements(wd));
+  for (float& v : in)
+    v = rng.uniform(0.0f, 4.0f);
+  for (float& v : w)
+    v = rng.uniform(-1.0f, 1.0f);
+  std::vector<float> out(host::elements(od));
+  host::conv2d(in.data(), id, w.data(), wd, nullptr, s, out.data(), od);
+  const std::vector<float> want = reference_conv(in, id, w, wd, {}, s, od);
+  EXPECT_EQ(0, std::memcmp(out.data(), want.data(), out.size() * sizeof(float)));
 }
 
 // A deterministic, image-like input in [0, 255].

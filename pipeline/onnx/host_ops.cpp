@@ -1,8 +1,10 @@
 #include "pipeline/onnx/host_ops.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -170,34 +172,75 @@ Dims conv_dims(const Dims& in, const Dims& w, const ConvShape& s, size_t pad_bot
   return {in[0], w[0], (ih - kh) / s.stride_h + 1, (iw - kw) / s.stride_w + 1};
 }
 
+namespace {
+
+// The output columns x in [0, out_w) whose tap x * stride + offset falls
+// inside [0, in_w): [from, to), empty when none does.
+struct ColumnRange {
+  size_t from = 0, to = 0;
+};
+ColumnRange columns_inside(int64_t offset, size_t stride, size_t in_w, size_t out_w) {
+  const auto s = int64_t(stride);
+  // x * s + offset >= 0  <=>  x >= ceil(-offset / s);  x * s + offset <= in_w - 1.
+  const int64_t from = offset >= 0 ? 0 : (-offset + s - 1) / s;
+  const int64_t last = int64_t(in_w) - 1 - offset;
+  if (last < 0)
+    return {};
+  const int64_t to = std::min<int64_t>(int64_t(out_w), last / s + 1);
+  return from < to ? ColumnRange{size_t(from), size_t(to)} : ColumnRange{};
+}
+
+} // namespace
+
 void conv2d(const float* in, const Dims& id, const float* w, const Dims& wd, const float* bias,
             const ConvShape& s, float* out, const Dims& od) {
   const size_t N = id[0], C = id[1], H = id[2], W = id[3];
   const size_t O = wd[0], CG = wd[1], KH = wd[2], KW = wd[3];
   const size_t OH = od[2], OW = od[3], OG = O / s.groups;
+  // Each output value sums bias, then its taps in the order (channel, ky, kx),
+  // skipping those in the padding: the order of a loop per output value, so
+  // the sums are the same to the bit. The loop runs over an output row
+  // instead, over the columns where a tap is inside, which the compiler
+  // vectorises when the stride is 1 (NanoTrack v3's correlations: 96
+  // channels, 4 x 4 kernels of runtime weights, on 16 x 16).
+  std::vector<ColumnRange> ranges(KW);
+  for (size_t kx = 0; kx < KW; ++kx)
+    ranges[kx] =
+        columns_inside(int64_t(kx * s.dilation_w) - int64_t(s.pad_left), s.stride_w, W, OW);
   for (size_t n = 0; n < N; ++n)
     for (size_t o = 0; o < O; ++o) {
       const size_t g = o / OG;
-      for (size_t y = 0; y < OH; ++y)
-        for (size_t x = 0; x < OW; ++x) {
-          float acc = bias ? bias[o] : 0.0f;
-          for (size_t c = 0; c < CG; ++c) {
-            const float* plane = in + (n * C + g * CG + c) * H * W;
-            const float* kernel = w + (o * CG + c) * KH * KW;
-            for (size_t ky = 0; ky < KH; ++ky) {
-              const int64_t iy = int64_t(y * s.stride_h + ky * s.dilation_h) - int64_t(s.pad_top);
-              if (iy < 0 || iy >= int64_t(H))
+      float* plane_out = out + (n * O + o) * OH * OW;
+      std::fill_n(plane_out, OH * OW, bias ? bias[o] : 0.0f);
+      for (size_t y = 0; y < OH; ++y) {
+        float* row_out = plane_out + y * OW;
+        for (size_t c = 0; c < CG; ++c) {
+          const float* plane = in + (n * C + g * CG + c) * H * W;
+          const float* kernel = w + (o * CG + c) * KH * KW;
+          for (size_t ky = 0; ky < KH; ++ky) {
+            const int64_t iy = int64_t(y * s.stride_h + ky * s.dilation_h) - int64_t(s.pad_top);
+            if (iy < 0 || iy >= int64_t(H))
+              continue;
+            const float* row_in = plane + size_t(iy) * W;
+            for (size_t kx = 0; kx < KW; ++kx) {
+              const float k = kernel[ky * KW + kx];
+              const int64_t offset = int64_t(kx * s.dilation_w) - int64_t(s.pad_left);
+              const ColumnRange r = ranges[kx];
+              if (r.from >= r.to)
                 continue;
-              for (size_t kx = 0; kx < KW; ++kx) {
-                const int64_t ix =
-                    int64_t(x * s.stride_w + kx * s.dilation_w) - int64_t(s.pad_left);
-                if (ix >= 0 && ix < int64_t(W))
-                  acc += plane[size_t(iy) * W + size_t(ix)] * kernel[ky * KW + kx];
+              if (s.stride_w == 1) {
+                const float* src = row_in + (int64_t(r.from) + offset);
+                float* dst = row_out + r.from;
+                for (size_t x = 0; x < r.to - r.from; ++x)
+                  dst[x] += src[x] * k;
+              } else {
+                for (size_t x = r.from; x < r.to; ++x)
+                  row_out[x] += row_in[int64_t(x * s.stride_w) + offset] * k;
               }
             }
           }
-          out[((n * O + o) * OH + y) * OW + x] = acc;
         }
+      }
     }
 }
 
