@@ -58,6 +58,45 @@ TEST(HostOps, LayoutChangesAreInverse) {
   EXPECT_EQ(back, in);
 }
 
+TEST(HostOps, TiledLayoutChangesMatchIndexArithmetic) {
+  // Sizes on and off the 4- and 16-element tiles, NanoTrack's among them.
+  for (const host::Dims& d : std::vector<host::Dims>{{1, 48, 16, 16},
+                                                     {1, 96, 8, 8},
+                                                     {2, 5, 3, 7},
+                                                     {1, 1, 1, 1},
+                                                     {1, 17, 1, 33},
+                                                     {3, 4, 4, 1}}) {
+    const size_t N = d[0], C = d[1], HW = d[2] * d[3];
+    std::vector<float> in(host::elements(d)), nhwc(in.size()), back(in.size());
+    for (size_t i = 0; i < in.size(); ++i)
+      in[i] = float(i) + 0.25f;
+    host::nchw_to_nhwc(in.data(), d, nhwc.data());
+    for (size_t n = 0; n < N; ++n)
+      for (size_t c = 0; c < C; ++c)
+        for (size_t p = 0; p < HW; ++p)
+          ASSERT_EQ(nhwc[(n * HW + p) * C + c], in[(n * C + c) * HW + p]) << C << "x" << HW;
+    host::nhwc_to_nchw(nhwc.data(), d, back.data());
+    ASSERT_EQ(back, in);
+  }
+  // Swapping the last two axes (the heads' Transpose), against the general
+  // permutation's index arithmetic.
+  for (const host::Dims& d : std::vector<host::Dims>{{1, 48, 64}, {2, 7, 19}, {3, 1, 5}, {4, 6}}) {
+    std::vector<size_t> perm(d.size());
+    for (size_t i = 0; i < d.size(); ++i)
+      perm[i] = i;
+    std::swap(perm[d.size() - 2], perm[d.size() - 1]);
+    std::vector<float> in(host::elements(d)), out(in.size());
+    for (size_t i = 0; i < in.size(); ++i)
+      in[i] = float(i);
+    host::transpose(in.data(), d, perm, out.data());
+    const size_t rows = d[d.size() - 2], cols = d.back();
+    for (size_t b = 0; b < in.size() / (rows * cols); ++b)
+      for (size_t r = 0; r < rows; ++r)
+        for (size_t c = 0; c < cols; ++c)
+          ASSERT_EQ(out[(b * cols + c) * rows + r], in[(b * rows + r) * cols + c]);
+  }
+}
+
 TEST(HostOps, MatMulBroadcastsTheBatch) {
   // a [2, 2, 3] times b [3, 2]: each batch times the same matrix.
   const std::vector<float> a{1, 2, 3, 4, 5, 6, -1, 0, 1, 2, 2, 2}, b{1, 0, 0, 1, 1, 1};

@@ -6,6 +6,10 @@
 #include <stdexcept>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <xmmintrin.h> // part of x86-64 itself
+#endif
+
 #include <Eigen/Core>
 
 namespace motiontrack::host {
@@ -17,32 +21,76 @@ size_t elements(const Dims& dims) {
   return n;
 }
 
+namespace {
+
+#if defined(__SSE2__)
+// A 4 x 4 block: rows of `in` (stride in_stride) become columns of `out`.
+void transpose_4x4(const float* in, size_t in_stride, float* out, size_t out_stride) {
+  __m128 r0 = _mm_loadu_ps(in), r1 = _mm_loadu_ps(in + in_stride);
+  __m128 r2 = _mm_loadu_ps(in + 2 * in_stride), r3 = _mm_loadu_ps(in + 3 * in_stride);
+  _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+  _mm_storeu_ps(out, r0);
+  _mm_storeu_ps(out + out_stride, r1);
+  _mm_storeu_ps(out + 2 * out_stride, r2);
+  _mm_storeu_ps(out + 3 * out_stride, r3);
+}
+#endif
+
+// out [cols, rows] = in [rows, cols] transposed. By tiles, so that the reads
+// and the writes each stay within a few cache lines at a time: the layout
+// changes around XNNPACK's runs transpose 48-96 channels by 64-256 positions,
+// and element by element every write of one went to another cache line.
+void transpose_matrix(const float* in, size_t rows, size_t cols, float* out) {
+  constexpr size_t kTile = 16;
+  for (size_t r0 = 0; r0 < rows; r0 += kTile)
+    for (size_t c0 = 0; c0 < cols; c0 += kTile) {
+      const size_t r1 = std::min(rows, r0 + kTile), c1 = std::min(cols, c0 + kTile);
+      size_t r = r0;
+#if defined(__SSE2__)
+      for (; r + 4 <= r1; r += 4) {
+        size_t c = c0;
+        for (; c + 4 <= c1; c += 4)
+          transpose_4x4(in + r * cols + c, cols, out + c * rows + r, rows);
+        for (; c < c1; ++c)
+          for (size_t k = r; k < r + 4; ++k)
+            out[c * rows + k] = in[k * cols + c];
+      }
+#endif
+      for (; r < r1; ++r)
+        for (size_t c = c0; c < c1; ++c)
+          out[c * rows + r] = in[r * cols + c];
+    }
+}
+
+} // namespace
+
 void nchw_to_nhwc(const float* in, const Dims& d, float* out) {
   const size_t N = d[0], C = d[1], HW = d[2] * d[3];
-  for (size_t n = 0; n < N; ++n)
-    for (size_t c = 0; c < C; ++c) {
-      const float* src = in + (n * C + c) * HW;
-      float* dst = out + n * C * HW + c;
-      for (size_t p = 0; p < HW; ++p)
-        dst[p * C] = src[p];
-    }
+  for (size_t n = 0; n < N; ++n) // [C, HW] -> [HW, C]
+    transpose_matrix(in + n * C * HW, C, HW, out + n * C * HW);
 }
 
 void nhwc_to_nchw(const float* in, const Dims& d, float* out) {
   const size_t N = d[0], C = d[1], HW = d[2] * d[3];
-  for (size_t n = 0; n < N; ++n)
-    for (size_t c = 0; c < C; ++c) {
-      const float* src = in + n * C * HW + c;
-      float* dst = out + (n * C + c) * HW;
-      for (size_t p = 0; p < HW; ++p)
-        dst[p] = src[p * C];
-    }
+  for (size_t n = 0; n < N; ++n) // [HW, C] -> [C, HW]
+    transpose_matrix(in + n * C * HW, HW, C, out + n * C * HW);
 }
 
 void transpose(const float* in, const Dims& in_dims, const std::vector<size_t>& perm, float* out) {
   const size_t rank = in_dims.size();
   if (rank > 6 || perm.size() != rank)
     throw std::invalid_argument("transpose: rank above 6 or a permutation of the wrong length");
+  // The last two axes swapped, the others kept (NanoTrack's heads): a batch
+  // of matrix transposes.
+  bool last_two_swapped = rank >= 2 && perm[rank - 2] == rank - 1 && perm[rank - 1] == rank - 2;
+  for (size_t i = 0; i + 2 < rank; ++i)
+    last_two_swapped = last_two_swapped && perm[i] == i;
+  if (last_two_swapped) {
+    const size_t rows = in_dims[rank - 2], cols = in_dims[rank - 1], n = elements(in_dims);
+    for (size_t offset = 0; rows * cols > 0 && offset < n; offset += rows * cols)
+      transpose_matrix(in + offset, rows, cols, out + offset);
+    return;
+  }
   size_t in_stride[6] = {}, out_dims[6] = {}, stride[6] = {};
   for (size_t i = rank, s = 1; i-- > 0; s *= in_dims[i])
     in_stride[i] = s;
