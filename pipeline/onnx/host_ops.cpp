@@ -228,6 +228,11 @@ struct ColumnRange {
   size_t from = 0, to = 0;
 };
 ColumnRange columns_inside(int64_t offset, size_t stride, size_t in_w, size_t out_w) {
+  if (stride == 1) { // without a division: this runs for every tap of every row
+    const int64_t from = std::max<int64_t>(0, -offset);
+    const int64_t to = std::min<int64_t>(int64_t(out_w), int64_t(in_w) - offset);
+    return from < to ? ColumnRange{size_t(from), size_t(to)} : ColumnRange{};
+  }
   const auto s = int64_t(stride);
   // x * s + offset >= 0  <=>  x >= ceil(-offset / s);  x * s + offset <= in_w - 1.
   const int64_t from = offset >= 0 ? 0 : (-offset + s - 1) / s;
@@ -251,10 +256,6 @@ void conv2d(const float* in, const Dims& id, const float* w, const Dims& wd, con
   // instead, over the columns where a tap is inside, which the compiler
   // vectorises when the stride is 1 (NanoTrack v3's correlations: 96
   // channels, 4 x 4 kernels of runtime weights, on 16 x 16).
-  std::vector<ColumnRange> ranges(KW);
-  for (size_t kx = 0; kx < KW; ++kx)
-    ranges[kx] =
-        columns_inside(int64_t(kx * s.dilation_w) - int64_t(s.pad_left), s.stride_w, W, OW);
   for (size_t n = 0; n < N; ++n)
     for (size_t o = 0; o < O; ++o) {
       const size_t g = o / OG;
@@ -273,7 +274,7 @@ void conv2d(const float* in, const Dims& id, const float* w, const Dims& wd, con
             for (size_t kx = 0; kx < KW; ++kx) {
               const float k = kernel[ky * KW + kx];
               const int64_t offset = int64_t(kx * s.dilation_w) - int64_t(s.pad_left);
-              const ColumnRange r = ranges[kx];
+              const ColumnRange r = columns_inside(offset, s.stride_w, W, OW);
               if (r.from >= r.to)
                 continue;
               if (s.stride_w == 1) {
