@@ -38,11 +38,13 @@ target_compile_definitions(motiontrack_pipeline
 # The corners' eigenvalue loop takes a square root per pixel: without errno
 # (never read), the compiler can vectorise it.
 set_source_files_properties(shi_tomasi.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
-# Our AVX2 kernels (the grey halving, FAST, ORB's descriptors): files of
+# Our AVX2 kernels (the grey halving, FAST, ORB's descriptors, the heads'
+# MatMul): files of
 # their own, built for AVX2 and called only after a runtime check
 # (cpu_features.h), so the library still runs on any x86-64.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  set(avx2_kernels grey_halve_avx2.cpp fast_corners_avx2.cpp orb_descriptor_avx2.cpp)
+  set(avx2_kernels grey_halve_avx2.cpp fast_corners_avx2.cpp orb_descriptor_avx2.cpp
+                   onnx/matmul_avx2.cpp)
   target_sources(motiontrack_pipeline PRIVATE ${avx2_kernels})
   set_source_files_properties(${avx2_kernels} PROPERTIES COMPILE_OPTIONS -mavx2)
   target_compile_definitions(motiontrack_pipeline PRIVATE MOTIONTRACK_AVX2_KERNELS=1)

@@ -8,14 +8,17 @@
 #include <fstream>
 #include <sstream>
 
+#include <Eigen/Core>
 #include <gtest/gtest.h>
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "pipeline/cpu_features.h"
 #include "pipeline/detector.h"
 #include "pipeline/eval/sequence.h"
 #include "pipeline/model_files.h"
 #include "pipeline/onnx/host_ops.h"
+#include "pipeline/onnx/matmul_kernels.h"
 #include "pipeline/onnx/onnx_graph.h"
 #include "pipeline/onnx/protobuf_wire.h"
 #include "pipeline/onnx/xnnpack_program.h"
@@ -105,6 +108,39 @@ TEST(HostOps, MatMulBroadcastsTheBatch) {
   host::matmul(a.data(), {2, 2, 3}, b.data(), {3, 2}, out.data());
   EXPECT_EQ(out, (std::vector<float>{4, 5, 10, 11, 0, 1, 4, 4}));
   EXPECT_THROW(host::matmul_dims({2, 3}, {2, 3}), std::invalid_argument);
+}
+
+TEST(HostOps, MatMulKernelGivesEigensSums) {
+  if (!cpu_has_avx2())
+    GTEST_SKIP() << "this CPU has no AVX2: host::matmul takes Eigen's product itself";
+  using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  cv::RNG rng(5);
+  struct Shape {
+    size_t m, n, k;
+    bool bitwise; // NanoTrack's correlations: Eigen's sums to the bit
+  };
+  for (const Shape& s : {Shape{64, 256, 48, true}, Shape{64, 256, 96, true},
+                         Shape{64, 225, 48, false}, Shape{3, 7, 5, false}, Shape{33, 70, 51, false},
+                         Shape{1, 1, 1, false}, Shape{5, 17, 300, false}}) {
+    std::vector<float> a(s.m * s.k), b(s.k * s.n), got(s.m * s.n, std::nanf("")), want(s.m * s.n);
+    for (float& v : a)
+      v = rng.uniform(-3.0f, 3.0f);
+    for (float& v : b)
+      v = rng.uniform(-3.0f, 3.0f);
+    host::matmul_detail::matmul_avx2(a.data(), b.data(), got.data(), s.m, s.n, s.k);
+    Eigen::Map<Matrix> W(want.data(), Eigen::Index(s.m), Eigen::Index(s.n));
+    W.noalias() = Eigen::Map<const Matrix>(a.data(), Eigen::Index(s.m), Eigen::Index(s.k)) *
+                  Eigen::Map<const Matrix>(b.data(), Eigen::Index(s.k), Eigen::Index(s.n));
+    if (s.bitwise) {
+      EXPECT_EQ(0, std::memcmp(got.data(), want.data(), got.size() * sizeof(float)))
+          << s.m << "x" << s.n << "x" << s.k;
+      continue;
+    }
+    // Elsewhere Eigen may sum in another order: within float rounding of
+    // the sum of |products|, about k * 9 * 2^-24 at most.
+    for (size_t i = 0; i < got.size(); ++i)
+      ASSERT_NEAR(got[i], want[i], 1e-5 * double(s.k) * 9) << s.m << "x" << s.n << "x" << s.k;
+  }
 }
 
 TEST(HostOps, SliceAndConcat) {
