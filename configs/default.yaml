@@ -89,6 +89,9 @@ tracker:
   max_growth: 0.3          # growth rate bound (log side per frame)
   predict_size: false      # size prior from the Kalman state (true) or the last output (false)
   avoid_other_targets: false # discount candidates inside other targets' predictions
+  second_search: true       # where the planned search strays from the last output, the plain one runs too
+  second_search_gap: 0.25   # ... beyond this many target sides
+  second_search_overlap: 0.5  # its answer replaces the planned one only below this overlap, with a higher score
   output_posterior: false  # output the Kalman posterior instead of the detection
   lost_after: 50           # frames of coasting before a track is lost (then removed)
   kalman:                  # noise, relative to the target's scale

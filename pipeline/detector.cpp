@@ -18,6 +18,26 @@ std::unique_ptr<Detector> Detector::create(const DetectorParams& params) {
   throw std::logic_error("unknown detector kind");
 }
 
+Detection search(Detector& detector, const DetectorFrame& frame, const TargetTemplate& tmpl,
+                 const SearchRequest& request) {
+  Detection primary = detector.detect(frame, tmpl, request);
+  if (!request.second)
+    return primary;
+  SearchRequest plain;
+  plain.centre = plain.window_centre = request.second->centre;
+  plain.prior = request.second->prior;
+  plain.crop_side = detector.standard_crop_side(plain.prior);
+  plain.avoid = request.avoid;
+  Detection other = detector.detect(frame, tmpl, plain);
+  // The same object found twice: the motion model's answer stands, so that
+  // the two searches never trade places on a sub-pixel difference.
+  if (other.confidence <= primary.confidence ||
+      iou(other.box, primary.box) >= request.second->max_overlap)
+    return primary;
+  other.from_second = true;
+  return other;
+}
+
 std::string resolve_detector_backend(const DetectorParams& params, std::string* why) {
   if (params.kind == DetectorKind::Ncc)
     return {};

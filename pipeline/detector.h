@@ -8,6 +8,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,18 @@ struct SearchRequest {
   // distractor or an occluder in front; its score is scaled by the fraction
   // of it left outside them, and so is the reported confidence.
   std::vector<Box> avoid;
+  // A second search where the motion model moved this one away from the
+  // last output: the plain detector's own search (standard crop and window
+  // around `centre`, for a target of size `prior`). search() runs both and
+  // keeps the second's answer only where it found something else (overlap
+  // below `max_overlap`) with a higher score: the motion model may add a
+  // hypothesis, never take the plain detector's away.
+  struct Second {
+    cv::Point2d centre;
+    cv::Size2d prior;
+    double max_overlap = 0.5;
+  };
+  std::optional<Second> second;
 };
 
 struct Detection {
@@ -48,6 +61,7 @@ struct Detection {
   Box raw;               // the best candidate before any size smoothing
   double confidence = 0; // the raw classification score of the chosen candidate
   cv::Mat mask;          // optional: CV_8U within `box`; empty when the detector has none
+  bool from_second = false; // the request's second search gave this answer
 };
 
 // Per-target appearance model, opaque to the tracker.
@@ -86,6 +100,13 @@ public:
   // model is missing or cannot be loaded.
   static std::unique_ptr<Detector> create(const DetectorParams& params);
 };
+
+// What the tracker's request asks: the detector on the request's search and,
+// where the request carries a second search, on that one too, the better
+// answer kept (SearchRequest::second). The one entry point of the tracking
+// loop, for the evaluator and the live pipeline's workers alike.
+Detection search(Detector& detector, const DetectorFrame& frame, const TargetTemplate& tmpl,
+                 const SearchRequest& request);
 
 // The backend a detector made with these parameters uses, "auto" (and
 // "cpu") made concrete; "" for a detector without a network. `why` says why

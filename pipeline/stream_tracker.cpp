@@ -252,7 +252,17 @@ SearchRequest StreamTracker::plan(int id) {
   } else {
     r.search_side = standard;
   }
+  plan_second_search(t, q);
   return q;
+}
+
+void StreamTracker::plan_second_search(const Target& t, SearchRequest& q) const {
+  const Box& last = t.last_frame_box;
+  const cv::Point2d shift = q.centre - last.centre();
+  const double side = std::sqrt(std::max(1.0, last.area()));
+  if (!params_.second_search || std::hypot(shift.x, shift.y) <= params_.second_search_gap * side)
+    return;
+  q.second = SearchRequest::Second{last.centre(), {last.w, last.h}, params_.second_search_overlap};
 }
 
 TargetResult StreamTracker::finish(int id, const Detection& det) {
@@ -260,6 +270,7 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
   TargetResult& r = t.pending;
   const double dt = std::max(1e-3, time_ - t.last_time);
   r.confidence = det.confidence;
+  r.from_second = det.from_second;
   t.last_time = time_;
   const bool confident = det.confidence > params_.theta_d;
   if (!params_.predict || confident) {
@@ -373,7 +384,7 @@ FrameResult StreamTracker::process(const cv::Mat& bgr, double time) {
   const auto requests = plan_frame();
   std::vector<Detection> detections;
   for (const auto& [id, q] : requests)
-    detections.push_back(detector_->detect(frame_, *targets_.at(id).tmpl, q));
+    detections.push_back(search(*detector_, frame_, *targets_.at(id).tmpl, q));
   for (size_t i = 0; i < requests.size(); ++i)
     out.targets.push_back(finish(requests[i].first, detections[i]));
   out.removed = end_frame();

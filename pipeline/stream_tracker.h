@@ -98,6 +98,17 @@ struct TrackerParams {
   // Off (upstream) by default: one crowd clip cannot cross-validate it; on
   // it halves id swaps there and costs failures and accuracy (BENCHMARKS.md).
   bool avoid_other_targets = false;
+  // A floor under the motion model: where the search it plans lies more than
+  // second_search_gap target sides from the last output, the plain
+  // detector's own search (around the last output) runs as well, and its
+  // answer replaces the planned search's where it found another object
+  // (overlap below second_search_overlap) with a higher score
+  // (SearchRequest::second). A prediction that has gone astray then cannot
+  // hide the target from the detector: the Siamese detector's bias to the
+  // centre of its crop would otherwise confirm the wrong prediction.
+  bool second_search = true;
+  double second_search_gap = 0.25;
+  double second_search_overlap = 0.5;
   // Output the Kalman posterior (true) or the detection itself (false).
   bool output_posterior = false;
   // Frames (nominal intervals) of coasting after which a track is lost.
@@ -125,6 +136,7 @@ struct TargetResult {
   Box predicted;          // where the motion model put the target before detection
   cv::Point2d velocity;   // Kalman velocity, frame px per nominal frame interval
   SearchRequest search;   // what the detector was asked
+  bool from_second = false; // the output came from the second search (TrackerParams::second_search)
   double search_side = 0; // the ASR side S (frame px)
   // After this frame's update: the motion model's box one frame interval
   // ahead and the side of the region it would search there (this frame's
@@ -212,6 +224,8 @@ private:
   };
 
   void hand_over();
+  // Adds the plain detector's search to `q` where q strays from the last output.
+  void plan_second_search(const Target& t, SearchRequest& q) const;
   void start_frame(const cv::Mat& bgr, double time, const MotionEstimate& est);
   Box to_frame(const Box& ref_box) const { return map_box(H_, ref_box); }
   Box to_reference(const Box& frame_box) const { return map_box(H_inv_, frame_box); }

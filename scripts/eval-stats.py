@@ -15,7 +15,8 @@ the same variant of the first file (one backend against another, say): the
 same test, so the spread of a change that should change nothing shows how
 large the noise of the tracker's figures is.
 
-Replicates: several files on either side (runs that differ only in
+Replicates: a run written with --replicates N holds them per clip, and is
+read as N runs; or several files on either side (runs that differ only in
 --jitter-seed) are averaged per clip before the bootstrap. A single run's
 per-clip figures carry the tracker's own chaotic noise (a sub-pixel change
 at the start can move a clip's accuracy by 0.05); averaging replicates
@@ -34,31 +35,55 @@ and then (benchmarks/camera-motion/width-fit/README.md).
 import argparse
 import json
 import random
+import re
 
 
-def bootstrap(deltas, reps=10000, level=0.90, seed=1):
-    """Percentile interval of the mean of deltas, resampling sequences."""
+def sequence_of(clip):
+    """The sequence a clip was cut from: UAV123's sub-sequences (uav_group1_3,
+    uav_truck4_2) share their footage, so a bootstrap resamples them together."""
+    return re.sub(r"_\d+$", "", clip) if clip.startswith("uav_") else clip
+
+
+def grouped(names):
+    """Indices of names, one list per sequence."""
+    groups = {}
+    for i, n in enumerate(names):
+        groups.setdefault(sequence_of(n), []).append(i)
+    return list(groups.values())
+
+
+def bootstrap(deltas, groups=None, reps=10000, level=0.90, seed=1):
+    """Percentile interval of the mean of deltas over clips, resampling
+    sequences (groups: the clips' indices per sequence; default one each)."""
     rng = random.Random(seed)
+    groups = groups or [[i] for i in range(len(deltas))]
     n = len(deltas)
-    means = sorted(sum(rng.choice(deltas) for _ in range(n)) / n for _ in range(reps))
+    means = []
+    for _ in range(reps):
+        drawn = [i for _ in range(len(groups)) for i in groups[rng.randrange(len(groups))]]
+        means.append(sum(deltas[i] for i in drawn) / len(drawn))
+    means.sort()
     lo = means[int((1 - level) / 2 * reps)]
     hi = means[int((1 + level) / 2 * reps) - 1]
     return sum(deltas) / n, lo, hi
 
 
-def bootstrap_within(pairs, reps=4000, level=0.90, seed=1):
+def bootstrap_within(pairs, groups=None, reps=4000, level=0.90, seed=1):
     """Percentile interval of the mean difference over clips, resampling the
-    clips and, inside each clip drawn, each side's replicates.
+    sequences and, inside each clip drawn, each side's replicates.
     pairs: per clip, (replicate values of the first side, of the second)."""
     rng = random.Random(seed)
+    groups = groups or [[i] for i in range(len(pairs))]
     n = len(pairs)
     means = []
     for _ in range(reps):
-        total = 0.0
-        for _ in range(n):
-            a, b = pairs[rng.randrange(n)]
-            total += sum(rng.choices(b, k=len(b))) / len(b) - sum(rng.choices(a, k=len(a))) / len(a)
-        means.append(total / n)
+        total, count = 0.0, 0
+        for _ in range(len(groups)):
+            for i in groups[rng.randrange(len(groups))]:
+                a, b = pairs[i]
+                total += sum(rng.choices(b, k=len(b))) / len(b) - sum(rng.choices(a, k=len(a))) / len(a)
+                count += 1
+        means.append(total / count)
     means.sort()
     lo = means[int((1 - level) / 2 * reps)]
     hi = means[int((1 + level) / 2 * reps) - 1]
@@ -67,6 +92,37 @@ def bootstrap_within(pairs, reps=4000, level=0.90, seed=1):
 
 def sequences(doc, variant):
     return {k: v for k, v in doc["variants"][variant]["sequences"].items() if "/id" not in k}
+
+
+def replicate_docs(doc):
+    """A run written with --replicates N as N documents, one a replicate
+    (per-clip accuracy and failures; the rest is the first run's); a run
+    without them as itself."""
+    counts = {len(seq["replicates"]["accuracy"]) for var in doc["variants"].values()
+              for seq in var["sequences"].values() if "replicates" in seq}
+    if not counts:
+        return [doc]
+    out = []
+    for k in range(min(counts)):
+        d = json.loads(json.dumps(doc))
+        for var in d["variants"].values():
+            total = 0
+            for seq in var["sequences"].values():
+                if "replicates" not in seq:
+                    continue
+                r = seq.pop("replicates")
+                seq["accuracy"] = r["accuracy"][k]
+                seq["failures"] = r["failures"][k]
+                seq["failures_per_100"] = 100.0 * r["failures"][k] / seq["frames"] if seq["frames"] else 0.0
+                total += r["failures"][k]
+            var["summary"]["failures"] = total
+        out.append(d)
+    return out
+
+
+def stability(doc, variant):
+    """The mean per-clip accuracy range over replicates, or None without them."""
+    return doc["variants"][variant]["summary"].get("stability", {}).get("accuracy_range_mean")
 
 
 def averaged(docs):
@@ -108,15 +164,19 @@ def compare(doc, base, variant, other=None, replicates=None):
 
         def pairs(key):
             return [([s[n][key] for s in seqs_a], [s[n][key] for s in seqs_b]) for n in names]
-        acc = bootstrap_within(pairs("accuracy"))
-        fail = bootstrap_within(pairs("failures_per_100"))
+        acc = bootstrap_within(pairs("accuracy"), grouped(names))
+        fail = bootstrap_within(pairs("failures_per_100"), grouped(names))
     else:
-        acc = bootstrap([b[n]["accuracy"] - a[n]["accuracy"] for n in names])
-        fail = bootstrap([b[n]["failures_per_100"] - a[n]["failures_per_100"] for n in names])
+        acc = bootstrap([b[n]["accuracy"] - a[n]["accuracy"] for n in names], grouped(names))
+        fail = bootstrap([b[n]["failures_per_100"] - a[n]["failures_per_100"] for n in names],
+                         grouped(names))
     s = other["variants"][variant]["summary"]
     zv = s["pos_err_zero_velocity"]
+    range_a, range_b = stability(doc, base), stability(other, variant)
     return {
         "variant": variant, "sequences": len(names),
+        "sequence_groups": len(grouped(names)),
+        "accuracy_range_ratio": range_b / range_a if range_a and range_b is not None else None,
         "accuracy_delta": acc[0], "accuracy_ci90": [acc[1], acc[2]],
         "accuracy_verdict": verdict(*acc),
         "fail100_delta": fail[0], "fail100_ci90": [fail[1], fail[2]],
@@ -137,11 +197,18 @@ def main():
     ap.add_argument("--within-clips", action="store_true",
                     help="resample each clip's replicates too (needs replicates on both sides)")
     args = ap.parse_args()
-    docs = [json.load(open(f)) for f in args.json_file]
+    firsts = [json.load(open(f)) for f in args.json_file]
+    docs = [d for f in firsts for d in replicate_docs(f)]
     doc = averaged(docs)
+    for v in doc["variants"]:  # the stability figures survive the averaging
+        doc["variants"][v]["summary"]["stability"] = firsts[0]["variants"][v]["summary"].get("stability", {})
     if args.against:
-        others = [json.load(open(f)) for f in args.against]
+        other_firsts = [json.load(open(f)) for f in args.against]
+        others = [d for f in other_firsts for d in replicate_docs(f)]
         other = averaged(others)
+        for v in other["variants"]:
+            other["variants"][v]["summary"]["stability"] = \
+                other_firsts[0]["variants"][v]["summary"].get("stability", {})
         if args.within_clips and (len(docs) < 2 or len(others) < 2):
             ap.error("--within-clips needs replicates on both sides")
         reps = (docs, others) if args.within_clips else None
@@ -155,15 +222,17 @@ def main():
         rows = [compare(doc, args.baseline, v, None, reps) for v in doc["variants"]
                 if v != args.baseline]
         label = f"variant vs {args.baseline}"
-    print(f"| {label} | failures | Δ accuracy [90 % CI] | | Δ fail/100 [90 % CI] | | pred / zero-vel |")
-    print("|---|---|---|---|---|---|---|")
+    print(f"| {label} | failures | Δ accuracy [90 % CI] | | Δ fail/100 [90 % CI] | | pred / zero-vel "
+          f"| acc range / base |")
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         ratio = f"{r['pred_over_zero_velocity']:.3f}" if r["pred_over_zero_velocity"] else "—"
+        spread = f"{r['accuracy_range_ratio']:.2f}" if r["accuracy_range_ratio"] is not None else "—"
         print(f"| {r['variant']} | {r['failures_baseline']:g} → {r['failures']:g} | "
               f"{r['accuracy_delta']:+.4f} [{r['accuracy_ci90'][0]:+.4f}, {r['accuracy_ci90'][1]:+.4f}] | "
               f"{r['accuracy_verdict']} | "
               f"{r['fail100_delta']:+.3f} [{r['fail100_ci90'][0]:+.3f}, {r['fail100_ci90'][1]:+.3f}] | "
-              f"{r['fail100_verdict']} | {ratio} |")
+              f"{r['fail100_verdict']} | {ratio} | {spread} |")
     if args.json:
         json.dump(rows, open(args.json, "w"), indent=2)
 

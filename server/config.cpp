@@ -228,6 +228,9 @@ void read_tracker(Section s, TrackerParams& t) {
   s.get("max_growth", t.max_growth, 0, 2);
   s.get("predict_size", t.predict_size);
   s.get("avoid_other_targets", t.avoid_other_targets);
+  s.get("second_search", t.second_search);
+  s.get("second_search_gap", t.second_search_gap, 0, 100);
+  s.get("second_search_overlap", t.second_search_overlap, 0, 1);
   s.get("output_posterior", t.output_posterior);
   s.get("lost_after", t.lost_after, 0, kBig);
   read_kalman(s.section("kalman"), t.kalman);

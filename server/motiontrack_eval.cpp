@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -48,6 +49,7 @@ struct Options {
   std::string json_file, trace_file, plot_file, plot_sequence, plot_variant = "full";
   int threads = 1;
   int repeat = 1;
+  int replicates = 1; // runs scored per variant: the first plus jittered replicates
   bool quiet = false, per_sequence = false;
   bool live = false;
   int workers = 1;
@@ -113,6 +115,19 @@ void add_method_options(CLI::App& app, mt::TrackerParams& p) {
   app.add_flag("--avoid-others,!--no-avoid-others", p.avoid_other_targets,
                "with MP, a candidate inside another target's prediction is discounted")
       ->group(g);
+  app.add_flag("--second-search,!--no-second-search", p.second_search,
+               "where the planned search strays from the last output, run the plain one too")
+      ->group(g);
+  app.add_option("--second-search-gap", p.second_search_gap,
+                 "second search when the search centre is this many target sides from the last output")
+      ->check(CLI::Range(0.0, 100.0))
+      ->group(g)
+      ->capture_default_str();
+  app.add_option("--second-search-overlap", p.second_search_overlap,
+                 "the second search's answer counts as another object below this overlap")
+      ->check(CLI::Range(0.0, 1.0))
+      ->group(g)
+      ->capture_default_str();
   app.add_flag("--output-posterior,!--output-detection", p.output_posterior,
                "output the Kalman posterior instead of the detection")
       ->group(g);
@@ -212,6 +227,76 @@ void print_table(const nlohmann::json& variants, const std::vector<std::string>&
                 s["eao"].get<double>(), s["pos_err"].get<double>(), s["out_err"].get<double>(),
                 s["pos_err_zero_velocity"].get<double>(), s["vel_err"].get<double>(),
                 s["vel_cos"].get<double>(), s["fps"].get<double>());
+  }
+}
+
+// The first run's figures and those of replicates 1..N−1: the same run with
+// every (re)initialisation box moved by up to --init-jitter px (0.01 when
+// none is given), seeds --jitter-seed + k. How far one clip's figures move
+// under a sub-pixel change is how chaotic the variant is there.
+nlohmann::json replicate_figures(const ev::Sequence& seq, const ev::Metrics& first,
+                                 const Options& o, const ev::ProtocolOptions& po,
+                                 const std::function<std::unique_ptr<ev::EvalTracker>()>& make) {
+  std::vector<double> accuracy{first.sequence_accuracy.value()};
+  std::vector<long> failures{first.failures};
+  for (int k = 1; k < o.replicates; ++k) {
+    ev::ProtocolOptions pk = po;
+    pk.init_jitter = po.init_jitter > 0 ? po.init_jitter : 0.01;
+    pk.jitter_seed = po.jitter_seed + unsigned(k);
+    const auto tracker = make();
+    const ev::SequenceResult r = ev::run_sequence(seq, *tracker, pk);
+    accuracy.push_back(r.total.sequence_accuracy.value());
+    failures.push_back(r.total.failures);
+  }
+  const auto [alo, ahi] = std::minmax_element(accuracy.begin(), accuracy.end());
+  const auto [flo, fhi] = std::minmax_element(failures.begin(), failures.end());
+  return {{"accuracy", accuracy},
+          {"failures", failures},
+          {"accuracy_range", *ahi - *alo},
+          {"failures_range", *fhi - *flo}};
+}
+
+// Over a variant's clips (per-target rows of a MOT clip left out): the mean
+// and largest per-clip range of accuracy and failures across replicates,
+// and the means over replicates of the clip-averaged figures.
+nlohmann::json stability_summary(const nlohmann::json& variant) {
+  double acc_range = 0, acc_range_max = 0, fail_range = 0, acc = 0, fail = 0;
+  int clips = 0;
+  for (const auto& [name, seq] : variant.at("sequences").items()) {
+    if (!seq.contains("replicates"))
+      continue;
+    const auto& r = seq["replicates"];
+    acc_range += r["accuracy_range"].get<double>();
+    acc_range_max = std::max(acc_range_max, r["accuracy_range"].get<double>());
+    fail_range += r["failures_range"].get<double>();
+    const auto& a = r["accuracy"];
+    const auto& f = r["failures"];
+    double sa = 0, sf = 0;
+    for (size_t k = 0; k < a.size(); ++k)
+      sa += a[k].get<double>(), sf += f[k].get<double>();
+    acc += sa / double(a.size());
+    fail += sf / double(f.size());
+    ++clips;
+  }
+  const double n = std::max(1, clips);
+  return {{"clips", clips},
+          {"accuracy_range_mean", acc_range / n},
+          {"accuracy_range_max", acc_range_max},
+          {"failures_range_mean", fail_range / n},
+          {"accuracy_mean", acc / n},
+          {"failures_total_mean", fail}};
+}
+
+void print_stability(const nlohmann::json& variants, const std::vector<std::string>& order) {
+  std::printf("\nreplicates: per-clip spread (max - min over runs)\n");
+  std::printf("%-10s %6s %10s %10s %10s %9s %9s\n", "variant", "clips", "acc_range", "acc_max",
+              "fail_range", "acc_mean", "fail_mean");
+  for (const auto& name : order) {
+    const auto& s = variants.at(name).at("summary").at("stability");
+    std::printf("%-10s %6d %10.4f %10.4f %10.2f %9.4f %9.2f\n", name.c_str(), s["clips"].get<int>(),
+                s["accuracy_range_mean"].get<double>(), s["accuracy_range_max"].get<double>(),
+                s["failures_range_mean"].get<double>(), s["accuracy_mean"].get<double>(),
+                s["failures_total_mean"].get<double>());
   }
 }
 
@@ -375,6 +460,11 @@ int run(const Options& o) {
   po.init_jitter = o.init_jitter;
   po.jitter_seed = o.jitter_seed;
 
+  const auto make_tracker = [&](const std::string& v) {
+    return (v == "csrt" || v == "kcf")
+               ? ev::make_opencv_tracker(v)
+               : ev::make_motiontrack(mt::TrackerParams::variant(v, o.tracker), detector);
+  };
   for (size_t si = 0; si < seqs.size(); ++si) {
     ev::Sequence& seq = seqs[si];
     seq.preload();
@@ -383,10 +473,7 @@ int run(const Options& o) {
     // first repeat is scored and the others only timed.
     for (int rep = 0; rep < o.repeat; ++rep) {
       for (const auto& v : variants) {
-        std::unique_ptr<ev::EvalTracker> tracker =
-            (v == "csrt" || v == "kcf")
-                ? ev::make_opencv_tracker(v)
-                : ev::make_motiontrack(mt::TrackerParams::variant(v, o.tracker), detector);
+        std::unique_ptr<ev::EvalTracker> tracker = make_tracker(v);
         const auto progress = [&](size_t done, size_t total) {
           if (!o.quiet && tty)
             std::fprintf(stderr, "\r[%zu/%zu] %-20s %-9s frame %zu/%zu   ", si + 1, seqs.size(),
@@ -405,6 +492,9 @@ int run(const Options& o) {
             ev::Metrics mm = m;
             vj["sequences"][seq.name + "/id" + std::to_string(id)] = mm.to_json();
           }
+        if (o.replicates > 1)
+          vj["sequences"][seq.name]["replicates"] =
+              replicate_figures(seq, r.total, o, po, [&] { return make_tracker(v); });
         totals[v].merge(r.total);
         if (trace)
           for (const auto& rec : r.records)
@@ -434,11 +524,15 @@ int run(const Options& o) {
     totals[v].seconds = s.empty() ? 0.0 : s[s.size() / 2];
     out["variants"][v]["summary"] = totals[v].to_json();
     out["variants"][v]["summary"]["repeats"] = o.repeat;
+    if (o.replicates > 1)
+      out["variants"][v]["summary"]["stability"] = stability_summary(out["variants"][v]);
   }
 
   std::printf("stride %d, detector %s, %zu sequence(s)\n", o.stride, detector_name.c_str(),
               seqs.size());
   print_table(out["variants"], variants);
+  if (o.replicates > 1)
+    print_stability(out["variants"], variants);
   if (!o.json_file.empty()) {
     std::ofstream f(o.json_file);
     if (!f)
@@ -477,6 +571,12 @@ int main(int argc, char** argv) {
                  "noise floor of a comparison")
       ->check(CLI::Range(0.0, 16.0));
   app.add_option("--jitter-seed", o.jitter_seed, "seed of --init-jitter")->capture_default_str();
+  app.add_option("--replicates", o.replicates,
+                 "score each variant this many times: the run, then replicates with the boxes "
+                 "jittered (--init-jitter, else 0.01 px; seeds --jitter-seed + k), and report "
+                 "each clip's spread")
+      ->check(CLI::Range(1, 50))
+      ->capture_default_str();
   app.add_option("--stride", o.stride, "process every Nth frame")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

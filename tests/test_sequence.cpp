@@ -56,6 +56,29 @@ TEST_F(SequenceFolder, LoadsSingleTargetSequence) {
   EXPECT_DOUBLE_EQ(s.truth.at(1)[2]->w, 10.5);
 }
 
+TEST_F(SequenceFolder, OutOfViewRowsAreUnannotatedFrames) {
+  write_frames(4);
+  write("groundtruth.txt", "1,2,10,12\nNaN,NaN,NaN,NaN\n nan, nan ,NAN,nan\n3,4,10,12\n");
+  const Sequence s = load_sequence(dir_.string());
+  ASSERT_EQ(s.truth.at(1).size(), 4u);
+  EXPECT_TRUE(s.truth.at(1)[0].has_value());
+  EXPECT_FALSE(s.truth.at(1)[1].has_value());
+  EXPECT_FALSE(s.truth.at(1)[2].has_value());
+  EXPECT_DOUBLE_EQ(s.truth.at(1)[3]->x, 3);
+}
+
+TEST_F(SequenceFolder, ATargetOutOfViewEverywhereIsRefused) {
+  write_frames(2);
+  write("groundtruth.txt", "NaN,NaN,NaN,NaN\nNaN,NaN,NaN,NaN\n");
+  EXPECT_NE(error().find("out of view on every frame"), std::string::npos) << error();
+}
+
+TEST_F(SequenceFolder, APartlyNanRowIsMalformed) {
+  write_frames(1);
+  write("groundtruth.txt", "1,NaN,10,12\n");
+  EXPECT_NE(error().find("groundtruth.txt:1"), std::string::npos) << error();
+}
+
 TEST_F(SequenceFolder, LoadsMotClipWithGaps) {
   write_frames(3);
   write("gt.txt", "1,4,1,1,10,10,1,1,-1\n3,4,2,2,10,10,1,1,-1\n2,9,5,5,8,8,1,1,-1\n");

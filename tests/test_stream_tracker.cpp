@@ -122,6 +122,114 @@ public:
   std::vector<double> priors;
 };
 
+// A detector (a mock, for search()'s choice only) that answers each search
+// from a table by its centre: the box and score it "finds" there.
+class TableDetector final : public Detector {
+public:
+  std::string name() const override { return "table"; }
+  double standard_crop_side(cv::Size2d t) const override { return 2 * std::max(t.width, t.height); }
+  std::unique_ptr<TargetTemplate> make_template(const DetectorFrame&, const Box&) override {
+    return std::make_unique<TargetTemplate>();
+  }
+  Detection detect(const DetectorFrame&, const TargetTemplate&, const SearchRequest& q) override {
+    centres.push_back(q.centre);
+    windows.push_back(q.window_scale);
+    Detection d;
+    d.box = d.raw = q.centre.x < 100 ? near : far;
+    d.confidence = q.centre.x < 100 ? near_score : far_score;
+    return d;
+  }
+  Box near = Box::from_centre(50, 50, 20, 20), far = Box::from_centre(150, 50, 20, 20);
+  double near_score = 0.9, far_score = 0.8;
+  std::vector<cv::Point2d> centres;
+  std::vector<double> windows;
+};
+
+TEST(Search, WithoutASecondSearchTheDetectorRunsOnce) {
+  TableDetector det;
+  SearchRequest q;
+  q.centre = q.window_centre = {150, 50};
+  q.prior = {20, 20};
+  const Detection d = search(det, DetectorFrame{}, TargetTemplate{}, q);
+  EXPECT_EQ(det.centres.size(), 1u);
+  EXPECT_FALSE(d.from_second);
+  EXPECT_DOUBLE_EQ(d.box.cx(), 150);
+}
+
+TEST(Search, TheSecondSearchWinsOnlyWithAnotherObjectAndAHigherScore) {
+  TableDetector det;
+  SearchRequest q;
+  q.centre = q.window_centre = {150, 50}; // the motion model's search: finds `far`, 0.8
+  q.prior = {20, 20};
+  q.window_scale = 0.5;
+  q.second = SearchRequest::Second{{50, 50}, {20, 20}, 0.5}; // the plain one: `near`, 0.9
+  Detection d = search(det, DetectorFrame{}, TargetTemplate{}, q);
+  ASSERT_EQ(det.centres.size(), 2u);
+  EXPECT_DOUBLE_EQ(det.centres[1].x, 50);
+  EXPECT_DOUBLE_EQ(det.windows[1], 1.0) << "the plain search has the detector's own window";
+  EXPECT_TRUE(d.from_second);
+  EXPECT_DOUBLE_EQ(d.box.cx(), 50);
+
+  det.near_score = 0.7; // lower: the planned search's answer stands
+  d = search(det, DetectorFrame{}, TargetTemplate{}, q);
+  EXPECT_FALSE(d.from_second);
+  EXPECT_DOUBLE_EQ(d.box.cx(), 150);
+
+  det.near_score = 0.95; // higher, but the same object: still the planned one
+  det.near = Box::from_centre(148, 50, 20, 20);
+  d = search(det, DetectorFrame{}, TargetTemplate{}, q);
+  EXPECT_FALSE(d.from_second);
+  EXPECT_DOUBLE_EQ(d.box.cx(), 150);
+}
+
+// A detector (a mock) that finds its target wherever it looks, offset by
+// nothing: the search centre is what the tracker planned.
+class AnywhereDetector final : public Detector {
+public:
+  std::string name() const override { return "anywhere"; }
+  double standard_crop_side(cv::Size2d t) const override { return 2 * std::max(t.width, t.height); }
+  std::unique_ptr<TargetTemplate> make_template(const DetectorFrame&, const Box&) override {
+    return std::make_unique<TargetTemplate>();
+  }
+  Detection detect(const DetectorFrame&, const TargetTemplate&, const SearchRequest& q) override {
+    Detection d;
+    d.box = d.raw = Box::from_centre(q.centre.x, q.centre.y, q.prior.width, q.prior.height);
+    d.confidence = 1;
+    return d;
+  }
+};
+
+TEST(StreamTracker, ASecondSearchIsPlannedOnlyWhereThePlanStraysFromTheLastOutput) {
+  const cv::Mat f(200, 400, CV_8UC3, cv::Scalar::all(90));
+  TrackerParams p = TrackerParams::variant("mp");
+  p.mix_static = false;
+  p.second_search_gap = 0.25;
+  StreamTracker tracker(p, std::make_shared<AnywhereDetector>());
+  const int id = tracker.add_target(f, Box::from_centre(100, 100, 20, 20), 0);
+  tracker.begin_frame(f, 1);
+  SearchRequest q = tracker.plan(id);
+  EXPECT_FALSE(q.second) << "no velocity yet: the plan is the last output";
+  tracker.finish(id, Detection{Box::from_centre(130, 100, 20, 20), {}, 1.0});
+  tracker.end_frame();
+  // The filter has a velocity now: its plan lies well ahead of the last output.
+  tracker.begin_frame(f, 2);
+  q = tracker.plan(id);
+  ASSERT_GT(q.centre.x - 130, 0.25 * 20);
+  ASSERT_TRUE(q.second);
+  EXPECT_DOUBLE_EQ(q.second->centre.x, 130);
+  EXPECT_DOUBLE_EQ(q.second->prior.width, 20);
+
+  p.second_search = false;
+  StreamTracker off(p, std::make_shared<AnywhereDetector>());
+  const int id2 = off.add_target(f, Box::from_centre(100, 100, 20, 20), 0);
+  off.begin_frame(f, 1);
+  off.plan(id2);
+  off.finish(id2, Detection{Box::from_centre(130, 100, 20, 20), {}, 1.0});
+  off.end_frame();
+  off.begin_frame(f, 2);
+  EXPECT_FALSE(off.plan(id2).second);
+}
+
 TEST(StreamTracker, SizePriorFollowsAFastGrowingTarget) {
   const cv::Mat f(200, 200, CV_8UC3, cv::Scalar::all(90));
   double lag_on = 0, lag_off = 0;

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -57,8 +58,19 @@ std::vector<double> parse_numbers(const std::string& line, const std::string& wh
   return v;
 }
 
+// "NaN,NaN,NaN,NaN" (any case, spaces allowed): the row UAV123 and DTB70
+// write for a frame where the target is out of view.
+bool is_out_of_view(const std::string& line) {
+  std::string compact;
+  for (const char c : line)
+    if (!std::isspace(static_cast<unsigned char>(c)))
+      compact += char(std::tolower(static_cast<unsigned char>(c)));
+  return compact == "nan,nan,nan,nan";
+}
+
 // Calls fn(numbers, "file:line", line) for every non-empty line of a
-// comma-separated annotation file; a malformed value throws, naming the line.
+// comma-separated annotation file (an out-of-view row gives no numbers); a
+// malformed value throws, naming the line.
 template <typename Fn> void for_each_record(const fs::path& file, Fn&& fn) {
   std::ifstream in(file);
   std::string line;
@@ -68,7 +80,7 @@ template <typename Fn> void for_each_record(const fs::path& file, Fn&& fn) {
     if (line.empty() || line == "\r")
       continue;
     const std::string where = file.string() + ":" + std::to_string(number);
-    fn(parse_numbers(line, where), where, number);
+    fn(is_out_of_view(line) ? std::vector<double>{} : parse_numbers(line, where), where, number);
   }
 }
 
@@ -127,6 +139,10 @@ Sequence load_sequence(const std::string& dir_str) {
   if (fs::exists(single)) {
     std::vector<std::optional<Box>> boxes;
     for_each_record(single, [&](const std::vector<double>& v, const std::string& where, int) {
+      if (v.empty()) { // "NaN,NaN,NaN,NaN": the target is out of view
+        boxes.push_back(std::nullopt);
+        return;
+      }
       if (v.size() != 4)
         throw std::runtime_error(where + ": expected 4 numbers x,y,w,h, got " +
                                  std::to_string(v.size()));
@@ -137,6 +153,8 @@ Sequence load_sequence(const std::string& dir_str) {
     if (boxes.size() != n)
       throw std::runtime_error(single.string() + ": " + std::to_string(boxes.size()) +
                                " boxes for " + std::to_string(n) + " frames");
+    if (std::none_of(boxes.begin(), boxes.end(), [](const auto& b) { return b.has_value(); }))
+      throw std::runtime_error(single.string() + ": the target is out of view on every frame");
     seq.truth[1] = std::move(boxes);
   } else if (fs::exists(mot)) {
     seq.multi_target = true;

@@ -1,6 +1,8 @@
 // Tracking sequences on disk: frames plus ground truth, in either of two
-// layouts. Single target (VOT/OTB/DAVIS as in ../shared/data/sequences):
-// groundtruth.txt with one "x,y,w,h" line per frame. Many targets
+// layouts. Single target (VOT/OTB/DAVIS as in ../shared/data/sequences,
+// UAV123/DTB70/UAVDT as scripts/build-more-sequences.py writes them):
+// groundtruth.txt with one "x,y,w,h" line per frame, "NaN,NaN,NaN,NaN"
+// where the target is out of view (not scored, and no failure). Many targets
 // (MOTChallenge): gt.txt with "frame,id,x,y,w,h,conf,class,visibility"
 // lines; every id becomes a target. Frames are the folder's (or its img/
 // subfolder's) .jpg/.png files in name order.

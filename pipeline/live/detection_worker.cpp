@@ -18,8 +18,8 @@ void DetectionWorker::run() {
     // below every θd) or goes without a mask.
     bool detected = true;
     try {
-      det = detector_.detect(tr.detector_frame(), tr.target_template(p.ids[size_t(job.slot)]),
-                             p.requests[size_t(job.slot)]);
+      det = search(detector_, tr.detector_frame(), tr.target_template(p.ids[size_t(job.slot)]),
+                   p.requests[size_t(job.slot)]);
     } catch (const std::exception& e) {
       det = Detection{};
       detected = false;
