@@ -89,9 +89,15 @@ tracker:
   max_growth: 0.3          # growth rate bound (log side per frame)
   predict_size: false      # size prior from the Kalman state (true) or the last output (false)
   avoid_other_targets: false # discount candidates inside other targets' predictions
-  second_search: true       # where the planned search strays from the last output, the plain one runs too
-  second_search_gap: 0.25   # ... beyond this many target sides
-  second_search_overlap: 0.5  # its answer replaces the planned one only below this overlap, with a higher score
+  second_search: false     # where the planned search strays from the last output, the plain one runs too
+  second_search_gap: 0.25  # ... beyond this many target sides
+  second_search_overlap: 0.5 # its answer replaces the planned one only below this overlap, with a higher score
+  predict_min_shift: 0.25  # the search follows the prediction only beyond this many target sides
+  lost_and_found: true     # a coasting target is searched for wider, then across the frame
+  lost_crop_growth: 2.0    # the wider search's crop, x the standard one
+  lost_scan_after: 5       # frames of coasting before the frame is scanned
+  lost_scan_tiles: 2       # standard crops of the frame scanned per frame, in turn
+  reacquire_score: 0.8     # a target found by those searches must score above this
   output_posterior: false  # output the Kalman posterior instead of the detection
   lost_after: 50           # frames of coasting before a track is lost (then removed)
   kalman:                  # noise, relative to the target's scale

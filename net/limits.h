@@ -35,6 +35,9 @@ constexpr size_t kMaxServerNameLength = 64;
 // with every key given is under 2 KiB; 8 KiB bounds what the YAML parser
 // and the state file are given per command.
 constexpr size_t kMaxStreamSpecLength = 8192;
+// A stream's uri (a path or rtsp://...): it is logged and shown to every
+// client, so it obeys the rules of ids and labels (no control characters).
+constexpr size_t kMaxUriLength = 4096;
 
 // The byte length of the UTF-8 sequence that starts text[i], or 0 when it
 // is not one.

@@ -67,6 +67,7 @@ add_library(motiontrack_live
   live/ffmpeg_video.cpp
   live/flow_stage.cpp
   live/frame_source.cpp
+  live/image_header.cpp
   live/homography_stage.cpp
   live/live_pipeline.cpp
   live/prediction_stage.cpp

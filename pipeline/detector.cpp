@@ -20,22 +20,25 @@ std::unique_ptr<Detector> Detector::create(const DetectorParams& params) {
 
 Detection search(Detector& detector, const DetectorFrame& frame, const TargetTemplate& tmpl,
                  const SearchRequest& request) {
-  Detection primary = detector.detect(frame, tmpl, request);
-  if (!request.second)
-    return primary;
-  SearchRequest plain;
-  plain.centre = plain.window_centre = request.second->centre;
-  plain.prior = request.second->prior;
-  plain.crop_side = detector.standard_crop_side(plain.prior);
-  plain.avoid = request.avoid;
-  Detection other = detector.detect(frame, tmpl, plain);
-  // The same object found twice: the motion model's answer stands, so that
-  // the two searches never trade places on a sub-pixel difference.
-  if (other.confidence <= primary.confidence ||
-      iou(other.box, primary.box) >= request.second->max_overlap)
-    return primary;
-  other.from_second = true;
-  return other;
+  Detection best = detector.detect(frame, tmpl, request);
+  const Box planned = best.box;
+  for (size_t i = 0; i < request.extras.size(); ++i) {
+    const SearchRequest::Extra& e = request.extras[i];
+    SearchRequest plain;
+    plain.centre = plain.window_centre = e.centre;
+    plain.prior = e.prior;
+    plain.crop_side = e.crop_side > 0 ? e.crop_side : detector.standard_crop_side(plain.prior);
+    plain.avoid = request.avoid;
+    Detection other = detector.detect(frame, tmpl, plain);
+    // The same object found again: the planned search's answer stands, so
+    // that searches never trade places on a sub-pixel difference.
+    if (other.confidence <= best.confidence || other.confidence <= e.min_score ||
+        iou(other.box, planned) >= request.extra_max_overlap)
+      continue;
+    other.from_extra = int(i);
+    best = std::move(other);
+  }
+  return best;
 }
 
 std::string resolve_detector_backend(const DetectorParams& params, std::string* why) {

@@ -42,18 +42,22 @@ struct SearchRequest {
   // distractor or an occluder in front; its score is scaled by the fraction
   // of it left outside them, and so is the reported confidence.
   std::vector<Box> avoid;
-  // A second search where the motion model moved this one away from the
-  // last output: the plain detector's own search (standard crop and window
-  // around `centre`, for a target of size `prior`). search() runs both and
-  // keeps the second's answer only where it found something else (overlap
-  // below `max_overlap`) with a higher score: the motion model may add a
-  // hypothesis, never take the plain detector's away.
-  struct Second {
+  // More searches, each with the detector's own window over a crop of side
+  // `crop_side` (0: the standard one) around `centre`, for a target of size
+  // `prior`: the plain detector's search around the last output where the
+  // motion model moved this one away from it, and a lost target's wider and
+  // scanning searches. search() runs them all and keeps the best-scoring
+  // answer that lies elsewhere (overlap with this search's answer below
+  // `extra_max_overlap`), scores above this search's and above its own
+  // `min_score`: more searches may add hypotheses, never take this one's away.
+  struct Extra {
     cv::Point2d centre;
     cv::Size2d prior;
-    double max_overlap = 0.5;
+    double crop_side = 0;
+    double min_score = 0;
   };
-  std::optional<Second> second;
+  std::vector<Extra> extras;
+  double extra_max_overlap = 0.5;
 };
 
 struct Detection {
@@ -61,7 +65,7 @@ struct Detection {
   Box raw;               // the best candidate before any size smoothing
   double confidence = 0; // the raw classification score of the chosen candidate
   cv::Mat mask;          // optional: CV_8U within `box`; empty when the detector has none
-  bool from_second = false; // the request's second search gave this answer
+  int from_extra = -1;   // which of the request's extra searches gave this answer; -1: none
 };
 
 // Per-target appearance model, opaque to the tracker.
@@ -101,10 +105,10 @@ public:
   static std::unique_ptr<Detector> create(const DetectorParams& params);
 };
 
-// What the tracker's request asks: the detector on the request's search and,
-// where the request carries a second search, on that one too, the better
-// answer kept (SearchRequest::second). The one entry point of the tracking
-// loop, for the evaluator and the live pipeline's workers alike.
+// What the tracker's request asks: the detector on the request's search and
+// on each of its extra searches, the best answer kept (SearchRequest::extras).
+// The one entry point of the tracking loop, for the evaluator and the live
+// pipeline's workers alike.
 Detection search(Detector& detector, const DetectorFrame& frame, const TargetTemplate& tmpl,
                  const SearchRequest& request);
 

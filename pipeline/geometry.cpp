@@ -38,6 +38,29 @@ double fraction_inside(const Box& b, int image_w, int image_h) {
   return ix * iy / b.area();
 }
 
+std::optional<Box> clipped_to_frame(const Box& b, int image_w, int image_h) {
+  if (!std::isfinite(b.x) || !std::isfinite(b.y) || !std::isfinite(b.w) || !std::isfinite(b.h) ||
+      !b.valid())
+    return std::nullopt;
+  const double x0 = std::max(b.x, 0.0), y0 = std::max(b.y, 0.0);
+  const double x1 = std::min(b.x + b.w, double(image_w)), y1 = std::min(b.y + b.h, double(image_h));
+  if (!(x1 > x0 && y1 > y0))
+    return std::nullopt;
+  return Box{x0, y0, x1 - x0, y1 - y0};
+}
+
+std::string frame_refusal(const Box& b, int image_w, int image_h) {
+  if (clipped_to_frame(b, image_w, image_h))
+    return {};
+  if (!std::isfinite(b.x) || !std::isfinite(b.y) || !std::isfinite(b.w) || !std::isfinite(b.h))
+    return "box has a non-finite coordinate";
+  if (!b.valid())
+    return "box must have w > 0 and h > 0";
+  return "box " + std::to_string(b.x) + "," + std::to_string(b.y) + "," + std::to_string(b.w) +
+         "," + std::to_string(b.h) + " is not inside the " + std::to_string(image_w) + "x" +
+         std::to_string(image_h) + " frame";
+}
+
 cv::Point2d map_point(const cv::Matx33d& H, cv::Point2d p) {
   const double u = H(0, 0) * p.x + H(0, 1) * p.y + H(0, 2);
   const double v = H(1, 0) * p.x + H(1, 1) * p.y + H(1, 2);

@@ -3,8 +3,11 @@
 #pragma once
 
 #include <array>
-#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
 #include <vector>
+
+#include <opencv2/core.hpp>
 
 namespace motiontrack {
 
@@ -36,6 +39,15 @@ double max_fraction_covered(const Box& a, const std::vector<Box>& others);
 
 // Fraction of the box's area that lies inside a w x h image.
 double fraction_inside(const Box& b, int image_w, int image_h);
+
+// The one rule for a box a user hands in (config, command, HTTP): the part
+// of it inside the w x h frame, so that a box that sticks out of the frame
+// (a ground truth 0.4 px past the edge) is clipped, as the evaluator scores
+// it; nullopt for a box that is not finite, empty, or wholly outside.
+std::optional<Box> clipped_to_frame(const Box& b, int image_w, int image_h);
+// Why clipped_to_frame refuses b ("" where it does not), e.g. "box
+// 700,10,20,20 is not inside the 640x480 frame".
+std::string frame_refusal(const Box& b, int image_w, int image_h);
 
 // Maps a point through a 3x3 homography (CV_64F).
 cv::Point2d map_point(const cv::Matx33d& H, cv::Point2d p);

@@ -227,7 +227,7 @@ SearchRequest StreamTracker::plan(int id) {
   r.velocity = {v[0], v[1]};
 
   SearchRequest& q = r.search;
-  q.centre = q.window_centre = prior.centre();
+  q.centre = q.window_centre = search_centre(t, prior);
   q.prior = {prior.w, prior.h};
   const double standard = detector_->standard_crop_side(q.prior);
   q.crop_side = standard;
@@ -253,7 +253,14 @@ SearchRequest StreamTracker::plan(int id) {
     r.search_side = standard;
   }
   plan_second_search(t, q);
+  plan_lost_search(t, q);
   return q;
+}
+
+cv::Point2d StreamTracker::search_centre(const Target& t, const Box& prior) const {
+  const cv::Point2d last = t.last_frame_box.centre(), shift = prior.centre() - last;
+  const double side = std::sqrt(std::max(1.0, t.last_frame_box.area()));
+  return std::hypot(shift.x, shift.y) <= params_.predict_min_shift * side ? last : prior.centre();
 }
 
 void StreamTracker::plan_second_search(const Target& t, SearchRequest& q) const {
@@ -262,7 +269,35 @@ void StreamTracker::plan_second_search(const Target& t, SearchRequest& q) const 
   const double side = std::sqrt(std::max(1.0, last.area()));
   if (!params_.second_search || std::hypot(shift.x, shift.y) <= params_.second_search_gap * side)
     return;
-  q.second = SearchRequest::Second{last.centre(), {last.w, last.h}, params_.second_search_overlap};
+  q.extras.push_back({last.centre(), {last.w, last.h}, 0.0, 0.0});
+  q.extra_max_overlap = params_.second_search_overlap;
+}
+
+void StreamTracker::plan_lost_search(Target& t, SearchRequest& q) {
+  if (!params_.lost_and_found || t.coast_since < 0)
+    return;
+  const Box& last = t.last_frame_box;
+  const cv::Size2d prior(last.w, last.h);
+  const double standard = detector_->standard_crop_side(prior);
+  q.extras.push_back(
+      {last.centre(), prior, standard * params_.lost_crop_growth, params_.reacquire_score});
+  if (time_ - t.coast_since < params_.lost_scan_after || params_.lost_scan_tiles <= 0)
+    return;
+  // Standard crops overlapping by a fifth tile the frame; each frame scans
+  // the next few, so a lost target costs a few detections a frame.
+  const double W = frame_.bgr.cols, H = frame_.bgr.rows, step = 0.8 * standard;
+  const int nx = W > standard ? int(std::ceil((W - standard) / step)) + 1 : 1;
+  const int ny = H > standard ? int(std::ceil((H - standard) / step)) + 1 : 1;
+  const auto centre = [&](int i, int n, double extent) {
+    return n == 1 ? extent / 2 : std::min(standard / 2 + i * step, extent - standard / 2);
+  };
+  for (int k = 0; k < std::min(params_.lost_scan_tiles, nx * ny); ++k) {
+    const int tile = t.scan_next++ % (nx * ny);
+    q.extras.push_back({{centre(tile % nx, nx, W), centre(tile / nx, ny, H)},
+                        prior,
+                        0.0,
+                        params_.reacquire_score});
+  }
 }
 
 TargetResult StreamTracker::finish(int id, const Detection& det) {
@@ -270,7 +305,7 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
   TargetResult& r = t.pending;
   const double dt = std::max(1e-3, time_ - t.last_time);
   r.confidence = det.confidence;
-  r.from_second = det.from_second;
+  r.from_extra = det.from_extra;
   t.last_time = time_;
   const bool confident = det.confidence > params_.theta_d;
   if (!params_.predict || confident) {
@@ -294,12 +329,20 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
     // A homography degenerate at the target (it sends it towards infinity)
     // must not poison the filter: that frame's measurement is skipped.
     const Box measured = to_reference(det.box);
-    if (finite(measured))
+    if (det.from_extra >= 0 && finite(measured)) {
+      // Found where the motion model did not look: the model restarts there.
+      t.kf = KalmanFilter(params_.kalman, measured);
+      t.errors = {1, 1, 1};
+      t.log_side = 0.5 * std::log(std::max(1.0, det.box.area()));
+      t.growth = 0;
+    } else if (finite(measured)) {
       t.kf.update(measured);
+    }
     r.updated = true;
     r.box = params_.output_posterior && params_.predict ? to_frame(t.kf.box()) : det.box;
     r.state = TrackState::Tracking;
     t.coast_since = -1;
+    t.scan_next = 0;
   } else {
     t.log_side += t.growth * dt; // the scale filter coasts too
     // Coasting: the filter's prediction carries the target through.

@@ -103,12 +103,41 @@ struct TrackerParams {
   // detector's own search (around the last output) runs as well, and its
   // answer replaces the planned search's where it found another object
   // (overlap below second_search_overlap) with a higher score
-  // (SearchRequest::second). A prediction that has gone astray then cannot
+  // (SearchRequest::extras). A prediction that has gone astray then cannot
   // hide the target from the detector: the Siamese detector's bias to the
-  // centre of its crop would otherwise confirm the wrong prediction.
-  bool second_search = true;
+  // centre of its crop would otherwise confirm the wrong prediction. An
+  // answer found by any extra search restarts the motion model there
+  // (velocity 0), as a new target's: the model that missed it was wrong.
+  // Off by default: cross-validated over the developer set it was no gain
+  // in tracking (+0.002, within noise) and cost the prediction outside noise
+  // (each win restarts the motion model), at a second detection where it
+  // runs (BENCHMARKS.md).
+  bool second_search = false;
   double second_search_gap = 0.25;
+  // The search moves with the prediction only where the prediction moves it
+  // by more than this many target sides; below, it stays at the last output,
+  // as the plain detector's does. The detector finds the target there
+  // anyway, and a search that follows every small wobble of the prediction
+  // feeds the detector's bias to the centre of its crop back into the
+  // filter: run again with the first box moved by 0.01 px, such a tracker
+  // ends elsewhere (its per-clip spread over replicates was twice the
+  // baseline's, BENCHMARKS.md). 0: the paper's, the search always at the
+  // prediction. The prediction itself (TargetResult::predicted, the motion
+  // figures) is the same either way.
+  double predict_min_shift = 0.25;
   double second_search_overlap = 0.5;
+  // Lost and found: while a target coasts, a wider search around its last
+  // output (the standard crop grown by lost_crop_growth) runs beside the
+  // prediction's, and after lost_scan_after frames of coasting the whole
+  // frame is scanned too, lost_scan_tiles standard crops a frame in turn.
+  // Their answers are taken only above reacquire_score (and above the
+  // prediction's), so a target that left the frame is not replaced by a
+  // look-alike of middling score.
+  bool lost_and_found = true;
+  double lost_crop_growth = 2.0;
+  double lost_scan_after = 5;
+  int lost_scan_tiles = 2;
+  double reacquire_score = 0.8;
   // Output the Kalman posterior (true) or the detection itself (false).
   bool output_posterior = false;
   // Frames (nominal intervals) of coasting after which a track is lost.
@@ -132,11 +161,12 @@ struct TargetResult {
   Box box; // the output
   double confidence = 0;
   TrackState state = TrackState::Tracking;
-  bool updated = false;   // the Kalman filter took this frame's detection
-  Box predicted;          // where the motion model put the target before detection
-  cv::Point2d velocity;   // Kalman velocity, frame px per nominal frame interval
-  SearchRequest search;   // what the detector was asked
-  bool from_second = false; // the output came from the second search (TrackerParams::second_search)
+  bool updated = false; // the Kalman filter took this frame's detection
+  Box predicted;        // where the motion model put the target before detection
+  cv::Point2d velocity; // Kalman velocity, frame px per nominal frame interval
+  SearchRequest search; // what the detector was asked
+  int from_extra =
+      -1; // which extra search gave the output (SearchRequest::extras); -1: the planned one
   double search_side = 0; // the ASR side S (frame px)
   // After this frame's update: the motion model's box one frame interval
   // ahead and the side of the region it would search there (this frame's
@@ -219,13 +249,19 @@ private:
     std::array<cv::Point2d, 3> hypotheses;
     std::array<double, 3> errors{1, 1, 1};
     int hypothesis_count = 0;
+    int scan_next = 0;   // lost and found: the next tile of the frame to scan
     double log_side = 0; // predict_scale: filtered log side
     double growth = 0;   // and its rate, per frame interval
   };
 
   void hand_over();
+  // Where the search goes: the prior's centre, or the last output's where
+  // the prior moves it by no more than predict_min_shift target sides.
+  cv::Point2d search_centre(const Target& t, const Box& prior) const;
   // Adds the plain detector's search to `q` where q strays from the last output.
   void plan_second_search(const Target& t, SearchRequest& q) const;
+  // Adds a coasting target's wider search and its share of the frame scan.
+  void plan_lost_search(Target& t, SearchRequest& q);
   void start_frame(const cv::Mat& bgr, double time, const MotionEstimate& est);
   Box to_frame(const Box& ref_box) const { return map_box(H_, ref_box); }
   Box to_reference(const Box& frame_box) const { return map_box(H_inv_, frame_box); }

@@ -13,8 +13,9 @@ A second score judges the motion prediction: 1 − pos_err / zero-velocity
 error per clip (the predicted centre before detection against the previous
 output taken as the prediction), averaged over the two strides.
 
-Leave one clip out: for each clip, the value with the best mean score on
-the other clips is chosen (ties go to the reference value) and scored on
+Leave one sequence out: for each clip, the value with the best mean score on
+the clips of the other sequences is chosen (UAV123's sub-sequences cut from
+one recording are one sequence) (ties go to the reference value) and scored on
 the held-out clip. The cross-validated gain of tuning is the mean held-out
 score minus the held-out score of the reference value (the paper's or
 upstream's where there is one, else the earlier default), with a 90 %
@@ -25,7 +26,10 @@ chosen for prediction is not negative on average). Otherwise the
 reference value is kept.
 
     scripts/cross-validate.py [--build build] [--out benchmarks/cv] [--params a,b] [--jobs 2]
-                              [--replicates N]
+                              [--replicates N] [--extra ../data-extra]
+
+--extra DIR adds the sequences and crowd clips scripts/build-more-sequences.py
+built there (each crowd clip counts as one clip).
 
 --replicates N runs every point N times, the first as it is and the others
 with each initialisation box moved by up to 0.01 px (motiontrack-eval
@@ -66,6 +70,11 @@ PARAMS = {
     "r_pos": ("--r-pos", [0.01, 0.02, 0.05], 0.02, "fitted to NanoTrack's centre error"),
     "static_ratio": ("--static-ratio", [0.0, 0.9], 0.0, "paper: H always fitted"),
     "max_outlier_ratio": ("--max-outlier-ratio", [0.5, 0.8], 0.5, "between the first value, 0.3, and the tuned 0.8; no value in the paper"),
+    "second_search": ("--second-search", [True, False], False, "paper: one search, at the prediction"),
+    "second_search_gap": ("--second-search-gap", [0.1, 0.25, 0.5], 0.25, "chosen before measuring: a quarter of the target"),
+    "predict_min_shift": ("--predict-min-shift", [0.0, 0.1, 0.25, 0.5], 0.0, "paper: the search always at the prediction"),
+    "lost_and_found": ("--lost-and-found", [True, False], False, "paper: a coasting target searched at its prediction only"),
+    "reacquire_score": ("--reacquire-score", [0.6, 0.8, 0.9], 0.8, "chosen before measuring: well above θd"),
 }
 # The centre of the one-at-a-time search: every run passes all of these,
 # with the one parameter under test replaced, so the results do not depend
@@ -79,7 +88,9 @@ PARAMS = {
 HELD = {"theta_d": 0.35, "velocity_damping": 1.0, "mix_static": True, "avoid_others": False,
         "region_sigmas": 0.0, "theta_v": 4.0, "q_accel": 0.1, "r_pos": 0.02,
         "static_ratio": 0.0, "max_outlier_ratio": 0.5, "mix_power": 1.0,
-        "predict_scale": False}
+        "predict_scale": False, "second_search": False, "second_search_gap": 0.25,
+        "predict_min_shift": 0.25,
+        "lost_and_found": True, "reacquire_score": 0.8}
 STRIDES = [1, 3]
 SENSITIVITY = 30.0
 
@@ -90,7 +101,7 @@ def flag_args(flag, value):
     return [flag, str(value)]
 
 
-def run_point(build, data, out, name, value, stride, rep=0):
+def run_point(build, data, extra, out, name, value, stride, rep=0):
     is_default = HELD.get(name) == value
     suffix = f"-r{rep}" if rep else ""
     path = os.path.join(out, (f"default-s{stride}" if is_default else f"{name}={value}-s{stride}") + suffix + ".json")
@@ -98,8 +109,11 @@ def run_point(build, data, out, name, value, stride, rep=0):
         return path
     flag = PARAMS[name][0]
     seqs = sorted(glob.glob(os.path.join(data, "sequences", "*/")))
-    mot = os.path.join(data, "multi", "tud_stadtmitte_a")
-    cmd = [os.path.join(build, "server", "motiontrack-eval"), *seqs, mot, "--detector",
+    mot = [os.path.join(data, "multi", "tud_stadtmitte_a")]
+    if extra:
+        seqs += sorted(glob.glob(os.path.join(extra, "sequences", "*/")))
+        mot += sorted(glob.glob(os.path.join(extra, "multi", "*/")))
+    cmd = [os.path.join(build, "server", "motiontrack-eval"), *seqs, *mot, "--detector",
            "nanotrack-v2", "--threads", "1", "--variants", "full", "--stride", str(stride), "-q",
            "--json", path + ".tmp"]
     for other, held in HELD.items():
@@ -151,9 +165,10 @@ def decide(track, predict, ref):
 
 def best_value(score, clips, cands, ref, exclude):
     """The candidate with the best mean score[v][clip] over the clips but
-    `exclude`; ties (within 1e-9) go to the reference."""
+    those of `exclude`'s sequence; ties (within 1e-9) go to the reference."""
     def mean(v):
-        cs = [c for c in clips if c != exclude]
+        cs = [c for c in clips
+              if exclude is None or stats.sequence_of(c) != stats.sequence_of(exclude)]
         return sum(score[v][c] for c in cs) / len(cs)
     top = max(mean(v) for v in cands)
     return ref if mean(ref) >= top - 1e-9 else max(cands, key=mean)
@@ -164,6 +179,8 @@ def main():
     ap.add_argument("--build", default="build")
     ap.add_argument("--data", default=os.environ.get("MOTIONTRACK_DATA",
                                                       os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data")))
+    ap.add_argument("--extra", default=os.environ.get("MOTIONTRACK_EXTRA_DATA"),
+                    help="also the sequences scripts/build-more-sequences.py built (e.g. ../data-extra)")
     ap.add_argument("--out", default="benchmarks/cv")
     ap.add_argument("--params", default=",".join(PARAMS))
     ap.add_argument("--jobs", type=int, default=2)
@@ -190,9 +207,10 @@ def main():
     # The shared default runs first, alone per stride, so no two jobs write it.
     for s in STRIDES:
         for r in reps:
-            run_point(args.build, args.data, args.out, names[0], HELD[names[0]], s, r)
+            run_point(args.build, args.data, args.extra, args.out, names[0], HELD[names[0]], s, r)
     with cf.ThreadPoolExecutor(args.jobs) as ex:
-        paths = dict(zip(jobs, ex.map(lambda j: run_point(args.build, args.data, args.out, *j), jobs)))
+        paths = dict(zip(jobs, ex.map(
+            lambda j: run_point(args.build, args.data, args.extra, args.out, *j), jobs)))
 
     def averaged_scores(n, v, s, kind):
         """A clip's score at one point, averaged over the replicates."""
@@ -220,14 +238,14 @@ def main():
             chosen_all = best_value(score, clips, cands, ref, None)
             choices = {c: best_value(score, clips, cands, ref, c) for c in clips}
             deltas = [score[choices[c]][c] - score[ref][c] for c in clips]
-            mean, lo, hi = stats.bootstrap(deltas)
+            mean, lo, hi = stats.bootstrap(deltas, stats.grouped(clips))
             counts = {}
             for c in clips:
                 counts[str(choices[c])] = counts.get(str(choices[c]), 0) + 1
             # What this score's held-out choices do to tracking: a value chosen
             # for its prediction must not lose tracking on the clips it is chosen for.
             on_track = stats.bootstrap([track_score[choices[c]][c] - track_score[ref][c]
-                                        for c in clips])
+                                        for c in clips], stats.grouped(clips))
             row[kind] = {"chosen_all": chosen_all, "loo_choices": choices, "cv_gain": mean,
                          "cv_gain_ci90": [lo, hi], "tracking_gain": on_track[0],
                          "tracking_gain_ci90": [on_track[1], on_track[2]],

@@ -187,6 +187,32 @@ def compare(doc, base, variant, other=None, replicates=None):
     }
 
 
+def presence_table(doc):
+    """Per variant, pooled over the clips that have out-of-view frames: the
+    tracker's "in view" against the truth's (precision, recall, F-score)."""
+    rows = []
+    for v, var in doc["variants"].items():
+        keys = ("in_view_shown", "out_of_view_shown", "in_view_hidden", "out_of_view_hidden")
+        total = dict.fromkeys(keys, 0)
+        clips = 0
+        for name, seq in var["sequences"].items():
+            p = seq.get("presence")
+            if "/id" in name or not p or p["out_of_view_shown"] + p["out_of_view_hidden"] == 0:
+                continue
+            clips += 1
+            for k in keys:
+                total[k] += p[k]
+        if not clips:
+            continue
+        tp, fp, fn = total["in_view_shown"], total["out_of_view_shown"], total["in_view_hidden"]
+        precision = tp / (tp + fp) if tp + fp else 1.0
+        recall = tp / (tp + fn) if tp + fn else 1.0
+        f = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
+        rows.append({"variant": v, "clips": clips, **total, "precision": precision,
+                     "recall": recall, "f_score": f})
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("json_file", nargs="+", help="one run, or replicates of it")
@@ -233,8 +259,17 @@ def main():
               f"{r['accuracy_verdict']} | "
               f"{r['fail100_delta']:+.3f} [{r['fail100_ci90'][0]:+.3f}, {r['fail100_ci90'][1]:+.3f}] | "
               f"{r['fail100_verdict']} | {ratio} | {spread} |")
+    presence_rows = presence_table(firsts[0])
+    if presence_rows:
+        print()
+        print("| out-of-view frames: variant | clips | in view said right / wrong | out of view said right / wrong | precision | recall | F-score |")
+        print("|---|---|---|---|---|---|---|")
+        for r in presence_rows:
+            print(f"| {r['variant']} | {r['clips']} | {r['in_view_shown']} / {r['in_view_hidden']} | "
+                  f"{r['out_of_view_hidden']} / {r['out_of_view_shown']} | {r['precision']:.3f} | "
+                  f"{r['recall']:.3f} | {r['f_score']:.3f} |")
     if args.json:
-        json.dump(rows, open(args.json, "w"), indent=2)
+        json.dump({"comparisons": rows, "presence": presence_rows}, open(args.json, "w"), indent=2)
 
 
 if __name__ == "__main__":

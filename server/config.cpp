@@ -231,6 +231,12 @@ void read_tracker(Section s, TrackerParams& t) {
   s.get("second_search", t.second_search);
   s.get("second_search_gap", t.second_search_gap, 0, 100);
   s.get("second_search_overlap", t.second_search_overlap, 0, 1);
+  s.get("predict_min_shift", t.predict_min_shift, 0, 100);
+  s.get("lost_and_found", t.lost_and_found);
+  s.get("lost_crop_growth", t.lost_crop_growth, 1, 4);
+  s.get("lost_scan_after", t.lost_scan_after, 0, kBig);
+  s.get("lost_scan_tiles", t.lost_scan_tiles, 0, 64);
+  s.get("reacquire_score", t.reacquire_score, 0, 1);
   s.get("output_posterior", t.output_posterior);
   s.get("lost_after", t.lost_after, 0, kBig);
   read_kalman(s.section("kalman"), t.kalman);
@@ -294,6 +300,8 @@ StreamParams read_stream(Section s, const fs::path& base) {
   s.get("uri", p.source.uri);
   if (p.source.uri.empty())
     s.fail(uri, "uri", "must not be empty (a path, rtsp://..., /dev/videoN or synthetic)");
+  if (const std::string why = net::text_problem(p.source.uri, net::kMaxUriLength); !why.empty())
+    s.fail(uri, "uri", why);
   if (const auto sep = p.source.uri.find("://"); sep != std::string::npos) {
     // Only RTSP comes over a network; anything else would be read as a
     // mangled local path and fail at run time, not here.
@@ -383,7 +391,7 @@ StreamParams read_stream(Section s, const fs::path& base) {
         // The synthetic scene's frame size is known now; others are checked
         // on their first frame.
         const auto& sp = p.source.synthetic;
-        if (it.box.x + it.box.w > sp.width || it.box.y + it.box.h > sp.height)
+        if (!clipped_to_frame(it.box, sp.width, sp.height))
           t.fail(box, "box",
                  "is not inside the " + std::to_string(sp.width) + "x" + std::to_string(sp.height) +
                      " frame of the synthetic scene");

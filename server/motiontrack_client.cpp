@@ -17,8 +17,10 @@
 // stderr), 2 on a usage error, 3 when no server answered in time. watch and
 // overlay run until told to stop: SIGINT or SIGTERM ends them with 0 (an
 // overlay's video finished) within half a second.
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <iostream>
@@ -174,7 +176,8 @@ bool parse_box(const std::string& s, net::BoxF& b) {
 
 } // namespace
 
-int main(int argc, char** argv) {
+// Every subcommand; main() adds the check of standard output.
+int run_client(int argc, char** argv) {
   CLI::App app{"MotionTrack DDS client"};
   std::string dds_config;
   double timeout = 5;
@@ -318,11 +321,29 @@ int main(int argc, char** argv) {
         }
         out = record.get();
       }
+      // A write that fails (a full disk, /dev/full) ends the watch with the
+      // file named, rather than a recording that stops short behind exit 0.
+      const std::string out_name = record_file.empty() ? "standard output" : record_file;
+      const auto write_failed = [&] {
+        if (std::fflush(out) == 0 && !std::ferror(out))
+          return false;
+        std::cerr << "cannot write " << out_name << ": " << std::strerror(errno) << "\n";
+        return true;
+      };
+      const auto finish = [&] {
+        if (write_failed())
+          return 4;
+        if (record && std::fclose(record.release()) != 0) {
+          std::cerr << "cannot write " << out_name << ": " << std::strerror(errno) << "\n";
+          return 4;
+        }
+        return 0;
+      };
       int seen = 0;
       auto last = std::chrono::steady_clock::now();
       for (;;) {
         if (stop_requested)
-          return 0;
+          return finish();
         const auto frames = client.frames(0.5);
         if (frames.empty()) {
           if (std::chrono::steady_clock::now() - last > std::chrono::duration<double>(timeout)) {
@@ -345,9 +366,10 @@ int main(int argc, char** argv) {
                            t.confidence);
             std::fprintf(out, "\n");
           }
-          std::fflush(out);
+          if (write_failed())
+            return 4;
           if (count > 0 && ++seen >= count)
-            return 0;
+            return finish();
         }
       }
     }
@@ -422,4 +444,14 @@ int main(int argc, char** argv) {
     std::cerr << e.what() << "\n";
     return 1;
   }
+}
+
+int main(int argc, char** argv) {
+  const int rc = run_client(argc, argv);
+  // Whatever the subcommand printed must have reached its destination.
+  if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    std::fprintf(stderr, "cannot write standard output: %s\n", std::strerror(errno));
+    return rc == 0 ? 4 : rc;
+  }
+  return rc;
 }

@@ -118,13 +118,42 @@ void add_method_options(CLI::App& app, mt::TrackerParams& p) {
   app.add_flag("--second-search,!--no-second-search", p.second_search,
                "where the planned search strays from the last output, run the plain one too")
       ->group(g);
-  app.add_option("--second-search-gap", p.second_search_gap,
-                 "second search when the search centre is this many target sides from the last output")
+  app.add_option(
+         "--second-search-gap", p.second_search_gap,
+         "second search when the search centre is this many target sides from the last output")
       ->check(CLI::Range(0.0, 100.0))
       ->group(g)
       ->capture_default_str();
   app.add_option("--second-search-overlap", p.second_search_overlap,
                  "the second search's answer counts as another object below this overlap")
+      ->check(CLI::Range(0.0, 1.0))
+      ->group(g)
+      ->capture_default_str();
+  app.add_option("--predict-min-shift", p.predict_min_shift,
+                 "the search follows the prediction only beyond this many target sides")
+      ->check(CLI::Range(0.0, 100.0))
+      ->group(g)
+      ->capture_default_str();
+  app.add_flag("--lost-and-found,!--no-lost-and-found", p.lost_and_found,
+               "a coasting target is searched for wider, then across the frame")
+      ->group(g);
+  app.add_option("--lost-crop-growth", p.lost_crop_growth,
+                 "lost and found: the wider search's crop, × the standard one")
+      ->check(CLI::Range(1.0, 4.0))
+      ->group(g)
+      ->capture_default_str();
+  app.add_option("--lost-scan-after", p.lost_scan_after,
+                 "lost and found: frames of coasting before the frame is scanned")
+      ->check(CLI::NonNegativeNumber)
+      ->group(g)
+      ->capture_default_str();
+  app.add_option("--lost-scan-tiles", p.lost_scan_tiles,
+                 "lost and found: standard crops of the frame scanned per frame")
+      ->check(CLI::Range(0, 64))
+      ->group(g)
+      ->capture_default_str();
+  app.add_option("--reacquire-score", p.reacquire_score,
+                 "lost and found: a found answer must score above this")
       ->check(CLI::Range(0.0, 1.0))
       ->group(g)
       ->capture_default_str();
@@ -467,7 +496,7 @@ int run(const Options& o) {
   };
   for (size_t si = 0; si < seqs.size(); ++si) {
     ev::Sequence& seq = seqs[si];
-    seq.preload();
+    seq.preload(o.stride);
     // Repeats interleave the variants, so that whatever else the machine is
     // doing slows them alike; the results are deterministic, so only the
     // first repeat is scored and the others only timed.

@@ -40,6 +40,7 @@ gtest_discover_tests(test_eval_cli DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli")
 foreach(name test_spsc_ring test_live_pipeline)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE motiontrack_live GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "pipeline")
 endforeach()
 # Files read by FFmpeg's libraries against OpenCV's reader.

@@ -24,6 +24,17 @@ const char* kStream = "streams:\n  - id: cam\n    uri: synthetic\n";
 
 } // namespace
 
+TEST(Config, AUriWithControlCharactersIsRefusedLikeAnId) {
+  // A newline and ESC would forge log lines and `client streams` rows.
+  const std::string nl = refusal("streams:\n  - id: a\n    uri: \"/tmp/x.mp4\\n[error] forged\"\n");
+  EXPECT_NE(nl.find("streams[0].uri: holds a control character"), std::string::npos) << nl;
+  const std::string esc = refusal("streams:\n  - id: a\n    uri: \"/tmp/\\e[2Jx.mp4\"\n");
+  EXPECT_NE(esc.find("streams[0].uri: holds a control character"), std::string::npos) << esc;
+  const std::string longer =
+      refusal("streams:\n  - id: a\n    uri: /" + std::string(5000, 'a') + "\n");
+  EXPECT_NE(longer.find("more than the 4096 allowed"), std::string::npos) << longer;
+}
+
 TEST(Config, ShippedDefaultLoadsWithTheDocumentedValues) {
   const auto path = std::filesystem::path(MOTIONTRACK_SOURCE_DIR) / "configs" / "default.yaml";
   const ServerConfig c = load_config(path.string());

@@ -242,7 +242,7 @@ TEST(Dds, BadCommandsAreRefusedWithTheProblemNamedAndChangeNothing) {
   };
   using K = net::CommandKind;
   refused(call(K::AddTarget, unique("nope"), {1, 1, 10, 10}), "unknown stream");
-  refused(call(K::AddTarget, id, {630, 10, 50, 50}), "not inside the 640x480 frame");
+  refused(call(K::AddTarget, id, {650, 10, 50, 50}), "not inside the 640x480 frame");
   refused(call(K::AddTarget, id, {NAN, 10, 50, 50}), "non-finite");
   refused(call(K::RemoveTarget, id, {}, 99), "has no target 99");
   // Text that would forge log lines or grow every sample is refused, named.
@@ -572,7 +572,7 @@ TEST(Dds, WithTwoServersTheOneThatHasTheStreamAnswers) {
   net::CommandData c;
   c.kind = net::CommandKind::AddTarget;
   c.stream_id = b;
-  c.box = {630, 10, 50, 50};
+  c.box = {650, 10, 50, 50};
   const auto r = client.call(c, 10);
   ASSERT_TRUE(r.has_value());
   EXPECT_FALSE(r->ok);
@@ -780,13 +780,19 @@ TEST(Dds, WatchWritesMotAndARecordingThatReadBackToTheSameBoxes) {
       spawn({bin, "--timeout", "5", "watch", id, "--reliable", "--out", rec, "-n", "30"});
   const pid_t mot_writer = spawn({bin, "--timeout", "5", "watch", id, "--reliable", "--format",
                                   "mot", "--out", mot, "-n", "30"});
-  std::this_thread::sleep_for(std::chrono::seconds(1)); // both readers matched (loopback)
+  // A recording that cannot be written is an error, not a quiet exit 0.
+  const pid_t full_writer =
+      spawn({bin, "--timeout", "5", "watch", id, "--reliable", "--out", "/dev/full", "-n", "30"});
+  std::this_thread::sleep_for(std::chrono::seconds(1)); // the readers matched (loopback)
   const pid_t server = spawn({MOTIONTRACK_SERVER_BIN, "--config", cfg});
   int status = 0;
   for (const pid_t p : {server, recorder, mot_writer}) {
     ::waitpid(p, &status, 0);
     EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "pid " << p;
   }
+  ::waitpid(full_writer, &status, 0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 4)
+      << "watch --out /dev/full: status " << status;
 
   std::map<int64_t, std::map<int, net::BoxF>> from_json; // frame_seq -> id -> box
   RecordingReader reader(rec);

@@ -22,6 +22,27 @@ TEST(Geometry, IouOfKnownBoxes) {
   EXPECT_DOUBLE_EQ(fraction_covered({0, 0, 10, 10}, {5, 0, 100, 100}), 0.5);
 }
 
+TEST(Geometry, ABoxIsClippedToTheFrameAndRefusedOnlyWhollyOutside) {
+  const auto c = clipped_to_frame(Box{620, 100, 20.43, 30}, 640, 480);
+  ASSERT_TRUE(c);
+  EXPECT_DOUBLE_EQ(c->x, 620);
+  EXPECT_DOUBLE_EQ(c->w, 20);
+  EXPECT_DOUBLE_EQ(c->h, 30);
+  const auto left = clipped_to_frame(Box{-10, -5, 30, 30}, 640, 480);
+  ASSERT_TRUE(left);
+  EXPECT_DOUBLE_EQ(left->x, 0);
+  EXPECT_DOUBLE_EQ(left->w, 20);
+  EXPECT_DOUBLE_EQ(left->h, 25);
+  EXPECT_FALSE(clipped_to_frame(Box{640, 10, 20, 20}, 640, 480)) << "touching the edge only";
+  EXPECT_FALSE(clipped_to_frame(Box{10, 10, 0, 20}, 640, 480));
+  EXPECT_FALSE(clipped_to_frame(Box{NAN, 10, 20, 20}, 640, 480));
+  EXPECT_EQ(frame_refusal(Box{620, 100, 20.43, 30}, 640, 480), "");
+  EXPECT_NE(frame_refusal(Box{700, 10, 20, 20}, 640, 480).find("not inside the 640x480 frame"),
+            std::string::npos);
+  EXPECT_NE(frame_refusal(Box{INFINITY, 10, 20, 20}, 640, 480).find("non-finite"),
+            std::string::npos);
+}
+
 TEST(Geometry, CornersProjectThroughHomography) {
   // Scale by 2 about the origin, then shift by (10, -5).
   const cv::Matx33d H(2, 0, 10, 0, 2, -5, 0, 0, 1);

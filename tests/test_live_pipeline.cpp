@@ -8,6 +8,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <set>
@@ -17,6 +18,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "pipeline/live/image_header.h"
 #include "pipeline/live/live_pipeline.h"
 #include "pipeline/live/stream_capture.h"
 #include "tests/synthetic_footage.h"
@@ -287,7 +289,7 @@ TEST(LivePipeline, RuntimeTargetApiAddsRemovesAndRefuses) {
   };
   refused(p.add_target("nope", {10, 10, 20, 20}), "unknown stream 'nope'");
   refused(p.add_target("cam", {NAN, 10, 20, 20}), "non-finite");
-  refused(p.add_target("cam", {600, 10, 80, 20}), "not inside the 640x480 frame");
+  refused(p.add_target("cam", {650, 10, 80, 20}), "not inside the 640x480 frame");
   refused(p.add_target("cam", {10, 10, 0, 20}), "w > 0 and h > 0");
 
   auto added = p.add_target("cam", {300, 200, 40, 40}, "added");
@@ -337,8 +339,10 @@ TEST(LivePipeline, BrokenStreamFailsAloneWhileTheOthersGoOn) {
   EXPECT_EQ(r.sink->frames("good").size(), 30u);
 }
 
-// A folder of six frames with the given ones corrupt, through the pipeline.
-StreamStatus run_folder_with_corrupt(const std::string& name, std::initializer_list<int> corrupt) {
+// A folder of six frames of the synthetic scene, through the pipeline; the
+// frames in `odd` are written by `write_odd` (file stem, index) instead.
+StreamStatus run_folder(const std::string& name, std::initializer_list<int> odd,
+                        const std::function<void(const fs::path&, int)>& write_odd) {
   const fs::path dir = motiontrack::test::scratch_dir() / ("motiontrack_test_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -347,11 +351,11 @@ StreamStatus run_folder_with_corrupt(const std::string& name, std::initializer_l
   const SyntheticScene scene(sp);
   for (int i = 0; i < 6; ++i) {
     char file[32];
-    std::snprintf(file, sizeof file, "%08d.jpg", i + 1);
-    if (std::find(corrupt.begin(), corrupt.end(), i) != corrupt.end())
-      std::ofstream(dir / file) << "this is not a JPEG";
+    std::snprintf(file, sizeof file, "%08d", i + 1);
+    if (std::find(odd.begin(), odd.end(), i) != odd.end())
+      write_odd(dir / file, i);
     else
-      cv::imwrite((dir / file).string(), scene.frame(i));
+      cv::imwrite((dir / file).string() + ".jpg", scene.frame(i));
   }
   StreamParams s;
   s.id = "folder";
@@ -363,6 +367,56 @@ StreamStatus run_folder_with_corrupt(const std::string& name, std::initializer_l
   const StreamStatus st = r.pipeline->status()[0];
   fs::remove_all(dir);
   return st;
+}
+
+// A folder of six frames with the given ones corrupt, through the pipeline.
+StreamStatus run_folder_with_corrupt(const std::string& name, std::initializer_list<int> corrupt) {
+  return run_folder(name, corrupt, [](const fs::path& stem, int) {
+    std::ofstream(stem.string() + ".jpg") << "this is not a JPEG";
+  });
+}
+
+TEST(ImageHeader, SizesOfEveryFormatAFolderReadsAndNothingFromGarbage) {
+  const fs::path seeds = fs::path(MOTIONTRACK_SOURCE_DIR) / "tests/fuzz/corpus/fuzz_image_header";
+  for (const char* f : {"tiny.png", "tiny.jpg", "tiny.bmp", "tiny.ppm"}) {
+    const auto s = live::image_file_header_size((seeds / f).string());
+    ASSERT_TRUE(s) << f;
+    EXPECT_EQ(*s, cv::Size(8, 6)) << f;
+  }
+  EXPECT_EQ(live::image_file_header_size((seeds / "comment.pgm").string()), cv::Size(12, 7));
+  EXPECT_EQ(live::image_file_header_size((seeds / "huge-header.png").string()),
+            cv::Size(30000, 30000));
+  const uint8_t cut[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n', 0, 0, 0, 13, 'I', 'H'};
+  EXPECT_FALSE(live::image_header_size(cut, sizeof cut));
+  const uint8_t text[] = "this is not an image";
+  EXPECT_FALSE(live::image_header_size(text, sizeof text));
+  EXPECT_FALSE(live::image_file_header_size("/no/such/file.png"));
+}
+
+// Issue 31, row 1: a PNG whose header claims 30000 x 30000 is refused by
+// its header, before the decoder allocates 2.7 GB, and skipped.
+TEST(LivePipeline, AnImageWhoseHeaderClaimsAHugeSizeIsSkippedUndecoded) {
+  const fs::path seed = fs::path(MOTIONTRACK_SOURCE_DIR) / "tests/fuzz/corpus/fuzz_image_header";
+  const StreamStatus st = run_folder("folder_huge", {3}, [&](const fs::path& stem, int) {
+    fs::copy_file(seed / "huge-header.png", stem.string() + ".png");
+  });
+  EXPECT_EQ(st.state, StreamState::Ended) << st.last_error;
+  EXPECT_EQ(st.skipped, 1u);
+  EXPECT_EQ(st.processed, 5u);
+  EXPECT_NE(st.last_error.find("declares 30000x30000"), std::string::npos) << st.last_error;
+}
+
+// Issue 31, row 5: images of another size than the first are skipped with
+// that reason, not tracked with the old geometry in silence.
+TEST(LivePipeline, FolderImagesOfAnotherSizeAreSkippedWithTheReason) {
+  const StreamStatus st = run_folder("folder_resized", {3, 4}, [](const fs::path& stem, int) {
+    cv::imwrite(stem.string() + ".jpg", cv::Mat(240, 320, CV_8UC3, cv::Scalar(50, 90, 130)));
+  });
+  EXPECT_EQ(st.state, StreamState::Ended) << st.last_error;
+  EXPECT_EQ(st.skipped, 2u);
+  EXPECT_EQ(st.processed, 4u);
+  EXPECT_NE(st.last_error.find("is 320x240, not the stream's 640x480"), std::string::npos)
+      << st.last_error;
 }
 
 TEST(LivePipeline, CorruptImageInAFolderIsSkipped) {
@@ -377,30 +431,56 @@ TEST(LivePipeline, CorruptImageInAFolderIsSkipped) {
 // An initial target that the config could not check (a folder's frame size
 // is known only once read) and that lies outside the first frame is refused
 // alone: the stream runs with the others and says why.
-TEST(LivePipeline, InitialTargetOutsideTheFirstFrameIsRefusedAlone) {
-  const std::string dir = test::synthetic_footage(1, 10);
+// A folder of the synthetic scene's ten frames (one target, whose first box
+// is `truth`), run to its end with the initial targets `targets(truth)`.
+PipelineRun run_folder_with_targets(const std::function<std::vector<InitialTarget>(Box)>& targets) {
   StreamParams s;
   s.id = "folder";
-  s.source.uri = dir;
+  s.source.uri = test::synthetic_footage(1, 10);
   SyntheticSceneParams sp; // the footage's own scene
   sp.targets = 1;
   sp.frames = 10;
-  const Box inside = SyntheticScene(sp).truth(0)[0];
-  s.targets.push_back({inside, "ok"});
-  s.targets.push_back({Box{8906, 8957, 40, 40}, "far"});
+  s.targets = targets(SyntheticScene(sp).truth(0)[0]);
   LivePipelineParams lp;
   lp.workers = 1;
-  PipelineRun r = run_to_end(lp, {s}, detector_for_tests(false));
+  return run_to_end(lp, {s}, detector_for_tests(false));
+}
+
+TEST(LivePipeline, InitialTargetOutsideTheFirstFrameIsRefusedAlone) {
+  PipelineRun r = run_folder_with_targets([](Box inside) {
+    return std::vector<InitialTarget>{{inside, "ok"}, {Box{8906, 8957, 40, 40}, "far"}};
+  });
   const StreamStatus st = r.pipeline->status()[0];
   EXPECT_EQ(st.state, StreamState::Ended);
   EXPECT_EQ(st.processed, 10u);
   EXPECT_EQ(st.targets, 1);
-  EXPECT_NE(st.last_error.find("initial target 8906"), std::string::npos) << st.last_error;
+  EXPECT_NE(st.last_error.find("initial target 2 ('far') refused: box 8906"), std::string::npos)
+      << st.last_error;
   EXPECT_NE(st.last_error.find("not inside the 640x480 frame"), std::string::npos);
   for (const auto& f : r.sink->frames("folder")) {
     ASSERT_EQ(f.tracks.size(), 1u);
     EXPECT_EQ(f.tracks[0].label, "ok");
   }
+}
+
+TEST(LivePipeline, EveryRefusedInitialTargetIsNamedAndABoxPastTheEdgeIsClipped) {
+  PipelineRun r = run_folder_with_targets([](Box edge) {
+    edge.w = 640.4 - edge.x; // past the right edge by 0.4 px, as a real ground truth can be
+    return std::vector<InitialTarget>{
+        {Box{8906, 8957, 40, 40}, "far"}, {edge, "edge"}, {Box{-100, 10, 50, 50}, "left"}};
+  });
+  const StreamStatus st = r.pipeline->status()[0];
+  EXPECT_EQ(st.targets, 1);
+  EXPECT_NE(st.last_error.find("initial target 1 ('far') refused"), std::string::npos)
+      << st.last_error;
+  EXPECT_NE(st.last_error.find("initial target 3 ('left') refused"), std::string::npos)
+      << st.last_error;
+  const auto frames = r.sink->frames("folder");
+  ASSERT_FALSE(frames.empty());
+  ASSERT_EQ(frames[0].tracks.size(), 1u);
+  EXPECT_EQ(frames[0].tracks[0].label, "edge");
+  EXPECT_LE(frames[0].tracks[0].result.box.x + frames[0].tracks[0].result.box.w, 640.0)
+      << "the first box is the clipped one";
 }
 
 // Cameras at runtime (issue 13, part 6): one added to a running pipeline

@@ -196,6 +196,50 @@ TEST(Protocol, ATargetTheTrackerGaveUpIsAFailure) {
   EXPECT_TRUE(r.total.segments[0].failed);
 }
 
+// A tracker that reports the truth where there is one and its last box
+// elsewhere, saying "in view" on the frames `shown` allows.
+class PresenceTracker final : public EvalTracker {
+public:
+  PresenceTracker(const Sequence& seq, std::function<bool(int)> shown)
+      : seq_(seq), shown_(std::move(shown)) {}
+  int add(const cv::Mat&, const Box& b, double) override {
+    last_ = b;
+    return 1;
+  }
+  void remove(int) override {}
+  std::map<int, StepOutput> step(const cv::Mat&, double time) override {
+    const int f = int(time);
+    if (const auto& t = seq_.truth.at(1)[size_t(f)])
+      last_ = *t;
+    StepOutput s{last_, std::nullopt, 1.0, shown_(f)};
+    return {{1, s}};
+  }
+
+private:
+  const Sequence& seq_;
+  std::function<bool(int)> shown_;
+  Box last_;
+};
+
+TEST(Protocol, OutOfViewFramesAreScoredByPresenceNotAsFailures) {
+  Sequence seq = straight_line(40);
+  for (int f = 20; f < 30; ++f)
+    seq.truth[1][size_t(f)].reset(); // out of view
+  // In view said on frames 1..24: right on 1..19, wrong on 20..24; out of
+  // view said on 25..39: right on 25..29, wrong on 30..39.
+  PresenceTracker tracker(seq, [](int f) { return f < 25; });
+  const SequenceResult r = run_sequence(seq, tracker, {});
+  EXPECT_EQ(r.total.failures, 0);
+  EXPECT_EQ(r.total.frames, 30);
+  EXPECT_EQ(r.total.shown_present, 19);
+  EXPECT_EQ(r.total.shown_absent, 5);
+  EXPECT_EQ(r.total.hidden_absent, 5);
+  EXPECT_EQ(r.total.hidden_present, 10);
+  const auto presence = r.total.to_json()["presence"];
+  EXPECT_NEAR(presence["precision"].get<double>(), 19.0 / 24, 1e-12);
+  EXPECT_NEAR(presence["recall"].get<double>(), 19.0 / 29, 1e-12);
+}
+
 TEST(Protocol, AFailedFrameIsNotAnIdSwap) {
   // Two targets 100 px apart; on frames 20..24 target 1's output sits on
   // target 2: no overlap with its own, so a failure, not a swap.

@@ -1,5 +1,7 @@
 #include "pipeline/stream_tracker.h"
 
+#include <set>
+
 #include <gtest/gtest.h>
 
 #include "pipeline/synthetic_scene.h"
@@ -152,33 +154,38 @@ TEST(Search, WithoutASecondSearchTheDetectorRunsOnce) {
   q.prior = {20, 20};
   const Detection d = search(det, DetectorFrame{}, TargetTemplate{}, q);
   EXPECT_EQ(det.centres.size(), 1u);
-  EXPECT_FALSE(d.from_second);
+  EXPECT_EQ(d.from_extra, -1);
   EXPECT_DOUBLE_EQ(d.box.cx(), 150);
 }
 
-TEST(Search, TheSecondSearchWinsOnlyWithAnotherObjectAndAHigherScore) {
+TEST(Search, AnExtraSearchWinsOnlyWithAnotherObjectAndAHigherScore) {
   TableDetector det;
   SearchRequest q;
   q.centre = q.window_centre = {150, 50}; // the motion model's search: finds `far`, 0.8
   q.prior = {20, 20};
   q.window_scale = 0.5;
-  q.second = SearchRequest::Second{{50, 50}, {20, 20}, 0.5}; // the plain one: `near`, 0.9
+  q.extras.push_back({{50, 50}, {20, 20}, 0.0, 0.0}); // the plain one: `near`, 0.9
   Detection d = search(det, DetectorFrame{}, TargetTemplate{}, q);
   ASSERT_EQ(det.centres.size(), 2u);
   EXPECT_DOUBLE_EQ(det.centres[1].x, 50);
   EXPECT_DOUBLE_EQ(det.windows[1], 1.0) << "the plain search has the detector's own window";
-  EXPECT_TRUE(d.from_second);
+  EXPECT_EQ(d.from_extra, 0);
   EXPECT_DOUBLE_EQ(d.box.cx(), 50);
+
+  q.extras[0].min_score = 0.95; // above its answer's score: not taken
+  d = search(det, DetectorFrame{}, TargetTemplate{}, q);
+  EXPECT_EQ(d.from_extra, -1);
+  q.extras[0].min_score = 0;
 
   det.near_score = 0.7; // lower: the planned search's answer stands
   d = search(det, DetectorFrame{}, TargetTemplate{}, q);
-  EXPECT_FALSE(d.from_second);
+  EXPECT_EQ(d.from_extra, -1);
   EXPECT_DOUBLE_EQ(d.box.cx(), 150);
 
   det.near_score = 0.95; // higher, but the same object: still the planned one
   det.near = Box::from_centre(148, 50, 20, 20);
   d = search(det, DetectorFrame{}, TargetTemplate{}, q);
-  EXPECT_FALSE(d.from_second);
+  EXPECT_EQ(d.from_extra, -1);
   EXPECT_DOUBLE_EQ(d.box.cx(), 150);
 }
 
@@ -203,21 +210,23 @@ TEST(StreamTracker, ASecondSearchIsPlannedOnlyWhereThePlanStraysFromTheLastOutpu
   const cv::Mat f(200, 400, CV_8UC3, cv::Scalar::all(90));
   TrackerParams p = TrackerParams::variant("mp");
   p.mix_static = false;
+  p.second_search = true;
   p.second_search_gap = 0.25;
   StreamTracker tracker(p, std::make_shared<AnywhereDetector>());
   const int id = tracker.add_target(f, Box::from_centre(100, 100, 20, 20), 0);
   tracker.begin_frame(f, 1);
   SearchRequest q = tracker.plan(id);
-  EXPECT_FALSE(q.second) << "no velocity yet: the plan is the last output";
+  EXPECT_TRUE(q.extras.empty()) << "no velocity yet: the plan is the last output";
   tracker.finish(id, Detection{Box::from_centre(130, 100, 20, 20), {}, 1.0});
   tracker.end_frame();
   // The filter has a velocity now: its plan lies well ahead of the last output.
   tracker.begin_frame(f, 2);
   q = tracker.plan(id);
   ASSERT_GT(q.centre.x - 130, 0.25 * 20);
-  ASSERT_TRUE(q.second);
-  EXPECT_DOUBLE_EQ(q.second->centre.x, 130);
-  EXPECT_DOUBLE_EQ(q.second->prior.width, 20);
+  ASSERT_EQ(q.extras.size(), 1u);
+  EXPECT_DOUBLE_EQ(q.extras[0].centre.x, 130);
+  EXPECT_DOUBLE_EQ(q.extras[0].prior.width, 20);
+  EXPECT_DOUBLE_EQ(q.extras[0].crop_side, 0) << "the standard crop";
 
   p.second_search = false;
   StreamTracker off(p, std::make_shared<AnywhereDetector>());
@@ -227,7 +236,72 @@ TEST(StreamTracker, ASecondSearchIsPlannedOnlyWhereThePlanStraysFromTheLastOutpu
   off.finish(id2, Detection{Box::from_centre(130, 100, 20, 20), {}, 1.0});
   off.end_frame();
   off.begin_frame(f, 2);
-  EXPECT_FALSE(off.plan(id2).second);
+  EXPECT_TRUE(off.plan(id2).extras.empty());
+}
+
+TEST(StreamTracker, ALostTargetIsSearchedWiderThenAcrossTheFrame) {
+  const cv::Mat f(200, 400, CV_8UC3, cv::Scalar::all(90));
+  TrackerParams p = TrackerParams::variant("mp");
+  p.lost_scan_after = 3;
+  p.lost_scan_tiles = 4;
+  auto det = std::make_shared<TableDetector>();
+  det->near_score = det->far_score = 0.1; // below θd everywhere: the target coasts
+  StreamTracker tracker(p, det);
+  const int id = tracker.add_target(f, Box::from_centre(50, 50, 20, 20), 0);
+  std::set<std::pair<int, int>> scanned;
+  for (int i = 1; i <= 30; ++i) {
+    tracker.begin_frame(f, i);
+    const SearchRequest q = tracker.plan(id);
+    if (i == 1)
+      EXPECT_TRUE(q.extras.empty()) << "tracking: no lost search";
+    if (i >= 2) {
+      ASSERT_GE(q.extras.size(), 1u);
+      EXPECT_DOUBLE_EQ(q.extras[0].crop_side, 2 * 2 * 20)
+          << "the wider crop around the last output";
+      EXPECT_DOUBLE_EQ(q.extras[0].min_score, p.reacquire_score);
+    }
+    if (i >= 2 + 3)
+      EXPECT_EQ(q.extras.size(), 5u) << "frame " << i << ": the wider crop and four tiles";
+    for (size_t k = 1; k < q.extras.size(); ++k)
+      scanned.insert({int(q.extras[k].centre.x), int(q.extras[k].centre.y)});
+    EXPECT_EQ(
+        tracker.finish(id, search(*det, tracker.detector_frame(), tracker.target_template(id), q))
+            .state,
+        TrackState::Coasting);
+    tracker.end_frame();
+  }
+  // Standard crops of 40 px stepping 32 px over 400 x 200: 13 x 6 tiles,
+  // all visited in 27 frames of four, none reaching out of the frame.
+  EXPECT_EQ(scanned.size(), 78u);
+  for (const auto& [x, y] : scanned) {
+    EXPECT_GE(x, 20);
+    EXPECT_LE(x, 380);
+    EXPECT_GE(y, 20);
+    EXPECT_LE(y, 180);
+  }
+}
+
+TEST(StreamTracker, AFoundTargetRestartsItsMotionModelThere) {
+  const cv::Mat f(200, 400, CV_8UC3, cv::Scalar::all(90));
+  TrackerParams p = TrackerParams::variant("mp");
+  p.mix_static = false;
+  StreamTracker tracker(p, std::make_shared<AnywhereDetector>());
+  const int id = tracker.add_target(f, Box::from_centre(100, 100, 20, 20), 0);
+  for (int i = 1; i <= 3; ++i) { // moving right, 10 px a frame
+    tracker.begin_frame(f, i);
+    tracker.plan(id);
+    tracker.finish(id, Detection{Box::from_centre(100 + 10 * i, 100, 20, 20), {}, 1.0});
+    tracker.end_frame();
+  }
+  tracker.begin_frame(f, 4);
+  tracker.plan(id);
+  Detection found{Box::from_centre(300, 150, 20, 20), {}, 0.9};
+  found.from_extra = 0;
+  const TargetResult r = tracker.finish(id, found);
+  EXPECT_EQ(r.from_extra, 0);
+  EXPECT_DOUBLE_EQ(r.box.cx(), 300);
+  EXPECT_NEAR(r.next_predicted.cx(), 300, 1e-9) << "velocity 0: the next prediction stays put";
+  EXPECT_NEAR(r.next_predicted.cy(), 150, 1e-9);
 }
 
 TEST(StreamTracker, SizePriorFollowsAFastGrowingTarget) {

@@ -430,6 +430,27 @@ TEST_F(WebHttp, ABodyThatTricklesInIsCutOffAtTheDeadline) {
   EXPECT_LT(s, 15.0) << "the deadline is 5 s; the trickle would go on for 30";
 }
 
+// A body that stops short of its declared length (and the client waits) is
+// refused with 408, not taken as the whole body once civetweb's read gives up.
+TEST_F(WebHttp, ABodyShorterThanItsContentLengthIsRefused) {
+  start(gateway_config());
+  const int fd = connect_loopback(port);
+  ASSERT_GE(fd, 0);
+  const std::string body = R"({"x":10,"y":20,"w":30,"h":40,"label":"short body"})";
+  const std::string head = "POST /api/streams/s/targets HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+                           "Content-Type: application/json\r\nContent-Length: 60000\r\n"
+                           "Connection: close\r\n\r\n";
+  const std::string all = head + body;
+  ASSERT_EQ(::send(fd, all.data(), all.size(), MSG_NOSIGNAL), ssize_t(all.size()));
+  std::string reply;
+  char buf[4096];
+  for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;)
+    reply.append(buf, size_t(n));
+  ::close(fd);
+  EXPECT_NE(reply.find(" 408 "), std::string::npos) << reply;
+  EXPECT_EQ(reply.find(" 201 "), std::string::npos) << reply;
+}
+
 TEST_F(WebHttp, CrossOriginControlIsRefused) {
   start(gateway_config());
   const HttpReply pre =
@@ -668,7 +689,7 @@ TEST(WebEndToEnd, TheAPIAddsListsAndRemovesTargetsAndNamesRefusals) {
       << last;
 
   const HttpReply outside = send_json(port, "POST", "/api/streams/" + id + "/targets",
-                                      R"({"x":600,"y":400,"w":200,"h":200})");
+                                      R"({"x":700,"y":500,"w":200,"h":200})");
   EXPECT_EQ(outside.status, 422);
   EXPECT_NE(json::parse(outside.body)["error"].get<std::string>().find("not inside"),
             std::string::npos)

@@ -123,6 +123,11 @@ Body read_body(mg_connection* conn, size_t limit, std::chrono::milliseconds dead
       return body;
     }
   }
+  // civetweb's read gives up (its request timeout, or the client closing)
+  // without saying so: a body shorter than its declared length never came.
+  if (info && info->content_length > 0 &&
+      uint64_t(body.bytes.size()) < uint64_t(info->content_length))
+    body.outcome = Body::Outcome::TooSlow;
   return body;
 }
 
@@ -160,7 +165,7 @@ int read_command_body(mg_connection* conn, bool authorised, Body& body) {
     return 413;
   }
   if (body.outcome == Body::Outcome::TooSlow) {
-    mg_send_http_error(conn, 408, "body not received within 5 s");
+    mg_send_http_error(conn, 408, "body not received in full (its Content-Length) within 5 s");
     return 408;
   }
   return 0;

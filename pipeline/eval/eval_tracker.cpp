@@ -22,7 +22,7 @@ public:
   std::map<int, StepOutput> step(const cv::Mat& frame, double time) override {
     std::map<int, StepOutput> out;
     for (const TargetResult& r : tracker_.process(frame, time).targets) {
-      StepOutput s{r.box, std::nullopt, r.confidence};
+      StepOutput s{r.box, std::nullopt, r.confidence, r.state == TrackState::Tracking};
       // Without MP, the "prediction" is the last output (moved by the camera
       // motion when MD is on): still a prediction worth scoring.
       s.predicted = r.predicted.centre();

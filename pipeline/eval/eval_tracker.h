@@ -23,6 +23,9 @@ struct StepOutput {
   // no motion model (their prediction is the last output).
   std::optional<cv::Point2d> predicted;
   double confidence = 1.0; // the detector's score (1 for peers that report none)
+  // The tracker says the target is in view (tracking), not coasting on its
+  // prediction; peers that cannot tell say true.
+  bool in_view = true;
 };
 
 class EvalTracker {

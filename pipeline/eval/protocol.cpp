@@ -12,6 +12,10 @@ void Metrics::merge(const Metrics& o) {
   frames += o.frames;
   failures += o.failures;
   id_swaps += o.id_swaps;
+  shown_present += o.shown_present;
+  shown_absent += o.shown_absent;
+  hidden_present += o.hidden_present;
+  hidden_absent += o.hidden_absent;
   accuracy.merge(o.accuracy);
   pos_err.merge(o.pos_err);
   out_err.merge(o.out_err);
@@ -29,10 +33,23 @@ void Metrics::merge(const Metrics& o) {
 nlohmann::json Metrics::to_json() const {
   std::pair<int, int> range;
   const double eao = expected_average_overlap(segments, 100, 356, &range);
+  // "in view" as the positive class: shown = the tracker says in view.
+  const double tp = double(shown_present), fp = double(shown_absent), fn = double(hidden_present);
+  const double precision = tp + fp > 0 ? tp / (tp + fp) : 1.0;
+  const double recall = tp + fn > 0 ? tp / (tp + fn) : 1.0;
+  const double f = precision + recall > 0 ? 2 * precision * recall / (precision + recall) : 0.0;
   return {{"frames", frames},
           {"failures", failures},
           {"failures_per_100", frames ? 100.0 * failures / frames : 0.0},
           {"id_swaps", id_swaps},
+          {"presence",
+           {{"in_view_shown", shown_present},
+            {"out_of_view_shown", shown_absent},
+            {"in_view_hidden", hidden_present},
+            {"out_of_view_hidden", hidden_absent},
+            {"precision", precision},
+            {"recall", recall},
+            {"f_score", f}}},
           {"accuracy", sequence_accuracy.n ? sequence_accuracy.value() : accuracy.value()},
           {"accuracy_pooled", accuracy.value()},
           {"eao", eao},
@@ -171,6 +188,8 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
       }
       const StepOutput& out = it->second;
       ++run.since_init;
+      (out.in_view ? (truth ? m.shown_present : m.shown_absent)
+                   : (truth ? m.hidden_present : m.hidden_absent))++;
       if (!truth) { // unannotated frame (MOT): tracked, not scored
         run.prev_out = out.box.centre();
         run.prev_truth.reset();

@@ -20,6 +20,11 @@
 // (predicted − previous output) with the true one (Euclidean, cosine,
 // magnitude difference).
 //
+// Presence (VOT long-term's view of out-of-view frames): on every processed
+// frame of a target's life where it is tracked, the tracker's own "in view"
+// (tracking, not coasting) against the ground truth's (a box, or a NaN row):
+// precision, recall and F-score of "in view".
+//
 // id_swaps (many targets): a scored target-frame whose output overlaps
 // another annotated target better than its own (IoU >= 0.5 with the other,
 // and more than with its own): the tracker is following a look-alike.
@@ -54,6 +59,8 @@ struct Metrics {
   long frames = 0; // annotated processed frames within each target's life
   long failures = 0;
   long id_swaps = 0;
+  // Presence: frames the tracker said in view / not, by whether the truth has a box.
+  long shown_present = 0, shown_absent = 0, hidden_present = 0, hidden_absent = 0;
   Mean accuracy, pos_err, out_err, pos_err_zero_velocity, vel_err, vel_cos, vel_mag;
   double seconds = 0;     // time inside the tracker
   long target_frames = 0; // target updates inside that time

@@ -95,14 +95,16 @@ void check_box(const Box& b, cv::Size size, const std::string& where) {
 
 } // namespace
 
-void Sequence::preload() {
+void Sequence::preload(int stride) {
   decoded_.clear();
-  for (size_t i = 0; i < frames.size(); ++i)
-    decoded_.push_back(load_frame(i));
+  decoded_.resize(frames.size());
+  const size_t step = size_t(std::max(1, stride));
+  for (size_t i = 0; i < frames.size(); i += step)
+    decoded_[i] = load_frame(i);
 }
 
 cv::Mat Sequence::load_frame(size_t index) const {
-  if (index < decoded_.size())
+  if (index < decoded_.size() && !decoded_[index].empty())
     return decoded_[index];
   cv::Mat img = cv::imread(frames.at(index), cv::IMREAD_COLOR);
   if (img.empty())

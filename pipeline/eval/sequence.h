@@ -28,9 +28,9 @@ struct Sequence {
   std::map<int, std::vector<std::optional<Box>>> truth;
 
   cv::Mat load_frame(size_t index) const; // throws naming the file when unreadable
-  // Decodes every frame once and keeps it, so that many runs over the same
-  // sequence do not decode it again.
-  void preload();
+  // Decodes every stride-th frame once and keeps it, so that many runs over
+  // the same sequence do not decode it again (the others are read when asked).
+  void preload(int stride = 1);
 
 private:
   std::vector<cv::Mat> decoded_;

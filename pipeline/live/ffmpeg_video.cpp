@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <mutex>
 #include <thread>
 
@@ -179,6 +180,15 @@ bool FfmpegVideo::open(const FfmpegVideoOptions& options, std::string& error) {
     s.release();
     return false;
   };
+  if (!options.network) {
+    // open() of a FIFO nobody writes (or a socket, a device) blocks in the
+    // kernel, beyond the reach of FFmpeg's interrupt callback and of the
+    // deadline: a file source opens regular files only.
+    std::error_code ec;
+    const auto st = std::filesystem::status(options.uri, ec);
+    if (!ec && st.type() != std::filesystem::file_type::regular)
+      return fail("not a regular file (a FIFO, a socket or a device is refused)", 0);
+  }
   s.format = avformat_alloc_context();
   if (s.format == nullptr)
     return fail("out of memory", 0);

@@ -13,6 +13,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "pipeline/live/ffmpeg_video.h"
+#include "pipeline/live/image_header.h"
 
 namespace motiontrack {
 
@@ -248,10 +249,14 @@ private:
 };
 
 // A folder of images (jpg, png, bmp...), in file-name order. An image that
-// does not decode is skipped and reported; the sequence goes on.
+// does not decode, whose header claims more than kMaxSide pixels on a side
+// (refused before the decoder allocates them), or whose size is not the
+// first image's (the tracks' geometry is the first's) is skipped and
+// reported, with its reason; the sequence goes on.
 class FolderSource final : public FrameSource {
 public:
   static constexpr size_t kProbeImages = 16;
+  static constexpr int kMaxSide = 8192; // as a video file's frames (FfmpegOptions::max_side)
   explicit FolderSource(const SourceParams& p) : p_(p) {}
 
   bool open(std::string& error) override {
@@ -276,8 +281,9 @@ public:
     // skipped when read, as any corrupt image is. A folder where none of the
     // first kProbeImages decodes is not a video.
     cv::Mat first;
+    std::string why;
     for (size_t i = 0; i < std::min(files_.size(), kProbeImages) && first.empty(); ++i)
-      first = cv::imread(files_[i], cv::IMREAD_COLOR);
+      first = decode(files_[i], why);
     if (first.empty()) {
       error = "none of the first " + std::to_string(std::min(files_.size(), kProbeImages)) +
               " images of " + p_.uri + " decodes (" + files_.front() + ", ...)";
@@ -304,10 +310,18 @@ public:
       pacer_.wait_for(number_, info_.fps);
     const std::string& file = files_[next_++];
     const int64_t t0 = steady_now_ns();
-    out.bgr = cv::imread(file, cv::IMREAD_COLOR);
+    std::string why;
+    out.bgr = decode(file, why);
     const int64_t number = number_++;
     if (out.bgr.empty()) {
-      error = "cannot decode " + file + " (skipped)";
+      error = why + " (skipped)";
+      return ReadStatus::Skipped;
+    }
+    if (out.bgr.size() != info_.size) {
+      error = file + " is " + std::to_string(out.bgr.cols) + "x" + std::to_string(out.bgr.rows) +
+              ", not the stream's " + std::to_string(info_.size.width) + "x" +
+              std::to_string(info_.size.height) + " (skipped)";
+      out.bgr.release();
       return ReadStatus::Skipped;
     }
     out.capture_ns = steady_now_ns();
@@ -320,6 +334,28 @@ public:
   void close() override {}
 
 private:
+  // The image, or an empty Mat with `why` set: an oversized header, a
+  // decoder that fails or throws (its allocation, say).
+  static cv::Mat decode(const std::string& file, std::string& why) {
+    if (const auto declared = live::image_file_header_size(file);
+        declared && (declared->width > kMaxSide || declared->height > kMaxSide)) {
+      why = file + " declares " + std::to_string(declared->width) + "x" +
+            std::to_string(declared->height) + ", more than " + std::to_string(kMaxSide) +
+            " on a side";
+      return {};
+    }
+    cv::Mat img;
+    try {
+      img = cv::imread(file, cv::IMREAD_COLOR);
+    } catch (const cv::Exception& e) {
+      why = "cannot decode " + file + ": " + e.what();
+      return {};
+    }
+    if (img.empty())
+      why = "cannot decode " + file;
+    return img;
+  }
+
   SourceParams p_;
   std::vector<std::string> files_;
   size_t next_ = 0;

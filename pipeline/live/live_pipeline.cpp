@@ -430,10 +430,9 @@ std::future<AddTargetResult> LivePipeline::add_target(const std::string& stream,
             H = s.frame_h.load(std::memory_order_relaxed);
   if (W == 0)
     return refuse("stream '" + stream + "' has no frame yet");
-  if (box.x < 0 || box.y < 0 || box.x + box.w > W || box.y + box.h > H)
-    return refuse("box " + std::to_string(box.x) + "," + std::to_string(box.y) + "," +
-                  std::to_string(box.w) + "," + std::to_string(box.h) + " is not inside the " +
-                  std::to_string(W) + "x" + std::to_string(H) + " frame");
+  const std::optional<Box> clipped = clipped_to_frame(box, W, H);
+  if (!clipped)
+    return refuse(frame_refusal(box, W, H));
   if (s.update_done.load(std::memory_order_acquire))
     return refuse("stream '" + stream + "' has ended");
   if (s.target_count.fetch_add(1) >= m.params.max_targets_per_stream) {
@@ -449,7 +448,7 @@ std::future<AddTargetResult> LivePipeline::add_target(const std::string& stream,
   }
   Command c;
   c.kind = Command::Kind::Add;
-  c.box = box;
+  c.box = *clipped;
   c.label = label;
   c.reply = std::make_shared<std::promise<AddTargetResult>>();
   auto f = c.reply->get_future();

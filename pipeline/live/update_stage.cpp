@@ -41,17 +41,24 @@ void UpdateStage::apply_commands(LiveStream& s, FramePacket& p, std::vector<int>
   if (p.index == 0) {
     // The config cannot know a file's or camera's frame size: an initial
     // box is checked here, against the first frame, by the runtime API's
-    // rule (inside the frame), and one that fails is refused alone.
+    // rule (clipped to the frame; refused only when wholly outside), and one
+    // that fails is refused alone. Every refusal is logged and kept.
     const cv::Size size = p.frame.bgr.size();
-    for (const auto& t : s.params.targets) {
-      const Box& b = t.box;
-      if (b.x >= 0 && b.y >= 0 && b.x + b.w <= size.width && b.y + b.h <= size.height)
-        add(b, t.label, t.id);
-      else
-        refuse("initial target " + std::to_string(b.x) + "," + std::to_string(b.y) + "," +
-               std::to_string(b.w) + "," + std::to_string(b.h) + " is not inside the " +
-               std::to_string(size.width) + "x" + std::to_string(size.height) + " frame (refused)");
+    std::string refusals;
+    for (size_t i = 0; i < s.params.targets.size(); ++i) {
+      const auto& t = s.params.targets[i];
+      if (const auto clipped = clipped_to_frame(t.box, size.width, size.height)) {
+        add(*clipped, t.label, t.id);
+        continue;
+      }
+      const std::string why = "initial target " + std::to_string(i + 1) +
+                              (t.label.empty() ? "" : " ('" + t.label + "')") +
+                              " refused: " + frame_refusal(t.box, size.width, size.height);
+      refusals += (refusals.empty() ? "" : "; ") + why;
+      refuse(refusals);
     }
+    if (!refusals.empty()) // one report naming every refused target of the stream
+      ctx_.faults.record("initial targets of " + s.params.id, refusals);
   }
   Command c;
   while (s.commands.try_dequeue(c)) {

@@ -11,6 +11,7 @@ set(MOTIONTRACK_FUZZ_TARGETS
   fuzz_recording_line:motiontrack_track_formats
   fuzz_mot_file:motiontrack_eval
   fuzz_video_file:motiontrack_live
+  fuzz_image_header:motiontrack_live
   fuzz_text_limits:motiontrack_settings
   fuzz_dds_command:motiontrack_server_core)
 foreach(entry IN LISTS MOTIONTRACK_FUZZ_TARGETS)

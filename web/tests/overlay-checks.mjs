@@ -1,8 +1,8 @@
 // What the overlay page must do for one stream, as node:test tests: the
 // stream is listed, its video moves, its boxes are drawn where the DDS
 // tracks say, a box drawn with the mouse becomes a target that
-// motiontrack-client sees, a box outside the frame shows the server's
-// refusal, a target is removed with the keyboard.
+// motiontrack-client sees, a box past the frame's edge is clipped to it and
+// tracked, a target is removed with the keyboard.
 //
 // Run by browser.test.mjs (one server and gateway on 127.0.0.1) and by
 // browser-lab.test.mjs (servers on two hosts of a lab, the gateway and the
@@ -158,16 +158,19 @@ export function overlayChecks(ctx, { skip = false, label = '' } = {}) {
     await page.screenshot({ path: join(ctx.artifacts, `web-overlay${label ? `-${ctx.stream}` : ''}.png`) });
   });
 
-  test(named('a box outside the frame shows the refusal'), { skip }, async () => {
+  test(named('a box past the edge of the frame is clipped to it'), { skip }, async () => {
     const page = ctx.page;
     await waitForDrawn();
     await page.evaluate(() => { document.getElementById('reply').textContent = ''; });
     await drag([600, 400], [700, 470]); // ends past the right edge of the 640-wide frame
-    await page.waitForFunction(() => /Refused/.test(document.getElementById('reply').textContent),
+    await page.waitForFunction(() => /Added target #\d+|Refused/.test(document.getElementById('reply').textContent),
       null, { timeout: 15000 });
     const text = await page.locator('#reply').textContent();
-    assert.match(text, /Refused \(422\): .*not inside the 640x480 frame/);
-    assert.equal(await page.locator('#reply').getAttribute('class'), 'error');
+    assert.match(text, /Added target #\d+/, `the server clips a box that overlaps the frame: ${text}`);
+    const id = Number(text.match(/#(\d+)/)[1]);
+    const frames = await ctx.watch(15);
+    assert.ok(frames.some((f) => f.tracks.some((t) => t.id === id)),
+      `track ${id} is not in motiontrack-client watch: ${JSON.stringify(frames.at(-1))}`);
   });
 
   test(named('a target is selected and removed with the keyboard'), { skip }, async () => {
