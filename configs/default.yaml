@@ -100,6 +100,8 @@ tracker:
   reacquire_score: 0.8     # a target found by those searches must score above this
   output_posterior: false  # output the Kalman posterior instead of the detection
   lost_after: 50           # frames of coasting before a track is lost (then removed)
+  merge_overlap: 0.8       # two tracks whose outputs overlap this much ...
+  merge_after: 10          # ... for this many frames: the younger is lost (0: never)
   kalman:                  # noise, relative to the target's scale
     q_accel: 0.10          # process: white acceleration, std per frame²
     q_size: 0.02           # process: random walk of w and h, std per frame

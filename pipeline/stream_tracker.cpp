@@ -353,6 +353,8 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
       t.coast_since = time_;
     r.state = time_ - t.coast_since >= params_.lost_after ? TrackState::Lost : TrackState::Coasting;
   }
+  if (t.duplicate) // another, older track follows the same object: this one ends
+    r.state = TrackState::Lost;
   t.state = r.state;
   t.last_ref = to_reference(r.box);
   t.last_frame_box = r.box;
@@ -374,6 +376,7 @@ std::vector<int> StreamTracker::end_frame() {
   if (params_.decouple && handover_pending_)
     hand_over();
   handover_pending_ = false;
+  mark_duplicates();
   // Lifecycle: a lost track is published once as lost, then removed.
   std::vector<int> removed;
   for (auto it = targets_.begin(); it != targets_.end();)
@@ -384,6 +387,23 @@ std::vector<int> StreamTracker::end_frame() {
       ++it;
     }
   return removed;
+}
+
+void StreamTracker::mark_duplicates() {
+  if (!params_.predict || params_.merge_after <= 0) // the baseline stays upstream's
+    return;
+  for (auto a = targets_.begin(); a != targets_.end(); ++a)
+    for (auto b = std::next(a); b != targets_.end(); ++b) { // b is the younger (larger id)
+      Target& young = b->second;
+      if (a->second.state == TrackState::Lost || young.state == TrackState::Lost ||
+          iou(a->second.last_frame_box, young.last_frame_box) < params_.merge_overlap) {
+        young.overlap_since.erase(a->first);
+        continue;
+      }
+      const double since = young.overlap_since.emplace(a->first, time_).first->second;
+      if (time_ - since >= params_.merge_after)
+        young.duplicate = true;
+    }
 }
 
 void StreamTracker::hand_over() {

@@ -142,6 +142,13 @@ struct TrackerParams {
   bool output_posterior = false;
   // Frames (nominal intervals) of coasting after which a track is lost.
   double lost_after = 50;
+  // Two tracks on one object: where two targets' outputs overlap by at least
+  // merge_overlap for merge_after frames (nominal intervals) running, the
+  // younger one (the larger id) is lost on the next frame, so that one object
+  // does not carry two ids for good; the older keeps its id. With MP only,
+  // as lost-and-found: the baseline stays upstream NanoTrack. 0: never.
+  double merge_overlap = 0.8;
+  double merge_after = 10;
   SearchRegionParams region;
   KalmanParams kalman;
   CameraMotionParams motion;
@@ -249,12 +256,19 @@ private:
     std::array<cv::Point2d, 3> hypotheses;
     std::array<double, 3> errors{1, 1, 1};
     int hypothesis_count = 0;
-    int scan_next = 0;   // lost and found: the next tile of the frame to scan
+    int scan_next = 0; // lost and found: the next tile of the frame to scan
+    // Two tracks on one object: since when each older target's output has
+    // overlapped this one's, and whether this one is to be lost as a duplicate.
+    std::map<int, double> overlap_since;
+    bool duplicate = false;
     double log_side = 0; // predict_scale: filtered log side
     double growth = 0;   // and its rate, per frame interval
   };
 
   void hand_over();
+  // Marks the younger of two targets whose outputs have coincided for
+  // merge_after frames (TrackerParams::merge_overlap).
+  void mark_duplicates();
   // Where the search goes: the prior's centre, or the last output's where
   // the prior moves it by no more than predict_min_shift target sides.
   cv::Point2d search_centre(const Target& t, const Box& prior) const;

@@ -239,6 +239,8 @@ void read_tracker(Section s, TrackerParams& t) {
   s.get("reacquire_score", t.reacquire_score, 0, 1);
   s.get("output_posterior", t.output_posterior);
   s.get("lost_after", t.lost_after, 0, kBig);
+  s.get("merge_overlap", t.merge_overlap, 0, 1);
+  s.get("merge_after", t.merge_after, 0, kBig);
   read_kalman(s.section("kalman"), t.kalman);
   read_motion(s.section("camera_motion"), t.motion);
   s.finish();

@@ -157,6 +157,17 @@ void add_method_options(CLI::App& app, mt::TrackerParams& p) {
       ->check(CLI::Range(0.0, 1.0))
       ->group(g)
       ->capture_default_str();
+  app.add_option("--merge-overlap", p.merge_overlap,
+                 "two tracks on one object: the overlap of their outputs")
+      ->check(CLI::Range(0.0, 1.0))
+      ->group(g)
+      ->capture_default_str();
+  app.add_option(
+         "--merge-after", p.merge_after,
+         "two tracks on one object: frames of overlap before the younger is lost (0: never)")
+      ->check(CLI::NonNegativeNumber)
+      ->group(g)
+      ->capture_default_str();
   app.add_flag("--output-posterior,!--output-detection", p.output_posterior,
                "output the Kalman posterior instead of the detection")
       ->group(g);

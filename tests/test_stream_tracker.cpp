@@ -304,6 +304,36 @@ TEST(StreamTracker, AFoundTargetRestartsItsMotionModelThere) {
   EXPECT_NEAR(r.next_predicted.cy(), 150, 1e-9);
 }
 
+TEST(StreamTracker, TheYoungerOfTwoTracksOnOneObjectIsLost) {
+  const cv::Mat f(200, 400, CV_8UC3, cv::Scalar::all(90));
+  TrackerParams p = TrackerParams::variant("full");
+  p.merge_overlap = 0.8;
+  p.merge_after = 4;
+  StreamTracker tracker(p, std::make_shared<AnywhereDetector>());
+  const int old_id = tracker.add_target(f, Box::from_centre(100, 100, 20, 20), 0);
+  const int young_id = tracker.add_target(f, Box::from_centre(101, 100, 20, 20), 0);
+  const int apart = tracker.add_target(f, Box::from_centre(300, 100, 20, 20), 0);
+  std::vector<int> removed;
+  int lost_on = -1;
+  for (int i = 1; i <= 10 && removed.empty(); ++i) {
+    const FrameResult r = tracker.process(f, i);
+    for (const auto& t : r.targets)
+      if (t.id == young_id && t.state == TrackState::Lost)
+        lost_on = i;
+    removed = r.removed;
+  }
+  EXPECT_EQ(removed, std::vector<int>{young_id});
+  EXPECT_EQ(lost_on, 6) << "overlapping since frame 1, marked on frame 5, published lost on 6";
+  EXPECT_EQ(tracker.target_ids(), (std::vector<int>{old_id, apart}));
+
+  p.merge_after = 0; // never
+  StreamTracker keep(p, std::make_shared<AnywhereDetector>());
+  keep.add_target(f, Box::from_centre(100, 100, 20, 20), 0);
+  keep.add_target(f, Box::from_centre(101, 100, 20, 20), 0);
+  for (int i = 1; i <= 10; ++i)
+    EXPECT_TRUE(keep.process(f, i).removed.empty());
+}
+
 TEST(StreamTracker, SizePriorFollowsAFastGrowingTarget) {
   const cv::Mat f(200, 200, CV_8UC3, cv::Scalar::all(90));
   double lag_on = 0, lag_off = 0;
