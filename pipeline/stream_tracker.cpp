@@ -7,6 +7,16 @@
 namespace motiontrack {
 
 namespace {
+// Frame times are in nominal intervals, and a live source's are media
+// seconds × fps: 31 frames in may read 30.999999999999996. A duration
+// compared with a count of frames allows for that, so that the evaluator's
+// integer times and the live path's agree on which frame a rule fires.
+constexpr double kFrameSlack = 1e-6;
+
+bool at_least(double frames, double count) {
+  return frames >= count - kFrameSlack;
+}
+
 bool finite(const Box& b) {
   return std::isfinite(b.x) && std::isfinite(b.y) && std::isfinite(b.w) && std::isfinite(b.h);
 }
@@ -281,7 +291,7 @@ void StreamTracker::plan_lost_search(Target& t, SearchRequest& q) {
   const double standard = detector_->standard_crop_side(prior);
   q.extras.push_back(
       {last.centre(), prior, standard * params_.lost_crop_growth, params_.reacquire_score});
-  if (time_ - t.coast_since < params_.lost_scan_after || params_.lost_scan_tiles <= 0)
+  if (!at_least(time_ - t.coast_since, params_.lost_scan_after) || params_.lost_scan_tiles <= 0)
     return;
   // Standard crops overlapping by a fifth tile the frame; each frame scans
   // the next few, so a lost target costs a few detections a frame.
@@ -351,7 +361,8 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
       r.box = t.last_frame_box;
     if (t.coast_since < 0)
       t.coast_since = time_;
-    r.state = time_ - t.coast_since >= params_.lost_after ? TrackState::Lost : TrackState::Coasting;
+    r.state = at_least(time_ - t.coast_since, params_.lost_after) ? TrackState::Lost
+                                                                  : TrackState::Coasting;
   }
   if (t.duplicate) // another, older track follows the same object: this one ends
     r.state = TrackState::Lost;
@@ -401,7 +412,7 @@ void StreamTracker::mark_duplicates() {
         continue;
       }
       const double since = young.overlap_since.emplace(a->first, time_).first->second;
-      if (time_ - since >= params_.merge_after)
+      if (at_least(time_ - since, params_.merge_after))
         young.duplicate = true;
     }
 }
