@@ -32,6 +32,7 @@ packages=(
   iproute2                              # network namespaces: the lab of hosts (scripts/netlab.sh)
   openssl                               # DDS Security: the CAs, certificates and signed documents
   chromium                              # the web page's tests, headless (never a downloaded browser)
+  python3-opencv                        # build-more-sequences.py --check-images draws the boxes
 )
 # Node.js runs the browser tests (playwright-core drives chromium); the
 # machine's own is used when there is one.
