@@ -109,7 +109,7 @@ struct TrackerParams {
   // answer found by any extra search restarts the motion model there
   // (velocity 0), as a new target's: the model that missed it was wrong.
   // Off by default: cross-validated over the developer set it was no gain
-  // in tracking (+0.002, within noise) and cost the prediction outside noise
+  // in tracking (within noise) and cost the prediction outside noise
   // (each win restarts the motion model), at a second detection where it
   // runs (BENCHMARKS.md).
   bool second_search = false;
@@ -119,9 +119,9 @@ struct TrackerParams {
   // as the plain detector's does. The detector finds the target there
   // anyway, and a search that follows every small wobble of the prediction
   // feeds the detector's bias to the centre of its crop back into the
-  // filter: run again with the first box moved by 0.01 px, such a tracker
-  // ends elsewhere (its per-clip spread over replicates was twice the
-  // baseline's, BENCHMARKS.md). 0: the paper's, the search always at the
+  // filter: run again with the first box moved by a hundredth of a pixel,
+  // such a tracker ends elsewhere (BENCHMARKS.md, the whole developer set).
+  // 0: the paper's, the search always at the
   // prediction. The prediction itself (TargetResult::predicted, the motion
   // figures) is the same either way.
   double predict_min_shift = 0.25;

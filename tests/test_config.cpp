@@ -169,6 +169,20 @@ TEST(Config, RefusesOutOfRange) {
   EXPECT_NE(k.find("tracker.kalman.velocity_damping: 0 is out of range"), std::string::npos) << k;
 }
 
+TEST(Config, TheFloorAndLifecycleKeysAreBounded) {
+  for (const char* bad :
+       {"predict_min_shift: -1", "second_search_gap: 1e300", "second_search_overlap: 2",
+        "lost_crop_growth: 0.5", "lost_scan_tiles: 100000", "reacquire_score: -0.1",
+        "merge_overlap: 1.5", "merge_after: -3", "lost_scan_after: .nan"}) {
+    const std::string e = refusal(std::string("tracker:\n  ") + bad + "\n" + kStream);
+    EXPECT_NE(e.find("bad.yaml:2:"), std::string::npos) << bad << ": " << e;
+    EXPECT_NE(
+        e.find(std::string("tracker.") + std::string(bad).substr(0, std::string(bad).find(':'))),
+        std::string::npos)
+        << bad << ": " << e;
+  }
+}
+
 TEST(Config, RefusesADuplicateKeyAtAnyLevel) {
   const std::string top =
       refusal(std::string("tracker:\n  theta_d: 0.3\ntracker:\n  theta_d: 0.5\n") + kStream);

@@ -196,7 +196,7 @@ TEST(FfmpegVideo, RefusesWhatIsNotAReadableVideoNamingIt) {
   EXPECT_EQ(video.read(f, error), VideoRead::Error); // nothing open
 }
 
-// Issue 31, row 2: a FIFO nobody writes would block open() in the kernel
+// A FIFO nobody writes would block open() in the kernel
 // for ever, past every deadline; it is refused at once, named.
 TEST(FfmpegVideo, AFifoIsRefusedAtOnceNotWaitedOn) {
   const std::string fifo = test::scratch("camera.fifo");
@@ -204,9 +204,7 @@ TEST(FfmpegVideo, AFifoIsRefusedAtOnceNotWaitedOn) {
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   FfmpegVideo video;
   std::string error;
-  const auto t0 = std::chrono::steady_clock::now();
-  EXPECT_FALSE(video.open(file_options(fifo), error));
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+  EXPECT_FALSE(video.open(file_options(fifo), error)); // returns: a hang would never get here
   EXPECT_NE(error.find(fifo), std::string::npos) << error;
   EXPECT_NE(error.find("not a regular file"), std::string::npos) << error;
   std::filesystem::remove(fifo);

@@ -393,7 +393,7 @@ TEST(ImageHeader, SizesOfEveryFormatAFolderReadsAndNothingFromGarbage) {
   EXPECT_FALSE(live::image_file_header_size("/no/such/file.png"));
 }
 
-// Issue 31, row 1: a PNG whose header claims 30000 x 30000 is refused by
+// A PNG whose header claims 30000 x 30000 is refused by
 // its header, before the decoder allocates 2.7 GB, and skipped.
 TEST(LivePipeline, AnImageWhoseHeaderClaimsAHugeSizeIsSkippedUndecoded) {
   const fs::path seed = fs::path(MOTIONTRACK_SOURCE_DIR) / "tests/fuzz/corpus/fuzz_image_header";
@@ -406,7 +406,7 @@ TEST(LivePipeline, AnImageWhoseHeaderClaimsAHugeSizeIsSkippedUndecoded) {
   EXPECT_NE(st.last_error.find("declares 30000x30000"), std::string::npos) << st.last_error;
 }
 
-// Issue 31, row 5: images of another size than the first are skipped with
+// Images of another size than the first are skipped with
 // that reason, not tracked with the old geometry in silence.
 TEST(LivePipeline, FolderImagesOfAnotherSizeAreSkippedWithTheReason) {
   const StreamStatus st = run_folder("folder_resized", {3, 4}, [](const fs::path& stem, int) {
