@@ -3,6 +3,7 @@
 idlc_generate(TARGET motiontrack_idl FILES motiontrack.idl WARNINGS no-implicit-extensibility)
 add_library(motiontrack_net
   client.cpp
+  command_budget.cpp
   command_server.cpp
   heap_use.cpp
   participant.cpp

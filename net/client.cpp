@@ -109,6 +109,7 @@ std::vector<StatusData> StatusReader::streams(double timeout_s) {
 // ---- CommandCaller ----
 
 struct CommandCaller::Entities {
+  std::string own_id; // the reply filter's argument: outlives the reader below
   Entity commands, replies;
   // When each participant with a Command reader was first seen matched: one
   // whose CommandReply writer has not matched 500 ms later is taken for a
@@ -116,16 +117,30 @@ struct CommandCaller::Entities {
   std::map<ParticipantKey, std::chrono::steady_clock::time_point> command_readers;
 };
 
+namespace {
+// Every server's replies to every client reach every client's reader: only
+// this client's are stored, so that another client's flood of commands
+// (and of refusals) does not bury this one's replies.
+bool reply_is_for(const void* sample, void* own_id) {
+  const auto* r = static_cast<const motiontrack_wire_CommandReply*>(sample);
+  return wire::str(r->client_id) == *static_cast<const std::string*>(own_id);
+}
+} // namespace
+
 CommandCaller::CommandCaller(Participant& p)
     : e_(std::make_unique<Entities>()), client_id_(make_client_id()) {
+  e_->own_id = client_id_;
   Qos cq;
   command_qos(cq.q);
   e_->commands = Entity(check(
       dds_create_writer(p.handle(), create_topic(p.handle(), TopicKind::Commands), cq.q, nullptr),
       "create Command writer"));
-  e_->replies = Entity(check(
-      dds_create_reader(p.handle(), create_topic(p.handle(), TopicKind::Replies), cq.q, nullptr),
-      "create CommandReply reader"));
+  // A topic entity of the reader's own, since the filter is the topic's.
+  const dds_entity_t replies = create_topic(p.handle(), TopicKind::Replies);
+  check(dds_set_topic_filter_and_arg(replies, &reply_is_for, &e_->own_id),
+        "set the CommandReply filter");
+  e_->replies = Entity(
+      check(dds_create_reader(p.handle(), replies, cq.q, nullptr), "create CommandReply reader"));
 }
 
 CommandCaller::~CommandCaller() = default;
@@ -197,8 +212,9 @@ std::optional<ReplyData> CommandCaller::call(CommandData c, double timeout_s) {
     if (refusal && std::chrono::steady_clock::now() >= refusal_until)
       return refusal;
     std::optional<ReplyData> mine;
-    {
+    for (bool more = true; more;) {
       const Taken<motiontrack_wire_CommandReply, 16> taken(e_->replies.get());
+      more = taken.size() == 16;
       for (int i = 0; i < taken.size(); ++i) {
         if (!taken.info(i).valid_data)
           continue;

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "pipeline/geometry.h"
+
 namespace motiontrack {
 
 namespace {
@@ -365,6 +367,11 @@ TargetResult StreamTracker::finish(int id, const Detection& det) {
                                                                   : TrackState::Coasting;
   }
   if (t.duplicate) // another, older track follows the same object: this one ends
+    r.state = TrackState::Lost;
+  // A box wholly outside the frame is nowhere the detector can look: the
+  // target has left (or a homography degenerate at it sent the box there,
+  // and a confident answer on the crop's padding kept it there). It ends.
+  if (!frame_.bgr.empty() && !clipped_to_frame(r.box, frame_.bgr.cols, frame_.bgr.rows))
     r.state = TrackState::Lost;
   t.state = r.state;
   t.last_ref = to_reference(r.box);

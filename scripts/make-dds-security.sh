@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Makes everything DDS Security (OMG DDS Security 1.1, Cyclone DDS's
 # plugins) needs for a MotionTrack domain, with openssl (issue 13):
-#   identity_ca.pem, permissions_ca.pem   the two CAs (their keys: *.key.pem,
-#                                         keep them off the hosts)
+#   identity_ca.pem, permissions_ca.pem   the two CAs' certificates (their
+#                                         private keys go to OUT_DIR.ca/, a
+#                                         folder of their own that stays off
+#                                         the hosts: with them anyone can
+#                                         mint identities and permissions)
 #   <name>.cert.pem, <name>.key.pem       one identity per program, signed by
 #                                         the identity CA (CN=<name>)
 #   governance.p7s                        the domain's rules, signed: only
@@ -10,7 +13,8 @@
 #                                         discovery and liveliness encrypted;
 #                                         Command and CommandReply encrypted;
 #                                         tracks, status and previews signed
-#   permissions.p7s                       who may do what, signed: "server"
+#   permissions.p7s                       who may do what for DAYS from now,
+#                                         signed: "server"
 #                                         publishes tracks/status/previews and
 #                                         answers commands; "operator" and
 #                                         "gateway" send commands and read all;
@@ -24,24 +28,26 @@ out=${1:?usage: make-dds-security.sh OUT_DIR [DAYS] [viewer names...]}
 days=${2:-3650}
 shift $(( $# > 1 ? 2 : 1 ))
 extra_viewers=("$@")
-mkdir -p "$out"
-cd "$out"
 umask 077 # private keys readable by their owner only
+mkdir -p "$out" "${out%/}.ca"
+keys=$(cd "${out%/}.ca" && pwd)
+cd "$out"
 
 ca() { # name subject
   openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -sha256 \
-    -keyout "$1.key.pem" -out "$1.pem" -days "$days" -subj "$2" 2> /dev/null
+    -keyout "$keys/$1.key.pem" -out "$1.pem" -days "$days" -subj "$2" 2> /dev/null
 }
 identity() { # name
   openssl req -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -sha256 \
     -keyout "$1.key.pem" -out "$1.csr" -subj "/O=MotionTrack/CN=$1" 2> /dev/null
-  openssl x509 -req -in "$1.csr" -CA identity_ca.pem -CAkey identity_ca.key.pem \
-    -CAcreateserial -out "$1.cert.pem" -days "$days" -sha256 2> /dev/null
+  openssl x509 -req -in "$1.csr" -CA identity_ca.pem -CAkey "$keys/identity_ca.key.pem" \
+    -CAcreateserial -CAserial "$keys/identity_ca.srl" -out "$1.cert.pem" -days "$days" \
+    -sha256 2> /dev/null
   rm -f "$1.csr"
 }
 sign() { # document.xml -> document.p7s, by the permissions CA
   openssl smime -sign -in "$1.xml" -text -out "$1.p7s" -signer permissions_ca.pem \
-    -inkey permissions_ca.key.pem
+    -inkey "$keys/permissions_ca.key.pem"
 }
 
 ca identity_ca "/O=MotionTrack/CN=MotionTrack Identity CA"
@@ -91,7 +97,9 @@ EOF
 published="<topic>motiontrack/FrameTracks</topic><topic>motiontrack/Track</topic>
           <topic>motiontrack/CameraMotion</topic><topic>motiontrack/StreamStatus</topic>
           <topic>motiontrack/Preview/*</topic>"
-validity="<validity><not_before>2020-01-01T00:00:00</not_before><not_after>2099-01-01T00:00:00</not_after></validity>"
+# As long as the certificates, DAYS from now (valid from a day back, for
+# hosts whose clocks lag).
+validity="<validity><not_before>$(date -u -d "-1 day" +%Y-%m-%dT%H:%M:%S)</not_before><not_after>$(date -u -d "+$days days" +%Y-%m-%dT%H:%M:%S)</not_after></validity>"
 grant() { # name publish-topics subscribe-topics
   cat <<EOF
     <grant name="$1">
@@ -125,5 +133,4 @@ EOF
 } > permissions.xml
 sign governance
 sign permissions
-rm -f identity_ca.srl
-echo "make-dds-security: $out: CAs, identities (server operator gateway ${viewers[*]}), governance.p7s, permissions.p7s"
+echo "make-dds-security: $out: CA certificates, identities (server operator gateway ${viewers[*]}), governance.p7s, permissions.p7s; the CAs' private keys in $keys (keep it off the hosts)"

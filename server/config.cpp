@@ -31,6 +31,24 @@ std::string where(const std::string& file, const YAML::Mark& m) {
   return file + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
 }
 
+} // namespace
+
+YAML::Node read_yaml(const std::string& text, const std::string& name) {
+  std::vector<YAML::Node> documents;
+  try {
+    documents = YAML::LoadAll(text);
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError(where(name, e.mark) + ": not valid YAML: " + e.msg);
+  }
+  // A second document would be ignored without a word: refused instead.
+  if (documents.size() > 1)
+    throw ConfigError(name + ": holds " + std::to_string(documents.size()) +
+                      " YAML documents (separated by ---); one is read, so one is allowed");
+  return documents.empty() ? YAML::Node() : documents.front();
+}
+
+namespace {
+
 std::string show(const YAML::Node& n) {
   if (n.IsScalar())
     return "'" + n.Scalar() + "'";
@@ -420,12 +438,7 @@ StreamParams read_stream(Section s, const fs::path& base) {
 } // namespace
 
 ServerConfig parse_config(const std::string& text, const std::string& name) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::ParserException& e) {
-    throw ConfigError(where(name, e.mark) + ": not valid YAML: " + e.msg);
-  }
+  const YAML::Node root = read_yaml(text, name);
   ServerConfig c;
   c.file = name;
   Section top(root, "", c.file);
@@ -549,12 +562,7 @@ ServerConfig parse_config(const std::string& text, const std::string& name) {
 
 StreamParams parse_stream_entry(const std::string& text, const std::string& name,
                                 const std::string& base_dir) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::ParserException& e) {
-    throw ConfigError(where(name, e.mark) + ": not valid YAML: " + e.msg);
-  }
+  const YAML::Node root = read_yaml(text, name);
   if (!root || !root.IsMap())
     throw ConfigError(name + ": expected a stream entry (a map with id and uri), found " +
                       show(root));

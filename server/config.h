@@ -17,6 +17,10 @@
 #include "pipeline/live/live_types.h"
 #include "pipeline/stream_tracker.h"
 
+namespace YAML {
+class Node;
+}
+
 namespace motiontrack {
 
 class ConfigError : public std::runtime_error {
@@ -76,6 +80,10 @@ struct ServerConfig {
 
 ServerConfig load_config(const std::string& path);
 ServerConfig parse_config(const std::string& yaml_text, const std::string& name);
+
+// YAML text as one document; ConfigError naming `name` (and the line) when it
+// is not YAML or holds more than one document.
+YAML::Node read_yaml(const std::string& text, const std::string& name);
 
 // One entry of a config's `streams` list from YAML text (an add-stream
 // command's spec, an entry of the state file): the keys, defaults, bounds

@@ -209,21 +209,26 @@ void add_stream(CommandTarget& t, const net::CommandData& c, net::ReplyData& r) 
 
 // How long a remove-stream reply waits for the stream to have gone.
 constexpr std::chrono::milliseconds kRemovalReplyWait{1000};
+// How long a target command waits for its stream's next frame.
+constexpr std::chrono::seconds kTargetReplyWait{5};
 
-void remove_stream(CommandTarget& t, const net::CommandData& c, net::ReplyData& r) {
+std::optional<AddTargetResult> ready(std::future<AddTargetResult>& f) {
+  if (f.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
+    return std::nullopt;
+  return f.get();
+}
+
+net::Answer remove_stream(CommandTarget& t, const net::CommandData& c, net::ReplyData r) {
   r.ok = false;
   if (!t.streams) {
     r.error = "this server does not remove streams at runtime";
-    return;
+    return r;
   }
-  std::future<AddTargetResult> f = t.pipeline.remove_stream(c.stream_id);
-  std::optional<AddTargetResult> result;
-  if (f.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
-    result = f.get();
-    if (!result->ok) { // refused (unknown, already going): nothing changed
-      r.error = result->error;
-      return;
-    }
+  auto f = std::make_shared<std::future<AddTargetResult>>(t.pipeline.remove_stream(c.stream_id));
+  std::optional<AddTargetResult> refused = ready(*f);
+  if (refused && !refused->ok) { // unknown, already going: nothing changed
+    r.error = refused->error;
+    return r;
   }
   // The stream is going, which cannot be undone: kept out of the next start
   // now, then its last frames are waited for.
@@ -231,29 +236,59 @@ void remove_stream(CommandTarget& t, const net::CommandData& c, net::ReplyData& 
     t.streams->removed(c.stream_id);
   } catch (const std::exception& e) {
     r.error = std::string(e.what()) + " (the stream is removed, but a restart brings it back)";
-    return;
+    return r;
   }
-  // Usually drained in tens of milliseconds. The wait is bounded well
-  // under a caller's command timeout (3 s by default) and this thread
-  // answers every command: a stream slow to drain (a busy detector, a
-  // source stuck in a read) is reported as going, and its status says
-  // "removed" when it has gone.
-  if (!result && f.wait_for(kRemovalReplyWait) == std::future_status::ready)
-    result = f.get();
   r.ok = true;
-  if (!result)
+  if (refused) // already drained
+    return r;
+  // Usually drained in tens of milliseconds. The wait is bounded well under
+  // a caller's command timeout (3 s by default): a stream slow to drain (a
+  // busy detector, a source stuck in a read) is reported as going, and its
+  // status says "removed" when it has gone.
+  const auto until = std::chrono::steady_clock::now() + kRemovalReplyWait;
+  return net::Answer([f, r, until]() mutable -> std::optional<net::ReplyData> {
+    if (ready(*f))
+      return r;
+    if (std::chrono::steady_clock::now() < until)
+      return std::nullopt;
     r.note = "removal under way: its last frames have not drained yet; its status says "
              "\"removed\" when it has gone";
+    return r;
+  });
+}
+
+// A target command is carried out by its stream's next frame: answered then,
+// or with a time-out when the stream processes none.
+net::Answer when_applied(std::future<AddTargetResult> result, net::ReplyData r, bool report_id) {
+  auto f = std::make_shared<std::future<AddTargetResult>>(std::move(result));
+  const auto until = std::chrono::steady_clock::now() + kTargetReplyWait;
+  const auto reply = [r, report_id](const AddTargetResult& a) {
+    net::ReplyData out = r;
+    out.ok = a.ok;
+    out.error = a.error;
+    if (report_id)
+      out.track_id = a.id;
+    return out;
+  };
+  if (std::optional<AddTargetResult> a = ready(*f))
+    return reply(*a);
+  return net::Answer([f, until, reply]() -> std::optional<net::ReplyData> {
+    if (std::optional<AddTargetResult> a = ready(*f))
+      return reply(*a);
+    if (std::chrono::steady_clock::now() < until)
+      return std::nullopt;
+    return reply(AddTargetResult{false, 0, "timed out: the stream processed no frame for 5 s"});
+  });
 }
 
 } // namespace
 
-net::ReplyData handle_command(LivePipeline& pipeline, const net::CommandData& c) {
+net::Answer handle_command(LivePipeline& pipeline, const net::CommandData& c) {
   CommandTarget t{pipeline, {}, nullptr, {}};
   return handle_command(t, c);
 }
 
-net::ReplyData handle_command(CommandTarget& target, const net::CommandData& c) {
+net::Answer handle_command(CommandTarget& target, const net::CommandData& c) {
   LivePipeline& pipeline = target.pipeline;
   net::ReplyData r;
   r.server = target.server_name;
@@ -275,27 +310,13 @@ net::ReplyData handle_command(CommandTarget& target, const net::CommandData& c) 
   }
   const auto& ids = pipeline.stream_ids();
   r.has_stream = std::find(ids.begin(), ids.end(), c.stream_id) != ids.end();
-  const auto wait = [](std::future<AddTargetResult> f) {
-    if (f.wait_for(std::chrono::seconds(5)) != std::future_status::ready)
-      return AddTargetResult{false, 0, "timed out: the stream processed no frame for 5 s"};
-    return f.get();
-  };
   switch (c.kind) {
-  case net::CommandKind::AddTarget: {
-    const AddTargetResult a =
-        wait(pipeline.add_target(c.stream_id, {c.box.x, c.box.y, c.box.w, c.box.h}, c.label));
-    r.ok = a.ok;
-    r.track_id = a.id;
-    r.error = a.error;
-    break;
-  }
-  case net::CommandKind::RemoveTarget: {
-    const AddTargetResult a = wait(pipeline.remove_target(c.stream_id, c.track_id));
-    r.ok = a.ok;
+  case net::CommandKind::AddTarget:
+    return when_applied(
+        pipeline.add_target(c.stream_id, {c.box.x, c.box.y, c.box.w, c.box.h}, c.label), r, true);
+  case net::CommandKind::RemoveTarget:
     r.track_id = c.track_id;
-    r.error = a.error;
-    break;
-  }
+    return when_applied(pipeline.remove_target(c.stream_id, c.track_id), r, false);
   case net::CommandKind::ListTargets: {
     std::vector<TrackRecord> tracks;
     if (!pipeline.list_targets(c.stream_id, tracks)) {
@@ -314,8 +335,7 @@ net::ReplyData handle_command(CommandTarget& target, const net::CommandData& c) 
     add_stream(target, c, r);
     break;
   case net::CommandKind::RemoveStream:
-    remove_stream(target, c, r);
-    break;
+    return remove_stream(target, c, r);
   default:
     r.ok = false;
     r.error = "unknown command kind " + std::to_string(int(c.kind));

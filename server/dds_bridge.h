@@ -55,9 +55,11 @@ struct CommandTarget {
 
 // Answers Command samples through the pipeline; every refusal carries the
 // pipeline's message (unknown stream, box outside the frame, NaN, limits;
-// for add-stream, the config's own message for the entry).
-net::ReplyData handle_command(CommandTarget& target, const net::CommandData& c);
+// for add-stream, the config's own message for the entry). Target commands
+// and remove-stream are answered later, once their stream has carried them
+// out: the answer is then polled (net/command_server.h).
+net::Answer handle_command(CommandTarget& target, const net::CommandData& c);
 // Targets only (no runtime streams).
-net::ReplyData handle_command(LivePipeline& pipeline, const net::CommandData& c);
+net::Answer handle_command(LivePipeline& pipeline, const net::CommandData& c);
 
 } // namespace motiontrack

@@ -85,12 +85,7 @@ RuntimeStreams::RuntimeStreams(std::string path, std::string base_dir)
   text << in.rdbuf();
   if (!in)
     throw ConfigError(name + ": cannot read the state file");
-  YAML::Node root;
-  try {
-    root = YAML::Load(text.str());
-  } catch (const YAML::ParserException& e) {
-    throw ConfigError(where(name, e.mark) + ": not valid YAML: " + e.msg);
-  }
+  const YAML::Node root = read_yaml(text.str(), name);
   if (!root || root.IsNull())
     return; // an empty file: nothing changed
   if (!root.IsMap())

@@ -93,15 +93,15 @@ Server::Server(const ServerConfig& config)
     command_target_ = std::make_unique<CommandTarget>(
         CommandTarget{*pipeline_, name_, runtime_streams_.get(), folder_of(cfg.file)});
     commands_ = std::make_unique<net::CommandServer>(*dds_, [this](const net::CommandData& c) {
-      // One thread answers every command: one that took long delays the
-      // rest and may pass its caller's timeout, so it is logged.
+      // One thread takes every command: a handler that took long (an
+      // add-stream opening a slow source) delays the rest, so it is logged.
       const auto t0 = std::chrono::steady_clock::now();
-      net::ReplyData r = handle_command(*command_target_, c);
+      net::Answer a = handle_command(*command_target_, c);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      if (s > 1.5)
-        spdlog::warn("dds: command {} for stream '{}' took {:.1f} s to answer", int(c.kind),
+      if (s > 0.5)
+        spdlog::warn("dds: command {} for stream '{}' took {:.1f} s to hand over", int(c.kind),
                      net::printable(c.stream_id), s);
-      return r;
+      return a;
     });
     spdlog::info("dds: server '{}' publishing on domain {} with {}", net::printable(name_),
                  cfg.dds.domain, dds_->config());

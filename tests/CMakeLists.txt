@@ -44,7 +44,7 @@ foreach(name test_spsc_ring test_live_pipeline)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "pipeline")
 endforeach()
 # Files read by FFmpeg's libraries against OpenCV's reader.
-add_executable(test_ffmpeg_video test_ffmpeg_video.cpp)
+add_executable(test_ffmpeg_video test_ffmpeg_video.cpp own_network.cpp)
 # (FFmpeg itself too: one test writes a clip with a display matrix.)
 target_link_libraries(test_ffmpeg_video PRIVATE motiontrack_live PkgConfig::FFMPEG GTest::gtest
   GTest::gtest_main)
@@ -72,7 +72,7 @@ target_link_libraries(test_runtime_streams PRIVATE motiontrack_server_core GTest
 gtest_discover_tests(test_runtime_streams DISCOVERY_TIMEOUT 60)
 
 # RTSP through a real GStreamer RTSP server on 127.0.0.1 (tests/tools/rtsp_server.py).
-add_executable(test_rtsp_source test_rtsp_source.cpp)
+add_executable(test_rtsp_source test_rtsp_source.cpp own_network.cpp)
 target_link_libraries(test_rtsp_source PRIVATE motiontrack_live motiontrack_eval GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_rtsp_source PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Serial: a live source under a CPU shared with other tests drops frames.
@@ -80,7 +80,7 @@ gtest_discover_tests(test_rtsp_source DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS "rtsp" TIMEOUT 120 RUN_SERIAL TRUE)
 
 # motiontrack-server end to end (exit codes, SIGTERM, /metrics).
-add_executable(test_server_cli test_server_cli.cpp)
+add_executable(test_server_cli test_server_cli.cpp own_network.cpp)
 target_link_libraries(test_server_cli PRIVATE motiontrack_settings GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_server_cli PRIVATE
   MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>" MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -89,7 +89,7 @@ gtest_discover_tests(test_server_cli DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli
 
 # DDS on real Cyclone DDS, loopback only. Serial: the tests of one process
 # must not see another test process's servers on the same domain.
-add_executable(test_dds test_dds.cpp)
+add_executable(test_dds test_dds.cpp own_network.cpp)
 target_link_libraries(test_dds PRIVATE motiontrack_server_core motiontrack_track_formats motiontrack_idl
   CycloneDDS::ddsc GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_dds PRIVATE MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>"
@@ -121,7 +121,7 @@ gtest_discover_tests(test_web_requests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "w
 
 # The web gateway: static rules, config, HTTP over 127.0.0.1, and end to end
 # with an in-process server on real DDS (a domain of the test's own).
-add_executable(test_web_gateway test_web_gateway.cpp)
+add_executable(test_web_gateway test_web_gateway.cpp own_network.cpp)
 target_link_libraries(test_web_gateway PRIVATE motiontrack_web motiontrack_server_core
   motiontrack_civetweb GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_web_gateway PRIVATE MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>"
@@ -136,7 +136,7 @@ gtest_discover_tests(test_web_gateway DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "we
 find_program(NODE_EXECUTABLE node)
 if(NODE_EXECUTABLE)
   add_test(NAME web_browser
-    COMMAND ${NODE_EXECUTABLE} --test --test-reporter=spec ${PROJECT_SOURCE_DIR}/web/tests/browser.test.mjs)
+    COMMAND ${PROJECT_SOURCE_DIR}/tests/tools/own-network.sh ${NODE_EXECUTABLE} --test --test-reporter=spec ${PROJECT_SOURCE_DIR}/web/tests/browser.test.mjs)
   set_tests_properties(web_browser PROPERTIES
     ENVIRONMENT "MOTIONTRACK_BUILD=${CMAKE_BINARY_DIR};MOTIONTRACK_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts"
     LABELS "web;browser;dds" TIMEOUT 180 SKIP_REGULAR_EXPRESSION "skipped [1-9]")
@@ -168,7 +168,7 @@ gtest_discover_tests(test_lab DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "lab;dds" R
 # DDS Security (issue 13): the certificates and signed documents of
 # scripts/make-dds-security.sh, a real server and clients with Cyclone's
 # security plugins, loopback and a domain of its own.
-add_executable(test_security test_security.cpp)
+add_executable(test_security test_security.cpp own_network.cpp)
 target_link_libraries(test_security PRIVATE motiontrack_settings GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_security PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>"

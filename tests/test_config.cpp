@@ -364,6 +364,20 @@ TEST(Config, RefusesInvalidYaml) {
   EXPECT_NE(e.find("not valid YAML"), std::string::npos) << e;
 }
 
+// A second YAML document would be ignored without a word, in a config file
+// and in an add-stream entry (the HTTP API's POST /api/streams): refused.
+TEST(Config, RefusesASecondYamlDocument) {
+  const std::string e = refusal("streams:\n  - id: a\n    uri: synthetic\n---\nserver: {}\n");
+  EXPECT_NE(e.find("bad.yaml: holds 2 YAML documents"), std::string::npos) << e;
+  try {
+    parse_stream_entry("id: a\nuri: synthetic\n---\nid: b\nuri: synthetic\n", "add-stream", ".");
+    FAIL() << "an entry of two documents was accepted";
+  } catch (const ConfigError& x) {
+    EXPECT_NE(std::string(x.what()).find("add-stream: holds 2 YAML documents"), std::string::npos)
+        << x.what();
+  }
+}
+
 TEST(Config, MissingFileIsNamed) {
   try {
     load_config("/nonexistent/motiontrack.yaml");

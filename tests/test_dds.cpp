@@ -4,6 +4,7 @@
 // client that comes and goes, and a killed server. Stream ids carry the
 // process id, so that another test process on the same domain is not
 // mistaken for this one.
+#include <atomic>
 #include <csignal>
 #include <cstring>
 #include <filesystem>
@@ -12,6 +13,7 @@
 
 #include <opencv2/videoio.hpp>
 
+#include <net/if.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -30,6 +32,7 @@
 #include "net/participant.h"
 #include "net/publisher.h"
 #include "net/topics.h"
+#include "net/wire_convert.h"
 #include "pipeline/eval/sequence.h"
 #include "pipeline/live/live_pipeline.h"
 #include "server/config.h"
@@ -126,6 +129,23 @@ long rss_kib() {
 }
 
 } // namespace
+
+// tests/own_network.cpp: this process has a network of its own, so that no
+// participant elsewhere on the machine shares its domains.
+TEST(Dds, TheTestsRunInANetworkOfTheirOwn) {
+  if (::geteuid() != 0)
+    GTEST_SKIP() << "a network namespace of their own needs root";
+  const char* shared = std::getenv("MOTIONTRACK_TEST_SHARED_NETWORK");
+  if (shared && *shared && std::string(shared) != "0")
+    GTEST_SKIP() << "MOTIONTRACK_TEST_SHARED_NETWORK is set";
+  std::vector<std::string> interfaces;
+  if (struct if_nameindex* all = ::if_nameindex()) {
+    for (const struct if_nameindex* i = all; i->if_index != 0; ++i)
+      interfaces.push_back(i->if_name);
+    ::if_freenameindex(all);
+  }
+  EXPECT_EQ(interfaces, std::vector<std::string>{"lo"});
+}
 
 TEST(Dds, TwoClientsReceiveEveryFrameInOrderAndALateJoinerGetsTheStatus) {
   net::QosParams qos;
@@ -559,6 +579,250 @@ TEST(NetLimits, TextIsCheckedAndMadePrintable) {
   EXPECT_EQ(net::printable("ok é"), "ok é");
   EXPECT_EQ(net::printable("a\nb\x1b\\"), "a\\x0ab\\x1b\\x5c");
   EXPECT_EQ(net::printable(std::string(100, 'z'), 10), std::string(10, 'z') + "... (100 bytes)");
+}
+
+namespace {
+using BudgetClock = net::CommandBudget::Clock;
+BudgetClock::time_point at(double seconds) {
+  return BudgetClock::time_point{} + std::chrono::duration_cast<BudgetClock::duration>(
+                                         std::chrono::duration<double>(1000 + seconds));
+}
+} // namespace
+
+TEST(CommandBudget, AWriterGetsItsBurstThenItsRateAndOthersKeepTheirs) {
+  net::CommandBudgetParams p;
+  p.rate = 10;
+  p.burst = 20;
+  p.in_flight = 1000;
+  net::CommandBudget budget(p);
+  int admitted = 0;
+  for (int i = 0; i < 100; ++i) {
+    const auto a = budget.admit(7, at(0));
+    if (a.refusal.empty())
+      ++admitted, budget.done(a.budget);
+    else
+      EXPECT_NE(a.refusal.find("more than 10 commands a second"), std::string::npos) << a.refusal;
+  }
+  EXPECT_EQ(admitted, 20) << "the burst, all at once";
+  EXPECT_TRUE(budget.admit(8, at(0)).refusal.empty()) << "another writer has its own budget";
+  // One second later, the rate's worth again.
+  admitted = 0;
+  for (int i = 0; i < 100; ++i)
+    if (const auto a = budget.admit(7, at(1)); a.refusal.empty())
+      ++admitted, budget.done(a.budget);
+  EXPECT_EQ(admitted, 10);
+}
+
+TEST(CommandBudget, CommandsUnderWayAreBoundedPerWriterAndInAll) {
+  net::CommandBudgetParams p;
+  p.rate = 1e6;
+  p.burst = 1e6;
+  p.in_flight = 3;
+  p.in_flight_total = 5;
+  net::CommandBudget budget(p);
+  std::vector<uint64_t> held;
+  for (int i = 0; i < 3; ++i)
+    held.push_back(budget.admit(1, at(0)).budget);
+  const auto fourth = budget.admit(1, at(0));
+  EXPECT_NE(fourth.refusal.find("3 commands from this client are still being carried out"),
+            std::string::npos)
+      << fourth.refusal;
+  held.push_back(budget.admit(2, at(0)).budget);
+  held.push_back(budget.admit(2, at(0)).budget);
+  const auto sixth = budget.admit(3, at(0));
+  EXPECT_NE(sixth.refusal.find("the server has 5 commands under way"), std::string::npos)
+      << sixth.refusal;
+  EXPECT_EQ(budget.in_flight(), 5);
+  budget.done(held.front());
+  EXPECT_TRUE(budget.admit(1, at(0)).refusal.empty()) << "one answered, one more admitted";
+}
+
+TEST(CommandBudget, WritersThatWentAreForgottenAndTheTrackedNumberIsBounded) {
+  net::CommandBudgetParams p;
+  p.rate = 10;
+  p.burst = 10;
+  p.writers = 100;
+  net::CommandBudget budget(p);
+  for (uint64_t w = 1; w <= 1000; ++w)
+    if (const auto a = budget.admit(w, at(0)); a.refusal.empty())
+      budget.done(a.budget);
+  EXPECT_LE(budget.writers_known(), 101u) << "the writers beyond the bound share one budget";
+  // Idle for longer than a bucket takes to refill: nothing of them is kept.
+  budget.admit(5000, at(10));
+  EXPECT_EQ(budget.writers_known(), 1u);
+}
+
+// A client that writes commands as fast as it likes, never waiting for a
+// reply, from a participant of its own; it counts the replies addressed to
+// it and those that refused it as busy.
+class CommandFlood {
+public:
+  CommandFlood(const std::string& stream, int per_second, bool unregisters)
+      : stream_(stream), per_tick_(per_second / 100), unregisters_(unregisters),
+        client_id_("flooder-" + std::to_string(::getpid()) + (unregisters ? "-a" : "-b")) {
+    net::Qos q;
+    net::command_qos(q.q);
+    writer_ = net::Entity(net::check(
+        dds_create_writer(p_.handle(), net::create_topic(p_.handle(), net::TopicKind::Commands),
+                          q.q, nullptr),
+        "create a flooding writer"));
+    replies_ = net::Entity(net::check(
+        dds_create_reader(p_.handle(), net::create_topic(p_.handle(), net::TopicKind::Replies), q.q,
+                          nullptr),
+        "create a flooder's reply reader"));
+  }
+  bool matched() const {
+    dds_publication_matched_status_t m{};
+    dds_get_publication_matched_status(writer_.get(), &m);
+    return m.current_count > 0;
+  }
+  void start(double seconds) {
+    flooding_ = true;
+    reader_ = std::thread([this] { read(); });
+    writer_thread_ = std::thread([this, seconds] { write(seconds); });
+  }
+  void join() {
+    writer_thread_.join();
+    reader_.join();
+  }
+  bool flooding() const { return flooding_.load(); }
+  long sent() const { return sent_.load(); }
+  long answered() const { return answered_.load(); }
+  long refused() const { return refused_.load(); }
+
+private:
+  void write(double seconds) {
+    net::CommandData c;
+    c.client_id = client_id_;
+    c.stream_id = stream_;
+    const auto start = std::chrono::steady_clock::now();
+    for (int tick = 0; tick < int(seconds * 100); ++tick) { // 10 ms ticks
+      for (int k = 0; k < per_tick_; ++k) {
+        c.request_id = sent_.load() + 1;
+        c.kind = k % 2 ? net::CommandKind::ListTargets : net::CommandKind::RemoveTarget;
+        c.track_id = 1000 + int(c.request_id);
+        const motiontrack_wire_Command w = net::wire::to_wire(c);
+        if (dds_write(writer_.get(), &w) == DDS_RETCODE_OK)
+          ++sent_;
+        if (unregisters_)
+          dds_unregister_instance(writer_.get(), &w);
+      }
+      std::this_thread::sleep_until(start + std::chrono::milliseconds(10 * (tick + 1)));
+    }
+    flooding_ = false;
+  }
+  void read() {
+    for (;;) {
+      const net::Taken<motiontrack_wire_CommandReply, 64> taken(replies_.get());
+      for (int i = 0; i < taken.size(); ++i) {
+        if (!taken.info(i).valid_data || net::wire::str(taken[i].client_id) != client_id_)
+          continue;
+        ++answered_;
+        if (!taken[i].ok && std::strncmp(taken[i].error, "busy", 4) == 0)
+          ++refused_;
+      }
+      if (taken.size() == 64)
+        continue;
+      if (!flooding_)
+        return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  }
+
+  net::Participant p_;
+  net::Entity writer_, replies_;
+  std::string stream_;
+  int per_tick_;
+  bool unregisters_;
+  std::string client_id_;
+  std::atomic<bool> flooding_{false};
+  std::atomic<long> sent_{0}, answered_{0}, refused_{0};
+  std::thread reader_, writer_thread_;
+};
+
+long process_rss_kib(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string key;
+  long value = 0;
+  while (in >> key)
+    if (key == "VmRSS:" && in >> value)
+      return value;
+  return 0;
+}
+
+// One client floods the control topic at 5,000 commands a second for 10 s
+// (unregistering each, as the client library does) and a hostile one at
+// 1,000 a second never unregisters any. The first gets refusals at once;
+// the second is cut off; another client's commands are answered within
+// their timeout all along, the stream goes on and the server's memory
+// stays bounded.
+TEST(Dds, ACommandFloodIsRefusedAndOtherClientsAreStillAnswered) {
+  const std::string id = unique("flood");
+  const std::string cfg = test::scratch("dds_flood.yaml");
+  std::ofstream(cfg) << "metrics:\n  enabled: false\ndetector:\n  kind: ncc\n"
+                        "server:\n  log_interval_s: 0\nstreams:\n  - id: "
+                     << id
+                     << "\n    uri: synthetic\n    realtime: true\n"
+                        "    loop: true\n    synthetic:\n      track_targets: true\n";
+  const pid_t pid = spawn({MOTIONTRACK_SERVER_BIN, "--config", cfg});
+  struct Reap {
+    pid_t pid;
+    ~Reap() { ::kill(pid, SIGTERM), ::waitpid(pid, nullptr, 0); }
+  } reap{pid};
+
+  net::Participant p;
+  net::Client client(p, {}, id);
+  net::CommandData list;
+  list.kind = net::CommandKind::ListTargets;
+  list.stream_id = id;
+  ASSERT_TRUE(wait_for([&] { return client.call(list, 1).value_or(net::ReplyData{}).ok; }, 30))
+      << "the server never answered";
+  const auto processed = [&] {
+    for (const net::StatusData& s : client.streams(1))
+      if (s.stream_id == id)
+        return s.processed;
+    return uint64_t{0};
+  };
+  CommandFlood flood(id, 5000, true), hostile(id, 1000, false);
+  ASSERT_TRUE(wait_for([&] { return flood.matched() && hostile.matched(); }, 10));
+  const long rss_before = process_rss_kib(pid);
+  const uint64_t processed_before = processed();
+  flood.start(10);
+  hostile.start(10);
+
+  // Meanwhile another client's commands, each with the usual 3 s timeout.
+  int calls = 0, unanswered = 0;
+  long rss_most = rss_before;
+  net::CommandData add;
+  add.kind = net::CommandKind::AddTarget;
+  add.stream_id = id;
+  add.box = {300, 200, 40, 40};
+  while (flood.flooding()) {
+    const auto r = client.call(calls % 5 == 4 ? add : list, 3);
+    ++calls;
+    if (!r || !r->ok)
+      ++unanswered;
+    rss_most = std::max(rss_most, process_rss_kib(pid));
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  flood.join();
+  hostile.join();
+  const uint64_t processed_after = processed();
+  std::printf("flood: %ld commands sent, %ld answered, %ld refused as busy; hostile: %ld sent, "
+              "%ld answered; the other client: %d of %d answered; server RSS %ld -> %ld KiB at "
+              "most; %llu frames processed meanwhile\n",
+              flood.sent(), flood.answered(), flood.refused(), hostile.sent(), hostile.answered(),
+              calls - unanswered, calls, rss_before, rss_most,
+              (unsigned long long)(processed_after - processed_before));
+  EXPECT_GE(flood.sent(), 50000) << "the flood was not a flood";
+  EXPECT_EQ(unanswered, 0) << "another client's commands went unanswered during the flood";
+  EXPECT_GE(calls, 20);
+  // Refusals are answered at their own rate (100 a second); a flood
+  // beyond them is dropped.
+  EXPECT_GE(flood.refused(), 500) << "the flooding client got silence, not refusals";
+  EXPECT_LE(hostile.answered(), 2 * 256) << "a client that never unregisters was not cut off";
+  EXPECT_LT(rss_most - rss_before, 50 * 1024) << "the server's memory grew with the flood";
+  EXPECT_GT(processed_after, processed_before + 25) << "the stream stalled during the flood";
 }
 
 TEST(Dds, WithTwoServersTheOneThatHasTheStreamAnswers) {

@@ -241,6 +241,9 @@ TEST(FfmpegVideo, ANetworkOpenThatGetsNoAnswerTimesOut) {
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_LT(s, 5.0) << "the open timeout was not kept";
   EXPECT_NE(error.find("timed out"), std::string::npos) << error;
+  // How FFmpeg's wait was broken off is no reason of the camera's.
+  EXPECT_EQ(error.find("Operation not permitted"), std::string::npos) << error;
+  EXPECT_EQ(error.find("exit requested"), std::string::npos) << error;
 }
 
 // A file source reads files only: a playlist in a file that names a

@@ -16,6 +16,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
 #include "pipeline/live/image_header.h"
@@ -417,6 +418,54 @@ TEST(LivePipeline, FolderImagesOfAnotherSizeAreSkippedWithTheReason) {
   EXPECT_EQ(st.processed, 4u);
   EXPECT_NE(st.last_error.find("is 320x240, not the stream's 640x480"), std::string::npos)
       << st.last_error;
+}
+
+// One stream with no targets from `uri`, through the pipeline to its end.
+static StreamStatus run_source(const std::string& id, const std::string& uri) {
+  StreamParams s;
+  s.id = id;
+  s.source.uri = uri;
+  LivePipelineParams lp;
+  lp.workers = 1;
+  PipelineRun r = run_to_end(lp, {s}, detector_for_tests(false));
+  return r.pipeline->status()[0];
+}
+
+// A video whose frames change size part-way (a camera's stream cut into a
+// file, as raw MJPEG: JPEGs one after another) fails with the reason once
+// the size changes; it is neither ended in silence nor read again.
+TEST(LivePipeline, AVideoFileWhoseFrameSizeChangesFailsWithTheReason) {
+  const std::string file = test::scratch("resized.mjpeg");
+  {
+    SyntheticSceneParams sp;
+    const SyntheticScene scene(sp);
+    std::ofstream out(file, std::ios::binary);
+    std::vector<uchar> jpeg;
+    for (int i = 0; i < 20; ++i) {
+      cv::Mat f = scene.frame(i);
+      if (i >= 10)
+        cv::resize(f, f, {f.cols / 2, f.rows / 2});
+      cv::imencode(".jpg", f, jpeg);
+      out.write(reinterpret_cast<const char*>(jpeg.data()), std::streamsize(jpeg.size()));
+    }
+  }
+  const StreamStatus st = run_source("resized", file);
+  EXPECT_EQ(st.state, StreamState::Failed) << st.last_error;
+  EXPECT_EQ(st.processed, 10u);
+  EXPECT_NE(st.last_error.find("the frame size changed from 640x480 to 320x240"), std::string::npos)
+      << st.last_error;
+}
+
+// A uri that is a link to itself is refused with the system's reason,
+// not as a file that is not there.
+TEST(LivePipeline, ASymlinkLoopIsNamedAsOne) {
+  const std::string loop = test::scratch("loop.mp4");
+  fs::remove(loop);
+  fs::create_symlink(loop, loop);
+  const StreamStatus st = run_source("loop", loop);
+  fs::remove(loop);
+  EXPECT_EQ(st.state, StreamState::Failed);
+  EXPECT_NE(st.last_error.find("symbolic links"), std::string::npos) << st.last_error;
 }
 
 TEST(LivePipeline, CorruptImageInAFolderIsSkipped) {

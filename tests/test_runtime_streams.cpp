@@ -178,13 +178,13 @@ TEST_F(RuntimeStreamsTest, ARemovalSlowToDrainIsAnsweredAsGoingAndStillHappens) 
   c.kind = net::CommandKind::RemoveStream;
   c.stream_id = "held";
   const auto t0 = std::chrono::steady_clock::now();
-  const net::ReplyData r = handle_command(target, c);
+  const net::ReplyData r = net::wait_for_reply(handle_command(target, c));
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_TRUE(r.ok) << r.error;
   EXPECT_NE(r.note.find("removal under way"), std::string::npos) << r.note;
   EXPECT_LT(took, 2.5) << "answered before a caller's 3 s timeout";
   EXPECT_EQ(pipeline.stream_ids(), std::vector<std::string>{"held"}) << "not drained yet";
-  EXPECT_FALSE(handle_command(target, c).ok) << "already being removed";
+  EXPECT_FALSE(net::wait_for_reply(handle_command(target, c)).ok) << "already being removed";
 
   sink->let_go();
   for (int i = 0; i < 200 && !pipeline.stream_ids().empty(); ++i)

@@ -73,6 +73,26 @@ protected:
   pid_t server_ = -1;
 };
 
+// The folder handed to the programs holds no CA's private key (with one,
+// anyone could mint identities and permissions): those go to a folder of
+// their own beside it. The permissions last as long as asked.
+TEST_F(Security, TheHandedFolderHoldsNoCaKeyAndThePermissionsLastTheDaysAsked) {
+  for (const auto& e : fs::directory_iterator(site()))
+    EXPECT_EQ(e.path().filename().string().find("_ca.key"), std::string::npos) << e.path();
+  EXPECT_TRUE(fs::exists(site() + ".ca/identity_ca.key.pem"));
+  EXPECT_TRUE(fs::exists(site() + ".ca/permissions_ca.key.pem"));
+  const std::string short_lived = root_ + "/short";
+  ASSERT_EQ(
+      std::system(
+          (kSource + "/scripts/make-dds-security.sh " + short_lived + " 30 > /dev/null").c_str()),
+      0);
+  const std::string in_30_days = test::shell("date -u -d '+30 days' +%Y-%m-%d");
+  const std::string permissions = test::shell("cat " + short_lived + "/permissions.xml");
+  ASSERT_FALSE(in_30_days.empty());
+  EXPECT_NE(permissions.find("<not_after>" + in_30_days.substr(0, 10)), std::string::npos)
+      << "the permissions do not end in 30 days (" << in_30_days << ")";
+}
+
 TEST_F(Security, AnOperatorCommandsAViewerOnlyWatchesAndStrangersSeeNothing) {
   // The operator: sees the stream, adds a target, finds it in the list.
   Ran listed;

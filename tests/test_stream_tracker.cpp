@@ -281,6 +281,25 @@ TEST(StreamTracker, ALostTargetIsSearchedWiderThenAcrossTheFrame) {
   }
 }
 
+TEST(StreamTracker, ATargetWhoseBoxLeavesTheFrameIsLostNotTrackedThere) {
+  const cv::Mat f(200, 400, CV_8UC3, cv::Scalar::all(90));
+  StreamTracker tracker(TrackerParams::variant("full"), std::make_shared<AnywhereDetector>());
+  const int id = tracker.add_target(f, Box::from_centre(100, 100, 20, 20), 0);
+  tracker.begin_frame(f, 1);
+  tracker.plan(id);
+  // Half out at the left edge: still tracked.
+  EXPECT_EQ(tracker.finish(id, Detection{Box::from_centre(2, 100, 20, 20), {}, 1.0}).state,
+            TrackState::Tracking);
+  EXPECT_TRUE(tracker.end_frame().empty());
+  tracker.begin_frame(f, 2);
+  tracker.plan(id);
+  // A confident answer far outside (as on a crop of padding): lost, and gone.
+  const TargetResult r =
+      tracker.finish(id, Detection{Box::from_centre(-4195, -2087, 20, 20), {}, 1.0});
+  EXPECT_EQ(r.state, TrackState::Lost);
+  EXPECT_EQ(tracker.end_frame(), std::vector<int>{id});
+}
+
 TEST(StreamTracker, AFoundTargetRestartsItsMotionModelThere) {
   const cv::Mat f(200, 400, CV_8UC3, cv::Scalar::all(90));
   TrackerParams p = TrackerParams::variant("mp");

@@ -143,6 +143,14 @@ TEST(WebConfig, BadValuesAreRefusedWithFileLineAndKey) {
     EXPECT_NE(std::string(e.what()).find("w.yaml:2:3: web.adress: unknown key"), std::string::npos)
         << e.what();
   }
+  // A second YAML document would be ignored silently: refused.
+  try {
+    web::parse_gateway_config("web:\n  port: 1\n---\nweb:\n  port: 2\n", "w.yaml");
+    FAIL() << "accepted two documents";
+  } catch (const web::GatewayConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("w.yaml: holds 2 YAML documents"), std::string::npos)
+        << e.what();
+  }
   // A key given twice would lose its second value silently: refused, at
   // the top level and inside a section.
   for (const char* twice : {"web:\n  port: 1\n  port: 2\n", "web:\n  port: 1\nweb:\n  port: 2\n"}) {
@@ -311,6 +319,13 @@ TEST_F(WebHttp, APIErrorsSayWhatIsWrong) {
   const HttpReply wrongType =
       send_json(port, "POST", "/api/streams/s/targets", R"({"x":1,"y":2,"w":"3","h":4})");
   EXPECT_EQ(wrongType.status, 400);
+  // A label that is not UTF-8: bad input named by its field, not a 500.
+  const HttpReply notUtf8 = send_json(port, "POST", "/api/streams/s/targets",
+                                      "{\"x\":1,\"y\":2,\"w\":3,\"h\":4,\"label\":\"a\xff\xfe\"}");
+  EXPECT_EQ(notUtf8.status, 400);
+  EXPECT_NE(json::parse(notUtf8.body)["error"].get<std::string>().find("at 'label'"),
+            std::string::npos)
+      << notUtf8.body;
   // Not JSON by type: refused, so that another site's form cannot post one.
   EXPECT_EQ(http(port,
                  "POST /api/streams/s/targets HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n"
@@ -795,6 +810,8 @@ TEST(WebEndToEnd, AViewerGetsPicturesWithTheirFramesTracksAndOnlyWhileWatching) 
     }
     EXPECT_GE(matched, int(viewer.pictures.size()) - 1);
     EXPECT_GE(gateway.counters().pictures_sent, viewer.pictures.size());
+    // A picture's tracks are text messages too, and counted as sent.
+    EXPECT_GE(gateway.counters().texts_sent, viewer.tracks.size());
     // By default only the frames with a picture have their tracks sent.
     EXPECT_LE(viewer.tracks.size(), viewer.pictures.size() + 2);
     viewer.tracks.clear();

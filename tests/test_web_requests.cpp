@@ -53,6 +53,10 @@ TEST(WebRequests, ABadAddTargetBodyIsRefusedNamingTheField) {
             std::string::npos);
   EXPECT_NE(why(R"({"x":1,"y":2,"w":3,"h":4,"label":7})").find("'label' must be a string"),
             std::string::npos);
+  // Bytes that are not UTF-8: refused at their key, and quoted escaped.
+  const std::string not_utf8 = why("{\"x\":1,\"y\":2,\"w\":3,\"h\":4,\"label\":\"a\xff\"}");
+  EXPECT_NE(not_utf8.find("not JSON at 'label'"), std::string::npos) << not_utf8;
+  EXPECT_EQ(not_utf8.find('\xff'), std::string::npos) << "a raw byte quoted";
 }
 
 TEST(WebRequests, ASubscriptionIsReadAndOnePastTheLimitsIgnoredWhole) {

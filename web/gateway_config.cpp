@@ -119,13 +119,18 @@ private:
 } // namespace
 
 GatewayConfig parse_gateway_config(const std::string& text, const std::string& name) {
-  YAML::Node root;
+  std::vector<YAML::Node> documents;
   try {
-    root = YAML::Load(text);
+    documents = YAML::LoadAll(text);
   } catch (const YAML::ParserException& e) {
     throw GatewayConfigError(name + ":" + std::to_string(e.mark.line + 1) + ":" +
                              std::to_string(e.mark.column + 1) + ": " + e.msg);
   }
+  // A second document would be ignored without a word: refused instead.
+  if (documents.size() > 1)
+    throw GatewayConfigError(name + ": holds " + std::to_string(documents.size()) +
+                             " YAML documents (separated by ---); one is allowed");
+  const YAML::Node root = documents.empty() ? YAML::Node() : documents.front();
   GatewayConfig c;
   c.file = name;
   MapReader top(root, "", name);

@@ -65,8 +65,11 @@ int send(mg_connection* conn, int status, const std::string& type, const std::st
   return status;
 }
 
+// Text that is not UTF-8 is replaced, never thrown on: a reply quotes what
+// a client sent.
 int send_json(mg_connection* conn, int status, const json& j, const std::string& extra = {}) {
-  return send(conn, status, "application/json", j.dump(), extra);
+  return send(conn, status, "application/json",
+              j.dump(-1, ' ', false, json::error_handler_t::replace), extra);
 }
 
 int send_error(mg_connection* conn, int status, const std::string& message,

@@ -36,14 +36,23 @@ std::vector<std::string> split_path(std::string_view p) {
 
 namespace {
 
-// A request body that must be one JSON object, or why it is not.
+// A request body that must be one JSON object, or why it is not. A
+// refusal names the last key read before the problem (a label with bytes
+// that are not UTF-8 is refused at its key), and quotes nothing raw.
 std::variant<json, std::string> parse_object(std::string_view body) {
+  std::string last_key;
+  const json::parser_callback_t note_keys = [&](int, json::parse_event_t event, json& parsed) {
+    if (event == json::parse_event_t::key && parsed.is_string())
+      last_key = parsed.get<std::string>();
+    return true;
+  };
   json j;
   try {
-    j = json::parse(body);
+    j = json::parse(body, note_keys);
   } catch (const json::exception& e) {
     // parse_error, and out_of_range for a number past a double (1e400)
-    return std::string("body is not JSON: ") + e.what();
+    const std::string where = last_key.empty() ? "" : " at '" + net::printable(last_key) + "'";
+    return "body is not JSON" + where + ": " + net::printable(e.what(), 300);
   }
   if (!j.is_object())
     return std::string("body must be a JSON object");

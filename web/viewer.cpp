@@ -90,17 +90,19 @@ void Viewer::run() {
     status_.reset();
     lock.unlock();
     bool ok = true;
+    // Every text message counts, a picture's tracks and the status too.
+    uint64_t texts_sent = 0;
     if (status)
-      ok = send_(false, *status);
+      ok = send_(false, *status), ++texts_sent;
     for (const auto& t : texts)
-      ok = ok && send_(false, *t);
+      ok = ok && send_(false, *t), ++texts_sent;
     for (const auto& [stream, p] : pictures) {
       if (p.first)
-        ok = ok && send_(false, *p.first);
+        ok = ok && send_(false, *p.first), ++texts_sent;
       ok = ok && send_(true, *p.second);
     }
     lock.lock();
-    counters_.texts_sent += texts.size();
+    counters_.texts_sent += texts_sent;
     counters_.pictures_sent += pictures.size();
     if (!ok)
       stopping_ = true; // the socket is gone; the close handler cleans up

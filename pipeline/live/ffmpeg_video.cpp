@@ -206,10 +206,13 @@ bool FfmpegVideo::open(const FfmpegVideoOptions& options, std::string& error) {
   av_dict_free(&demuxer_options);
   if (r < 0) { // avformat_open_input frees the context on failure
     s.format = nullptr;
-    return fail(s.timed_out() ? "timed out" : "no readable video", r);
+    // Timed out, FFmpeg's code is only how the wait was broken off
+    // (EPERM or "exit requested"), not a reason: it is left out.
+    return fail(s.timed_out() ? "timed out" : "no readable video", s.timed_out() ? 0 : r);
   }
   if ((r = avformat_find_stream_info(s.format, nullptr)) < 0)
-    return fail(s.timed_out() ? "timed out probing its streams" : "cannot probe its streams", r);
+    return fail(s.timed_out() ? "timed out probing its streams" : "cannot probe its streams",
+                s.timed_out() ? 0 : r);
   const AVCodec* decoder = nullptr;
   s.stream = av_find_best_stream(s.format, AVMEDIA_TYPE_VIDEO, -1, -1, &decoder, 0);
   if (s.stream < 0 || decoder == nullptr)

@@ -109,9 +109,12 @@ public:
   }
   bool open(std::string& error) override {
     if (!options_.network) {
+      // The system's own reason: a link that loops, a folder that may
+      // not be entered, as well as a name that is not there.
       std::error_code ec;
       if (!fs::exists(options_.uri, ec)) {
-        error = "no such file: " + options_.uri;
+        error = ec ? "cannot open " + options_.uri + ": " + ec.message()
+                   : "no such file: " + options_.uri;
         return false;
       }
     }
@@ -207,7 +210,9 @@ public:
     const VideoRead r = reader_->read(out.bgr, error);
     if (r == VideoRead::Frame)
       return finish(out);
-    if (kind_ != SourceKind::File)
+    // A file that cannot go on (its frame size changed) fails with the
+    // reason; only its end is an end.
+    if (kind_ != SourceKind::File || r == VideoRead::Error)
       return ReadStatus::Error;
     if (r == VideoRead::End && p_.loop && number_ > 0 && reader_->rewind()) {
       // Start the file again; media time goes on from where it was.

@@ -99,6 +99,11 @@ void StreamCapture::run() {
       finish(StreamState::Ended, {});
       return;
     }
+    // A file read again would fail at the same frame: it fails now.
+    if (status == ReadStatus::Error && !network) {
+      finish(StreamState::Failed, error);
+      return;
+    }
     // A lost live source: try again after a delay.
     on_state_(StreamState::Reconnecting, error);
     if (!sleep_interruptible(next_delay(attempt++)))

@@ -179,7 +179,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const net::CommandData command = net::wire::from_wire(sample);
   ddsi_sertype_free_sample(w.type, &sample, DDS_FREE_CONTENTS);
 
-  const net::ReplyData reply = mt::handle_command(*w.pipeline, command);
+  const net::ReplyData reply = net::wait_for_reply(mt::handle_command(*w.pipeline, command));
   if (!reply.ok && reply.error.empty())
     die("a refusal without a reason");
   // The stream has ended: nothing may be added or removed any more.

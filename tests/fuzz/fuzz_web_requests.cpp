@@ -31,6 +31,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   case 1: {
     const auto r = mt::web::parse_add_target(in, "s");
+    // A refusal goes back to the client in JSON: it quotes nothing raw.
+    if (const auto* why = std::get_if<std::string>(&r))
+      if (!mt::net::text_problem(*why, 4096).empty())
+        std::abort();
     if (const auto* c = std::get_if<mt::net::CommandData>(&r)) {
       for (const float v : {c->box.x, c->box.y, c->box.w, c->box.h})
         if (!std::isfinite(v))

@@ -1,0 +1,5 @@
+web:
+  port: 1
+---
+web:
+  port: 2

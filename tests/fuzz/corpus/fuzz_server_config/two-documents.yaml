@@ -1,0 +1,7 @@
+streams:
+  - id: a
+    uri: synthetic
+---
+streams:
+  - id: b
+    uri: synthetic
