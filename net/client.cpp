@@ -59,7 +59,27 @@ std::set<ParticipantKey> matched_participants(dds_entity_t entity, bool of_write
 
 struct StatusReader::Entities {
   Entity reader;
+  // The StreamStatus writers matched, since when that set has held still,
+  // and those that have delivered a status.
+  std::vector<dds_instance_handle_t> writers;
+  std::chrono::steady_clock::time_point writers_since{};
+  std::set<dds_instance_handle_t> heard;
 };
+
+namespace {
+// How long the set of matched status writers must hold still before a
+// listing is taken as complete: servers on other hosts are discovered one
+// by one, and the first status is not the last server's.
+constexpr auto kDiscoverySettle = std::chrono::milliseconds(1000);
+
+std::vector<dds_instance_handle_t> matched_writers(dds_entity_t reader) {
+  std::vector<dds_instance_handle_t> handles(256);
+  const dds_return_t n = dds_get_matched_publications(reader, handles.data(), handles.size());
+  handles.resize(n > 0 ? std::min(size_t(n), handles.size()) : 0);
+  std::sort(handles.begin(), handles.end());
+  return handles;
+}
+} // namespace
 
 StatusReader::StatusReader(Participant& p, const QosParams& qos)
     : e_(std::make_unique<Entities>()) {
@@ -78,6 +98,7 @@ std::vector<StatusData> StatusReader::streams(double timeout_s) {
     const Taken<motiontrack_wire_StreamStatus, 64> taken(e_->reader.get());
     for (int i = 0; i < taken.size(); ++i) {
       const auto& info = taken.info(i);
+      e_->heard.insert(info.publication_handle);
       if (!info.valid_data) {
         auto it = status_.find(wire::str(taken[i].stream_id));
         // No writer left for this stream (its server died or went away;
@@ -96,7 +117,18 @@ std::vector<StatusData> StatusReader::streams(double timeout_s) {
       }
       status_[s.stream_id] = std::move(s);
     }
-    if (!status_.empty() || std::chrono::steady_clock::now() >= until)
+    const auto now = std::chrono::steady_clock::now();
+    if (std::vector<dds_instance_handle_t> w = matched_writers(e_->reader.get()); w != e_->writers)
+      e_->writers = std::move(w), e_->writers_since = now;
+    // Complete once the matched writers have held still for a while and
+    // each has said something (or for twice as long: a server with no
+    // stream says nothing).
+    const bool all_heard = std::all_of(e_->writers.begin(), e_->writers.end(),
+                                       [&](dds_instance_handle_t h) { return e_->heard.count(h); });
+    const auto still = now - e_->writers_since;
+    if ((!status_.empty() && still >= kDiscoverySettle &&
+         (all_heard || still >= 2 * kDiscoverySettle)) ||
+        now >= until)
       break;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }

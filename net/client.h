@@ -29,7 +29,9 @@ public:
   ~StatusReader();
   StatusReader(const StatusReader&) = delete;
   StatusReader& operator=(const StatusReader&) = delete;
-  // Every stream's latest status, waiting up to timeout_s for at least one.
+  // Every stream's latest status, waiting up to timeout_s for at least one
+  // and, the first time, for the servers being discovered to have settled
+  // (no new status writer for a second) and to have each said something.
   // A stream whose server is gone (no live writer of its status: killed,
   // or silent past the liveliness lease) has state "server lost", unless
   // it had ended or failed before. A stream removed from its server (its

@@ -18,7 +18,7 @@ constexpr std::chrono::seconds kDiscoveryGrace{5};
 
 Standby::Standby(net::Participant& participant, const net::QosParams& qos, LivePipeline& pipeline,
                  std::vector<StreamParams> streams, double takeover_after_s)
-    : pipeline_(pipeline), takeover_after_(takeover_after_s) {
+    : participant_(participant), pipeline_(pipeline), takeover_after_(takeover_after_s) {
   for (auto& s : streams) {
     Watched w;
     w.params = std::move(s);
@@ -100,32 +100,77 @@ void Standby::take_over(Watched& w, Clock::time_point now) {
                  p.targets.size());
 }
 
-void Standby::hand_back(Watched& w) {
+// The stream's targets that the primary does not have: added here.
+std::vector<TrackRecord> Standby::hand_back(Watched& w) {
   w.active = false;
   handbacks_.fetch_add(1);
   spdlog::info("standby: the primary of stream {} is back; handing it back",
                net::printable(w.params.id));
+  std::vector<TrackRecord> mine;
+  pipeline_.list_targets(w.params.id, mine);
+  std::vector<TrackRecord> added;
+  for (const TrackRecord& t : mine) {
+    const bool primarys = std::any_of(w.last.begin(), w.last.end(),
+                                      [&](const InitialTarget& p) { return p.id == t.id; });
+    if (!primarys && t.result.state != TrackState::Lost)
+      added.push_back(t);
+  }
+  return added;
+}
+
+void Standby::give_to_primary(const std::string& stream, const std::vector<TrackRecord>& targets) {
+  const std::string s = net::printable(stream);
+  try {
+    if (!primary_)
+      primary_ = std::make_unique<net::CommandCaller>(participant_);
+  } catch (const std::exception& e) { // DDS Security: a server may not send commands
+    for (const TrackRecord& t : targets)
+      spdlog::warn("standby: stream {} target {}, added here, ends: it cannot be handed to the "
+                   "primary ({})",
+                   s, t.id, e.what());
+    return;
+  }
+  for (const TrackRecord& t : targets) {
+    net::CommandData c;
+    c.kind = net::CommandKind::AddTarget;
+    c.stream_id = stream;
+    c.label = t.label;
+    const Box& b = t.result.box;
+    c.box = {float(b.x), float(b.y), float(b.w), float(b.h)};
+    const std::optional<net::ReplyData> r = primary_->call(c, 3);
+    if (r && r->ok)
+      spdlog::info("standby: stream {} target {}, added here, handed to the primary as its "
+                   "target {}",
+                   s, t.id, r->track_id);
+    else
+      spdlog::warn("standby: stream {} target {}, added here, ends: the primary did not take it "
+                   "({})",
+                   s, t.id, r ? r->error : "no answer");
+  }
 }
 
 void Standby::run() {
   while (!stop_.load()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    std::vector<std::string> to_remove;
+    std::map<std::string, std::vector<TrackRecord>> to_remove; // with the targets added here
     {
       std::lock_guard lock(mu_);
       const auto now = Clock::now();
       for (auto& [id, w] : watched_) {
         if (due(w, now))
           take_over(w, now);
-        else if (w.active && w.last_seen > w.active_since) {
-          hand_back(w);
-          to_remove.push_back(id);
-        }
+        else if (w.active && w.last_seen > w.active_since)
+          to_remove[id] = hand_back(w);
       }
     }
     // Outside the lock: the removal waits for the stream's last frames.
-    for (const auto& id : to_remove)
+    // Only then are the targets handed over, so that the primary alone has
+    // the stream and answers.
+    for (const auto& [id, added] : to_remove) {
       pipeline_.remove_stream(id).wait_for(std::chrono::seconds(20));
+      if (!added.empty())
+        give_to_primary(id, added);
+    }
   }
 }
 

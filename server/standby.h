@@ -18,6 +18,11 @@
 // go dark is opened with the standby entry's own targets, since nobody
 // published any. A primary that then appears gets it back as above.
 //
+// Targets an operator added on the standby while it had the stream are not
+// the primary's: at the hand-back they are sent to the primary as
+// add-target commands (at their last boxes, with their labels; the primary
+// gives them ids of its own), and each is logged with its fate.
+//
 // Threading: frames arrive on a DDS listener thread; the decisions are
 // taken on this object's own thread, every 100 ms.
 #pragma once
@@ -66,9 +71,12 @@ private:
   void run();
   bool due(const Watched& w, Clock::time_point now) const;
   void take_over(Watched& w, Clock::time_point now);
-  void hand_back(Watched& w);
+  std::vector<TrackRecord> hand_back(Watched& w);
+  void give_to_primary(const std::string& stream, const std::vector<TrackRecord>& targets);
 
+  net::Participant& participant_;
   LivePipeline& pipeline_;
+  std::unique_ptr<net::CommandCaller> primary_; // made at the first hand-over; this thread's
   const std::chrono::duration<double> takeover_after_;
   const Clock::time_point started_ = Clock::now();
   mutable std::mutex mu_;

@@ -478,12 +478,28 @@ TEST(Dds, AStandbyWhosePrimaryIsNeverSeenTakesOverAndHandsBackWhenOneAppears) {
       10))
       << "the standby publishes the stream";
   EXPECT_EQ(labels, std::vector<std::string>{"door"}) << "with its entry's own targets";
+  // An operator adds a target while the standby has the stream.
+  net::CommandData add;
+  add.kind = net::CommandKind::AddTarget;
+  add.stream_id = cam;
+  add.box = {300, 200, 40, 40};
+  add.label = "added-on-standby";
+  const auto added = client.call(add, 5);
+  ASSERT_TRUE(added && added->ok) << (added ? added->error : "no reply");
 
   Server primary(config(unique("primary"), false));
   primary.start();
   EXPECT_TRUE(wait_for([&] { return standby.pipeline().stream_ids().empty(); }, 20))
       << "the standby hands the stream back to a primary that appears";
   EXPECT_EQ(primary.pipeline().stream_ids(), std::vector<std::string>{cam});
+  // What the operator added is not lost: the primary has it now.
+  const auto has_it = [&] {
+    std::vector<TrackRecord> tracks;
+    primary.pipeline().list_targets(cam, tracks);
+    return std::any_of(tracks.begin(), tracks.end(),
+                       [](const TrackRecord& t) { return t.label == "added-on-standby"; });
+  };
+  EXPECT_TRUE(wait_for(has_it, 10)) << "the target added on the standby was lost at the hand-back";
   fs::remove_all(dir);
 }
 

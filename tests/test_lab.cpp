@@ -145,6 +145,12 @@ TEST(Lab, TwoServersOnTwoHostsAreListedAndCommandedFromAThird) {
       },
       90)) // generous: the sanitized build starts its servers several times slower
       << "streams of both hosts not listed: " << listed.out;
+  // Both up: every listing now names both, not only the first server heard.
+  for (int i = 0; i < 5; ++i) {
+    const Ran again = client_on(lab, 3, kNetwork, domain, {"--timeout", "5", "streams"});
+    EXPECT_TRUE(again.out.find(a) != std::string::npos && again.out.find(b) != std::string::npos)
+        << "listing " << i << " missed a server: " << again.out;
+  }
 
   const Ran added = client_on(lab, 3, kNetwork, domain, {"add", b, "100,100,40,40"});
   ASSERT_EQ(added.code, 0) << added.out;

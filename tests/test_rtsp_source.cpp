@@ -183,14 +183,14 @@ TEST_P(RtspSource, ReconnectsAfterTheServerDiesAndKeepsTrackIds) {
   rtsp->kill();
   const int64_t last_before = log->frames().back().sequence;
   const size_t count_before = log->size();
-  const auto died = std::chrono::steady_clock::now();
   ASSERT_TRUE(wait_for([&] { return p.status()[0].state == StreamState::Reconnecting; }, 10))
       << "the loss was not noticed";
-  // ... and comes back where it would be now, on the same port.
+  // ... and comes back on the same port, its picture where it left off.
+  // (Not where it would be by now: how long the restart takes depends on
+  // the machine's load, and a target that moved on meanwhile is a test of
+  // re-detection, not of the reconnect.)
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  const double gap_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - died).count();
-  const int resume = int(last_before) + 2 + int(gap_s * 25);
+  const int resume = int(last_before) + 2;
   rtsp = std::make_unique<test::RtspTestServer>(dir, port);
   ASSERT_EQ(rtsp->start(std::min(resume, 100), /*loop=*/true), "");
   ASSERT_TRUE(wait_for([&] { return log->size() >= count_before + 20; }, 20))
