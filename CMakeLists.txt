@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.22)
 project(MotionTrack VERSION 0.1.0 LANGUAGES C CXX)
 
-# --- Options (all prefixed MOTIONTRACK_, documented in README.md) ------------
+# --- Options (all prefixed MOTIONTRACK_, documented in docs/configuration.md) ------------
 option(MOTIONTRACK_BUILD_TESTS "Build the GoogleTest suite (ctest)" ON)
 option(MOTIONTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MOTIONTRACK_TSAN "Build with ThreadSanitizer (exclusive with MOTIONTRACK_SANITIZE)" OFF)

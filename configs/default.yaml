@@ -37,7 +37,7 @@ dds:                       # tracks, masks, status and the control topic over DD
   wait_for_readers_s: 0    # wait up to this long at start for a FrameTracks reader (a client
                            # started first then gets every frame of a file); 0: start at once
   domain: 0                # DDS domain id (0..232); clients and the web gateway use the same
-  security:                # DDS Security (README, "Several machines"); off unless dir is given
+  security:                # DDS Security (docs/several-machines.md); off unless dir is given
     dir: ""                # the folder scripts/make-dds-security.sh made (relative: to this file)
     identity: server       # this server's certificate there: DIR/server.cert.pem, .key.pem
   preview:                 # JPEG pictures for viewers (the web gateway), per stream, made only

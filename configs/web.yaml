@@ -21,6 +21,6 @@ dds:
   config: ""               # Cyclone DDS XML; "": CYCLONEDDS_URI, else the loopback-only
                            # cyclonedds-loopback.xml (the network is opt-in)
   domain: 0                # the servers' dds.domain
-  security:                # DDS Security (README, "Several machines"); off unless dir is given
+  security:                # DDS Security (docs/several-machines.md); off unless dir is given
     dir: ""                # the folder scripts/make-dds-security.sh made (relative: to this file)
     identity: gateway      # the gateway's certificate there (it may command: an operator)

@@ -3,9 +3,9 @@
 // and second-nearest train rows, and the pair kept when the nearest is
 // clearly nearer (Lowe's test). The same pairs as cv::BFMatcher::knnMatch
 // with k = 2 and the same test (ties go to the lower train index, as in
-// OpenCV's batchDistance), in about a tenth of its time: OpenCV computes
-// each of the 100 x 100 distances through a general per-pair call, 0.15 ms
-// a frame, here a hardware popcount loop.
+// OpenCV's batchDistance), in a fraction of its time: OpenCV computes each
+// of the 100 x 100 distances through a general per-pair call, here a
+// hardware popcount loop.
 #pragma once
 
 #include <utility>

@@ -5,12 +5,11 @@
 // Why: these large blocks are allocated many times a second (a frame per
 // frame, a 255 px crop per target-frame) and freed soon after, often by
 // another thread. With glibc's allocator they share the threads' arenas with
-// small long-lived blocks, and the server's resident size crept up by about
-// 0.16 MB a minute in the soak run (issue 12) although the heap in use did
-// not grow. Mapping every large block on its own instead (a fixed
-// M_MMAP_THRESHOLD) cut the creep to 0.07 MB a minute but doubled the
-// server's CPU (21 000 page faults a second for one 640x480 stream).
-// Reusing the buffers costs neither.
+// small long-lived blocks, and the server's resident size crept up in the
+// soak run although the heap in use did not grow. Mapping every large block
+// on its own instead (a fixed M_MMAP_THRESHOLD) slowed the creep but doubled
+// the server's CPU in page faults (BENCHMARKS.md, "Chaos, soak and
+// sanitizers"). Reusing the buffers costs neither.
 //
 // A pool is used by one thread; the buffers it hands out may be held and
 // dropped by any thread, through ordinary cv::Mat references.

@@ -10,17 +10,17 @@
 // few or RANSAC rejects too many of them, decoupling is not applied to the
 // frame and the last accepted H stands.
 //
-// Cost (issue 11, part 3): the grey frame is downscaled by halvings and a
-// bilinear step (pipeline/downscale.h), not OpenCV's one-step INTER_AREA,
-// which costs up to 25x more at a non-integer factor (1.7 ms at 1210x681). ORB on demand
-// (features_on_demand: only on frames LK alone cannot fit) saves another 0.5 ms a frame but is off:
-// it raised the failures on the developer clips (BENCHMARKS.md), ORB's matches also being what
-// refuses a doubtful fit. ORB runs on one pyramid level (half the cost of two) and the
-// least-squares refit is our own (pipeline/homography_fit.h, the same H as OpenCV's at a fifth
-// of its cost), and so are the reference's corners (pipeline/shi_tomasi.h, OpenCV's corners),
-// 2026-12-21. Later that day: the grey conversion and first halving in one pass
-// (pipeline/grey_halve.h) and ORB's keypoints and descriptors by our own code
-// (pipeline/orb_features.h), both giving OpenCV's results exactly.
+// Cost: the grey frame is downscaled by halvings and a bilinear step
+// (pipeline/downscale.h), not OpenCV's one-step INTER_AREA, which costs many
+// times more at a non-integer factor. ORB on demand (features_on_demand: only
+// on frames LK alone cannot fit) is cheaper but off: it raised the failures on
+// the developer clips, ORB's matches also being what refuses a doubtful fit.
+// ORB runs on one pyramid level; the least-squares refit
+// (pipeline/homography_fit.h), the reference's corners (pipeline/shi_tomasi.h),
+// the grey conversion with the first halving (pipeline/grey_halve.h) and ORB's
+// keypoints and descriptors (pipeline/orb_features.h) are our own code, each
+// giving OpenCV's results exactly at a fraction of its cost (BENCHMARKS.md,
+// "XNNPACK detector", has every figure).
 //
 // One instance per stream; called by one thread at a time. Not thread-safe
 // (it keeps the reference's features and the current frame's scratch).
@@ -38,16 +38,14 @@
 namespace motiontrack {
 
 struct CameraMotionParams {
-  // Frames are downscaled to this width (never up). 160 px makes a 640x480 stream's motion
-  // cost half a detection (issue 11) with the tracking within noise, but the published H
-  // twice as imprecise on known warps (BENCHMARKS.md, 2026-12-20).
+  // Frames are downscaled to this width (never up). 160 px is cheaper with the tracking
+  // within noise, but the published H twice as imprecise on known warps (BENCHMARKS.md).
   int work_width = 256;
   bool use_features = true; // ORB matches
   bool use_flow = true;     // LK flow vectors
   int orb_features = 100;   // ORB keypoints per frame
-  // ORB pyramid levels. 1 since 2026-12-21 (was 2): OpenCV's ORB costs nearly twice as much on
-  // two levels (0.42 against 0.23 ms at 256x192); frames a few apart hardly change scale, and
-  // the tracking stayed within noise (BENCHMARKS.md).
+  // ORB pyramid levels. One: two cost nearly twice as much, frames a few apart hardly change
+  // scale, and the tracking stayed within noise (BENCHMARKS.md).
   int orb_levels = 1;
   double match_ratio = 0.8; // Lowe ratio test on Hamming distances
   int flow_corners = 100;   // Shi-Tomasi corners of the reference for LK
@@ -58,15 +56,15 @@ struct CameraMotionParams {
   int corner_level = 0;
   double ransac_threshold = 1.5; // reprojection error, work-image pixels
   // The robust fit: false, RHO (PROSAC); true, OpenCV's USAC (LO-RANSAC: each new best model
-  // is re-fitted on its inliers). LO-RANSAC is the more precise on known warps (90th percentile
-  // 0.54 against 0.88 px) and cheaper, but its larger consensus lets more doubtful fits pass
-  // max_outlier_ratio (chosen under RHO) and raised the failures (BENCHMARKS.md, 2026-12-20).
+  // is re-fitted on its inliers). LO-RANSAC is the more precise on known warps and cheaper,
+  // but its larger consensus lets more doubtful fits pass max_outlier_ratio (chosen under RHO)
+  // and raised the failures (BENCHMARKS.md).
   bool lo_ransac = false;
   // After the least-squares refit on RHO's flow inliers: this many rounds of taking the flow
   // vectors within ransac_threshold of the refit as the inliers and fitting again (until the
   // set stops changing). Precision only: which fits are applied is RHO's decision either way.
-  // 1 since 2026-12-21: on known warps the error's 90th percentile fell from 0.88 to 0.54 px and
-  // the worst from 3.2 to 1.5 px, the tracking within noise (BENCHMARKS.md).
+  // One round: on known warps it cut the error's 90th percentile and its worst case by nearly
+  // half, the tracking within noise (BENCHMARKS.md).
   int refit_rounds = 1;
   int min_correspondences = 16; // fewer: decoupling not applied
   // More rejected by RANSAC: not applied. 0.5 by cross-validation over

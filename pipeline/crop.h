@@ -21,7 +21,7 @@ cv::Mat crop_square(const cv::Mat& image, cv::Point2d centre, double side, int o
 // the input buffer itself skips the conversion pass, and because the square
 // is axis-aligned every output row reads the same two source rows and every
 // column the same two columns, with no per-pixel table: about half the
-// warp's time (BENCHMARKS.md, issue 11). Exact, not merely close: a float
+// warp's time (BENCHMARKS.md, "XNNPACK detector"). Exact, not merely close: a float
 // crop with other roundings moved the tracking figures of the 20 clips by
 // more than their noise, and let the server's and the evaluator's paths
 // part (their centres differ in the last bits). 8-bit images of 1 to 4

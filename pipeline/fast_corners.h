@@ -8,11 +8,9 @@
 // holds, less one; a corner is kept when its score beats all 8 neighbours'
 // (a pixel that is no corner scores 0).
 //
-// Why our own (issue 11, part 3): ORB's detection on the 256 px work image
-// is 0.11 ms a frame, nearly all of it OpenCV's FAST (0.05 ms for the test,
-// as much again for the scores, pixel by pixel). Here all of a row's
-// scores come 32 pixels at a time (AVX2, checked at run time; cv::FAST
-// without it).
+// Why our own: ORB's detection is nearly all OpenCV's FAST, which tests and
+// then scores pixel by pixel. Here all of a row's scores come 32 pixels at a
+// time (AVX2, checked at run time; cv::FAST without it).
 //
 // Not thread-safe (the score buffer): one per CameraMotion.
 #pragma once

@@ -3,10 +3,10 @@
 // pixel's grey rounded as OpenCV rounds it, then the 2x2 mean rounded), as
 // `downscale` does its first halving. An odd last row or column is dropped.
 //
-// Why (issue 11, part 3): at 720p the camera motion's grey conversion
-// (0.22 ms) is the one part that grows with the frame, and it is bound by
-// memory: it reads the 2.7 MB frame, writes a 0.9 MB grey image, and the
-// halving reads that again. One pass reads the frame and writes a quarter.
+// Why: the camera motion's grey conversion is the one part that grows with
+// the frame, and it is bound by memory: it reads the frame, writes a grey
+// image a third its size, and the halving reads that again. One pass reads
+// the frame and writes a quarter.
 #pragma once
 
 #include <opencv2/core.hpp>

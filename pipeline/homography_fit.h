@@ -2,9 +2,9 @@
 // minimising the sum of squared reprojection errors |dst - H(src)|^2, the
 // same objective as cv::findHomography(src, dst, 0) (a normalised DLT, then
 // Levenberg-Marquardt). Camera motion refits its accepted fits with it on
-// the sub-pixel flow inliers (issue 11, part 3): OpenCV's form of the same
-// fit costs 0.05-0.09 ms a frame, most of it in general Mat arithmetic for
-// an 8x8 problem; this one works on fixed-size Eigen matrices.
+// the sub-pixel flow inliers: OpenCV's form of the same fit spends most of
+// its time in general Mat arithmetic for an 8x8 problem; this one works on
+// fixed-size Eigen matrices.
 #pragma once
 
 #include <vector>

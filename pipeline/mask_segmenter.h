@@ -1,7 +1,7 @@
 // A per-target mask when the detector has none of its own, inside the
 // target's box, on a downscaled patch of the box and a context ring around
 // it (inside: probably the target; the ring: background). Two methods:
-// - colour (the default, issue 11 part 2): a colour-histogram classifier,
+// - colour (the default): a colour-histogram classifier,
 //   target (the box, weighted to its centre) against background (the ring),
 //   with a position prior, its probabilities smoothed by a guided filter
 //   (edge-aware, so the cut follows the image's edges as a graph cut would)

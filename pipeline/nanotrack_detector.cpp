@@ -3,7 +3,7 @@
 // box regression, scale and aspect penalties against the expected size, a
 // cosine window mixed in by window_influence, and the size smoothed by
 // lr·penalty·score. Written from the algorithm description; see
-// ../shared/models/README.md for the models and their parameters.
+// models/README.md for the models and their parameters.
 #include "pipeline/nanotrack_detector.h"
 
 #include <cmath>

@@ -10,9 +10,8 @@
 // 31 px patch (a learnt pattern) OpenCV computes them; with more levels,
 // OpenCV's ORB does it all.
 //
-// Why (issue 11, part 3): ORB cost 0.18 ms a frame on the work image, its
-// FAST 0.1 ms of it and the descriptors most of the rest. Ours: 0.12 ms
-// (OrbOnWorkImage).
+// Why: OpenCV's ORB spends its time in FAST and the descriptors; ours does
+// both with AVX2 (the microbenchmark OrbOnWorkImage compares them).
 //
 // Not thread-safe: one per CameraMotion.
 #pragma once

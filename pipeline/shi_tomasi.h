@@ -5,9 +5,9 @@
 // quality x the best one, strongest first (ties: the later pixel first), none
 // nearer than min_distance to a stronger one.
 //
-// Why our own (issue 11, part 3): OpenCV's costs 0.43 ms on a 256x192 work
-// image, once a reference (0.15 ms a frame at a new reference every 3), most
-// of it general filters and buffers allocated on every call. Here the
+// Why our own: most of OpenCV's time goes to general filters and to buffers
+// allocated on every call (BENCHMARKS.md, "XNNPACK detector": camera motion
+// has the figures). Here the
 // gradients, products and block sums are integers held exactly in float, in
 // plain loops the compiler vectorises, into buffers kept between calls.
 //

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# DDS across a link (issue 13): the DDS benchmark with its publisher on one
+# DDS across a link: the DDS benchmark with its publisher on one
 # host of a lab (scripts/netlab.sh) and its subscriber on another, over the
 # network profile: FrameTracks latency with 1, 16 and 128 tracks at 100
 # samples/s and the sustained rate with 128, without and with DDS Security.

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# The DDS benchmark (issue 4, section 6): FrameTracks publish-to-receive
+# The DDS benchmark: FrameTracks publish-to-receive
 # latency with 1, 16 and 128 tracks next to ddsperf ping-pong, in one run,
 # on the loopback-only configuration; at 100 samples/s (a few streams' frame
 # rate) and at 4000/s (a hot path, as ddsperf's ping-pong is). Writes
 # benchmarks/dds-100hz.json, dds-4000hz.json and dds.txt. Then the same
-# with DDS Security (issue 13: the files of scripts/make-dds-security.sh in
+# with DDS Security (the files of scripts/make-dds-security.sh in
 # a scratch folder; publisher "server", subscriber "viewer"): dds-secure-*.json.
 #   scripts/benchmark-dds.sh [BUILD_DIR]
 set -euo pipefail

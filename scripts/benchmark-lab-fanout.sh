@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Several hosts, one gateway (issue 13, figures): 4 servers on 4 hosts of a
+# Several hosts, one gateway: 4 servers on 4 hosts of a
 # lab (scripts/netlab.sh), 4 synthetic streams each (NCC, 320x240, 25 fps,
 # one target), one web gateway on a fifth host, and 10 WebSocket viewers
 # there, each subscribed to all 16 streams with every frame's tracks

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The live pipeline benchmark (issue 3, section 9): motiontrack-bench on a
+# The live pipeline benchmark: motiontrack-bench on a
 # real 640×480 clip encoded to H.264, N streams × M targets paced in real
 # time. Writes benchmarks/live.json and benchmarks/live.txt with the
 # machine and date. Run it on an otherwise idle machine.

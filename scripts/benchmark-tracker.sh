@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The tracking-core benchmark (issue 2, section 5): every variant and peer
+# The tracking-core benchmark: every variant and peer
 # side by side in one run per setting, NanoTrack v2, one thread. Writes
 # JSON, tables and plots into benchmarks/ with the machine and date.
 #   scripts/benchmark-tracker.sh [BUILD_DIR [SETTING...]]

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The web gateway benchmark (issue 5, section 5): capture-to-browser latency
+# The web gateway benchmark: capture-to-browser latency
 # in headless chromium, and 0/1/10/50 WebSocket viewers against the
 # pipeline's fps and the gateway's CPU, on the synthetic scene and (when the
 # data is there) the real 640×480 clip. Writes benchmarks/web.json and

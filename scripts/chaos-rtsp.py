@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Chaos run (issue 12): RTSP cameras that die and come back, 127.0.0.1 only.
+"""Chaos run: RTSP cameras that die and come back, 127.0.0.1 only.
 
 The real server (build/server/motiontrack-server, its default detector)
 tracks 3 RTSP streams, each from GStreamer's RTSP server

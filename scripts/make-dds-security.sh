@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Makes everything DDS Security (OMG DDS Security 1.1, Cyclone DDS's
-# plugins) needs for a MotionTrack domain, with openssl (issue 13):
+# plugins) needs for a MotionTrack domain, with openssl:
 #   identity_ca.pem, permissions_ca.pem   the two CAs' certificates (their
 #                                         private keys go to OUT_DIR.ca/, a
 #                                         folder of their own that stays off

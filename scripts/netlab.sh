@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # A lab of "hosts" on this machine, for tests and benchmarks across hosts
-# (issue 13): N network namespaces, each with one interface eth0 on a
+#: N network namespaces, each with one interface eth0 on a
 # bridge that lives in a namespace of its own, addresses 10.77.<lab>.<i>/24
 # that exist nowhere else, multicast allowed. No traffic leaves the
 # namespaces the lab made; nothing of the machine's own network changes.

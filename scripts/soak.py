@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Soak run (issue 12): clients and viewers that come and go, for a long time.
+"""Soak run: clients and viewers that come and go, for a long time.
 
 The real server (a looping synthetic stream at 25 fps, its default detector)
 and the real web gateway, on 127.0.0.1 and a DDS domain of their own. Every
@@ -12,7 +12,7 @@ second, for MINUTES minutes:
 Measured:
   - the resident memory (VmRSS) of the server and the gateway every 10 s;
     the growth from the end of the first minute to the end must be < 5 MB
-    for each (issue 12); with it the heap each holds and the freed heap its
+    for each; with it the heap each holds and the freed heap its
     allocator keeps (the server's /metrics, the gateway's /api/gateway), so
     that a leak (in use grows) is told from memory kept for reuse;
   - each watching client's CPU from 2 s after its start (its start-up, DDS

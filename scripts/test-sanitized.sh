@@ -4,7 +4,7 @@
 # scripts/test.sh's first step. Any ASan, LeakSanitizer or UBSan report
 # fails the test it happens in. Not part of .ci/run: the third build and a
 # suite several times slower would take CI past its 45 minutes on a fresh
-# clone; run it before every stop (issue 12).
+# clone; run it before every stop.
 #   scripts/test-sanitized.sh [BUILD_DIR (build-asan)] [ctest args...]
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,5 +1,5 @@
 // motiontrack-bench: the live pipeline's throughput, drops and latency on
-// this machine (issue 3, section 9). Not a test: it prints and writes what it
+// this machine. Not a test: it prints and writes what it
 // measured, and says whether each target was met.
 //
 // Input: a real 640×480 clip (the MOT pedestrian sequence tud_stadtmitte_a,
@@ -22,8 +22,8 @@
 // own, the same work): a fast detector needs more targets per stream than
 // the clip has people to reach its limit.
 // The streams' frames are evenly spread over a frame period (--phases
-// spread, the default since 2026-12-21), as independent cameras' would be;
-// before, their phases were whatever the streams' opening times made them.
+// spread, the default), as independent cameras' would be; --phases open
+// leaves them where the streams' opening times put them.
 #include <sys/resource.h>
 
 #include <algorithm>

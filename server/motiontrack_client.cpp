@@ -245,7 +245,7 @@ int run_client(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    // --help is 0; every usage error is 2, as the README says (CLI11's own
+    // --help is 0; every usage error is 2, as docs/clients.md says (CLI11's own
     // codes are 100 and up).
     return app.exit(e) == 0 ? 0 : 2;
   }

@@ -1,7 +1,7 @@
 // motiontrack-dds-bench: FrameTracks publish-to-receive latency on loopback
 // DDS with 1, 16 and 128 tracks per sample, next to ddsperf's ping-pong
 // latency measured in the same run, and the samples per second sustained
-// with 128 tracks (issue 4, section 6). Not a test.
+// with 128 tracks. Not a test.
 //
 // The publisher and the subscriber are two processes (as ddsperf's ping
 // and pong are), on the loopback-only configuration. Both read the same

@@ -13,8 +13,8 @@
 //   SearchCrop/<kind>/<side>: one 255 px search crop of a square `side`
 //     frame pixels across (640x480 synthetic frame, cropped around its
 //     centre) as the detector's input: 0 = 8-bit warpAffine then conversion
-//     to float (before issue 11's float crop), 1 = crop_square_float into
-//     the buffer (now);
+//     to float (the older way), 1 = crop_square_float into the buffer (the
+//     detector's);
 //   CameraMotion/<parts>: one frame's camera-motion estimate (correspondences
 //     and homography) against a reference 5 frames back, on the synthetic
 //     scene (640x480, panning and shaking), with both kinds of
@@ -31,29 +31,29 @@
 //     reference every 3 frames, the target's box kept out), over the first
 //     60 frames of a developer clip of each frame size (../shared or
 //     MOTIONTRACK_DATA; skipped without). mode 0: one INTER_AREA downscale
-//     (before issue 11, part 3); 1: today's defaults (halvings, then bilinear);
+//     (the older way); 1: the current defaults (halvings, then bilinear);
 //     2: halvings and ORB on demand (off by default: more failures); 3: the
 //     default with LO-RANSAC (lo_ransac); 4: the default at a 160 px work
-//     width; 5: 160 px and LO-RANSAC (3-5 tried 2026-12-20, not adopted);
+//     width; 5: 160 px and LO-RANSAC (3-5 tried, not adopted);
 //     6: ORB on one pyramid level; 7: that and LK on two levels; 8: ORB on
 //     one level, one refit round (refit_rounds) and the reference's corners
 //     from pyramid level 1; 9: ORB on one level and one refit round (the
-//     defaults since 2026-12-21); 10: ORB on two levels and one refit round;
-//     11: ORB on two levels, no refit (the defaults before). Modes 0 and 2-5
-//     run on two ORB levels with no refit, as measured on 2026-12-20.
+//     defaults); 10: ORB on two levels and one refit round; 11: ORB on two
+//     levels, no refit (the older defaults). Modes 0 and 2-5 run on two ORB
+//     levels with no refit, as they were first measured.
 //     frame_s: seconds per frame.
 //   GreyHalvingOnClip/<clip>/<impl>: the grey conversion and first halving of
 //     a frame of each clip size, 0 fused (pipeline/grey_halve), 1 cvtColor
-//     then INTER_AREA (before 2026-12-21). The same pixels.
+//     then INTER_AREA (the older way). The same pixels.
 //   CameraMotionOnKnownWarps/<width>/<fit>: the estimate's error against a
 //     known homography (8 random hand-held warps of each developer clip's
 //     first frame; counters err_p50_px, err_p90_px, err_max_px: the worst
 //     grid displacement in frame pixels) at a work width, fit 0 = RHO (the
-//     default before 2026-12-21, with ORB on two levels and no refit round),
+//     older default, with ORB on two levels and no refit round),
 //     1 = LO-RANSAC (OpenCV's USAC), 2 = RHO with ORB on one
 //     level, 3 = that with one refit round and the corners of pyramid
 //     level 1, 4 = RHO and one refit round, 5 = ORB on one level and one
-//     refit round (the default since 2026-12-21; 2-5 tried that day);
+//     refit round (the default; 2-5 were tried to choose it);
 //     estimate_s: seconds per estimate.
 //   DecodeClip/<clip>/<impl>: a whole H.264 file read to BGR frames, open to
 //     end: the first 100 frames of the crowd clip (0, 640x480, what
@@ -334,8 +334,8 @@ static void StreamMotionOnClip(benchmark::State& state) {
   }
   mt::CameraMotionParams p;
   const int mode = int(state.range(1));
-  // Each mode sets what it measures whatever today's defaults: 0 and 2-5 as
-  // measured on 2026-12-20, on two ORB levels and with no refit round.
+  // Each mode sets what it measures whatever the current defaults: 0 and 2-5
+  // as first measured, on two ORB levels and with no refit round.
   p.orb_levels = mode == 1 ? p.orb_levels : (mode >= 6 && mode <= 9) ? 1 : 2;
   p.refit_rounds = mode == 1 ? p.refit_rounds : (mode >= 8 && mode <= 10) ? 1 : 0;
   p.exact_area = state.range(1) == 0;
@@ -369,7 +369,7 @@ BENCHMARK(StreamMotionOnClip)
 // The grey work image's first step on 60 frames of a developer clip of each
 // size (cycled, so each comes from memory as a new frame does): 0, the fused
 // grey halving (pipeline/grey_halve); 1, cv::cvtColor then the 2x2
-// INTER_AREA halving, as before 2026-12-21. The same pixels.
+// INTER_AREA halving, the older way. The same pixels.
 static void GreyHalvingOnClip(benchmark::State& state) {
   cv::setNumThreads(1);
   const std::string data = developer_data(state);

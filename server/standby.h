@@ -1,4 +1,4 @@
-// A standby for cameras that must not go dark (issue 13, part 5).
+// A standby for cameras that must not go dark.
 //
 // A stream configured with `standby: true` is not opened at start. Its
 // server follows the stream's FrameTracks as another server (the primary)

@@ -140,7 +140,7 @@ if(NODE_EXECUTABLE)
   set_tests_properties(web_browser PROPERTIES
     ENVIRONMENT "MOTIONTRACK_BUILD=${CMAKE_BINARY_DIR};MOTIONTRACK_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts"
     LABELS "web;browser;dds" TIMEOUT 180 SKIP_REGULAR_EXPRESSION "skipped [1-9]")
-  # The same checks against a gateway in a lab of hosts (issue 13): servers
+  # The same checks against a gateway in a lab of hosts: servers
   # on two hosts, the gateway, chromium and the checking client on a third.
   # Root only (skipped with the reason otherwise); serial as the lab tests.
   add_test(NAME web_browser_lab
@@ -152,7 +152,7 @@ else()
   message(STATUS "node not found: the browser test (web_browser) is not registered")
 endif()
 
-# Across hosts (issue 13): servers, clients and the gateway in a lab of
+# Across hosts: servers, clients and the gateway in a lab of
 # network namespaces (scripts/netlab.sh, tests/net_lab.h) on the network
 # profile. Needs root; skipped with the reason otherwise. Serial: each test
 # builds and removes its own lab.
@@ -165,7 +165,7 @@ target_compile_definitions(test_lab PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SO
 add_dependencies(test_lab motiontrack-server motiontrack-client motiontrack-web)
 gtest_discover_tests(test_lab DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "lab;dds" RUN_SERIAL TRUE TIMEOUT 180)
 
-# DDS Security (issue 13): the certificates and signed documents of
+# DDS Security: the certificates and signed documents of
 # scripts/make-dds-security.sh, a real server and clients with Cyclone's
 # security plugins, loopback and a domain of its own.
 add_executable(test_security test_security.cpp own_network.cpp)

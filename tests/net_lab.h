@@ -1,4 +1,4 @@
-// A lab of hosts for the tests across machines (issue 13): network
+// A lab of hosts for the tests across machines: network
 // namespaces joined by a bridge, made by scripts/netlab.sh, removed by the
 // destructor (and by the next lab of the same name, if a crash left one).
 // Programs run on a host as child processes (`ip netns exec`); the test's

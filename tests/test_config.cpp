@@ -235,7 +235,7 @@ TEST(Config, RefusesHostileValuesOfTheNewTrackerKeys) {
   }
 }
 
-// The robust fit's switch (2026-12-20): read where given, refused naming
+// The robust fit's switch: read where given, refused naming
 // its path and line when it is not a boolean.
 TEST(Config, ReadsTheRobustFitAndRefusesAValueThatIsNotABoolean) {
   const ServerConfig c = parse_config(
@@ -249,7 +249,7 @@ TEST(Config, ReadsTheRobustFitAndRefusesAValueThatIsNotABoolean) {
   }
 }
 
-// The level of the reference's corners and the refit's rounds (2026-12-21):
+// The level of the reference's corners and the refit's rounds:
 // read where given, refused outside their ranges (0-3, 0-10) or when not an
 // integer, naming the path and line.
 TEST(Config, ReadsTheCornerLevelAndRefitRoundsAndRefusesValuesOutsideTheirRanges) {

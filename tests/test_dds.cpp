@@ -325,7 +325,7 @@ TEST(Dds, AServerLeftWithoutStopPublishesItsFinalStatesAndJoins) {
   EXPECT_EQ(state, "ended") << "the final state was not published before the participant went";
 }
 
-// Cameras at runtime over DDS (issue 13, part 6): add-stream reaches the
+// Cameras at runtime over DDS: add-stream reaches the
 // server it names and is read by the config's rules; remove-stream takes a
 // configured camera away and the clients stop listing it; both are kept in
 // the state file, so a restarted server runs what the last one ran.
@@ -865,7 +865,7 @@ TEST(Dds, WithTwoServersTheOneThatHasTheStreamAnswers) {
   EXPECT_TRUE(ok->ok) << ok->error;
 }
 
-// A usage error of the client exits with 2, as the README says.
+// A usage error of the client exits with 2, as docs/clients.md says.
 TEST(Dds, ClientUsageErrorsExitWithTwo) {
   for (const char* args : {"remove synthetic abc", "watch", "no-such-command"}) {
     const std::string cmd = std::string(MOTIONTRACK_CLIENT_BIN) + " " + args + " > /dev/null 2>&1";
@@ -1012,7 +1012,7 @@ TEST(Dds, OverlayDrawsEachFramesTracksOnTheSameVideo) {
 // exits, so the server drops its reader at once; a killed one would stay
 // matched, and be sent to, until its lease ran out (10 s). With clients
 // coming and going every second, that traffic was most of every other
-// watcher's CPU (the soak run of issue 12).
+// watcher's CPU (in the soak run).
 TEST(Dds, AWatcherStoppedBySignalLeavesAtOnceAndExitsZero) {
   const std::string id = unique("leave");
   InProcessServer server({synthetic(id, 1000, true)}, {});

@@ -1,4 +1,4 @@
-// Across hosts (issue 13): real servers, clients and the web gateway on the
+// Across hosts: real servers, clients and the web gateway on the
 // "hosts" of a lab of network namespaces (tests/net_lab.h), talking real
 // Cyclone DDS over the network profile (configs/cyclonedds-network.xml).
 // Every address is one the lab made; the lab is removed at the end of each
@@ -246,7 +246,7 @@ TEST(Lab, ACutOffHostIsLostAndComesBackWithoutRestartingAnything) {
   });
 }
 
-// Cameras at runtime across hosts (issue 13, part 6): the host of a
+// Cameras at runtime across hosts: the host of a
 // camera's server dies; the operator adds the camera, under the same id, to
 // a server on another host, from a third, and the gateway that stayed up
 // shows it live again: nothing restarted, no config edited.
@@ -283,7 +283,7 @@ TEST(Lab, ACameraMovesFromADeadHostToALiveOneWithoutARestart) {
   EXPECT_NE(listed.out.find(other + " live"), std::string::npos) << listed.out;
 }
 
-// A standby that takes over (issue 13, part 5): the primary's host is cut
+// A standby that takes over: the primary's host is cut
 // off; the standby, which followed the primary's tracks without decoding,
 // opens the camera and publishes the stream under the same stream id and
 // the same track ids; the gateway lists one stream throughout. When the

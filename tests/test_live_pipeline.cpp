@@ -532,7 +532,7 @@ TEST(LivePipeline, EveryRefusedInitialTargetIsNamedAndABoxPastTheEdgeIsClipped) 
       << "the first box is the clipped one";
 }
 
-// Cameras at runtime (issue 13, part 6): one added to a running pipeline
+// Cameras at runtime: one added to a running pipeline
 // is tracked, refused by the config's rules when it breaks them, and one
 // removed drains, is retired and frees its id, while the other stream
 // goes on throughout.
@@ -810,7 +810,7 @@ TEST(LivePipeline, CorruptFirstImagesOfAFolderAreSkippedToo) {
   EXPECT_EQ(st.size.width, 640);
 }
 
-// The cause of row 5 of issue 12, tested without the race: when the final
+// A pipeline that hung at a stream's end, its cause tested without the race: when the final
 // state is reported (the call that wakes the flow stage), the capture must
 // already read as finished, or a flow stage woken by it can go back to
 // sleep for ever. Deterministic, unlike the repeat below.
@@ -858,7 +858,7 @@ TEST(LivePipeline, AnEndedStreamAlwaysDrains) {
   s.source.uri = dir.string();
   LivePipelineParams lp;
   lp.workers = 1;
-  // 200 endings, as issue 12 asks (under TSan too, in scripts/test.sh). The
+  // 200 endings (under TSan too, in scripts/test.sh). The
   // race window is nanoseconds here: with the old order put back, 200 runs
   // still passed in Release, so the order itself is pinned down by
   // StreamCapture.IsFinishedWhenItReportsItsFinalState above.

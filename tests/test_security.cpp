@@ -1,4 +1,4 @@
-// DDS Security end to end (issue 13): the files of scripts/make-dds-security.sh
+// DDS Security end to end: the files of scripts/make-dds-security.sh
 // (openssl), a real server and real clients with Cyclone DDS's security
 // plugins, on the loopback profile and a domain of this test's own.
 // Skipped with the reason when openssl or the plugins are missing.

@@ -250,7 +250,7 @@ TEST_F(WebHttp, ThePageIsServedWithItsTypesAndTraversalIsRefused) {
     EXPECT_EQ(r.body.find("cmake_minimum_required"), std::string::npos) << path;
     EXPECT_EQ(r.body.find("root:"), std::string::npos) << path;
   }
-  // A NUL in the path is refused, not cut off (issue 12, row 17): civetweb's
+  // A NUL in the path is refused, not cut off: civetweb's
   // own decoding ended the string there and served index.html.
   for (const std::string path : {"/index.html%00.js", "/%00", "/api/streams%00", "/app.js%00"}) {
     const HttpReply r = get(port, path);
@@ -360,7 +360,7 @@ TEST_F(WebHttp, APIErrorsSayWhatIsWrong) {
 // Another site's page may not command the gateway: its preflight gets no
 // CORS grant, and a post carrying its Origin is refused before it reaches
 // any server.
-// Issue 12, row 8: 200 idle TCP connections (opened, nothing sent) must not
+// 200 idle TCP connections (opened, nothing sent) must not
 // stall the page: it answers within 2 s while they are open.
 TEST_F(WebHttp, TwoHundredIdleConnectionsDoNotStallThePage) {
   start(gateway_config());
@@ -380,7 +380,7 @@ TEST_F(WebHttp, TwoHundredIdleConnectionsDoNotStallThePage) {
   EXPECT_LT(s, 2.0) << "the page took " << s << " s with 200 idle connections open";
 }
 
-// Issue 12, part 3: one client address gets at most its share of the
+// One client address gets at most its share of the
 // gateway's workers (here three viewers, each holding one); past it, its
 // requests are answered 503 at once while other addresses are served, and
 // it is served again when its connections close.
@@ -413,7 +413,7 @@ TEST_F(WebHttp, OneAddressIsServedAtMostItsShareOfConnections) {
       << "served again once its connections closed";
 }
 
-// Issue 12, row 19: a body that trickles in (a byte a second, each within
+// A body that trickles in (a byte a second, each within
 // the read timeout) is cut off at the body deadline with 408, instead of
 // holding a worker for as long as the client likes.
 TEST_F(WebHttp, ABodyThatTricklesInIsCutOffAtTheDeadline) {
@@ -722,7 +722,7 @@ TEST(WebEndToEnd, TheAPIAddsListsAndRemovesTargetsAndNamesRefusals) {
   EXPECT_EQ(again.status, 404) << again.body;
 }
 
-// Cameras at runtime through the gateway (issue 13, part 6): POST
+// Cameras at runtime through the gateway: POST
 // /api/streams reaches the server named in the body, DELETE takes the
 // camera away, and GET /api/streams follows both.
 TEST(WebEndToEnd, TheAPIAddsAndRemovesCamerasAndNamesRefusals) {

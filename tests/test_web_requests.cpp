@@ -1,6 +1,6 @@
 // What the gateway reads from browsers (web/requests.h), without a socket:
-// paths, the add-target body, the WebSocket subscription. The cases of
-// issue 12 that reached these parsers are here as regressions.
+// paths, the add-target body, the WebSocket subscription. The hostile
+// inputs once found to reach these parsers are here as regressions.
 #include <gtest/gtest.h>
 
 #include "net/limits.h"

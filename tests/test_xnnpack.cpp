@@ -542,7 +542,7 @@ std::string corpus_input(const std::string& name) {
                     "tests/fuzz/corpus/fuzz_onnx_program" / name);
 }
 
-// Found by fuzz_onnx_program in its 10-minute run (issue 12): a 1 KB model
+// Found by fuzz_onnx_program in a 10-minute run: a 1 KB model
 // whose 2448 x 2448 MatMul, within the old bounds (256 MiB a value, 1 GiB
 // in all), took 3.5 s of CPU under ASan. The bounds are now 16 MiB a value
 // and 64 MiB in all (4x NanoTrack's need): the model is refused at once.

@@ -88,8 +88,9 @@ constexpr std::chrono::milliseconds kBodyDeadline{5000};
 // Workers beyond the viewers' and the page's own: civetweb 1.15 has no
 // per-address connection limit and no hook at accept, so a socket that
 // never sends its request holds a worker until request_timeout_ms. With
-// this many spare, 200 idle sockets (issue 12, row 8) leave the page
-// workers free; each costs a thread's stack (virtual) and no more.
+// this many spare, 200 idle sockets leave the page workers free
+// (WebHttp.TwoHundredIdleConnectionsDoNotStallThePage); each costs a
+// thread's stack (virtual) and no more.
 constexpr int kSpareWorkers = 256;
 
 // A request body: read whole, or refused for its size or its pace.
@@ -102,7 +103,7 @@ struct Body {
 // declared length over the limit is refused before a byte is read (a
 // client announcing 10 MB cannot hold a worker waiting for it), and a body
 // that trickles in, each read within civetweb's request timeout, is cut
-// off at the deadline (issue 12, row 19).
+// off at the deadline.
 Body read_body(mg_connection* conn, size_t limit, std::chrono::milliseconds deadline) {
   Body body;
   const mg_request_info* info = mg_get_request_info(conn);

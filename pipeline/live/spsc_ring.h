@@ -8,7 +8,7 @@
 // element type needs no default constructor tricks, and it is 60 lines whose
 // memory orders are written down here. The multi-producer paths (detection
 // jobs from any stream to any worker, results back) use moodycamel's
-// ConcurrentQueue instead; see stage_pipeline.h.
+// ConcurrentQueue instead; see live_pipeline.h and live_stream.h.
 //
 // Ownership: the producer thread owns tail_ (it is the only writer), the
 // consumer thread owns head_. Each reads the other's index to see whether

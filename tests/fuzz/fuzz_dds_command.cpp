@@ -80,10 +80,10 @@ void write_seeds(World& w, const std::string& dir) {
   nan.box.x = std::numeric_limits<float>::quiet_NaN();
   seed("add-nan", nan);
   net::CommandData long_id = add;
-  long_id.stream_id = std::string(70000, 'x'); // row 1 of issue 12
+  long_id.stream_id = std::string(70000, 'x'); // a 70 KB id
   seed("add-64k-id", long_id);
   net::CommandData escape = add;
-  escape.label = "ok\x1b[2J\nforged line"; // row 18
+  escape.label = "ok\x1b[2J\nforged line"; // a forged log line
   seed("add-escape-label", escape);
   net::CommandData remove;
   remove.kind = net::CommandKind::RemoveTarget;

@@ -1,4 +1,4 @@
-// The web gateway benchmark (issue 5, section 5), run by
+// The web gateway benchmark, run by
 // scripts/benchmark-web.sh. One server (--source=synthetic: the built-in
 // scene with 3 targets; --source=clip: the real 640×480 clip with 2; 25
 // fps, paced in real time; NCC detector, so that the pipeline keeps real

@@ -1,4 +1,4 @@
-// The overlay page across hosts (issue 13, part 3): two servers on two
+// The overlay page across hosts: two servers on two
 // hosts of a lab (scripts/netlab.sh), the gateway on a third, all on the
 // network profile; chromium and the checking DDS client run on the
 // gateway's host. The page lists both hosts' streams, and the checks of

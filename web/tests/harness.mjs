@@ -170,7 +170,7 @@ export function watch(stack, count, timeoutS = 20, stream = stack.stream) {
   });
 }
 
-// ---- a lab of hosts (scripts/netlab.sh): issue 13's tests across hosts ----
+// ---- a lab of hosts (scripts/netlab.sh): the tests across hosts ----
 
 const netlab = join(repo, 'scripts/netlab.sh');
 const network = join(repo, 'configs/cyclonedds-network.xml');
