@@ -555,12 +555,19 @@ TEST(Dds, AThousandCommandsDoNotGrowTheHeap) {
   GTEST_SKIP() << "a sanitizer's allocator replaces glibc's, whose counts these are";
 #endif
   net::Participant server_side;
-  const net::CommandServer server(server_side, [](const net::CommandData& c) {
-    net::ReplyData r;
-    r.ok = c.stream_id == "known";
-    r.error = r.ok ? "" : "unknown stream " + c.stream_id;
-    return r;
-  });
+  // A budget no sequential client reaches, however fast the machine: this
+  // is the heap's test, not the budget's.
+  net::CommandBudgetParams unlimited;
+  unlimited.rate = unlimited.burst = 1e9;
+  const net::CommandServer server(
+      server_side,
+      [](const net::CommandData& c) {
+        net::ReplyData r;
+        r.ok = c.stream_id == "known";
+        r.error = r.ok ? "" : "unknown stream " + c.stream_id;
+        return r;
+      },
+      unlimited);
   net::Participant p;
   net::Client client(p);
   net::CommandData list;
