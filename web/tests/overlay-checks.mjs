@@ -18,12 +18,15 @@ export function overlayChecks(ctx, { skip = false, label = '' } = {}) {
   const named = (what) => (label ? `${what} (${label})` : what);
   const stats = () => ctx.page.evaluate((id) => window.motiontrack.stats()[id] || null, ctx.stream);
 
-  // Waits until the page has drawn a picture and that picture's own tracks.
-  async function waitForDrawn(min = 0) {
-    await ctx.page.waitForFunction(([id, min]) => {
+  // Waits until the page has drawn a picture and that picture's own tracks
+  // (at least one, unless `tracks` is false: a check that adds its own
+  // target needs only the picture, whatever the stream's targets became).
+  async function waitForDrawn(min = 0, { tracks = true } = {}) {
+    await ctx.page.waitForFunction(([id, min, tracks]) => {
       const s = window.motiontrack.stats()[id];
-      return s && s.drawnSeq > min && s.drawnTracksSeq === s.drawnSeq && s.drawnTracks.length > 0;
-    }, [ctx.stream, min], { timeout: 30000 });
+      return s && s.drawnSeq > min && s.drawnTracksSeq === s.drawnSeq &&
+        (!tracks || s.drawnTracks.length > 0);
+    }, [ctx.stream, min, tracks], { timeout: 30000 });
     return stats();
   }
 
@@ -116,18 +119,26 @@ export function overlayChecks(ctx, { skip = false, label = '' } = {}) {
           }
           return false;
         };
-        const fraction = (b, c, shift) => {
+        // Points of an edge inside another track's box (targets that cross)
+        // may be drawn over by it: not counted.
+        const covered = (px, py, self) => f.tracks.some((o) => {
+          if (o === self) return false;
+          const [x, y, w, h] = o.box.map((v) => v * snap.scale);
+          return px >= x - 3 && px <= x + w + 3 && py >= y - 3 && py <= y + h + 3;
+        });
+        const fraction = (b, c, shift, self) => {
           const [x, y, w, h] = b.map((v) => v * snap.scale);
           const pts = [];
           for (let k = 0.1; k <= 0.9; k += 0.1) {
             pts.push([x + shift, y + k * h], [x + w + shift, y + k * h], [x + k * w + shift, y + h]);
           }
-          const inside = pts.filter(([px, py]) => px >= 0 && py >= 0 && px < width && py < height);
+          const inside = pts.filter(([px, py]) => px >= 0 && py >= 0 && px < width && py < height &&
+            !covered(px, py, self));
           return inside.length ? inside.filter(([px, py]) => near(px, py, c)).length / inside.length : null;
         };
         for (const t of f.tracks) {
           const c = window.motiontrack.trackColor(t.id);
-          out.push({ seq: snap.seq, id: t.id, hit: fraction(t.box, c, 0), control: fraction(t.box, c, 40) });
+          out.push({ seq: snap.seq, id: t.id, hit: fraction(t.box, c, 0, t), control: fraction(t.box, c, 40, t) });
         }
       }
       return out;
@@ -143,7 +154,7 @@ export function overlayChecks(ctx, { skip = false, label = '' } = {}) {
 
   test(named('a box drawn on the canvas becomes a target that motiontrack-client sees'), { skip }, async () => {
     const page = ctx.page;
-    await waitForDrawn();
+    await waitForDrawn(0, { tracks: false });
     await page.evaluate(() => { document.getElementById('reply').textContent = ''; });
     await drag([300, 200], [350, 250]);
     const reply = page.locator('#reply');
@@ -160,7 +171,7 @@ export function overlayChecks(ctx, { skip = false, label = '' } = {}) {
 
   test(named('a box past the edge of the frame is clipped to it'), { skip }, async () => {
     const page = ctx.page;
-    await waitForDrawn();
+    await waitForDrawn(0, { tracks: false });
     await page.evaluate(() => { document.getElementById('reply').textContent = ''; });
     await drag([600, 400], [700, 470]); // ends past the right edge of the 640-wide frame
     await page.waitForFunction(() => /Added target #\d+|Refused/.test(document.getElementById('reply').textContent),
