@@ -817,14 +817,28 @@ TEST(WebEndToEnd, AViewerGetsPicturesWithTheirFramesTracksAndOnlyWhileWatching) 
     viewer.tracks.clear();
     viewer.pictures.clear();
   }
-  // all_tracks: every frame's (about 5 pictures a second from a 25 fps
-  // source: most frames have none).
+  // all_tracks: every frame's tracks, with a picture or not. Counted, not
+  // timed: each frame the gateway takes from DDS while the subscription
+  // holds reaches the viewer as a tracks message or is counted as dropped
+  // (a ratio of tracks to pictures would depend on the machine's speed).
   viewer.subscribe(id, true);
-  ASSERT_TRUE(wait_for([&] { return viewer.picture_count() >= 10; }, 15));
-  {
+  const auto tracks_received = [&] {
     std::lock_guard lock(viewer.mu);
-    EXPECT_GT(viewer.tracks.size(), viewer.pictures.size() * 3 / 2);
-  }
+    return viewer.tracks.size();
+  };
+  ASSERT_TRUE(wait_for([&] { return tracks_received() > 0; }, 15)); // the subscription holds
+  const web::Gateway::Counters before = gateway.counters();
+  const size_t tracks_before = tracks_received();
+  ASSERT_TRUE(wait_for([&] { return viewer.picture_count() >= 10; }, 15));
+  const uint64_t frames = gateway.counters().frames - before.frames;
+  const auto accounted = [&] {
+    return tracks_received() - tracks_before +
+           (gateway.counters().texts_dropped - before.texts_dropped);
+  };
+  EXPECT_GT(frames, 0u);
+  // The frames in flight at the end arrive in their time.
+  EXPECT_TRUE(wait_for([&] { return accounted() + 1 >= frames; }, 10))
+      << accounted() << " tracks messages received or dropped for " << frames << " frames";
   // Unsubscribed: the reader goes, the server stops encoding.
   viewer.subscribe("");
   std::this_thread::sleep_for(std::chrono::milliseconds(800));
