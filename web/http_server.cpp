@@ -362,6 +362,54 @@ int HttpServer::on_api(mg_connection* conn, void* self) {
   }
 }
 
+// What a route's handler is given: the connection, the path's segments,
+// the stream segment (checked), and the body of a route that takes one.
+struct HttpServer::Request {
+  mg_connection* conn = nullptr;
+  std::vector<std::string> parts;
+  std::string stream;
+  Body body;
+};
+
+// The API, one row a route: method, path (":stream" and ":track" stand for
+// a segment), what is checked before the handler (the token; the token and a
+// JSON body read within its bounds), and the handler.
+struct HttpServer::Route {
+  enum class Needs { Nothing, Token, TokenAndBody };
+  const char* method;
+  std::vector<std::string_view> pattern;
+  Needs needs;
+  int (HttpServer::*handler)(const Request&);
+};
+
+const std::vector<HttpServer::Route>& HttpServer::routes() {
+  using N = Route::Needs;
+  static const std::vector<Route> table = {
+      {"GET", {"api", "gateway"}, N::Nothing, &HttpServer::gateway_info},
+      {"GET", {"api", "streams"}, N::Nothing, &HttpServer::list_streams},
+      {"POST", {"api", "streams"}, N::TokenAndBody, &HttpServer::add_stream},
+      {"DELETE", {"api", "streams", ":stream"}, N::Token, &HttpServer::remove_stream},
+      {"GET", {"api", "streams", ":stream", "tracks"}, N::Nothing, &HttpServer::list_tracks},
+      {"POST", {"api", "streams", ":stream", "targets"}, N::TokenAndBody, &HttpServer::add_target},
+      {"DELETE",
+       {"api", "streams", ":stream", "targets", ":track"},
+       N::Token,
+       &HttpServer::remove_target},
+  };
+  return table;
+}
+
+namespace {
+bool matches(const std::vector<std::string_view>& pattern, const std::vector<std::string>& parts) {
+  if (pattern.size() != parts.size())
+    return false;
+  for (size_t i = 0; i < parts.size(); ++i)
+    if (pattern[i][0] != ':' && pattern[i] != parts[i])
+      return false;
+  return true;
+}
+} // namespace
+
 int HttpServer::api(mg_connection* conn) {
   if (!host_allowed(conn))
     return send_error(conn, 403, "Host not allowed (the gateway answers only to a loopback name)");
@@ -375,124 +423,131 @@ int HttpServer::api(mg_connection* conn) {
   const std::string path = request_path(req);
   if (path.find('\0') != std::string::npos)
     return send_error(conn, 400, "NUL in path");
-  const std::vector<std::string> p = split_path(path);
-  // p[0] == "api"
-  if (p.size() == 2 && p[1] == "gateway") {
-    if (method != "GET")
-      return send_error(conn, 405, "GET only", "Allow: GET\r\n");
-    const auto c = gateway_.counters();
-    const auto heap = net::heap_use();
-    return send_json(conn, 200,
-                     {{"viewers", gateway_.viewers()},
-                      {"frames", c.frames},
-                      {"pictures", c.pictures},
-                      {"pictures_sent", c.pictures_sent},
-                      {"pictures_replaced", c.pictures_replaced},
-                      {"texts_sent", c.texts_sent},
-                      {"texts_dropped", c.texts_dropped},
-                      {"heap_in_use_bytes", heap.in_use},
-                      {"heap_free_kept_bytes", heap.free_kept},
-                      {"dds_config", gateway_.dds_config()},
-                      {"token_required", cfg_.require_token}});
+  Request q;
+  q.conn = conn;
+  q.parts = split_path(path);
+  const Route* route = nullptr;
+  std::string allowed;
+  bool names_a_stream = false;
+  for (const Route& r : routes()) {
+    if (!matches(r.pattern, q.parts))
+      continue;
+    allowed += (allowed.empty() ? "" : ", ") + std::string(r.method);
+    if (method == r.method)
+      route = &r;
+    for (size_t i = 0; i < r.pattern.size(); ++i)
+      if (r.pattern[i] == ":stream")
+        q.stream = q.parts[i], names_a_stream = true;
   }
-  if (p.size() < 2 || p[1] != "streams")
+  if (allowed.empty())
     return send_error(conn, 404, "no such API path: " + net::printable(path));
-  if (p.size() == 2 && method == "POST") {
-    // A camera added to a running server (add-stream).
-    Body body;
-    if (const int refused = read_command_body(conn, authorised(conn), body))
+  if (names_a_stream)
+    if (const std::string why = net::text_problem(q.stream, net::kMaxStreamIdLength); !why.empty())
+      return send_error(conn, 400, "stream id " + why);
+  if (!route)
+    return send_error(conn, 405, allowed + " only", "Allow: " + allowed + "\r\n");
+  if (route->needs == Route::Needs::Token && !authorised(conn))
+    return send_error(conn, 401, "a valid token is required (Authorization: Bearer <token>)");
+  if (route->needs == Route::Needs::TokenAndBody)
+    if (const int refused = read_command_body(conn, authorised(conn), q.body))
       return refused;
-    auto parsed = parse_add_stream(body.bytes);
-    if (const auto* why = std::get_if<std::string>(&parsed))
-      return send_error(conn, 400, *why);
-    net::ReplyData r;
-    if (const int refused = ask(conn, gateway_, std::move(std::get<net::CommandData>(parsed)), r))
-      return refused;
-    return send_json(conn, 201, {{"ok", true}, {"server", r.server}});
+  return (this->*route->handler)(q);
+}
+
+int HttpServer::gateway_info(const Request& q) {
+  const auto c = gateway_.counters();
+  const auto heap = net::heap_use();
+  return send_json(q.conn, 200,
+                   {{"viewers", gateway_.viewers()},
+                    {"frames", c.frames},
+                    {"pictures", c.pictures},
+                    {"pictures_sent", c.pictures_sent},
+                    {"pictures_replaced", c.pictures_replaced},
+                    {"texts_sent", c.texts_sent},
+                    {"texts_dropped", c.texts_dropped},
+                    {"heap_in_use_bytes", heap.in_use},
+                    {"heap_free_kept_bytes", heap.free_kept},
+                    {"dds_config", gateway_.dds_config()},
+                    {"token_required", cfg_.require_token}});
+}
+
+int HttpServer::list_streams(const Request& q) {
+  json list = json::array();
+  for (const auto& s : gateway_.streams())
+    list.push_back(to_json(s));
+  return send_json(q.conn, 200, {{"streams", std::move(list)}});
+}
+
+// A camera added to a running server (add-stream).
+int HttpServer::add_stream(const Request& q) {
+  auto parsed = parse_add_stream(q.body.bytes);
+  if (const auto* why = std::get_if<std::string>(&parsed))
+    return send_error(q.conn, 400, *why);
+  net::ReplyData r;
+  if (const int refused = ask(q.conn, gateway_, std::move(std::get<net::CommandData>(parsed)), r))
+    return refused;
+  return send_json(q.conn, 201, {{"ok", true}, {"server", r.server}});
+}
+
+// A camera stopped and forgotten by its server (remove-stream).
+int HttpServer::remove_stream(const Request& q) {
+  net::CommandData c;
+  c.kind = net::CommandKind::RemoveStream;
+  c.stream_id = q.stream;
+  net::ReplyData r;
+  if (const int refused = ask(q.conn, gateway_, std::move(c), r))
+    return refused;
+  // 202: the server took it and the stream is going, but its last frames
+  // had not drained when it answered (the note says so).
+  if (!r.note.empty())
+    return send_json(q.conn, 202,
+                     {{"ok", true}, {"stream", q.stream}, {"server", r.server}, {"note", r.note}});
+  return send_json(q.conn, 200, {{"ok", true}, {"stream", q.stream}, {"server", r.server}});
+}
+
+int HttpServer::list_tracks(const Request& q) {
+  net::CommandData c;
+  c.kind = net::CommandKind::ListTargets;
+  c.stream_id = q.stream;
+  net::ReplyData r;
+  if (const int refused = ask(q.conn, gateway_, std::move(c), r))
+    return refused;
+  json tracks = json::array();
+  for (const auto& t : r.targets)
+    tracks.push_back(to_json(t));
+  return send_json(q.conn, 200,
+                   {{"ok", true}, {"stream", q.stream}, {"tracks", std::move(tracks)}});
+}
+
+int HttpServer::add_target(const Request& q) {
+  auto parsed = parse_add_target(q.body.bytes, q.stream);
+  if (const auto* why = std::get_if<std::string>(&parsed))
+    return send_error(q.conn, 400, *why);
+  net::ReplyData r;
+  if (const int refused = ask(q.conn, gateway_, std::move(std::get<net::CommandData>(parsed)), r))
+    return refused;
+  return send_json(q.conn, 201, {{"ok", true}, {"stream", q.stream}, {"track_id", r.track_id}});
+}
+
+int HttpServer::remove_target(const Request& q) {
+  const std::string& given = q.parts[4];
+  int track = 0;
+  size_t used = 0;
+  try {
+    track = std::stoi(given, &used);
+  } catch (const std::exception&) {
+    used = 0;
   }
-  if (p.size() == 2) {
-    if (method != "GET")
-      return send_error(conn, 405, "GET or POST only", "Allow: GET, POST\r\n");
-    json list = json::array();
-    for (const auto& s : gateway_.streams())
-      list.push_back(to_json(s));
-    return send_json(conn, 200, {{"streams", std::move(list)}});
-  }
-  const std::string stream = p[2];
-  if (const std::string why = net::text_problem(stream, net::kMaxStreamIdLength); !why.empty())
-    return send_error(conn, 400, "stream id " + why);
-  if (p.size() == 3) {
-    // A camera stopped and forgotten by its server (remove-stream).
-    if (method != "DELETE")
-      return send_error(conn, 405, "DELETE only", "Allow: DELETE\r\n");
-    if (!authorised(conn))
-      return send_error(conn, 401, "a valid token is required (Authorization: Bearer <token>)");
-    net::CommandData c;
-    c.kind = net::CommandKind::RemoveStream;
-    c.stream_id = stream;
-    net::ReplyData r;
-    if (const int refused = ask(conn, gateway_, std::move(c), r))
-      return refused;
-    // 202: the server took it and the stream is going, but its last
-    // frames had not drained when it answered (the note says so).
-    if (!r.note.empty())
-      return send_json(conn, 202,
-                       {{"ok", true}, {"stream", stream}, {"server", r.server}, {"note", r.note}});
-    return send_json(conn, 200, {{"ok", true}, {"stream", stream}, {"server", r.server}});
-  }
-  if (p.size() == 4 && p[3] == "tracks") {
-    if (method != "GET")
-      return send_error(conn, 405, "GET only", "Allow: GET\r\n");
-    net::CommandData c;
-    c.kind = net::CommandKind::ListTargets;
-    c.stream_id = stream;
-    net::ReplyData r;
-    if (const int refused = ask(conn, gateway_, std::move(c), r))
-      return refused;
-    json tracks = json::array();
-    for (const auto& t : r.targets)
-      tracks.push_back(to_json(t));
-    return send_json(conn, 200, {{"ok", true}, {"stream", stream}, {"tracks", std::move(tracks)}});
-  }
-  if (p.size() == 4 && p[3] == "targets") {
-    if (method != "POST")
-      return send_error(conn, 405, "POST only", "Allow: POST\r\n");
-    Body body;
-    if (const int refused = read_command_body(conn, authorised(conn), body))
-      return refused;
-    auto parsed = parse_add_target(body.bytes, stream);
-    if (const auto* why = std::get_if<std::string>(&parsed))
-      return send_error(conn, 400, *why);
-    net::CommandData c = std::move(std::get<net::CommandData>(parsed));
-    net::ReplyData r;
-    if (const int refused = ask(conn, gateway_, std::move(c), r))
-      return refused;
-    return send_json(conn, 201, {{"ok", true}, {"stream", stream}, {"track_id", r.track_id}});
-  }
-  if (p.size() == 5 && p[3] == "targets") {
-    if (method != "DELETE")
-      return send_error(conn, 405, "DELETE only", "Allow: DELETE\r\n");
-    if (!authorised(conn))
-      return send_error(conn, 401, "a valid token is required (Authorization: Bearer <token>)");
-    int track = 0;
-    size_t used = 0;
-    try {
-      track = std::stoi(p[4], &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != p[4].size())
-      return send_error(conn, 400, "track id '" + p[4] + "' is not an integer");
-    net::CommandData c;
-    c.kind = net::CommandKind::RemoveTarget;
-    c.stream_id = stream;
-    c.track_id = track;
-    net::ReplyData r;
-    if (const int refused = ask(conn, gateway_, std::move(c), r))
-      return refused;
-    return send_json(conn, 200, {{"ok", true}, {"stream", stream}, {"track_id", track}});
-  }
-  return send_error(conn, 404, "no such API path: " + net::printable(path));
+  if (used == 0 || used != given.size())
+    return send_error(q.conn, 400, "track id '" + net::printable(given) + "' is not an integer");
+  net::CommandData c;
+  c.kind = net::CommandKind::RemoveTarget;
+  c.stream_id = q.stream;
+  c.track_id = track;
+  net::ReplyData r;
+  if (const int refused = ask(q.conn, gateway_, std::move(c), r))
+    return refused;
+  return send_json(q.conn, 200, {{"ok", true}, {"stream", q.stream}, {"track_id", track}});
 }
 
 int HttpServer::on_ws_connect(const mg_connection* conn, void* self) {

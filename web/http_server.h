@@ -30,6 +30,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "web/connection_limit.h"
 #include "web/gateway.h"
@@ -60,7 +61,19 @@ private:
   static void on_connection_closed(const mg_connection* conn);
   static int on_begin_request(mg_connection* conn);
 
+  // The JSON API: a table of routes (method, path, what is checked first,
+  // handler), one handler a route.
+  struct Request;
+  struct Route;
+  static const std::vector<Route>& routes();
   int api(mg_connection* conn);
+  int gateway_info(const Request& q);
+  int list_streams(const Request& q);
+  int add_stream(const Request& q);
+  int remove_stream(const Request& q);
+  int list_tracks(const Request& q);
+  int add_target(const Request& q);
+  int remove_target(const Request& q);
   bool authorised(mg_connection* conn) const;
   bool host_allowed(const mg_connection* conn) const;
   bool origin_allowed(const mg_connection* conn) const;
