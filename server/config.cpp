@@ -34,17 +34,15 @@ std::string where(const std::string& file, const YAML::Mark& m) {
 } // namespace
 
 YAML::Node read_yaml(const std::string& text, const std::string& name) {
-  std::vector<YAML::Node> documents;
+  // A second document would be ignored without a word: refused instead.
+  if (net::holds_a_second_yaml_document(text))
+    throw ConfigError(name + ": holds more than one YAML document (a second after ---); one is "
+                             "read, so one is allowed");
   try {
-    documents = YAML::LoadAll(text);
+    return YAML::Load(text);
   } catch (const YAML::ParserException& e) {
     throw ConfigError(where(name, e.mark) + ": not valid YAML: " + e.msg);
   }
-  // A second document would be ignored without a word: refused instead.
-  if (documents.size() > 1)
-    throw ConfigError(name + ": holds " + std::to_string(documents.size()) +
-                      " YAML documents (separated by ---); one is read, so one is allowed");
-  return documents.empty() ? YAML::Node() : documents.front();
 }
 
 namespace {

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "net/limits.h"
+
 #include "server/config.h"
 
 namespace motiontrack {
@@ -364,16 +366,29 @@ TEST(Config, RefusesInvalidYaml) {
   EXPECT_NE(e.find("not valid YAML"), std::string::npos) << e;
 }
 
+// A second document is found by its marker, never by parsing every document:
+// yaml-cpp's LoadAll loops for ever on this 50-byte text (found by fuzzing).
+TEST(Config, TheSecondDocumentCheckReadsMarkersAndEndsOnTextThatHangsLoadAll) {
+  EXPECT_FALSE(
+      net::holds_a_second_yaml_document(",web:\n web:\n  port: 1\n  port: 2 port: 1\n  port: 2\n"));
+  EXPECT_FALSE(net::holds_a_second_yaml_document("---\nstreams: []\n...\n# done\n"));
+  EXPECT_FALSE(net::holds_a_second_yaml_document("a: |\n  ---not a marker\n"));
+  EXPECT_TRUE(net::holds_a_second_yaml_document("a: 1\n---\nb: 2\n"));
+  EXPECT_TRUE(net::holds_a_second_yaml_document("--- a\n--- b\n"));
+  EXPECT_TRUE(net::holds_a_second_yaml_document("a: 1\n...\nb: 2\n"));
+}
+
 // A second YAML document would be ignored without a word, in a config file
 // and in an add-stream entry (the HTTP API's POST /api/streams): refused.
 TEST(Config, RefusesASecondYamlDocument) {
   const std::string e = refusal("streams:\n  - id: a\n    uri: synthetic\n---\nserver: {}\n");
-  EXPECT_NE(e.find("bad.yaml: holds 2 YAML documents"), std::string::npos) << e;
+  EXPECT_NE(e.find("bad.yaml: holds more than one YAML document"), std::string::npos) << e;
   try {
     parse_stream_entry("id: a\nuri: synthetic\n---\nid: b\nuri: synthetic\n", "add-stream", ".");
     FAIL() << "an entry of two documents was accepted";
   } catch (const ConfigError& x) {
-    EXPECT_NE(std::string(x.what()).find("add-stream: holds 2 YAML documents"), std::string::npos)
+    EXPECT_NE(std::string(x.what()).find("add-stream: holds more than one YAML document"),
+              std::string::npos)
         << x.what();
   }
 }

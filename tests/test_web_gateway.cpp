@@ -148,7 +148,7 @@ TEST(WebConfig, BadValuesAreRefusedWithFileLineAndKey) {
     web::parse_gateway_config("web:\n  port: 1\n---\nweb:\n  port: 2\n", "w.yaml");
     FAIL() << "accepted two documents";
   } catch (const web::GatewayConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("w.yaml: holds 2 YAML documents"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("w.yaml: holds more than one YAML document"), std::string::npos)
         << e.what();
   }
   // A key given twice would lose its second value silently: refused, at

@@ -11,6 +11,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "net/limits.h"
 #include "net/participant.h"
 
 namespace motiontrack::web {
@@ -119,18 +120,17 @@ private:
 } // namespace
 
 GatewayConfig parse_gateway_config(const std::string& text, const std::string& name) {
-  std::vector<YAML::Node> documents;
+  // A second document would be ignored without a word: refused instead.
+  if (net::holds_a_second_yaml_document(text))
+    throw GatewayConfigError(name + ": holds more than one YAML document (a second after ---); "
+                                    "one is allowed");
+  YAML::Node root;
   try {
-    documents = YAML::LoadAll(text);
+    root = YAML::Load(text);
   } catch (const YAML::ParserException& e) {
     throw GatewayConfigError(name + ":" + std::to_string(e.mark.line + 1) + ":" +
                              std::to_string(e.mark.column + 1) + ": " + e.msg);
   }
-  // A second document would be ignored without a word: refused instead.
-  if (documents.size() > 1)
-    throw GatewayConfigError(name + ": holds " + std::to_string(documents.size()) +
-                             " YAML documents (separated by ---); one is allowed");
-  const YAML::Node root = documents.empty() ? YAML::Node() : documents.front();
   GatewayConfig c;
   c.file = name;
   MapReader top(root, "", name);
