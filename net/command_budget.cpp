@@ -66,8 +66,6 @@ CommandBudget::Admission CommandBudget::admit(uint64_t key, Clock::time_point no
     a.answer = w.refusal_tokens >= 1;
     if (a.answer)
       w.refusal_tokens -= 1;
-    else
-      ++unanswered_;
     return a;
   }
   w.tokens -= 1;

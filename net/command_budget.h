@@ -44,7 +44,6 @@ public:
   // The admitted command has been answered.
   void done(uint64_t budget);
   int in_flight() const { return total_in_flight_; }
-  long long unanswered() const { return unanswered_; }
   std::size_t writers_known() const { return writers_.size(); }
 
 private:
@@ -60,7 +59,6 @@ private:
   CommandBudgetParams p_;
   std::unordered_map<uint64_t, Writer> writers_;
   int total_in_flight_ = 0;
-  long long unanswered_ = 0;
   Clock::time_point last_forget_{};
 };
 

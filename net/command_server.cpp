@@ -101,7 +101,6 @@ struct CommandServer::Entities {
 CommandServer::CommandServer(Participant& p, Handler handler, CommandBudgetParams budget)
     : handler_(std::move(handler)), gate_(std::make_unique<Gate>(budget)),
       e_(std::make_unique<Entities>()) {
-  const Topics t = create_topics(p.handle());
   Qos q;
   command_qos(q.q);
   // A topic entity of the reader's own, since the filter is the topic's.
@@ -113,8 +112,9 @@ CommandServer::CommandServer(Participant& p, Handler handler, CommandBudgetParam
   check(dds_set_topic_filter_extended(commands, &filter), "set the Command filter");
   e_->reader =
       Entity(check(dds_create_reader(p.handle(), commands, q.q, nullptr), "create Command reader"));
-  e_->writer = Entity(
-      check(dds_create_writer(p.handle(), t.replies, q.q, nullptr), "create CommandReply writer"));
+  e_->writer = Entity(check(
+      dds_create_writer(p.handle(), create_topic(p.handle(), TopicKind::Replies), q.q, nullptr),
+      "create CommandReply writer"));
   e_->guard = Entity(check(dds_create_guardcondition(p.handle()), "create guard condition"));
   e_->waitset = Entity(check(dds_create_waitset(p.handle()), "create waitset"));
   // The read condition belongs to the reader and goes with it.

@@ -225,9 +225,9 @@ net::Answer remove_stream(CommandTarget& t, const net::CommandData& c, net::Repl
     return r;
   }
   auto f = std::make_shared<std::future<AddTargetResult>>(t.pipeline.remove_stream(c.stream_id));
-  std::optional<AddTargetResult> refused = ready(*f);
-  if (refused && !refused->ok) { // unknown, already going: nothing changed
-    r.error = refused->error;
+  std::optional<AddTargetResult> answered = ready(*f);
+  if (answered && !answered->ok) { // unknown, already going: nothing changed
+    r.error = answered->error;
     return r;
   }
   // The stream is going, which cannot be undone: kept out of the next start
@@ -239,7 +239,7 @@ net::Answer remove_stream(CommandTarget& t, const net::CommandData& c, net::Repl
     return r;
   }
   r.ok = true;
-  if (refused) // already drained
+  if (answered) // already drained
     return r;
   // Usually drained in tens of milliseconds. The wait is bounded well under
   // a caller's command timeout (3 s by default): a stream slow to drain (a

@@ -121,8 +121,9 @@ bool write_video(const std::string& path, const SyntheticScene& scene, int frame
   return true;
 }
 
-long rss_kib() {
-  std::ifstream in("/proc/self/statm");
+// Resident memory of a process (this one by default).
+long rss_kib(const std::string& pid = "self") {
+  std::ifstream in("/proc/" + pid + "/statm");
   long size = 0, resident = 0;
   in >> size >> resident;
   return resident * (sysconf(_SC_PAGESIZE) / 1024);
@@ -763,16 +764,6 @@ private:
   std::thread reader_, writer_thread_;
 };
 
-long process_rss_kib(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  std::string key;
-  long value = 0;
-  while (in >> key)
-    if (key == "VmRSS:" && in >> value)
-      return value;
-  return 0;
-}
-
 // One client floods the control topic at 5,000 commands a second for 10 s
 // (unregistering each, as the client library does) and a hostile one at
 // 1,000 a second never unregisters any. The first gets refusals at once;
@@ -808,7 +799,7 @@ TEST(Dds, ACommandFloodIsRefusedAndOtherClientsAreStillAnswered) {
   };
   CommandFlood flood(id, 5000, true), hostile(id, 1000, false);
   ASSERT_TRUE(wait_for([&] { return flood.matched() && hostile.matched(); }, 10));
-  const long rss_before = process_rss_kib(pid);
+  const long rss_before = rss_kib(std::to_string(pid));
   const uint64_t processed_before = processed();
   flood.start(10);
   hostile.start(10);
@@ -825,7 +816,7 @@ TEST(Dds, ACommandFloodIsRefusedAndOtherClientsAreStillAnswered) {
     ++calls;
     if (!r || !r->ok)
       ++unanswered;
-    rss_most = std::max(rss_most, process_rss_kib(pid));
+    rss_most = std::max(rss_most, rss_kib(std::to_string(pid)));
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   flood.join();

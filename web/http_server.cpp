@@ -489,13 +489,19 @@ int HttpServer::add_stream(const Request& q) {
   return send_json(q.conn, 201, {{"ok", true}, {"server", r.server}});
 }
 
+namespace {
+net::CommandData about(net::CommandKind kind, const std::string& stream) {
+  net::CommandData c;
+  c.kind = kind;
+  c.stream_id = stream;
+  return c;
+}
+} // namespace
+
 // A camera stopped and forgotten by its server (remove-stream).
 int HttpServer::remove_stream(const Request& q) {
-  net::CommandData c;
-  c.kind = net::CommandKind::RemoveStream;
-  c.stream_id = q.stream;
   net::ReplyData r;
-  if (const int refused = ask(q.conn, gateway_, std::move(c), r))
+  if (const int refused = ask(q.conn, gateway_, about(net::CommandKind::RemoveStream, q.stream), r))
     return refused;
   // 202: the server took it and the stream is going, but its last frames
   // had not drained when it answered (the note says so).
@@ -506,11 +512,8 @@ int HttpServer::remove_stream(const Request& q) {
 }
 
 int HttpServer::list_tracks(const Request& q) {
-  net::CommandData c;
-  c.kind = net::CommandKind::ListTargets;
-  c.stream_id = q.stream;
   net::ReplyData r;
-  if (const int refused = ask(q.conn, gateway_, std::move(c), r))
+  if (const int refused = ask(q.conn, gateway_, about(net::CommandKind::ListTargets, q.stream), r))
     return refused;
   json tracks = json::array();
   for (const auto& t : r.targets)
@@ -540,9 +543,7 @@ int HttpServer::remove_target(const Request& q) {
   }
   if (used == 0 || used != given.size())
     return send_error(q.conn, 400, "track id '" + net::printable(given) + "' is not an integer");
-  net::CommandData c;
-  c.kind = net::CommandKind::RemoveTarget;
-  c.stream_id = q.stream;
+  net::CommandData c = about(net::CommandKind::RemoveTarget, q.stream);
   c.track_id = track;
   net::ReplyData r;
   if (const int refused = ask(q.conn, gateway_, std::move(c), r))
