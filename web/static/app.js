@@ -9,6 +9,10 @@ import { drawTracks, trackColor } from './overlay.js';
 const $ = (id) => document.getElementById(id);
 const TRACK_HISTORY = 120; // frames of tracks kept per stream, waiting for their picture
 const LATENCY_WINDOW = 600;
+// A frame number this far behind the last one seen is not a late message but
+// a stream numbered from the start again (its server restarted, or a standby
+// took over): the old numbering's tracks go, the new pictures are drawn.
+const RESTART_GAP = 50;
 
 const state = {
   streams: new Map(), // id → stream view state
@@ -95,6 +99,7 @@ function onStatus(list) {
 function onTracks(msg) {
   const s = streamView(msg.stream);
   msg.received_ms = Date.now();
+  if (s.latest && s.latest.seq - msg.seq > RESTART_GAP) s.tracks.clear();
   s.tracks.set(msg.seq, msg);
   s.latest = msg;
   for (const seq of s.tracks.keys()) {
@@ -111,7 +116,8 @@ async function onPicture(buf) {
   const header = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, n)));
   const s = streamView(header.stream);
   const bitmap = await createImageBitmap(new Blob([new Uint8Array(buf, 4 + n)], { type: 'image/jpeg' }));
-  if (s.pictureHeader && header.seq < s.pictureHeader.seq) { bitmap.close(); return; } // out of order
+  const behind = s.pictureHeader ? s.pictureHeader.seq - header.seq : 0;
+  if (behind > 0 && behind <= RESTART_GAP) { bitmap.close(); return; } // out of order
   if (s.picture) s.picture.close();
   s.picture = bitmap;
   s.pictureHeader = header;

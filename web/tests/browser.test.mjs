@@ -4,12 +4,13 @@
 // boxes are drawn where the DDS tracks say, a box drawn with the mouse
 // becomes a target that motiontrack-client sees, a box outside the frame
 // shows the server's refusal, a target is removed with the keyboard), then
-// the page's own: masks decoded, the grid view. A screenshot is kept in
+// the page's own: masks decoded, the grid view, a stream drawn again after
+// its server restarted. A screenshot is kept in
 // $MOTIONTRACK_ARTIFACTS (default build/test-artifacts).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { join } from 'node:path';
-import { build, launchBrowser, missing, startStack, stopStack, watch } from './harness.mjs';
+import { build, launchBrowser, missing, restartServer, startStack, stopStack, watch } from './harness.mjs';
 import { overlayChecks } from './overlay-checks.mjs';
 
 const why = missing();
@@ -54,4 +55,18 @@ test('the grid view is one keystroke away and keeps drawing', { skip: why || fal
     { timeout: 10000 });
   await page.keyboard.press('g');
   assert.equal(await page.locator('#layout').getAttribute('aria-pressed'), 'false');
+});
+
+test('a stream whose server restarted is drawn again, with its new frames\' tracks', { skip: why || false }, async () => {
+  const shown = (await stats()).drawnSeq;
+  assert.ok(shown > 100, `the stream has run long enough to tell its restart: frame ${shown}`);
+  await restartServer(stack);
+  // Numbered from 0 again: pictures far behind the last one are drawn, not
+  // dropped as late, and with the tracks of the new numbering.
+  await page.waitForFunction(([id, seq]) => {
+    const s = window.motiontrack.stats()[id];
+    return s.drawnSeq < seq && s.drawnTracksSeq === s.drawnSeq && s.drawnTracks.length > 0;
+  }, [stack.stream, shown], { timeout: 30000 });
+  const frames = await watch(stack, 5);
+  assert.ok(frames.at(-1).frame < shown, `the server numbers from 0 again: ${frames.at(-1).frame} after ${shown}`);
 });

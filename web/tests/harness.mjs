@@ -112,6 +112,15 @@ export async function startStack(opts = {}) {
   return { domain, stream, dir, server, gateway, metricsPort, url: `http://127.0.0.1:${m[1]}/`, port: Number(m[1]) };
 }
 
+// The stack's server stopped and started again on its own config: its
+// streams come back numbered from frame 0.
+export async function restartServer(stack) {
+  await stop(stack.server);
+  stack.server = start(join(build, 'server/motiontrack-server'), ['--config', join(stack.dir, 'server.yaml')],
+                       'motiontrack-server');
+  await stack.server.waitFor(/starting 1 streams/);
+}
+
 export async function stopStack(stack) {
   if (!stack) return;
   await stop(stack.gateway);

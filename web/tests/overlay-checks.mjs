@@ -61,19 +61,22 @@ export function overlayChecks(ctx, { skip = false, label = '' } = {}) {
   });
 
   test(named('the canvas shows moving video'), { skip }, async () => {
-    const first = await waitForDrawn();
+    await waitForDrawn();
+    // The picture's number and a hash of its pixels, read together: on a
+    // busy machine many pictures may come between two round trips.
     const sample = () => ctx.page.evaluate((id) => {
       const c = document.querySelector(`.tile[data-stream="${id}"] canvas`);
       const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
       let h = 0;
       for (let i = 0; i < d.length; i += 97) h = (h * 31 + d[i]) >>> 0;
-      return h;
+      return { seq: window.motiontrack.stats()[id].drawnSeq, hash: h };
     }, ctx.stream);
     const a = await sample();
-    await ctx.page.waitForFunction(([id, seq]) => window.motiontrack.stats()[id].drawnSeq > seq + 5,
-      [ctx.stream, first.drawnSeq], { timeout: 10000 });
+    await ctx.page.waitForFunction(([id, seq]) => window.motiontrack.stats()[id].drawnSeq > seq,
+      [ctx.stream, a.seq], { timeout: 10000 });
     const b = await sample();
-    assert.notEqual(a, b, 'the canvas pixels did not change between pictures');
+    assert.ok(b.seq > a.seq, `picture ${b.seq} after ${a.seq}`);
+    assert.notEqual(a.hash, b.hash, `the canvas pixels did not change between pictures ${a.seq} and ${b.seq}`);
   });
 
   test(named('boxes are drawn where the DDS tracks say they are'), { skip }, async () => {
@@ -90,6 +93,7 @@ export function overlayChecks(ctx, { skip = false, label = '' } = {}) {
           const c = document.querySelector(`.tile[data-stream="${id}"] canvas`);
           window.__snaps.push({
             seq: s.drawnSeq,
+            drawn: s.drawnTracks.map((t) => ({ id: t.id, box: [t.x, t.y, t.w, t.h] })),
             scale: s.pictureHeader.width / s.pictureHeader.source_width,
             img: c.getContext('2d').getImageData(0, 0, c.width, c.height),
           });
@@ -120,11 +124,15 @@ export function overlayChecks(ctx, { skip = false, label = '' } = {}) {
           return false;
         };
         // Points of an edge inside another track's box (targets that cross)
-        // may be drawn over by it: not counted.
+        // or under its label (above the box, or below it near the top) may
+        // be drawn over by it: not counted.
         const covered = (px, py, self) => f.tracks.some((o) => {
           if (o === self) return false;
           const [x, y, w, h] = o.box.map((v) => v * snap.scale);
-          return px >= x - 3 && px <= x + w + 3 && py >= y - 3 && py <= y + h + 3;
+          const inBox = px >= x - 3 && px <= x + w + 3 && py >= y - 3 && py <= y + h + 3;
+          const labelTop = y > 18 ? y - 20 : y + h;
+          const inLabel = px >= x - 3 && px <= x + Math.max(w, 160) && py >= labelTop && py <= labelTop + 20;
+          return inBox || inLabel;
         });
         const fraction = (b, c, shift, self) => {
           const [x, y, w, h] = b.map((v) => v * snap.scale);
@@ -138,7 +146,11 @@ export function overlayChecks(ctx, { skip = false, label = '' } = {}) {
         };
         for (const t of f.tracks) {
           const c = window.motiontrack.trackColor(t.id);
-          out.push({ seq: snap.seq, id: t.id, hit: fraction(t.box, c, 0, t), control: fraction(t.box, c, 40, t) });
+          const drawn = snap.drawn.find((d) => d.id === t.id);
+          out.push({
+            seq: snap.seq, id: t.id, state: t.state, hit: fraction(t.box, c, 0, t), control: fraction(t.box, c, 40, t),
+            dds: t.box.map((v) => v * snap.scale), drawn: drawn ? drawn.box : null,
+          });
         }
       }
       return out;
@@ -147,7 +159,11 @@ export function overlayChecks(ctx, { skip = false, label = '' } = {}) {
     console.log(`# ${checked.length} track edges checked on ${new Set(checked.map((r) => r.seq)).size} pictures; e.g. ${JSON.stringify(checked.slice(0, 3))}`);
     assert.ok(checked.length >= 2, `too few snapshots matched a DDS frame: ${JSON.stringify(result)}`);
     for (const r of checked) {
-      assert.ok(r.hit >= 0.8, `track ${r.id} of frame ${r.seq}: only ${r.hit} of its edge drawn in its colour`);
+      assert.ok(r.drawn && r.drawn.every((v, i) => Math.abs(v - r.dds[i]) < 0.5),
+        `track ${r.id} of frame ${r.seq}: the page drew it at ${JSON.stringify(r.drawn)}, DDS says ${JSON.stringify(r.dds)}`);
+      // A track not 'tracking' is drawn dashed: about half its edge.
+      const least = r.state === 'tracking' ? 0.8 : 0.3;
+      assert.ok(r.hit >= least, `track ${r.id} (${r.state}) of frame ${r.seq}: only ${r.hit} of its edge drawn in its colour`);
       if (r.control !== null) assert.ok(r.control < 0.5, `control matched too: ${JSON.stringify(r)}`);
     }
   });
