@@ -56,13 +56,13 @@ done
 
 for ((round = 1; round <= rounds; ++round)); do
   start=$(date +%s)
-  if bash scripts/test.sh "$build" > "$work/round-$round.log" 2>&1; then
-    echo "test-busy: round $round passed in $(($(date +%s) - start)) s"
+  log=/tmp/test-busy-round-$round.log
+  if bash scripts/test.sh "$build" > "$log" 2>&1; then
+    echo "test-busy: round $round passed in $(($(date +%s) - start)) s (log: $log)"
   else
     echo "test-busy: round $round FAILED after $(($(date +%s) - start)) s; its log:" >&2
-    grep -E "FAILED|Failure|\*\*\*" "$work/round-$round.log" | head -40 >&2
-    cp "$work/round-$round.log" "/tmp/test-busy-round-$round.log"
-    echo "(whole log: /tmp/test-busy-round-$round.log)" >&2
+    grep -E "FAILED|Failure|\*\*\*" "$log" | head -40 >&2
+    echo "(whole log: $log)" >&2
     exit 1
   fi
 done
