@@ -82,11 +82,15 @@ export function overlayChecks(ctx, { skip = false, label = '' } = {}) {
   test(named('boxes are drawn where the DDS tracks say they are'), { skip }, async () => {
     const page = ctx.page;
     await waitForDrawn();
-    // Snapshots of the canvas (kept in the page) while an independent DDS
-    // client records the same frames' tracks.
+    // Snapshots of the canvas (kept in the page) for as long as an
+    // independent DDS client records the stream's frames: on a busy machine
+    // the client may take seconds to start. The last 30 are kept, more than
+    // the record spans.
     await page.evaluate(() => { window.__snaps = []; });
+    let watching = true;
+    const recording = ctx.watch(90).finally(() => { watching = false; });
     const snapping = (async () => {
-      for (let i = 0; i < 20; ++i) {
+      while (watching) {
         await page.evaluate((id) => {
           const s = window.motiontrack.stats()[id];
           if (s.drawnTracksSeq !== s.drawnSeq) return;
@@ -97,11 +101,12 @@ export function overlayChecks(ctx, { skip = false, label = '' } = {}) {
             scale: s.pictureHeader.width / s.pictureHeader.source_width,
             img: c.getContext('2d').getImageData(0, 0, c.width, c.height),
           });
+          if (window.__snaps.length > 30) window.__snaps.shift();
         }, ctx.stream);
         await page.waitForTimeout(150);
       }
     })();
-    const frames = await ctx.watch(90);
+    const frames = await recording;
     await snapping;
     const bySeq = new Map(frames.map((f) => [f.frame, f]));
     // For each snapshot with the same frame in the DDS record: the fraction
