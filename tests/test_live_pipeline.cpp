@@ -4,6 +4,7 @@
 // target API with its refusals, and faults that must not stop the others.
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <deque>
 #include <filesystem>
@@ -709,9 +710,13 @@ TEST(LivePipeline, FaultsOfASinkAndOfTheDetectorAreContainedCountedAndReportedOn
   auto collected = std::make_shared<CollectingSink>();
   pipeline->add_sink(std::make_shared<BrokenSink>()); // first: it must not starve the next
   pipeline->add_sink(collected);
+  const auto began = std::chrono::steady_clock::now();
   pipeline->start();
   ASSERT_TRUE(pipeline->wait_until_done(60));
   pipeline->stop();
+  const double ran_ns = double(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                   std::chrono::steady_clock::now() - began)
+                                   .count());
 
   const auto frames = collected->frames("s");
   ASSERT_EQ(frames.size(), 30u) << "every frame reaches the sink after the broken one";
@@ -721,10 +726,14 @@ TEST(LivePipeline, FaultsOfASinkAndOfTheDetectorAreContainedCountedAndReportedOn
   const auto faults = pipeline->faults();
   EXPECT_GE(faults.at("sink broken"), 30u); // every frame, and the status changes
   EXPECT_GE(faults.at("detector"), 10u);    // a third of ~60 detections, over 2 workers
-  // Reported once each within the rate-limit window, not once per fault.
+  // Reported the first time, then at most once a rate-limit window, not
+  // once per fault (a slow machine's run spans more windows).
+  const int most = 1 + int(ran_ns / double(FaultLog::kReportInterval_ns));
   std::lock_guard lock(mu);
-  EXPECT_EQ(reports["sink broken: disk full"], 1);
-  EXPECT_EQ(reports["detector: bad crop"], 1);
+  for (const char* where : {"sink broken: disk full", "detector: bad crop"}) {
+    EXPECT_GE(reports[where], 1) << where;
+    EXPECT_LE(reports[where], most) << where << " in " << ran_ns / 1e9 << " s";
+  }
 }
 
 // A detector (NCC inside) that fails on every frame of one size, as a
