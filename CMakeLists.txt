@@ -78,6 +78,8 @@ add_subdirectory(pipeline)
 add_subdirectory(net)
 add_subdirectory(web)
 add_subdirectory(server)
+add_subdirectory(client)
+add_subdirectory(tools)
 
 if(MOTIONTRACK_BUILD_TESTS)
   enable_testing()

@@ -8,8 +8,9 @@ add_library(motiontrack_net
   heap_use.cpp
   participant.cpp
   preview.cpp
-  publisher.cpp)
-target_link_libraries(motiontrack_net PUBLIC motiontrack_settings PRIVATE motiontrack_idl CycloneDDS::ddsc)
+  publisher.cpp
+  track_json.cpp)
+target_link_libraries(motiontrack_net PUBLIC motiontrack_settings nlohmann_json::nlohmann_json PRIVATE motiontrack_idl CycloneDDS::ddsc)
 target_compile_definitions(motiontrack_net PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # DDS Security's plugins (Debian keeps them in a folder of their own).
 find_file(MOTIONTRACK_DDS_SECURITY_AUTH libdds_security_auth.so

@@ -110,40 +110,4 @@ inline std::string printable(std::string_view text, size_t max_bytes = 80) {
   return out;
 }
 
-// Whether YAML text holds a second document: a "---" marker after content,
-// or content after a "..." end marker. Read from the lines, since a
-// document marker can only stand at the start of a line; not by parsing
-// every document (yaml-cpp 0.7's LoadAll loops for ever on some inputs).
-inline bool holds_a_second_yaml_document(std::string_view text) {
-  bool content = false, ended = false;
-  while (!text.empty()) {
-    const size_t end = text.find('\n');
-    const std::string_view line = text.substr(0, end);
-    text = end == std::string_view::npos ? std::string_view{} : text.substr(end + 1);
-    const auto marker = [&](std::string_view m) {
-      return line.substr(0, 3) == m &&
-             (line.size() == 3 || line[3] == ' ' || line[3] == '\t' || line[3] == '\r');
-    };
-    const size_t first = line.find_first_not_of(" \t\r");
-    const bool blank = first == std::string_view::npos || line[first] == '#';
-    if (marker("---")) {
-      if (content || ended)
-        return true;
-      const size_t rest = line.find_first_not_of(" \t\r", 3);
-      content = rest != std::string_view::npos && line[rest] != '#'; // "--- value"
-      continue;
-    }
-    if (marker("...")) {
-      ended = true;
-      continue;
-    }
-    if (blank || line[0] == '%') // a comment, a blank line, a directive
-      continue;
-    if (ended)
-      return true;
-    content = true;
-  }
-  return false;
-}
-
 } // namespace motiontrack::net

@@ -8,7 +8,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
-bench="$PWD/$build/server/motiontrack-dds-bench"
+bench="$PWD/$build/tools/motiontrack-dds-bench"
 [[ -x $bench ]] || { echo "build first: $bench not found" >&2; exit 1; }
 lab=mtddsb
 scripts/netlab.sh up "$lab" 2

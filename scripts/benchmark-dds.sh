@@ -10,7 +10,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
-bench="$build/server/motiontrack-dds-bench"
+bench="$build/tools/motiontrack-dds-bench"
 [[ -x $bench ]] || { echo "build first: $bench not found" >&2; exit 1; }
 export CYCLONEDDS_URI=${CYCLONEDDS_URI:-file://$PWD/configs/cyclonedds-loopback.xml}
 {

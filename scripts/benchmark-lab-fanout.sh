@@ -12,7 +12,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
 root=$PWD
-for b in server/motiontrack-server web/motiontrack-web web/motiontrack-web-load; do
+for b in server/motiontrack-server web/motiontrack-web tools/motiontrack-web-load; do
   [[ -x $build/$b ]] || { echo "build first: $build/$b not found" >&2; exit 1; }
 done
 lab=mtfan
@@ -59,7 +59,7 @@ for _ in $(seq 1 120); do
   sleep 1
 done
 echo "streams live in the gateway: $live of 16"
-result=$(scripts/netlab.sh exec "$lab" 5 "$root/$build/web/motiontrack-web-load" --port "$port" \
+result=$(scripts/netlab.sh exec "$lab" 5 "$root/$build/tools/motiontrack-web-load" --port "$port" \
   -n 10 --seconds 40 --warmup 5 --all-tracks "${streams[@]}")
 python3 - "$result" > benchmarks/lab-fanout.json << 'EOF'
 import json, subprocess, sys, datetime, os

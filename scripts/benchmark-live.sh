@@ -7,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
-bench="$build/server/motiontrack-bench"
+bench="$build/tools/motiontrack-bench"
 [[ -x $bench ]] || { echo "build first: $bench not found" >&2; exit 1; }
 out=benchmarks
 mkdir -p "$out"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Small single-unit timings (server/motiontrack_microbench.cpp, Google
+# Small single-unit timings (tools/motiontrack_microbench.cpp, Google
 # Benchmark): the synthetic scene's start and frame cost, the in-memory Clip
 # rewrite of the shipped heads. Medians of 5 repetitions, written to
 # benchmarks/micro.json with the machine and date Google Benchmark records.
@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 build=${1:-build}
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release > /dev/null
 cmake --build "$build" --target motiontrack-microbench
-"$build/server/motiontrack-microbench" --benchmark_repetitions=5 \
+"$build/tools/motiontrack-microbench" --benchmark_repetitions=5 \
   --benchmark_report_aggregates_only=true --benchmark_format=json > benchmarks/micro.json
 python3 - <<'PY'
 import json

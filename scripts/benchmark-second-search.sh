@@ -16,7 +16,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
-eval_bin="$build/server/motiontrack-eval"
+eval_bin="$build/tools/motiontrack-eval"
 data=${MOTIONTRACK_DATA:-$(cd .. && pwd)/shared/data}
 extra=${MOTIONTRACK_EXTRA_DATA:-$(cd .. && pwd)/data-extra}
 out=benchmarks/second-search

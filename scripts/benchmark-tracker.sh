@@ -15,7 +15,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
-eval_bin="$build/server/motiontrack-eval"
+eval_bin="$build/tools/motiontrack-eval"
 data=${MOTIONTRACK_DATA:-$(cd .. && pwd)/shared/data}
 out=benchmarks
 mkdir -p "$out"

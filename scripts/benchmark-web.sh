@@ -9,7 +9,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
-for bin in server/motiontrack-server web/motiontrack-web web/motiontrack-web-load; do
+for bin in server/motiontrack-server web/motiontrack-web tools/motiontrack-web-load; do
   [[ -x $build/$bin ]] || { echo "build first: $build/$bin not found" >&2; exit 1; }
 done
 export MOTIONTRACK_BUILD=$PWD/$build

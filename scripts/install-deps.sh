@@ -22,7 +22,7 @@ packages=(
   cyclonedds-dev cyclonedds-tools       # Eclipse Cyclone DDS (C API, idlc; ddsperf for the benchmark)
   fastddsgen                            # a second vendor's IDL generator: the IDL's portability test
   # Files and RTSP decoded by FFmpeg's libraries directly (one decoder thread
-  # per stream: pipeline/live/ffmpeg_video.h).
+  # per stream: pipeline/live/sources/ffmpeg_video.h).
   libavformat-dev libavcodec-dev libswscale-dev libavutil-dev
   # Video decode through OpenCV's FFmpeg and GStreamer backends, and a real
   # RTSP server (GStreamer's, driven from Python) for the RTSP tests.

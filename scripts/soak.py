@@ -96,8 +96,8 @@ def main():
     b = os.path.join(work, "bin")
     for sub in ("server", "web"):
         os.makedirs(os.path.join(b, sub))
-    for rel in ("server/motiontrack-server", "server/motiontrack-client", "web/motiontrack-web",
-                "web/motiontrack-web-load"):
+    for rel in ("server/motiontrack-server", "client/motiontrack-client", "web/motiontrack-web",
+                "tools/motiontrack-web-load"):
         shutil.copy2(os.path.join(args.build, rel), os.path.join(b, rel))
     dds_xml = os.path.join(ROOT, "configs", "cyclonedds-loopback.xml")
     env = dict(os.environ, CYCLONEDDS_URI="file://" + dds_xml)

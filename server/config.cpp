@@ -3,7 +3,7 @@
 #include "net/participant.h"
 
 #include "net/limits.h"
-#include "pipeline/synthetic_scene.h"
+#include "pipeline/scene/synthetic_scene.h"
 
 #include <arpa/inet.h>
 
@@ -16,251 +16,18 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "pipeline/data_paths.h"
-#include "pipeline/model_files.h"
+#include "pipeline/common/data_paths.h"
+#include "pipeline/detect/model_files.h"
+#include "pipeline/track/tracker_options.h"
 
 namespace motiontrack {
 
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string where(const std::string& file, const YAML::Mark& m) {
-  if (m.line < 0)
-    return file;
-  return file + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
-}
-
-} // namespace
-
-YAML::Node read_yaml(const std::string& text, const std::string& name) {
-  // A second document would be ignored without a word: refused instead.
-  if (net::holds_a_second_yaml_document(text))
-    throw ConfigError(name + ": holds more than one YAML document (a second after ---); one is "
-                             "read, so one is allowed");
-  try {
-    return YAML::Load(text);
-  } catch (const YAML::ParserException& e) {
-    throw ConfigError(where(name, e.mark) + ": not valid YAML: " + e.msg);
-  }
-}
-
-namespace {
-
-std::string show(const YAML::Node& n) {
-  if (n.IsScalar())
-    return "'" + n.Scalar() + "'";
-  if (n.IsSequence())
-    return "a list";
-  if (n.IsMap())
-    return "a map";
-  return "null";
-}
-
-// One YAML map being read into a params struct: each get() names a key it
-// knows; finish() refuses any key no get() asked for.
-class Section {
-public:
-  Section(const YAML::Node& node, std::string path, const std::string& file)
-      : node_(node), path_(std::move(path)), file_(file) {
-    if (node_ && !node_.IsNull() && !node_.IsMap())
-      fail(node_, "expected a map, found " + show(node_));
-    // yaml-cpp keeps both of two equal keys and lookups find the first, so
-    // a repeated key would silently lose its second value: refused.
-    if (node_ && node_.IsMap()) {
-      std::map<std::string, YAML::Mark> seen;
-      for (const auto& kv : node_) {
-        const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : show(kv.first);
-        const auto [it, fresh] = seen.emplace(k, kv.first.Mark());
-        if (!fresh)
-          throw ConfigError(where(file_, kv.first.Mark()) + ": " + key_path(k) +
-                            ": duplicate key (first at line " +
-                            std::to_string(it->second.line + 1) + ")");
-      }
-    }
-  }
-
-  [[noreturn]] void fail(const YAML::Node& at, const std::string& key,
-                         const std::string& msg) const {
-    throw ConfigError(where(file_, at.Mark()) + ": " + key_path(key) + ": " + msg);
-  }
-  [[noreturn]] void fail(const YAML::Node& at, const std::string& msg) const {
-    throw ConfigError(where(file_, at.Mark()) + ": " + (path_.empty() ? "(top level)" : path_) +
-                      ": " + msg);
-  }
-
-  std::string key_path(const std::string& key) const {
-    return path_.empty() ? key : path_ + "." + key;
-  }
-
-  YAML::Node child(const std::string& key) {
-    known_.insert(key);
-    if (!node_ || !node_.IsMap())
-      return YAML::Node(YAML::NodeType::Undefined); // YAML::Node() would be a defined null
-    // Through a const node: a non-const operator[] would add the key.
-    const YAML::Node& map = node_;
-    return map[key];
-  }
-
-  Section section(const std::string& key) { return Section(child(key), key_path(key), file_); }
-
-  void get(const std::string& key, bool& out) {
-    const YAML::Node n = child(key);
-    if (!n)
-      return;
-    try {
-      out = n.as<bool>();
-    } catch (const YAML::Exception&) {
-      fail(n, key, "expected true or false, found " + show(n));
-    }
-  }
-
-  void get(const std::string& key, std::string& out) {
-    const YAML::Node n = child(key);
-    if (!n)
-      return;
-    if (!n.IsScalar())
-      fail(n, key, "expected a string, found " + show(n));
-    out = n.Scalar();
-  }
-
-  void get(const std::string& key, std::string& out, const std::vector<std::string>& allowed) {
-    get(key, out);
-    if (std::find(allowed.begin(), allowed.end(), out) == allowed.end()) {
-      std::string list;
-      for (const auto& a : allowed)
-        list += (list.empty() ? "" : ", ") + a;
-      fail(child(key), key, "'" + out + "' is not one of " + list);
-    }
-  }
-
-  template <typename Number> void get(const std::string& key, Number& out, double lo, double hi) {
-    const YAML::Node n = child(key);
-    if (!n)
-      return;
-    double v = 0;
-    try {
-      if (!n.IsScalar())
-        throw YAML::Exception(n.Mark(), "");
-      if constexpr (std::is_integral_v<Number>) {
-        const long long i = n.as<long long>();
-        v = double(i);
-      } else {
-        v = n.as<double>();
-      }
-    } catch (const YAML::Exception&) {
-      fail(n, key,
-           std::string("expected ") + (std::is_integral_v<Number> ? "an integer" : "a number") +
-               ", found " + show(n));
-    }
-    if (!std::isfinite(v) || v < lo || v > hi) {
-      std::ostringstream m;
-      m << n.Scalar() << " is out of range [" << lo << ", " << hi << "]";
-      fail(n, key, m.str());
-    }
-    out = Number(v);
-  }
-
-  // Every key present was read.
-  void finish() const {
-    if (!node_ || !node_.IsMap())
-      return;
-    for (const auto& kv : node_) {
-      const std::string k = kv.first.Scalar();
-      if (!known_.count(k)) {
-        std::string list;
-        for (const auto& a : known_)
-          list += (list.empty() ? "" : ", ") + a;
-        throw ConfigError(where(file_, kv.first.Mark()) + ": " + key_path(k) +
-                          ": unknown key (known here: " + list + ")");
-      }
-    }
-  }
-
-  const YAML::Node& node() const { return node_; }
-  const std::string& path() const { return path_; }
-  const std::string& file() const { return file_; }
-
-private:
-  YAML::Node node_;
-  std::string path_;
-  const std::string& file_;
-  std::set<std::string> known_;
-};
+using Section = YamlSection;
 
 constexpr double kBig = 1e9;
-
-void read_kalman(Section s, KalmanParams& k) {
-  s.get("q_accel", k.q_accel, 1e-6, 100);
-  s.get("q_size", k.q_size, 1e-6, 100);
-  s.get("r_pos", k.r_pos, 1e-6, 100);
-  s.get("r_size", k.r_size, 1e-6, 100);
-  s.get("init_vel", k.init_vel, 1e-6, 100);
-  s.get("velocity_damping", k.velocity_damping, 1e-3, 1);
-  s.finish();
-}
-
-void read_motion(Section s, CameraMotionParams& m) {
-  s.get("work_width", m.work_width, 32, 4096);
-  s.get("use_features", m.use_features);
-  s.get("use_flow", m.use_flow);
-  s.get("orb_features", m.orb_features, 8, 100000);
-  s.get("orb_levels", m.orb_levels, 1, 8);
-  s.get("match_ratio", m.match_ratio, 0.01, 1);
-  s.get("flow_corners", m.flow_corners, 8, 100000);
-  s.get("flow_levels", m.flow_levels, 1, 8);
-  s.get("corner_level", m.corner_level, 0, 3);
-  s.get("ransac_threshold", m.ransac_threshold, 0.01, 100);
-  s.get("lo_ransac", m.lo_ransac);
-  s.get("refit_rounds", m.refit_rounds, 0, 10);
-  s.get("min_correspondences", m.min_correspondences, 4, 100000);
-  s.get("max_outlier_ratio", m.max_outlier_ratio, 0, 1);
-  s.get("box_margin", m.box_margin, 0, 5);
-  s.get("static_ratio", m.static_ratio, 0, 1);
-  s.get("features_on_demand", m.features_on_demand);
-  s.get("exact_area", m.exact_area);
-  s.finish();
-}
-
-void read_tracker(Section s, TrackerParams& t) {
-  std::string variant = "full";
-  s.get("variant", variant, {"baseline", "asr", "md", "md+asr", "mp", "md+mp", "mp+asr", "full"});
-  t = TrackerParams::variant(variant, t);
-  s.get("decouple", t.decouple);
-  s.get("predict", t.predict);
-  s.get("adaptive_region", t.adaptive_region);
-  s.get("reference_interval", t.reference_interval, 1, 10000);
-  s.get("theta_d", t.theta_d, 0, 1);
-  s.get("theta_v", t.region.theta_v, 0, 10000);
-  s.get("region_sigmas", t.region_sigmas, 0, 100);
-  s.get("min_window_scale", t.min_window_scale, 0, 10);
-  s.get("max_crop_growth", t.max_crop_growth, 1, 8);
-  s.get("mix_static", t.mix_static);
-  s.get("mix_memory", t.mix_memory, 1e-3, 1);
-  s.get("mix_power", t.mix_power, 0, 16);
-  s.get("predict_scale", t.predict_scale);
-  s.get("scale_alpha", t.scale_alpha, 0, 1);
-  s.get("scale_beta", t.scale_beta, 0, 1);
-  s.get("max_growth", t.max_growth, 0, 2);
-  s.get("predict_size", t.predict_size);
-  s.get("avoid_other_targets", t.avoid_other_targets);
-  s.get("second_search", t.second_search);
-  s.get("second_search_gap", t.second_search_gap, 0, 100);
-  s.get("second_search_overlap", t.second_search_overlap, 0, 1);
-  s.get("predict_min_shift", t.predict_min_shift, 0, 100);
-  s.get("lost_and_found", t.lost_and_found);
-  s.get("lost_crop_growth", t.lost_crop_growth, 1, 4);
-  s.get("lost_scan_after", t.lost_scan_after, 0, kBig);
-  s.get("lost_scan_tiles", t.lost_scan_tiles, 0, 64);
-  s.get("reacquire_score", t.reacquire_score, 0, 1);
-  s.get("output_posterior", t.output_posterior);
-  s.get("lost_after", t.lost_after, 0, kBig);
-  s.get("merge_overlap", t.merge_overlap, 0, 1);
-  s.get("merge_after", t.merge_after, 0, kBig);
-  read_kalman(s.section("kalman"), t.kalman);
-  read_motion(s.section("camera_motion"), t.motion);
-  s.finish();
-}
 
 void read_detector(Section s, ServerConfig& c) {
   s.get("kind", c.detector_kind, {"auto", "nanotrack-v2", "nanotrack-v3", "ncc"});
@@ -276,16 +43,16 @@ constexpr double kMaxFrameSide = 16384; // far beyond surveillance video (8K is 
 
 Box read_box(const Section& parent, const YAML::Node& n, const std::string& key) {
   if (!n.IsSequence() || n.size() != 4)
-    parent.fail(n, key, "expected [x, y, w, h], found " + show(n));
+    parent.fail(n, key, "expected [x, y, w, h], found " + yaml_show(n));
   double v[4];
   for (int i = 0; i < 4; ++i) {
     try {
       v[i] = n[i].as<double>();
     } catch (const YAML::Exception&) {
-      parent.fail(n[i], key, "expected a number, found " + show(n[i]));
+      parent.fail(n[i], key, "expected a number, found " + yaml_show(n[i]));
     }
     if (!std::isfinite(v[i]))
-      parent.fail(n[i], key, show(n[i]) + " is not a finite number");
+      parent.fail(n[i], key, yaml_show(n[i]) + " is not a finite number");
   }
   if (v[2] <= 0 || v[3] <= 0)
     parent.fail(n, key, "w and h must be > 0");
@@ -433,100 +200,88 @@ StreamParams read_stream(Section s, const fs::path& base) {
   return p;
 }
 
-} // namespace
+void read_server(Section s, const std::string& name, ServerConfig& c) {
+  s.get("log_interval_s", c.log_interval_s, 0, 3600);
+  s.get("exit_when_done", c.exit_when_done);
+  s.get("name", c.name);
+  if (const std::string why = net::text_problem(c.name, net::kMaxServerNameLength); !why.empty())
+    s.fail(s.child("name"), "name", why);
+  s.get("state_file", c.state_file);
+  c.state_file = s.path_beside_file(
+      c.state_file.empty() ? fs::path(name).stem().string() + ".streams.yaml" : c.state_file);
+  s.finish();
+}
 
-ServerConfig parse_config(const std::string& text, const std::string& name) {
-  const YAML::Node root = read_yaml(text, name);
-  ServerConfig c;
-  c.file = name;
-  Section top(root, "", c.file);
+void read_metrics(Section s, MetricsConfig& m) {
+  s.get("enabled", m.enabled);
+  s.get("address", m.address);
+  // civetweb binds something else when given an address that does not
+  // parse, so it is checked here: a dotted IPv4 address.
+  if (in_addr a{}; inet_pton(AF_INET, m.address.c_str(), &a) != 1)
+    s.fail(s.child("address"), "address",
+           "'" + m.address.substr(0, 64) + "' is not an IPv4 address (e.g. 127.0.0.1)");
+  s.get("port", m.port, 0, 65535);
+  s.finish();
+}
+
+void read_dds(Section s, DdsConfig& d) {
+  s.get("enabled", d.enabled);
+  s.get("config", d.config);
+  s.get("reliable_tracks", d.qos.reliable_tracks);
+  s.get("track_history", d.qos.track_history, 1, 10000);
+  s.get("deadline_s", d.qos.deadline_s, 0.01, 3600);
+  s.get("liveliness_s", d.qos.liveliness_s, 0.01, 3600);
+  s.get("status_interval_s", d.status_interval_s, 0.05, 3600);
+  s.get("wait_for_readers_s", d.wait_for_readers_s, 0, 3600);
+  s.get("domain", d.domain, 0, 232); // the DDS spec's range with the default port mapping
   {
-    Section s = top.section("server");
-    s.get("log_interval_s", c.log_interval_s, 0, 3600);
-    s.get("exit_when_done", c.exit_when_done);
-    s.get("name", c.name);
-    if (const std::string why = net::text_problem(c.name, net::kMaxServerNameLength); !why.empty())
-      s.fail(s.child("name"), "name", why);
-    s.get("state_file", c.state_file);
-    const fs::path config_path(name);
-    if (c.state_file.empty())
-      c.state_file = (config_path.parent_path() / config_path.stem()).string() + ".streams.yaml";
-    else if (fs::path(c.state_file).is_relative())
-      c.state_file = (config_path.parent_path() / c.state_file).string();
-    s.finish();
+    Section ps = s.section("preview");
+    auto& pv = d.preview;
+    ps.get("enabled", pv.enabled);
+    ps.get("max_width", pv.max_width, 16, 8192);
+    ps.get("max_height", pv.max_height, 16, 8192);
+    ps.get("quality", pv.quality, 1, 100);
+    ps.get("fps", pv.fps, 0.1, 120);
+    ps.finish();
   }
   {
-    Section s = top.section("metrics");
-    s.get("enabled", c.metrics.enabled);
-    s.get("address", c.metrics.address);
-    // civetweb binds something else when given an address that does not
-    // parse, so it is checked here: a dotted IPv4 address.
-    if (in_addr a{}; inet_pton(AF_INET, c.metrics.address.c_str(), &a) != 1)
-      s.fail(s.child("address"), "address",
-             "'" + c.metrics.address.substr(0, 64) + "' is not an IPv4 address (e.g. 127.0.0.1)");
-    s.get("port", c.metrics.port, 0, 65535);
-    s.finish();
-  }
-  {
-    Section s = top.section("dds");
-    s.get("enabled", c.dds.enabled);
-    s.get("config", c.dds.config);
-    s.get("reliable_tracks", c.dds.qos.reliable_tracks);
-    s.get("track_history", c.dds.qos.track_history, 1, 10000);
-    s.get("deadline_s", c.dds.qos.deadline_s, 0.01, 3600);
-    s.get("liveliness_s", c.dds.qos.liveliness_s, 0.01, 3600);
-    s.get("status_interval_s", c.dds.status_interval_s, 0.05, 3600);
-    s.get("wait_for_readers_s", c.dds.wait_for_readers_s, 0, 3600);
-    s.get("domain", c.dds.domain, 0, 232); // the DDS spec's range with the default port mapping
-    {
-      Section ps = s.section("preview");
-      auto& pv = c.dds.preview;
-      ps.get("enabled", pv.enabled);
-      ps.get("max_width", pv.max_width, 16, 8192);
-      ps.get("max_height", pv.max_height, 16, 8192);
-      ps.get("quality", pv.quality, 1, 100);
-      ps.get("fps", pv.fps, 0.1, 120);
-      ps.finish();
+    // DDS Security: every file checked here, so that --check catches a
+    // missing one, not the start.
+    Section ss = s.section("security");
+    auto& sec = d.security;
+    ss.get("dir", sec.dir);
+    ss.get("identity", sec.identity);
+    if (!sec.dir.empty()) {
+      sec.dir = ss.path_beside_file(sec.dir);
+      if (const std::string why = net::security_problem(sec); !why.empty())
+        ss.fail(ss.child("dir"), "dir", why);
     }
-    {
-      // DDS Security: every file checked here, so that --check catches a
-      // missing one, not the start.
-      Section ss = s.section("security");
-      auto& sec = c.dds.security;
-      ss.get("dir", sec.dir);
-      ss.get("identity", sec.identity);
-      if (!sec.dir.empty()) {
-        namespace fs = std::filesystem;
-        if (fs::path(sec.dir).is_relative())
-          sec.dir = (fs::path(name).parent_path() / sec.dir).string();
-        if (const std::string why = net::security_problem(sec); !why.empty())
-          ss.fail(ss.child("dir"), "dir", why);
-      }
-      ss.finish();
-    }
-    s.finish();
-    if (!c.dds.config.empty() && c.dds.config.find('<') == std::string::npos &&
-        std::filesystem::path(c.dds.config).is_relative())
-      c.dds.config = (std::filesystem::path(name).parent_path() / c.dds.config).string();
+    ss.finish();
   }
-  {
-    Section s = top.section("pipeline");
-    auto& p = c.pipeline;
-    s.get("workers", p.workers, 0, 256);
-    s.get("queue_capacity", p.queue_capacity, 1, 64);
-    s.get("capture_queue", p.capture_queue, 1, 4096);
-    std::string drop = "newest";
-    s.get("drop_policy", drop, {"newest", "queue"});
-    p.drop_policy = drop == "newest" ? DropPolicy::Newest : DropPolicy::Queue;
-    s.get("max_streams", p.max_streams, 1, 4096);
-    s.get("max_targets_per_stream", p.max_targets_per_stream, 1, 100000);
-    s.get("max_targets", p.max_targets, 1, 1000000);
-    s.get("fail_after_faulty_frames", p.fail_after_faulty_frames, 0, 1000000);
-    s.get("opencv_threads", c.opencv_threads, 0, 256);
-    s.finish();
-  }
-  read_detector(top.section("detector"), c);
-  read_tracker(top.section("tracker"), c.tracker);
+  s.finish();
+  if (d.config.find('<') == std::string::npos) // not the XML itself
+    d.config = s.path_beside_file(d.config);
+}
+
+void read_pipeline(Section s, ServerConfig& c) {
+  auto& p = c.pipeline;
+  s.get("workers", p.workers, 0, 256);
+  s.get("queue_capacity", p.queue_capacity, 1, 64);
+  s.get("capture_queue", p.capture_queue, 1, 4096);
+  std::string drop = "newest";
+  s.get("drop_policy", drop, {"newest", "queue"});
+  p.drop_policy = drop == "newest" ? DropPolicy::Newest : DropPolicy::Queue;
+  s.get("max_streams", p.max_streams, 1, 4096);
+  s.get("max_targets_per_stream", p.max_targets_per_stream, 1, 100000);
+  s.get("max_targets", p.max_targets, 1, 1000000);
+  s.get("fail_after_faulty_frames", p.fail_after_faulty_frames, 0, 1000000);
+  s.get("opencv_threads", c.opencv_threads, 0, 256);
+  s.finish();
+}
+
+// The streams list, each entry read by read_stream(), and the limits of
+// the pipeline section checked on the whole.
+void read_streams(Section& top, const YAML::Node& root, const std::string& name, ServerConfig& c) {
   const fs::path base = fs::path(name).parent_path();
   const YAML::Node streams = top.child("streams");
   if (!streams || !streams.IsSequence() || streams.size() == 0)
@@ -554,6 +309,22 @@ ServerConfig parse_config(const std::string& text, const std::string& name) {
     top.fail(streams, "streams",
              std::to_string(total) + " targets in all, over pipeline.max_targets (" +
                  std::to_string(c.pipeline.max_targets) + ")");
+}
+
+} // namespace
+
+ServerConfig parse_config(const std::string& text, const std::string& name) {
+  const YAML::Node root = read_yaml(text, name);
+  ServerConfig c;
+  c.file = name;
+  Section top(root, "", c.file);
+  read_server(top.section("server"), name, c);
+  read_metrics(top.section("metrics"), c.metrics);
+  read_dds(top.section("dds"), c.dds);
+  read_pipeline(top.section("pipeline"), c);
+  read_detector(top.section("detector"), c);
+  read_tracker_section(top.section("tracker"), c.tracker);
+  read_streams(top, root, name, c);
   top.finish();
   return c;
 }
@@ -563,7 +334,7 @@ StreamParams parse_stream_entry(const std::string& text, const std::string& name
   const YAML::Node root = read_yaml(text, name);
   if (!root || !root.IsMap())
     throw ConfigError(name + ": expected a stream entry (a map with id and uri), found " +
-                      show(root));
+                      yaml_show(root));
   return read_stream(Section(root, "stream", name), fs::path(base_dir));
 }
 

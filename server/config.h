@@ -13,20 +13,12 @@
 #include <vector>
 
 #include "net/net_types.h"
-#include "pipeline/detector.h"
+#include "pipeline/common/yaml_section.h"
+#include "pipeline/detect/detector.h"
 #include "pipeline/live/live_types.h"
-#include "pipeline/stream_tracker.h"
-
-namespace YAML {
-class Node;
-}
+#include "pipeline/track/stream_tracker.h"
 
 namespace motiontrack {
-
-class ConfigError : public std::runtime_error {
-public:
-  using std::runtime_error::runtime_error;
-};
 
 struct MetricsConfig {
   bool enabled = true;
@@ -80,10 +72,6 @@ struct ServerConfig {
 
 ServerConfig load_config(const std::string& path);
 ServerConfig parse_config(const std::string& yaml_text, const std::string& name);
-
-// YAML text as one document; ConfigError naming `name` (and the line) when it
-// is not YAML or holds more than one document.
-YAML::Node read_yaml(const std::string& text, const std::string& name);
 
 // One entry of a config's `streams` list from YAML text (an add-stream
 // command's spec, an entry of the state file): the keys, defaults, bounds

@@ -24,10 +24,6 @@ namespace fs = std::filesystem;
 // max_streams (4096) entries of kMaxStreamSpecLength, with room to spare.
 constexpr std::uintmax_t kMaxStateFileBytes = 64u << 20;
 
-std::string where(const std::string& file, const YAML::Mark& m) {
-  return m.line < 0 ? file : file + ":" + std::to_string(m.line + 1);
-}
-
 // The whole of `text` to `path`, durably: written to a temporary file,
 // flushed to disk, renamed over `path`, and the folder flushed too.
 void write_atomically(const std::string& path, const std::string& text) {
@@ -88,38 +84,36 @@ RuntimeStreams::RuntimeStreams(std::string path, std::string base_dir)
   const YAML::Node root = read_yaml(text.str(), name);
   if (!root || root.IsNull())
     return; // an empty file: nothing changed
-  if (!root.IsMap())
-    throw ConfigError(name + ": expected a map with 'removed' and 'added'");
-  for (const auto& kv : root) {
-    const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : "?";
-    if (key != "removed" && key != "added")
-      throw ConfigError(where(name, kv.first.Mark()) + ": " + net::printable(key) +
-                        ": unknown key (known here: added, removed)");
-    if (!kv.second.IsSequence())
-      throw ConfigError(where(name, kv.second.Mark()) + ": " + key + ": expected a list");
-    for (size_t i = 0; i < kv.second.size(); ++i) {
-      const YAML::Node& item = kv.second[i];
+  YamlSection top(root, "", name);
+  for (const std::string key : {"removed", "added"}) {
+    const YAML::Node list = top.child(key);
+    if (!list)
+      continue;
+    if (!list.IsSequence())
+      top.fail(list, key, "expected a list");
+    for (size_t i = 0; i < list.size(); ++i) {
+      const YAML::Node& item = list[i];
       const std::string entry = key + "[" + std::to_string(i) + "]";
+      const std::string at = yaml_where(name, item.Mark()) + ": " + entry;
       if (!item.IsScalar())
-        throw ConfigError(where(name, item.Mark()) + ": " + entry + ": expected a string");
+        throw ConfigError(at + ": expected a string");
       if (key == "removed") {
         if (const std::string why = net::text_problem(item.Scalar(), net::kMaxStreamIdLength);
             !why.empty())
-          throw ConfigError(where(name, item.Mark()) + ": " + entry + ": stream id " + why);
+          throw ConfigError(at + ": stream id " + why);
         removed_.insert(item.Scalar());
         continue;
       }
       if (const std::string why = net::spec_problem(item.Scalar()); !why.empty())
-        throw ConfigError(where(name, item.Mark()) + ": " + entry + ": the entry " + why);
+        throw ConfigError(at + ": the entry " + why);
       // Read by the config's rules, as it was when it was added.
-      const StreamParams sp =
-          parse_stream_entry(item.Scalar(), where(name, item.Mark()) + ": " + entry, base_dir_);
+      const StreamParams sp = parse_stream_entry(item.Scalar(), at, base_dir_);
       if (!spec_of(sp.id).empty())
-        throw ConfigError(where(name, item.Mark()) + ": " + entry + ": stream '" + sp.id +
-                          "' is added twice");
+        throw ConfigError(at + ": stream '" + sp.id + "' is added twice");
       added_.emplace_back(sp.id, item.Scalar());
     }
   }
+  top.finish();
 }
 
 std::vector<StreamParams> RuntimeStreams::apply(const std::vector<StreamParams>& configured) const {

@@ -22,6 +22,12 @@ foreach(name IN LISTS MOTIONTRACK_TESTS)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
 
+# The tracker's parameter table against the shipped config and the docs.
+add_executable(test_tracker_options test_tracker_options.cpp)
+target_link_libraries(test_tracker_options PRIVATE motiontrack_track GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_tracker_options PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(test_tracker_options DISCOVERY_TIMEOUT 60)
+
 # The one tracking loop: the live and the offline path on real sequences.
 add_executable(test_replay test_replay.cpp)
 target_link_libraries(test_replay PRIVATE motiontrack_eval GTest::gtest GTest::gtest_main)
@@ -175,3 +181,8 @@ target_compile_definitions(test_security PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJE
   MOTIONTRACK_CLIENT_BIN="$<TARGET_FILE:motiontrack-client>")
 add_dependencies(test_security motiontrack-server motiontrack-client)
 gtest_discover_tests(test_security DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "dds;security" RUN_SERIAL TRUE TIMEOUT 180)
+
+# The layers: no folder includes one above it (tests/check_layers.cmake).
+add_test(NAME layers
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.cmake)
+set_tests_properties(layers PROPERTIES LABELS "unit")

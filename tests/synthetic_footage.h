@@ -17,7 +17,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "pipeline/synthetic_scene.h"
+#include "pipeline/scene/synthetic_scene.h"
 #include "tests/test_support.h"
 
 namespace motiontrack::test {

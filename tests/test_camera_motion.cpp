@@ -1,5 +1,5 @@
-#include "pipeline/binary_match.h"
-#include "pipeline/camera_motion.h"
+#include "pipeline/motion/binary_match.h"
+#include "pipeline/motion/camera_motion.h"
 
 #include <chrono>
 #include <cstring>
@@ -10,13 +10,13 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "pipeline/cpu_features.h"
-#include "pipeline/fast_corners.h"
-#include "pipeline/geometry.h"
-#include "pipeline/grey_halve.h"
-#include "pipeline/orb_descriptor_kernels.h"
-#include "pipeline/orb_features.h"
-#include "pipeline/shi_tomasi.h"
+#include "pipeline/common/cpu_features.h"
+#include "pipeline/common/geometry.h"
+#include "pipeline/motion/fast_corners.h"
+#include "pipeline/motion/grey_halve.h"
+#include "pipeline/motion/orb_descriptor_kernels.h"
+#include "pipeline/motion/orb_features.h"
+#include "pipeline/motion/shi_tomasi.h"
 #include "tests/synthetic_footage.h"
 
 namespace motiontrack {

@@ -370,12 +370,12 @@ TEST(Config, RefusesInvalidYaml) {
 // yaml-cpp's LoadAll loops for ever on this 50-byte text (found by fuzzing).
 TEST(Config, TheSecondDocumentCheckReadsMarkersAndEndsOnTextThatHangsLoadAll) {
   EXPECT_FALSE(
-      net::holds_a_second_yaml_document(",web:\n web:\n  port: 1\n  port: 2 port: 1\n  port: 2\n"));
-  EXPECT_FALSE(net::holds_a_second_yaml_document("---\nstreams: []\n...\n# done\n"));
-  EXPECT_FALSE(net::holds_a_second_yaml_document("a: |\n  ---not a marker\n"));
-  EXPECT_TRUE(net::holds_a_second_yaml_document("a: 1\n---\nb: 2\n"));
-  EXPECT_TRUE(net::holds_a_second_yaml_document("--- a\n--- b\n"));
-  EXPECT_TRUE(net::holds_a_second_yaml_document("a: 1\n...\nb: 2\n"));
+      holds_a_second_yaml_document(",web:\n web:\n  port: 1\n  port: 2 port: 1\n  port: 2\n"));
+  EXPECT_FALSE(holds_a_second_yaml_document("---\nstreams: []\n...\n# done\n"));
+  EXPECT_FALSE(holds_a_second_yaml_document("a: |\n  ---not a marker\n"));
+  EXPECT_TRUE(holds_a_second_yaml_document("a: 1\n---\nb: 2\n"));
+  EXPECT_TRUE(holds_a_second_yaml_document("--- a\n--- b\n"));
+  EXPECT_TRUE(holds_a_second_yaml_document("a: 1\n...\nb: 2\n"));
 }
 
 // A second YAML document would be ignored without a word, in a config file

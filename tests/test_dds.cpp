@@ -9,6 +9,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <set>
+#include <sstream>
 #include <thread>
 
 #include <opencv2/videoio.hpp>
@@ -25,6 +27,7 @@
 #include <sanitizer/lsan_interface.h>
 #endif
 
+#include "client/track_formats.h"
 #include "net/client.h"
 #include "net/command_server.h"
 #include "net/heap_use.h"
@@ -32,13 +35,13 @@
 #include "net/participant.h"
 #include "net/publisher.h"
 #include "net/topics.h"
+#include "net/track_json.h"
 #include "net/wire_convert.h"
 #include "pipeline/eval/sequence.h"
 #include "pipeline/live/live_pipeline.h"
 #include "server/config.h"
 #include "server/dds_bridge.h"
 #include "server/server.h"
-#include "server/track_formats.h"
 #include "test_support.h"
 
 namespace motiontrack {
@@ -874,6 +877,42 @@ TEST(Dds, ClientUsageErrorsExitWithTwo) {
   const int help =
       std::system((std::string(MOTIONTRACK_CLIENT_BIN) + " --help > /dev/null").c_str());
   EXPECT_EQ(WEXITSTATUS(help), 0);
+}
+
+// `streams --json` writes each stream's status in the gateway's encoding,
+// one object a line: the same keys as the WebSocket's status list.
+TEST(Dds, TheClientListsStreamsAsJsonInTheGatewaysEncoding) {
+  const std::string id = unique("streams-json");
+  InProcessServer server({synthetic(id, 300, true)}, {});
+  server.pipeline->start();
+  ASSERT_TRUE(wait_for([&] { return server.pipeline->status()[0].processed > 5; }, 20));
+  const std::string cmd = std::string(MOTIONTRACK_CLIENT_BIN) + " --timeout 10 streams --json";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string out;
+  char buf[4096];
+  for (size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;)
+    out.append(buf, n);
+  ASSERT_EQ(::pclose(p), 0) << out;
+  std::set<std::string> keys;
+  const nlohmann::json blank = net::status_to_json(net::StatusData{});
+  for (const auto& [k, v] : blank.items())
+    keys.insert(k);
+  bool found = false;
+  std::istringstream lines(out);
+  for (std::string line; std::getline(lines, line);) {
+    const auto j = nlohmann::json::parse(line);
+    std::set<std::string> got;
+    for (const auto& [k, v] : j.items())
+      got.insert(k);
+    EXPECT_EQ(got, keys) << line;
+    if (j["id"] == id) {
+      found = true;
+      EXPECT_EQ(j["kind"], "synthetic") << line;
+      EXPECT_EQ(j["uri"], "synthetic") << line;
+    }
+  }
+  EXPECT_TRUE(found) << out;
 }
 
 // Waiting for frames that do not come sleeps; it does not spin a core.

@@ -1,4 +1,4 @@
-#include "pipeline/detector.h"
+#include "pipeline/detect/detector.h"
 
 #include <filesystem>
 #include <fstream>
@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "pipeline/eval/sequence.h"
-#include "pipeline/synthetic_scene.h"
+#include "pipeline/scene/synthetic_scene.h"
 #include "tests/synthetic_footage.h"
 #include "tests/test_support.h"
 

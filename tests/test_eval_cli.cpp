@@ -3,14 +3,17 @@
 // binary, checking its JSON.
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "pipeline/eval/sequence.h"
+#include "pipeline/track/tracker_options.h"
 #include "tests/synthetic_footage.h"
 #include "tests/test_support.h"
 
@@ -22,6 +25,18 @@ namespace fs = std::filesystem;
 int run(const std::string& args) {
   const std::string cmd = std::string(MOTIONTRACK_EVAL_BIN) + " " + args + " -q > /dev/null 2>&1";
   return std::system(cmd.c_str());
+}
+
+// What the binary printed (stdout and stderr) and its exit status.
+std::pair<std::string, int> output_of(const std::string& args) {
+  const std::string cmd = std::string(MOTIONTRACK_EVAL_BIN) + " " + args + " 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  for (size_t n; p && (n = std::fread(buf, 1, sizeof buf, p)) > 0;)
+    out.append(buf, n);
+  const int status = p ? ::pclose(p) : -1;
+  return {out, status};
 }
 
 nlohmann::json read_json(const fs::path& file) {
@@ -103,6 +118,55 @@ TEST(EvalCli, BadArgumentsAreRefused) {
   EXPECT_NE(run("--detector yolo"), 0);
   EXPECT_NE(run("/nonexistent/folder"), 0);
   EXPECT_NE(run("--detector nanotrack-v2 --models /nonexistent --synthetic-frames 10"), 0);
+}
+
+// Every parameter of the table is an option of the evaluator, with the
+// table's range (the variant switches are --variants' business).
+TEST(EvalCli, TheHelpListsEveryParameterOfTheTableWithItsRange) {
+  const auto [help, status] = output_of("--help");
+  ASSERT_EQ(status, 0) << help;
+  for (const TrackerOption& o : tracker_options()) {
+    const std::string flag = o.flag;
+    if (flag.empty())
+      continue;
+    const std::string first = flag.substr(0, flag.find(','));
+    EXPECT_NE(help.find(first), std::string::npos) << first << " is not in --help";
+    if (o.is_switch())
+      continue;
+    std::ostringstream range;
+    range << "[" << o.lo << " - " << o.hi << "]";
+    const size_t at = help.find(first);
+    EXPECT_NE(help.find(range.str(), at), std::string::npos)
+        << first << ": its range " << range.str() << " is not in --help";
+  }
+}
+
+// --config reads a server config's tracker: section as the server does;
+// an option given beside it overrides the file, wherever it stands.
+TEST(EvalCli, AConfigsTrackerSectionIsReadAndOptionsOverrideIt) {
+  const fs::path dir = motiontrack::test::scratch_dir();
+  const fs::path cfg = dir / "eval-config.yaml", bad = dir / "eval-config-bad.yaml",
+                 out = dir / "eval-config.json";
+  std::ofstream(cfg)
+      << "server:\n  name: x\ntracker:\n  theta_d: 0.2\n  kalman:\n    r_pos: 0.05\n";
+  std::ofstream(bad) << "tracker:\n  theta_d: 1.5\n";
+  const std::string job =
+      "--detector ncc --synthetic-frames 12 --variants full -q --json " + out.string();
+  ASSERT_EQ(output_of("--config " + cfg.string() + " " + job).second, 0);
+  EXPECT_DOUBLE_EQ(read_json(out)["parameters"]["tracker.theta_d"].get<double>(), 0.2);
+  EXPECT_DOUBLE_EQ(read_json(out)["parameters"]["tracker.kalman.r_pos"].get<double>(), 0.05);
+  for (const std::string& order :
+       {"--config " + cfg.string() + " --theta-d 0.3", "--theta-d 0.3 --config " + cfg.string()}) {
+    ASSERT_EQ(output_of(order + " " + job).second, 0) << order;
+    const auto p = read_json(out)["parameters"];
+    EXPECT_DOUBLE_EQ(p["tracker.theta_d"].get<double>(), 0.3) << order;
+    EXPECT_DOUBLE_EQ(p["tracker.kalman.r_pos"].get<double>(), 0.05) << order;
+  }
+  const auto [refused, status] = output_of("--config " + bad.string() + " " + job);
+  EXPECT_NE(status, 0);
+  EXPECT_NE(refused.find(bad.string() + ":2:12: tracker.theta_d: 1.5 is out of range [0, 1]"),
+            std::string::npos)
+      << refused;
 }
 
 } // namespace

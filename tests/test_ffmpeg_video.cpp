@@ -1,4 +1,4 @@
-// FfmpegVideo (pipeline/live/ffmpeg_video.h): files read by FFmpeg's
+// FfmpegVideo (pipeline/live/sources/ffmpeg_video.h): files read by FFmpeg's
 // libraries directly give OpenCV's frames bit for bit, each frame comes out
 // with its own packet (no frames held back by decoder threads), and what is
 // not a readable video is refused with its name.
@@ -20,14 +20,14 @@
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
 
-#include "pipeline/buffer_pool.h"
-#include "pipeline/live/ffmpeg_video.h"
+#include "pipeline/common/buffer_pool.h"
+#include "pipeline/live/sources/ffmpeg_video.h"
 
 extern "C" {
 #include <libavformat/avformat.h>
 #include <libavutil/display.h>
 }
-#include "pipeline/synthetic_scene.h"
+#include "pipeline/scene/synthetic_scene.h"
 #include "tests/test_support.h"
 
 namespace {

@@ -1,4 +1,4 @@
-#include "pipeline/geometry.h"
+#include "pipeline/common/geometry.h"
 
 #include <cmath>
 #include <vector>
@@ -7,9 +7,9 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "pipeline/crop.h"
-#include "pipeline/homography_fit.h"
-#include "pipeline/score_window.h"
+#include "pipeline/detect/crop.h"
+#include "pipeline/detect/score_window.h"
+#include "pipeline/motion/homography_fit.h"
 
 namespace motiontrack {
 namespace {

@@ -1,4 +1,4 @@
-#include "pipeline/kalman_filter.h"
+#include "pipeline/track/kalman_filter.h"
 
 #include <random>
 

@@ -20,8 +20,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
-#include "pipeline/live/image_header.h"
 #include "pipeline/live/live_pipeline.h"
+#include "pipeline/live/sources/image_header.h"
 #include "pipeline/live/stream_capture.h"
 #include "tests/synthetic_footage.h"
 #include "tests/test_support.h"
@@ -922,7 +922,7 @@ TEST(LivePipeline, RefusesTooManyStreamsOrTargetsAtStart) {
                std::invalid_argument);
 }
 
-// The capture reads frames into a pool's buffers (pipeline/buffer_pool.h):
+// The capture reads frames into a pool's buffers (pipeline/common/buffer_pool.h):
 // a buffer is used again only once nobody else holds it.
 TEST(BufferPool, UsesABufferAgainOnlyOnceNobodyElseHoldsIt) {
   BufferPool pool(4);

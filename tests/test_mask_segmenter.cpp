@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include "pipeline/downscale.h"
-#include "pipeline/mask_segmenter.h"
+#include "pipeline/common/downscale.h"
+#include "pipeline/mask/mask_segmenter.h"
 #include "server/dds_bridge.h"
 
 namespace motiontrack {

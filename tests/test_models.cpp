@@ -11,9 +11,9 @@
 #include <gtest/gtest.h>
 #include <openssl/evp.h>
 
-#include "pipeline/detector.h"
-#include "pipeline/model_files.h"
-#include "pipeline/onnx/clip_rewrite.h"
+#include "pipeline/detect/detector.h"
+#include "pipeline/detect/model_files.h"
+#include "pipeline/detect/onnx/clip_rewrite.h"
 
 #ifndef MOTIONTRACK_SOURCE_DIR
 #error "MOTIONTRACK_SOURCE_DIR must be defined"

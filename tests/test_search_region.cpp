@@ -1,4 +1,4 @@
-#include "pipeline/search_region.h"
+#include "pipeline/detect/search_region.h"
 
 #include <gtest/gtest.h>
 

@@ -1,10 +1,10 @@
-#include "pipeline/stream_tracker.h"
+#include "pipeline/track/stream_tracker.h"
 
 #include <set>
 
 #include <gtest/gtest.h>
 
-#include "pipeline/synthetic_scene.h"
+#include "pipeline/scene/synthetic_scene.h"
 
 namespace motiontrack {
 namespace {

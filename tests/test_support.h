@@ -13,8 +13,8 @@
 
 #include <gtest/gtest.h>
 
-#include "pipeline/data_paths.h"
-#include "pipeline/model_files.h"
+#include "pipeline/common/data_paths.h"
+#include "pipeline/detect/model_files.h"
 
 namespace motiontrack::test {
 

@@ -13,15 +13,15 @@
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "pipeline/cpu_features.h"
-#include "pipeline/detector.h"
+#include "pipeline/common/cpu_features.h"
+#include "pipeline/detect/detector.h"
+#include "pipeline/detect/model_files.h"
+#include "pipeline/detect/onnx/host_ops.h"
+#include "pipeline/detect/onnx/matmul_kernels.h"
+#include "pipeline/detect/onnx/onnx_graph.h"
+#include "pipeline/detect/onnx/protobuf_wire.h"
+#include "pipeline/detect/onnx/xnnpack_program.h"
 #include "pipeline/eval/sequence.h"
-#include "pipeline/model_files.h"
-#include "pipeline/onnx/host_ops.h"
-#include "pipeline/onnx/matmul_kernels.h"
-#include "pipeline/onnx/onnx_graph.h"
-#include "pipeline/onnx/protobuf_wire.h"
-#include "pipeline/onnx/xnnpack_program.h"
 #include "tests/synthetic_footage.h"
 #include "tests/test_support.h"
 

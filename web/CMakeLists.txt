@@ -1,6 +1,6 @@
 # motiontrack_web: the browser gateway (a DDS client through motiontrack_net,
 # HTTP and WebSocket through civetweb) and its executable. Depends on net/
-# only.
+# and on pipeline/common for the strict YAML reader only.
 add_library(motiontrack_web
   connection_limit.cpp
   gateway.cpp
@@ -11,13 +11,9 @@ add_library(motiontrack_web
   static_files.cpp
   viewer.cpp)
 target_link_libraries(motiontrack_web
-  PUBLIC motiontrack_net nlohmann_json::nlohmann_json
+  PUBLIC motiontrack_net motiontrack_common nlohmann_json::nlohmann_json
   PRIVATE motiontrack_civetweb yaml-cpp Threads::Threads)
 target_compile_definitions(motiontrack_web PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(motiontrack-web main.cpp)
 target_link_libraries(motiontrack-web PRIVATE motiontrack_web CLI11::CLI11 spdlog::spdlog)
-
-# The viewer load of the web benchmark (scripts/benchmark-web.sh).
-add_executable(motiontrack-web-load load_viewers.cpp)
-target_link_libraries(motiontrack-web-load PRIVATE motiontrack_web motiontrack_civetweb CLI11::CLI11)

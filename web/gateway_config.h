@@ -9,13 +9,13 @@
 #include <string>
 
 #include "net/net_types.h"
+#include "pipeline/common/yaml_section.h"
 
 namespace motiontrack::web {
 
-class GatewayConfigError : public std::runtime_error {
-public:
-  using std::runtime_error::runtime_error;
-};
+// The strict reader's refusal (pipeline/common/yaml_section.h), as every
+// config's.
+using GatewayConfigError = ConfigError;
 
 struct GatewayConfig {
   std::string file; // where it was read from ("" for the built-in defaults)

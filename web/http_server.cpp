@@ -14,6 +14,7 @@
 #include <civetweb.h>
 #include <nlohmann/json.hpp>
 
+#include "net/track_json.h"
 #include "web/json_codec.h"
 #include "web/requests.h"
 #include "web/static_files.h"
@@ -474,7 +475,7 @@ int HttpServer::gateway_info(const Request& q) {
 int HttpServer::list_streams(const Request& q) {
   json list = json::array();
   for (const auto& s : gateway_.streams())
-    list.push_back(to_json(s));
+    list.push_back(net::status_to_json(s));
   return send_json(q.conn, 200, {{"streams", std::move(list)}});
 }
 
@@ -517,7 +518,7 @@ int HttpServer::list_tracks(const Request& q) {
     return refused;
   json tracks = json::array();
   for (const auto& t : r.targets)
-    tracks.push_back(to_json(t));
+    tracks.push_back(net::track_to_json(t));
   return send_json(q.conn, 200,
                    {{"ok", true}, {"stream", q.stream}, {"tracks", std::move(tracks)}});
 }

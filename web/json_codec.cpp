@@ -1,5 +1,7 @@
 #include "web/json_codec.h"
 
+#include "net/track_json.h"
+
 #include <chrono>
 
 namespace motiontrack::web {
@@ -18,48 +20,10 @@ double wall_ms_of_steady(int64_t steady_ns) {
   return wall_now - age_ms;
 }
 
-namespace {
-nlohmann::json box(const net::BoxF& b) {
-  return {b.x, b.y, b.w, b.h};
-}
-} // namespace
-
-nlohmann::json to_json(const net::StatusData& s) {
-  return {{"id", s.stream_id},
-          {"uri", s.uri},
-          {"kind", s.kind},
-          {"width", s.width},
-          {"height", s.height},
-          {"fps", s.fps},
-          {"measured_fps", s.measured_fps},
-          {"state", s.state},
-          {"captured", s.captured},
-          {"processed", s.processed},
-          {"dropped", s.dropped},
-          {"skipped", s.skipped},
-          {"reconnects", s.reconnects},
-          {"targets", s.targets},
-          {"last_error", s.last_error}};
-}
-
-nlohmann::json to_json(const net::TrackData& t) {
-  nlohmann::json j = {{"id", t.track_id},
-                      {"label", t.label},
-                      {"state", net::to_string(t.state)},
-                      {"confidence", t.confidence},
-                      {"box", box(t.box)},
-                      {"velocity", {t.vx, t.vy}},
-                      {"predicted", box(t.predicted)},
-                      {"search", box(t.search_region)}};
-  if (!t.mask_counts.empty())
-    j["mask"] = {{"w", t.mask_width}, {"h", t.mask_height}, {"counts", t.mask_counts}};
-  return j;
-}
-
 std::string tracks_message(const net::FrameData& f) {
   nlohmann::json tracks = nlohmann::json::array();
   for (const auto& t : f.tracks)
-    tracks.push_back(to_json(t));
+    tracks.push_back(net::track_to_json(t));
   const nlohmann::json j = {{"type", "tracks"},
                             {"stream", f.stream_id},
                             {"seq", f.frame_seq},
@@ -99,7 +63,7 @@ std::string preview_message(const net::PreviewData& p) {
 std::string status_message(const std::vector<net::StatusData>& streams) {
   nlohmann::json list = nlohmann::json::array();
   for (const auto& s : streams)
-    list.push_back(to_json(s));
+    list.push_back(net::status_to_json(s));
   return nlohmann::json{{"type", "status"}, {"streams", std::move(list)}}.dump();
 }
 

@@ -22,10 +22,9 @@ namespace motiontrack::web {
 double wall_ms_of_steady(int64_t steady_ns);
 double wall_ms_now();
 
-nlohmann::json to_json(const net::StatusData& s);
-nlohmann::json to_json(const net::TrackData& t);
 // {"type":"tracks", "stream", "seq", "capture_ms", "publish_ms",
-//  "gateway_ms", "width", "height", "tracks":[...], "ended":[...]}
+//  "gateway_ms", "width", "height", "tracks":[...], "ended":[...]}, each
+// track in the one encoding of net/track_json.h.
 std::string tracks_message(const net::FrameData& f);
 // A binary message: a 4-byte little-endian header length, the JSON header
 // {"type":"preview", "stream", "seq", "capture_ms", "publish_ms",

@@ -11,9 +11,9 @@
 
 #include <opencv2/core.hpp>
 
-#include "pipeline/detector.h"
-#include "pipeline/geometry.h"
-#include "pipeline/stream_tracker.h"
+#include "pipeline/common/geometry.h"
+#include "pipeline/detect/detector.h"
+#include "pipeline/track/stream_tracker.h"
 
 namespace motiontrack::eval {
 

@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/detector.h"
+#include "pipeline/detect/detector.h"
 #include "pipeline/eval/sequence.h"
-#include "pipeline/stream_tracker.h"
+#include "pipeline/track/stream_tracker.h"
 
 namespace motiontrack::eval {
 

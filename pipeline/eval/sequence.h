@@ -15,7 +15,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "pipeline/geometry.h"
+#include "pipeline/common/geometry.h"
 
 namespace motiontrack::eval {
 
@@ -59,7 +59,7 @@ std::vector<MotRecord> read_mot_file(const std::string& path);
 // evaluators (TrackEval, py-motmetrics) read it. frame is 1-based.
 std::string mot_line(int frame, int id, const Box& b, double confidence);
 
-// A synthetic sequence (see pipeline/synthetic_scene.h), frames rendered
+// A synthetic sequence (see pipeline/scene/synthetic_scene.h), frames rendered
 // into `cache_dir`, so that the evaluator's main job needs no data.
 Sequence synthetic_sequence(const std::string& cache_dir, int targets, int frames, unsigned seed);
 

@@ -7,13 +7,15 @@
 #include <set>
 #include <stdexcept>
 
-#include "pipeline/live/detection_worker.h"
-#include "pipeline/live/flow_stage.h"
-#include "pipeline/live/homography_stage.h"
 #include "pipeline/live/live_stream.h"
-#include "pipeline/live/prediction_stage.h"
-#include "pipeline/live/publish_stage.h"
-#include "pipeline/live/update_stage.h"
+#include "pipeline/live/stages/capture_handover.h"
+#include "pipeline/live/stages/detection_worker.h"
+#include "pipeline/live/stages/flow_stage.h"
+#include "pipeline/live/stages/homography_stage.h"
+#include "pipeline/live/stages/prediction_stage.h"
+#include "pipeline/live/stages/publish_stage.h"
+#include "pipeline/live/stages/update_stage.h"
+#include "pipeline/live/target_places.h"
 
 namespace motiontrack {
 
@@ -86,6 +88,7 @@ using live::StreamList;
 struct LivePipeline::Impl : live::PipelineContext {
   std::vector<std::unique_ptr<Detector>> worker_detectors; // one per worker, that worker's only
   std::vector<live::DetectionWorker> workers;
+  live::CaptureHandover handover{*this};
   live::FlowStage flow{*this};
   live::HomographyStage homography{*this};
   live::PredictionStage prediction{*this};
@@ -107,15 +110,7 @@ struct LivePipeline::Impl : live::PipelineContext {
         s.last_error = error;
     }
     const StreamStatus status = status_of(s);
-    for (auto& sink : sinks) {
-      try {
-        sink->on_status(status);
-      } catch (const std::exception& e) {
-        faults.record("sink " + sink->name(), e.what());
-      } catch (...) {
-        faults.record("sink " + sink->name(), "an exception that is not a std::exception");
-      }
-    }
+    tell_sinks([&](TrackSink& sink) { sink.on_status(status); });
   }
 
   StreamStatus status_of(const LiveStream& s) const {
@@ -181,7 +176,7 @@ struct LivePipeline::Impl : live::PipelineContext {
 
   void make_capture(LiveStream& s) {
     s.capture = std::make_unique<StreamCapture>(
-        s.params, [this, &s](CapturedFrame&& f) { deliver(s, std::move(f)); },
+        s.params, [this, &s](CapturedFrame&& f) { handover.deliver(s, std::move(f)); },
         [this, &s](StreamState st, const std::string& err) {
           set_state(s, st, err);
           flow_bell.ring(); // a finished capture lets the flow stage drain the stream
@@ -214,15 +209,7 @@ struct LivePipeline::Impl : live::PipelineContext {
       reply = std::move(s.removal_reply);
     }
     total_targets.fetch_sub(s.target_count.load(), std::memory_order_relaxed);
-    for (auto& sink : sinks) {
-      try {
-        sink->on_stream_removed(s.params.id);
-      } catch (const std::exception& e) {
-        faults.record("sink " + sink->name(), e.what());
-      } catch (...) {
-        faults.record("sink " + sink->name(), "an exception that is not a std::exception");
-      }
-    }
+    tell_sinks([&](TrackSink& sink) { sink.on_stream_removed(s.params.id); });
     if (reply)
       reply->set_value(AddTargetResult{true, 0, {}});
   }
@@ -233,35 +220,6 @@ struct LivePipeline::Impl : live::PipelineContext {
     predict_bell.ring();
     update_bell.ring();
     publish_bell.ring();
-  }
-
-  // ---- decode (capture threads) ----
-  void deliver(LiveStream& s, CapturedFrame&& f) {
-    s.n_captured.fetch_add(1, std::memory_order_relaxed);
-    s.stage_time[int(Stage::Decode)].record_ns(f.decode_ns);
-    auto p = std::make_unique<FramePacket>();
-    p->frame = std::move(f);
-    if (s.use_slot) {
-      // Never block a live source: the newest frame replaces an untaken one.
-      if (s.slot.put(std::move(p)))
-        s.n_dropped.fetch_add(1, std::memory_order_relaxed);
-    } else if (s.live) {
-      // DropPolicy::Queue: never block either; a full queue drops this frame.
-      if (!s.captured.try_push(p)) {
-        s.n_dropped.fetch_add(1, std::memory_order_relaxed);
-        return;
-      }
-    } else {
-      // Recorded: wait for room (backpressure), so nothing is dropped.
-      while (!s.captured.try_push(p)) {
-        const uint32_t seen = s.room_for_capture.epoch();
-        if (stopping.load(std::memory_order_relaxed))
-          return;
-        if (!s.captured.has_room())
-          s.room_for_capture.wait(seen);
-      }
-    }
-    flow_bell.ring();
   }
 };
 
@@ -285,17 +243,7 @@ LivePipeline::LivePipeline(const LivePipelineParams& params, const TrackerParams
       params.workers > 0 ? params.workers : int(std::max(1u, std::thread::hardware_concurrency()));
   for (int i = 0; i < workers; ++i) {
     m.worker_detectors.push_back(make_detector(detector));
-    // A network's first inference allocates its layers and is several times
-    // slower than the rest: pay for it here, not on a live stream's first
-    // frames (which would otherwise be dropped while it runs).
-    const DetectorFrame grey = DetectorFrame::from(cv::Mat(240, 320, CV_8UC3, cv::Scalar(128)));
-    Detector& d = *m.worker_detectors.back();
-    const auto tmpl = d.make_template(grey, Box{140, 100, 40, 40});
-    SearchRequest q;
-    q.centre = q.window_centre = {160, 120};
-    q.prior = {40, 40};
-    q.crop_side = d.standard_crop_side(q.prior);
-    d.detect(grey, *tmpl, q);
+    live::DetectionWorker::open(*m.worker_detectors.back());
   }
   m.template_detector = make_detector(detector);
   StreamList list;
@@ -435,17 +383,16 @@ std::future<AddTargetResult> LivePipeline::add_target(const std::string& stream,
     return refuse(frame_refusal(box, W, H));
   if (s.update_done.load(std::memory_order_acquire))
     return refuse("stream '" + stream + "' has ended");
-  if (s.target_count.fetch_add(1) >= m.params.max_targets_per_stream) {
-    s.target_count.fetch_sub(1);
-    return refuse("stream '" + stream + "' already has " +
-                  std::to_string(m.params.max_targets_per_stream) + " targets (the limit)");
-  }
-  if (m.total_targets.fetch_add(1) >= m.params.max_targets) {
-    m.total_targets.fetch_sub(1);
-    s.target_count.fetch_sub(1);
-    return refuse("the server already has " + std::to_string(m.params.max_targets) +
-                  " targets (the limit)");
-  }
+  live::TargetPlaces::Full full{};
+  std::optional<live::TargetPlaces> place =
+      live::TargetPlaces::claim(s.target_count, m.params.max_targets_per_stream, m.total_targets,
+                                m.params.max_targets, 1, full);
+  if (!place)
+    return refuse(full == live::TargetPlaces::Full::Stream
+                      ? "stream '" + stream + "' already has " +
+                            std::to_string(m.params.max_targets_per_stream) + " targets (the limit)"
+                      : "the server already has " + std::to_string(m.params.max_targets) +
+                            " targets (the limit)");
   Command c;
   c.kind = Command::Kind::Add;
   c.box = *clipped;
@@ -453,6 +400,7 @@ std::future<AddTargetResult> LivePipeline::add_target(const std::string& stream,
   c.reply = std::make_shared<std::promise<AddTargetResult>>();
   auto f = c.reply->get_future();
   s.commands.enqueue(std::move(c));
+  place->keep(); // the update stage gives it back if the target does not start
   m.update_bell.ring();
   return f;
 }

@@ -45,11 +45,11 @@
 #include <thread>
 #include <vector>
 
-#include "pipeline/detector.h"
+#include "pipeline/detect/detector.h"
 #include "pipeline/live/fault_log.h"
 #include "pipeline/live/latency_histogram.h"
 #include "pipeline/live/live_types.h"
-#include "pipeline/stream_tracker.h"
+#include "pipeline/track/stream_tracker.h"
 
 namespace motiontrack {
 

@@ -22,8 +22,8 @@
 #include "pipeline/live/live_pipeline.h"
 #include "pipeline/live/spsc_ring.h"
 #include "pipeline/live/stream_capture.h"
-#include "pipeline/stream_motion.h"
-#include "pipeline/stream_tracker.h"
+#include "pipeline/motion/stream_motion.h"
+#include "pipeline/track/stream_tracker.h"
 
 namespace motiontrack::live {
 
@@ -150,6 +150,19 @@ struct PipelineContext {
   }
   std::vector<std::shared_ptr<TrackSink>> sinks;
   FaultLog faults; // sinks, detector calls and masks that threw
+  // Each sink told by `call(sink)`: one that throws is recorded as a fault
+  // and must not keep the others from being told.
+  template <typename Call> void tell_sinks(const Call& call) {
+    for (auto& sink : sinks) {
+      try {
+        call(*sink);
+      } catch (const std::exception& e) {
+        faults.record("sink " + sink->name(), e.what());
+      } catch (...) {
+        faults.record("sink " + sink->name(), "an exception that is not a std::exception");
+      }
+    }
+  }
   // Marks a stream failed and stops its capture (the update stage calls it
   // when its faults never stop); the stream drains and ends alone.
   std::function<void(LiveStream&, const std::string& why)> fail_stream;

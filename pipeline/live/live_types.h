@@ -12,12 +12,12 @@
 
 #include <opencv2/core.hpp>
 
-#include "pipeline/camera_motion.h"
-#include "pipeline/detector.h"
-#include "pipeline/geometry.h"
-#include "pipeline/mask_segmenter.h"
-#include "pipeline/live/frame_source.h"
-#include "pipeline/stream_tracker.h"
+#include "pipeline/common/geometry.h"
+#include "pipeline/detect/detector.h"
+#include "pipeline/live/sources/frame_source.h"
+#include "pipeline/mask/mask_segmenter.h"
+#include "pipeline/motion/camera_motion.h"
+#include "pipeline/track/stream_tracker.h"
 
 namespace motiontrack {
 
@@ -44,7 +44,7 @@ struct StreamParams {
   ReconnectParams reconnect;
   std::vector<InitialTarget> targets; // added on the stream's first frame
   // Per-target masks: the detector's own, or segmented inside the box
-  // (pipeline/mask_segmenter.h, by mask_method), computed by the detection
+  // (pipeline/mask/mask_segmenter.h, by mask_method), computed by the detection
   // workers.
   bool masks = false;
   MaskMethod mask_method = MaskMethod::Colour;

@@ -19,15 +19,15 @@
 #include <string>
 #include <thread>
 
-#include "pipeline/buffer_pool.h"
-#include "pipeline/live/frame_source.h"
+#include "pipeline/common/buffer_pool.h"
 #include "pipeline/live/live_types.h"
+#include "pipeline/live/sources/frame_source.h"
 
 namespace motiontrack {
 
 class StreamCapture {
 public:
-  // Frames read into pooled buffers (pipeline/buffer_pool.h): enough for
+  // Frames read into pooled buffers (pipeline/common/buffer_pool.h): enough for
   // every frame a stream has in flight (two per queue between stages, one in
   // each stage, the publisher's and the preview's); beyond it frames are new.
   static constexpr size_t kPooledFrames = 16;

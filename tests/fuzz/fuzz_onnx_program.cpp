@@ -7,9 +7,9 @@
 #include <cstdint>
 #include <string_view>
 
-#include "pipeline/onnx/onnx_graph.h"
-#include "pipeline/onnx/protobuf_wire.h"
-#include "pipeline/onnx/xnnpack_program.h"
+#include "pipeline/detect/onnx/onnx_graph.h"
+#include "pipeline/detect/onnx/protobuf_wire.h"
+#include "pipeline/detect/onnx/xnnpack_program.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace motiontrack;

@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "pipeline/onnx/clip_rewrite.h"
+#include "pipeline/detect/onnx/clip_rewrite.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {

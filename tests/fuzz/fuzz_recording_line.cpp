@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "server/track_formats.h"
+#include "client/track_formats.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   nlohmann::json j;

@@ -1,5 +1,5 @@
 // libFuzzer target: a video file read by FfmpegVideo (files and RTSP,
-// pipeline/live/ffmpeg_video.h). FFmpeg's demuxers and decoders are fuzzed
+// pipeline/live/sources/ffmpeg_video.h). FFmpeg's demuxers and decoders are fuzzed
 // upstream; this drives our side of them on any bytes: open (probe, the
 // frame-size bound), reading to the end or to the first error, and a
 // rewind. Nothing may crash, hang or grow without bound.
@@ -10,7 +10,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "pipeline/live/ffmpeg_video.h"
+#include "pipeline/live/sources/ffmpeg_video.h"
 #include "tests/fuzz/scratch_file.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -1,5 +1,5 @@
 // Drawing a frame's tracks over its picture. Pure functions of the data
-// the gateway sends (see web/json_codec.h); coordinates arrive in source
+// the gateway sends (see net/track_json.h); coordinates arrive in source
 // pixels and are scaled to the canvas here.
 
 const PALETTE = [
@@ -14,10 +14,10 @@ export function trackColor(id) {
 
 const rgb = (c, a = 1) => `rgba(${c[0]}, ${c[1]}, ${c[2]}, ${a})`;
 
-// COCO-style RLE (column-major counts of alternating 0 and 1 over a w×h
-// grid, zeros first) into an RGBA image of the mask in `color`.
+// COCO-style RLE (column-major counts of alternating 0 and 1 over a
+// width × height grid, zeros first) into an RGBA image of the mask in `color`.
 export function decodeMask(mask, color, alpha = 110) {
-  const { w, h, counts } = mask;
+  const { width: w, height: h, counts } = mask;
   const img = new ImageData(w, h);
   let pos = 0;
   let on = false;
@@ -73,7 +73,7 @@ export function drawTracks(ctx, frame, scale, opts) {
     const box = opts.ahead ? extrapolated(t.box, t.velocity, opts.ahead) : t.box;
     const [x, y, w, h] = box.map((v) => v * scale);
     if (opts.search) {
-      const s = t.search.map((v) => v * scale);
+      const s = t.search_region.map((v) => v * scale);
       ctx.setLineDash([6, 4]);
       ctx.lineWidth = 1;
       ctx.strokeStyle = rgb(color, 0.6);
@@ -88,7 +88,7 @@ export function drawTracks(ctx, frame, scale, opts) {
       ctx.strokeRect(p[0], p[1], p[2], p[3]);
       ctx.setLineDash([]);
     }
-    if (opts.masks && t.mask && t.mask.w > 0 && t.mask.h > 0) {
+    if (opts.masks && t.mask && t.mask.width > 0 && t.mask.height > 0) {
       ctx.imageSmoothingEnabled = false;
       ctx.drawImage(maskCanvas(t), x, y, w, h);
     }

@@ -55,7 +55,7 @@ const quantile = (v, q) => {
 };
 
 async function load(stack, viewers, seconds) {
-  const { stdout } = await run(join(build, 'web/motiontrack-web-load'), [
+  const { stdout } = await run(join(build, 'tools/motiontrack-web-load'), [
     '--port', String(stack.port), '--stream', stack.stream, '-n', String(viewers), '--seconds', String(seconds),
     '--warmup', '3', '--metrics-port', String(stack.metricsPort),
     '--pid', String(stack.gateway.pid), '--pid', String(stack.server.pid)], { env: env(), timeout: (seconds + 60) * 1000 });

@@ -38,7 +38,7 @@ test('masks are decoded from COCO RLE, column-major, zeros first (as the server 
   const alpha = await page.evaluate(async () => {
     const m = await import('/overlay.js');
     // 3 wide, 2 high: runs 1 off, 2 on, 3 off over (col 0: rows 0,1), (col 1: rows 0,1), ...
-    const img = m.decodeMask({ w: 3, h: 2, counts: [1, 2, 3] }, [255, 0, 0]);
+    const img = m.decodeMask({ width: 3, height: 2, counts: [1, 2, 3] }, [255, 0, 0]);
     return Array.from({ length: 6 }, (_, i) => img.data[i * 4 + 3]);
   });
   // On: column 0 row 1, column 1 row 0 (row-major indices 3 and 1).

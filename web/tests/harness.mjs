@@ -19,7 +19,7 @@ export function env() {
 
 // Why the browser tests cannot run here, or null when they can.
 export function missing() {
-  for (const bin of ['server/motiontrack-server', 'web/motiontrack-web', 'server/motiontrack-client'])
+  for (const bin of ['server/motiontrack-server', 'web/motiontrack-web', 'client/motiontrack-client'])
     if (!existsSync(join(build, bin))) return `${join(build, bin)} is not built`;
   if (!existsSync(chromiumPath)) return `${chromiumPath} is missing (scripts/install-deps.sh installs chromium)`;
   if (!existsSync(join(repo, 'web/node_modules/playwright-core')))
@@ -166,7 +166,7 @@ export async function launchBrowser({ executablePath = chromiumPath, under = tmp
 // A lab stack runs it on the lab's host of the gateway (stack.onHost) with
 // its DDS profile (stack.clientEnv).
 export function watch(stack, count, timeoutS = 20, stream = stack.stream) {
-  const client = [join(build, 'server/motiontrack-client'),
+  const client = [join(build, 'client/motiontrack-client'),
     '--domain', String(stack.domain), '--timeout', String(timeoutS), 'watch', stream, '--json', '-n', String(count)];
   const [cmd, ...args] = [...(stack.onHost || []), ...client];
   return new Promise((res, rej) => {

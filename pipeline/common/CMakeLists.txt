@@ -1,0 +1,15 @@
+# motiontrack_common: what every part of the core uses: boxes and homography
+# mapping, pooled image buffers, downscaling, the CPU's features, where data
+# and models are found, and the strict YAML reader of every configuration.
+add_library(motiontrack_common
+  buffer_pool.cpp
+  cpu_features.cpp
+  data_paths.cpp
+  downscale.cpp
+  geometry.cpp
+  yaml_section.cpp)
+target_link_libraries(motiontrack_common PUBLIC motiontrack_settings ${OpenCV_LIBS} Eigen3::Eigen yaml-cpp)
+target_compile_definitions(motiontrack_common PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(MOTIONTRACK_AVX2_KERNELS)
+  target_compile_definitions(motiontrack_common PRIVATE MOTIONTRACK_AVX2_KERNELS=1)
+endif()

@@ -1,0 +1,880 @@
+#include "pipeline/detect/onnx/xnnpack_program.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <functional>
+#include <limits>
+#include <set>
+
+#include <xnnpack.h>
+
+#include "pipeline/detect/onnx/host_ops.h"
+
+namespace motiontrack {
+namespace {
+
+using host::Dims;
+constexpr float kInf = std::numeric_limits<float>::infinity();
+constexpr size_t kPadFloats = XNN_EXTRA_BYTES / sizeof(float) + 1;
+// Bounds on what a model can make the program allocate: one value, and all
+// buffers together (a hostile model must not exhaust memory or time).
+// NanoTrack v2 and v3 need under 16 MiB in all. With 256 MiB a value and
+// 1 GiB in all, a 1 KB model found by the fuzzer (a 2448 x 2448 MatMul)
+// took 3.5 s of CPU under ASan; 4x what the real models need is enough.
+constexpr size_t kMaxValueElements = size_t(1) << 22; // 16 MiB of floats
+constexpr size_t kMaxTotalElements = size_t(1) << 24; // 64 MiB
+// And on the work one run asks for, in multiply-adds (an elementwise op
+// counts one per output value): memory alone does not bound time, since a
+// 1 KB model found by the fuzzer chained host MatMuls whose inner
+// dimension made one run take 9 s under ASan within the memory bounds.
+// NanoTrack's largest net (v3's search backbone) needs 61 M (the summary()
+// of each, recorded by XnnpackVersusOpenCv); 1 G is 17 times that, and
+// about 2.6 s of the naive host MatMul under ASan.
+constexpr uint64_t kMaxWork = uint64_t(1) << 30;
+
+// The element count, or kMaxValueElements + 1 when it is larger (no overflow).
+size_t bounded_elements(const Dims& d) {
+  size_t n = 1;
+  for (size_t x : d) {
+    if (x != 0 && n > kMaxValueElements / x)
+      return kMaxValueElements + 1;
+    n *= x;
+  }
+  return n;
+}
+
+xnn_status initialise() {
+  static const xnn_status status = xnn_initialize(nullptr); // thread-safe once
+  return status;
+}
+
+std::string where(const onnx::Node& n) {
+  return "node '" + n.name + "' (" + n.op_type + ")";
+}
+
+[[noreturn]] void refuse(const onnx::Node& n, const std::string& why) {
+  throw XnnpackError("XNNPACK: " + where(n) + ": " + why);
+}
+
+void check(xnn_status s, const onnx::Node* n, const char* what) {
+  if (s != xnn_status_success)
+    throw XnnpackError(std::string("XNNPACK: ") + (n ? where(*n) + ": " : "") + what +
+                       " failed (status " + std::to_string(int(s)) + ")");
+}
+
+std::string dims_text(const Dims& d) {
+  std::string s = "[";
+  for (size_t i = 0; i < d.size(); ++i) {
+    if (i > 0)
+      s += ',';
+    s += std::to_string(d[i]);
+  }
+  return s + "]";
+}
+
+// What XNNPACK sees: 4-D tensors channels-last.
+Dims physical(const Dims& d) {
+  return d.size() == 4 ? Dims{d[0], d[2], d[3], d[1]} : d;
+}
+
+// A 4-D tensor whose NCHW and NHWC orders are the same bytes.
+bool same_in_both_layouts(const Dims& d) {
+  return d.size() != 4 || d[1] == 1 || d[2] * d[3] == 1;
+}
+
+enum class Kind { Xnn, Host, Alias, Dead };
+
+struct Planned {
+  const onnx::Node* node = nullptr;
+  Kind kind = Kind::Host;
+  std::vector<std::string> inputs; // resolved through aliases; "" for omitted
+  Dims out;
+  // Per-op details worked out while planning.
+  host::ConvShape conv;
+  size_t pad_bottom = 0, pad_right = 0;
+  float lo = -kInf, hi = kInf; // Clip / Relu bounds
+  std::vector<size_t> perm;
+  std::vector<host::SliceAxis> slice;
+  size_t axis = 0;
+};
+
+struct Value {
+  Dims dims;
+  const onnx::Tensor* constant = nullptr;
+  int plain = -1, nhwc = -1; // buffer indices; rank != 4 uses plain only
+};
+
+} // namespace
+
+struct XnnpackProgram::Impl {
+  std::vector<std::vector<float>> buffers;
+  std::deque<std::vector<float>> statics; // XNNPACK reads these for the runtimes' life
+  std::map<std::string, Value, std::less<>> values;
+  std::map<std::string, std::string, std::less<>> aliases;
+  std::vector<std::function<void()>> steps;
+  std::vector<xnn_runtime_t> runtimes;
+  std::vector<std::string> inputs, outputs; // resolved names
+  std::map<std::string, std::string, std::less<>> output_alias;
+  int xnn_node_count = 0, host_step_count = 0;
+  uint64_t work = 0; // multiply-adds a run asks for (kMaxWork)
+
+  ~Impl() {
+    for (xnn_runtime_t r : runtimes)
+      xnn_delete_runtime(r);
+  }
+
+  std::string resolve(const std::string& name) const {
+    const auto it = aliases.find(name);
+    return it == aliases.end() ? name : it->second;
+  }
+
+  size_t total_elements = 0;
+
+  int new_buffer(size_t elements) {
+    total_elements += elements + kPadFloats;
+    if (elements > kMaxValueElements || total_elements > kMaxTotalElements)
+      throw XnnpackError("XNNPACK: the model needs more than " +
+                         std::to_string(kMaxTotalElements * 4 >> 20) + " MiB of tensors");
+    buffers.emplace_back(elements + kPadFloats, 0.0f);
+    return int(buffers.size() - 1);
+  }
+  float* data(int buffer) { return buffers[size_t(buffer)].data(); }
+
+  // The value in the layout asked for (rank 4: NHWC or plain NCHW), adding a
+  // conversion step the first time it is needed in the layout it lacks.
+  float* get(const std::string& name, bool nhwc) {
+    Value& v = values.at(name);
+    const size_t n = host::elements(v.dims);
+    if (v.plain < 0 && v.nhwc < 0) { // a constant used as a runtime tensor
+      if (!v.constant || !v.constant->is_float)
+        throw XnnpackError("XNNPACK: value '" + name + "' is used before it is computed");
+      v.plain = new_buffer(n);
+      std::copy(v.constant->floats.begin(), v.constant->floats.end(), data(v.plain));
+      if (v.dims.size() == 4) {
+        v.nhwc = new_buffer(n);
+        host::nchw_to_nhwc(data(v.plain), v.dims, data(v.nhwc));
+      }
+    }
+    if (v.dims.size() != 4)
+      return data(v.plain);
+    int& want = nhwc ? v.nhwc : v.plain;
+    if (want < 0) {
+      want = new_buffer(n);
+      const float* src = data(nhwc ? v.plain : v.nhwc);
+      float* dst = data(want);
+      const Dims dims = v.dims;
+      if (nhwc)
+        steps.push_back([src, dst, dims] { host::nchw_to_nhwc(src, dims, dst); });
+      else
+        steps.push_back([src, dst, dims] { host::nhwc_to_nchw(src, dims, dst); });
+      ++host_step_count;
+    }
+    return data(want);
+  }
+
+  const float* static_data(std::vector<float> d) {
+    d.resize(d.size() + kPadFloats, 0.0f);
+    statics.push_back(std::move(d));
+    return statics.back().data();
+  }
+
+  void plan(const onnx::Graph& g, std::vector<Planned>& planned);
+  void emit_host(Planned& p);
+  void emit_xnn(std::vector<Planned>& planned, size_t from, size_t to,
+                const std::map<std::string, std::set<size_t>>& consumers,
+                const std::set<std::string>& graph_outputs);
+};
+
+namespace {
+
+Dims to_dims(const std::vector<int64_t>& d, const std::string& what) {
+  Dims out;
+  for (int64_t x : d) {
+    if (x <= 0)
+      throw XnnpackError("XNNPACK: " + what + " has no fixed positive size");
+    out.push_back(size_t(x));
+  }
+  return out;
+}
+
+Dims broadcast(const onnx::Node& n, Dims a, Dims b) {
+  const size_t rank = std::max(a.size(), b.size());
+  a.insert(a.begin(), rank - a.size(), 1);
+  b.insert(b.begin(), rank - b.size(), 1);
+  Dims out(rank);
+  for (size_t i = 0; i < rank; ++i) {
+    if (a[i] != b[i] && a[i] != 1 && b[i] != 1)
+      refuse(n, "shapes " + dims_text(a) + " and " + dims_text(b) + " do not broadcast");
+    out[i] = std::max(a[i], b[i]);
+  }
+  return out;
+}
+
+// A constant's data for XNNPACK: padded with leading ones to `rank`, then
+// channels-last when 4-D.
+std::vector<float> static_layout(const onnx::Tensor& t, size_t rank, Dims& phys) {
+  Dims d = to_dims(t.dims, "a constant");
+  d.insert(d.begin(), rank - d.size(), 1);
+  phys = physical(d);
+  if (d.size() != 4)
+    return t.floats;
+  std::vector<float> out(t.floats.size());
+  host::nchw_to_nhwc(t.floats.data(), d, out.data());
+  return out;
+}
+
+} // namespace
+
+void XnnpackProgram::Impl::plan(const onnx::Graph& g, std::vector<Planned>& planned) {
+  for (const onnx::Node& node : g.nodes) {
+    Planned p;
+    p.node = &node;
+    for (const std::string& in : node.inputs)
+      p.inputs.push_back(in.empty() ? in : resolve(in));
+    auto has = [&](size_t i) { return i < p.inputs.size() && !p.inputs[i].empty(); };
+    auto value = [&](size_t i) -> const Value& {
+      if (!has(i))
+        refuse(node, "input " + std::to_string(i) + " is missing");
+      const auto it = values.find(p.inputs[i]);
+      if (it == values.end())
+        refuse(node, "input '" + p.inputs[i] + "' is not defined before it is used");
+      return it->second;
+    };
+    auto constant = [&](size_t i) -> const onnx::Tensor& {
+      const Value& v = value(i);
+      if (!v.constant)
+        refuse(node, "input '" + p.inputs[i] + "' must be a constant");
+      return *v.constant;
+    };
+    auto float_constant = [&](size_t i) -> const onnx::Tensor& {
+      const onnx::Tensor& t = constant(i);
+      if (!t.is_float)
+        refuse(node, "input '" + p.inputs[i] + "' must hold floats");
+      return t;
+    };
+    // An optional input that, when it is a constant, must hold floats.
+    auto floats_if_constant = [&](size_t i) {
+      if (has(i) && value(i).constant)
+        float_constant(i);
+    };
+    auto scalar = [&](size_t i) {
+      const onnx::Tensor& t = constant(i);
+      if (t.elements() != 1 || !t.is_float)
+        refuse(node, "input '" + p.inputs[i] + "' must be a float scalar");
+      return t.floats[0];
+    };
+    if (node.outputs.empty())
+      refuse(node, "no output");
+    const std::string& op = node.op_type;
+    for (const std::string& in : p.inputs)
+      if (!in.empty() && !values.count(in))
+        refuse(node, "input '" + in + "' is not defined before it is used");
+    // The most inputs each operator takes (ONNX's, for the forms read here).
+    static const std::map<std::string, size_t, std::less<>> kMaxInputs = {
+        {"Conv", 3},        {"Relu", 1},
+        {"Sigmoid", 1},     {"HardSwish", 1},
+        {"HardSigmoid", 1}, {"Clip", 3},
+        {"Exp", 1},         {"Add", 2},
+        {"Mul", 2},         {"GlobalAveragePool", 1},
+        {"Gemm", 3},        {"Reshape", 2},
+        {"Transpose", 1},   {"MatMul", 2},
+        {"Slice", 5},       {"Concat", 4096}};
+    const auto max_inputs = kMaxInputs.find(op);
+    if (max_inputs != kMaxInputs.end() && p.inputs.size() > max_inputs->second)
+      refuse(node, std::to_string(p.inputs.size()) + " inputs (at most " +
+                       std::to_string(max_inputs->second) + ")");
+    const Dims x = value(0).dims;
+    if (x.size() > 6)
+      refuse(node, "input of rank " + std::to_string(x.size()) + " (at most 6)");
+
+    if (op == "Conv") {
+      const Dims w = value(1).dims;
+      floats_if_constant(1);
+      floats_if_constant(2);
+      const int64_t group = node.attr_i("group", 1);
+      if (group < 1 || group > 65536)
+        refuse(node, "group out of range");
+      const std::string auto_pad =
+          node.has("auto_pad") ? node.attributes.at("auto_pad").s : std::string("NOTSET");
+      if (auto_pad != "NOTSET")
+        refuse(node, "auto_pad " + auto_pad + " is not supported");
+      const auto pads = node.attr_ints("pads", {0, 0, 0, 0});
+      const auto strides = node.attr_ints("strides", {1, 1});
+      const auto dilations = node.attr_ints("dilations", {1, 1});
+      if (x.size() != 4 || w.size() != 4 || pads.size() != 4 || strides.size() != 2 ||
+          dilations.size() != 2)
+        refuse(node, "only 2-D convolutions are supported");
+      for (int64_t v : pads)
+        if (v < 0 || v > 1024)
+          refuse(node, "padding out of range");
+      for (int64_t v : {strides[0], strides[1], dilations[0], dilations[1]})
+        if (v < 1 || v > 1024)
+          refuse(node, "stride or dilation out of range");
+      p.conv = {size_t(pads[0]),      size_t(pads[1]),      size_t(strides[0]), size_t(strides[1]),
+                size_t(dilations[0]), size_t(dilations[1]), size_t(group)};
+      p.pad_bottom = size_t(pads[2]), p.pad_right = size_t(pads[3]);
+      try {
+        p.out = host::conv_dims(x, w, p.conv, p.pad_bottom, p.pad_right);
+      } catch (const std::invalid_argument& e) {
+        refuse(node, e.what());
+      }
+      if (has(2) && host::elements(value(2).dims) != w[0])
+        refuse(node, "bias size does not match the output channels");
+      p.kind = value(1).constant && (!has(2) || value(2).constant) ? Kind::Xnn : Kind::Host;
+    } else if (op == "Relu" || op == "Sigmoid" || op == "HardSwish" || op == "HardSigmoid") {
+      p.out = x, p.kind = Kind::Xnn;
+      if (op == "Relu")
+        p.lo = 0;
+    } else if (op == "Clip") {
+      p.out = x, p.kind = Kind::Xnn;
+      p.lo = has(1) ? scalar(1) : node.attr_f("min", -kInf);
+      p.hi = has(2) ? scalar(2) : node.attr_f("max", kInf);
+      if (!(p.lo <= p.hi))
+        refuse(node, "min above max");
+    } else if (op == "Exp") {
+      p.out = x, p.kind = Kind::Host;
+    } else if (op == "Add" || op == "Mul") {
+      const Value &a = value(0), &b = value(1);
+      floats_if_constant(0);
+      floats_if_constant(1);
+      p.out = broadcast(node, a.dims, b.dims);
+      if (a.constant && b.constant)
+        refuse(node, "both operands are constants (fold them before converting)");
+      if ((!a.constant && a.dims.size() != p.out.size()) ||
+          (!b.constant && b.dims.size() != p.out.size()))
+        refuse(node, "a computed operand of lower rank than the result");
+      p.kind = Kind::Xnn;
+    } else if (op == "GlobalAveragePool") {
+      if (x.size() != 4)
+        refuse(node, "input is not 4-D");
+      p.out = {x[0], x[1], 1, 1}, p.kind = Kind::Xnn;
+    } else if (op == "Gemm") {
+      const onnx::Tensor& b = float_constant(1);
+      floats_if_constant(2);
+      if (has(2) && !value(2).constant)
+        refuse(node, "a computed bias is not supported");
+      if (node.attr_i("transA", 0) != 0)
+        refuse(node, "transA is not supported");
+      if (x.size() != 2 || b.dims.size() != 2)
+        refuse(node, "operands must be 2-D");
+      const bool trans_b = node.attr_i("transB", 0) != 0;
+      const size_t k = size_t(b.dims[trans_b ? 1 : 0]), n = size_t(b.dims[trans_b ? 0 : 1]);
+      if (k != x[1])
+        refuse(node, "inner dimensions differ");
+      if (has(2) && size_t(constant(2).elements()) != n)
+        refuse(node, "bias must have one value per output");
+      p.out = {x[0], n}, p.kind = Kind::Xnn;
+    } else if (op == "Reshape") {
+      if (value(0).constant)
+        refuse(node, "reshaping a constant (fold it before converting)");
+      const onnx::Tensor& shape = constant(1);
+      if (shape.is_float || shape.ints.empty() || shape.ints.size() > 6)
+        refuse(node, "shape must be 1 to 6 integers");
+      const bool allow_zero = node.attr_i("allowzero", 0) != 0;
+      Dims out;
+      int infer = -1;
+      size_t known = 1;
+      for (size_t i = 0; i < shape.ints.size(); ++i) {
+        int64_t d = shape.ints[i];
+        if (d == 0 && !allow_zero) {
+          if (i >= x.size())
+            refuse(node, "a 0 in the shape beyond the input's rank");
+          d = int64_t(x[i]);
+        }
+        if (d == -1) {
+          if (infer >= 0)
+            refuse(node, "more than one -1 in the shape");
+          infer = int(i), d = 1;
+        } else if (d <= 0) {
+          refuse(node, "shape entry " + std::to_string(d));
+        }
+        out.push_back(size_t(d));
+        known *= size_t(d);
+      }
+      const size_t total = host::elements(x);
+      if (infer >= 0) {
+        if (known == 0 || total % known != 0)
+          refuse(node, "shape does not divide the input");
+        out[size_t(infer)] = total / known;
+      }
+      if (host::elements(out) != total)
+        refuse(node, dims_text(x) + " cannot be reshaped to " + dims_text(out));
+      p.out = out;
+      p.kind = out == x                                               ? Kind::Alias
+               : same_in_both_layouts(x) && same_in_both_layouts(out) ? Kind::Xnn
+                                                                      : Kind::Host;
+    } else if (op == "Transpose") {
+      std::vector<int64_t> perm = node.attr_ints("perm", {});
+      if (perm.empty())
+        for (size_t i = x.size(); i-- > 0;)
+          perm.push_back(int64_t(i));
+      std::vector<bool> seen(x.size(), false);
+      if (perm.size() != x.size())
+        refuse(node, "perm has the wrong length");
+      for (int64_t a : perm) {
+        if (a < 0 || size_t(a) >= x.size() || seen[size_t(a)])
+          refuse(node, "perm is not a permutation");
+        seen[size_t(a)] = true;
+        p.perm.push_back(size_t(a));
+        p.out.push_back(x[size_t(a)]);
+      }
+      p.kind = Kind::Host;
+    } else if (op == "MatMul") {
+      try {
+        p.out = host::matmul_dims(x, value(1).dims);
+      } catch (const std::invalid_argument& e) {
+        refuse(node, e.what());
+      }
+      p.kind = Kind::Host;
+    } else if (op == "Slice") {
+      const auto ints = [&](size_t i) {
+        const onnx::Tensor& t = constant(i);
+        if (t.is_float)
+          refuse(node, "input " + std::to_string(i) + " must hold integers");
+        return t.ints;
+      };
+      const auto starts = ints(1), ends = ints(2);
+      std::vector<int64_t> axes, steps;
+      if (has(3))
+        axes = ints(3);
+      else
+        for (size_t i = 0; i < starts.size(); ++i)
+          axes.push_back(int64_t(i));
+      steps = has(4) ? ints(4) : std::vector<int64_t>(starts.size(), 1);
+      if (ends.size() != starts.size() || axes.size() != starts.size() ||
+          steps.size() != starts.size())
+        refuse(node, "starts, ends, axes and steps differ in length");
+      p.slice.resize(x.size());
+      for (size_t i = 0; i < x.size(); ++i)
+        p.slice[i] = {0, 1, x[i]};
+      for (size_t k = 0; k < starts.size(); ++k) {
+        int64_t axis = axes[k] < 0 ? axes[k] + int64_t(x.size()) : axes[k];
+        if (axis < 0 || size_t(axis) >= x.size())
+          refuse(node, "axis out of range");
+        const int64_t dim = int64_t(x[size_t(axis)]), step = steps[k];
+        if (step <= 0)
+          refuse(node, "only positive steps are supported");
+        auto clampi = [&](int64_t v) {
+          if (v < 0)
+            v += dim;
+          return std::clamp<int64_t>(v, 0, dim);
+        };
+        const int64_t s = clampi(starts[k]), e = clampi(ends[k]);
+        const size_t count = e > s ? size_t((e - s + step - 1) / step) : 0;
+        if (count == 0)
+          refuse(node, "empty slice");
+        p.slice[size_t(axis)] = {s, step, count};
+      }
+      for (const host::SliceAxis& a : p.slice)
+        p.out.push_back(a.count);
+      p.kind = Kind::Host;
+    } else if (op == "Concat") {
+      int64_t axis = node.attr_i("axis", 0);
+      if (axis < 0)
+        axis += int64_t(x.size());
+      if (axis < 0 || size_t(axis) >= x.size())
+        refuse(node, "axis out of range");
+      p.axis = size_t(axis);
+      p.out = x;
+      p.out[p.axis] = 0;
+      for (size_t i = 0; i < p.inputs.size(); ++i) {
+        const Dims d = value(i).dims;
+        for (size_t k = 0; k < d.size(); ++k)
+          if (d.size() != x.size() || (k != p.axis && d[k] != x[k]))
+            refuse(node, "inputs differ outside the axis");
+        p.out[p.axis] += d[p.axis];
+      }
+      p.kind = Kind::Host;
+    } else {
+      refuse(node, "operator not supported by the XNNPACK converter");
+    }
+
+    if (node.outputs.size() != 1)
+      refuse(node, "more than one output");
+    if (p.out.empty() || p.out.size() > 6 || bounded_elements(p.out) > kMaxValueElements ||
+        bounded_elements(p.out) == 0)
+      refuse(node, "output " + dims_text(p.out) + " is empty or too large");
+    // Multiply-adds per output value: the inner dimension of a product, the
+    // kernel of a convolution, the pooled plane; one for the rest. Every
+    // factor is bounded by kMaxValueElements, so the sum cannot overflow
+    // before it is checked.
+    uint64_t per_output = 1;
+    if (op == "Conv")
+      per_output = uint64_t(value(1).dims[1]) * value(1).dims[2] * value(1).dims[3];
+    else if (op == "MatMul" || op == "Gemm")
+      per_output = x.size() >= 2 ? x.back() : 1;
+    else if (op == "GlobalAveragePool")
+      per_output = uint64_t(x[2]) * x[3];
+    work += per_output * bounded_elements(p.out);
+    if (work > kMaxWork)
+      refuse(node, "the model asks for more than " + std::to_string(kMaxWork >> 30) +
+                       " G multiply-adds a run");
+    if (p.kind == Kind::Alias) {
+      aliases[node.outputs[0]] = p.inputs[0];
+    } else {
+      if (values.count(node.outputs[0]))
+        refuse(node, "output '" + node.outputs[0] + "' is defined twice");
+      values[node.outputs[0]].dims = p.out;
+    }
+    planned.push_back(std::move(p));
+  }
+}
+
+void XnnpackProgram::Impl::emit_host(Planned& p) {
+  const onnx::Node& node = *p.node;
+  const std::string& op = node.op_type;
+  Value& out = values.at(node.outputs[0]);
+  const size_t n = host::elements(out.dims);
+  if (op == "Reshape") { // same bytes, new meaning: share the plain buffer
+    get(p.inputs[0], false);
+    out.plain = values.at(p.inputs[0]).plain;
+    return;
+  }
+  if (op == "Exp") { // elementwise: keeps whichever layout it gets
+    Value& in = values.at(p.inputs[0]);
+    const bool nhwc = in.dims.size() == 4 && in.nhwc >= 0;
+    const float* src = get(p.inputs[0], nhwc);
+    (nhwc ? out.nhwc : out.plain) = new_buffer(n);
+    float* dst = data(nhwc ? out.nhwc : out.plain);
+    steps.push_back([src, dst, n] { host::exp(src, n, dst); });
+    ++host_step_count;
+    return;
+  }
+  out.plain = new_buffer(n);
+  float* dst = data(out.plain);
+  const Dims od = out.dims;
+  std::vector<const float*> ins;
+  std::vector<Dims> dims;
+  // Slice's other inputs are its constant bounds, already in p.slice.
+  const size_t tensors = op == "Slice" ? 1 : p.inputs.size();
+  for (size_t k = 0; k < tensors; ++k) {
+    const std::string& name = p.inputs[k];
+    ins.push_back(name.empty() ? nullptr : get(name, false));
+    dims.push_back(name.empty() ? Dims{} : values.at(name).dims);
+  }
+  if (op == "Conv") {
+    const float* bias = ins.size() > 2 ? ins[2] : nullptr;
+    const host::ConvShape s = p.conv;
+    steps.push_back([=] { host::conv2d(ins[0], dims[0], ins[1], dims[1], bias, s, dst, od); });
+  } else if (op == "Transpose") {
+    const auto perm = p.perm;
+    steps.push_back([=] { host::transpose(ins[0], dims[0], perm, dst); });
+  } else if (op == "MatMul") {
+    steps.push_back([=] { host::matmul(ins[0], dims[0], ins[1], dims[1], dst); });
+  } else if (op == "Slice") {
+    const auto axes = p.slice;
+    steps.push_back([=] { host::slice(ins[0], dims[0], axes, dst); });
+  } else if (op == "Concat") {
+    const size_t axis = p.axis;
+    steps.push_back([=] { host::concat(ins, dims, axis, dst); });
+  } else {
+    refuse(node, "no host implementation");
+  }
+  ++host_step_count;
+}
+
+void XnnpackProgram::Impl::emit_xnn(std::vector<Planned>& planned, size_t from, size_t to,
+                                    const std::map<std::string, std::set<size_t>>& consumers,
+                                    const std::set<std::string>& graph_outputs) {
+  // Tensor inputs of each op as XNNPACK sees them (the rest are attributes
+  // held in constants: Reshape's shape, Clip's bounds).
+  auto tensor_inputs = [](const Planned& p) {
+    const std::string& op = p.node->op_type;
+    if (op == "Add" || op == "Mul")
+      return size_t(2);
+    return size_t(1);
+  };
+  std::set<std::string> produced;
+  for (size_t i = from; i < to; ++i)
+    if (planned[i].kind == Kind::Xnn)
+      produced.insert(planned[i].node->outputs[0]);
+  if (produced.empty())
+    return; // only aliases and dropped nodes
+
+  std::vector<std::string> ext_in, ext_out;
+  for (size_t i = from; i < to; ++i)
+    for (size_t k = 0; planned[i].kind == Kind::Xnn && k < tensor_inputs(planned[i]); ++k) {
+      const std::string& name = planned[i].inputs[k];
+      if (!produced.count(name) && !values.at(name).constant &&
+          std::find(ext_in.begin(), ext_in.end(), name) == ext_in.end())
+        ext_in.push_back(name);
+    }
+  for (size_t i = from; i < to; ++i) {
+    if (planned[i].kind != Kind::Xnn)
+      continue;
+    const std::string& name = planned[i].node->outputs[0];
+    bool outside = graph_outputs.count(name) > 0;
+    const auto c = consumers.find(name);
+    if (c != consumers.end())
+      for (size_t user : c->second)
+        outside = outside || user < from || user >= to;
+    if (outside)
+      ext_out.push_back(name);
+  }
+
+  xnn_subgraph_t sg = nullptr;
+  check(xnn_create_subgraph(uint32_t(ext_in.size() + ext_out.size()), 0, &sg), nullptr,
+        "create subgraph");
+  std::unique_ptr<xnn_subgraph, decltype(&xnn_delete_subgraph)> owner(sg, xnn_delete_subgraph);
+  std::map<std::string, uint32_t> ids;
+  std::vector<xnn_external_value> externals;
+  auto define = [&](const Dims& logical, const float* static_data, uint32_t external,
+                    uint32_t flags, const onnx::Node* n) {
+    const Dims phys = physical(logical);
+    uint32_t id = 0;
+    check(xnn_define_tensor_value(sg, xnn_datatype_fp32, phys.size(), phys.data(), static_data,
+                                  external, flags, &id),
+          n, "define tensor");
+    return id;
+  };
+  for (const std::string& name : ext_in) {
+    const uint32_t external = uint32_t(externals.size());
+    float* buffer = get(name, true);
+    ids[name] =
+        define(values.at(name).dims, nullptr, external, XNN_VALUE_FLAG_EXTERNAL_INPUT, nullptr);
+    externals.push_back({external, buffer});
+  }
+  for (const std::string& name : ext_out) {
+    const uint32_t external = uint32_t(externals.size());
+    Value& v = values.at(name);
+    const int buffer = new_buffer(host::elements(v.dims));
+    (v.dims.size() == 4 ? v.nhwc : v.plain) = buffer;
+    ids[name] = define(v.dims, nullptr, external, XNN_VALUE_FLAG_EXTERNAL_OUTPUT, nullptr);
+    externals.push_back({external, data(buffer)});
+  }
+  auto id_of = [&](const std::string& name, const onnx::Node& n) {
+    const auto it = ids.find(name);
+    if (it == ids.end())
+      refuse(n, "input '" + name + "' is not available to XNNPACK");
+    return it->second;
+  };
+  // A static tensor of these logical dims (already in XNNPACK's order).
+  auto constant_id = [&](std::vector<float> d, const Dims& phys, const onnx::Node& n) {
+    uint32_t id = 0;
+    check(xnn_define_tensor_value(sg, xnn_datatype_fp32, phys.size(), phys.data(),
+                                  static_data(std::move(d)), XNN_INVALID_VALUE_ID, 0, &id),
+          &n, "define constant");
+    return id;
+  };
+
+  for (size_t i = from; i < to; ++i) {
+    Planned& p = planned[i];
+    if (p.kind != Kind::Xnn)
+      continue;
+    const onnx::Node& n = *p.node;
+    const std::string& op = n.op_type;
+    const std::string& out_name = n.outputs[0];
+    if (!ids.count(out_name))
+      ids[out_name] = define(p.out, nullptr, XNN_INVALID_VALUE_ID, 0, &n);
+    const uint32_t y = ids[out_name];
+    auto operand = [&](size_t k) {
+      const Value& v = values.at(p.inputs[k]);
+      if (!v.constant)
+        return id_of(p.inputs[k], n);
+      Dims phys;
+      std::vector<float> d = static_layout(*v.constant, p.out.size(), phys);
+      return constant_id(std::move(d), phys, n);
+    };
+    if (op == "Conv") {
+      const onnx::Tensor& w = *values.at(p.inputs[1]).constant;
+      const size_t O = size_t(w.dims[0]), CG = size_t(w.dims[1]), KH = size_t(w.dims[2]),
+                   KW = size_t(w.dims[3]);
+      std::vector<float> filter(w.floats.size()); // OIHW -> OHWI
+      for (size_t o = 0; o < O; ++o)
+        for (size_t c = 0; c < CG; ++c)
+          for (size_t k = 0; k < KH * KW; ++k)
+            filter[(o * KH * KW + k) * CG + c] = w.floats[(o * CG + c) * KH * KW + k];
+      std::vector<float> bias(O, 0.0f);
+      if (p.inputs.size() > 2 && !p.inputs[2].empty())
+        bias = values.at(p.inputs[2]).constant->floats;
+      const uint32_t wid = constant_id(std::move(filter), {O, KH, KW, CG}, n);
+      const uint32_t bid = constant_id(std::move(bias), {O}, n);
+      const host::ConvShape& s = p.conv;
+      check(xnn_define_convolution_2d(sg, uint32_t(s.pad_top), uint32_t(p.pad_right),
+                                      uint32_t(p.pad_bottom), uint32_t(s.pad_left), uint32_t(KH),
+                                      uint32_t(KW), uint32_t(s.stride_h), uint32_t(s.stride_w),
+                                      uint32_t(s.dilation_h), uint32_t(s.dilation_w),
+                                      uint32_t(s.groups), CG, O / s.groups, -kInf, kInf,
+                                      id_of(p.inputs[0], n), wid, bid, y, 0),
+            &n, "convolution");
+    } else if (op == "Relu" || op == "Clip") {
+      check(xnn_define_clamp(sg, p.lo, p.hi, id_of(p.inputs[0], n), y, 0), &n, "clamp");
+    } else if (op == "HardSwish") {
+      check(xnn_define_hardswish(sg, id_of(p.inputs[0], n), y, 0), &n, "hardswish");
+    } else if (op == "Sigmoid") {
+      check(xnn_define_sigmoid(sg, id_of(p.inputs[0], n), y, 0), &n, "sigmoid");
+    } else if (op == "HardSigmoid") { // clamp(alpha x + beta, 0, 1)
+      const Dims ones(p.out.size(), 1);
+      const uint32_t a = constant_id({n.attr_f("alpha", 0.2f)}, ones, n);
+      const uint32_t b = constant_id({n.attr_f("beta", 0.5f)}, ones, n);
+      const uint32_t t = define(p.out, nullptr, XNN_INVALID_VALUE_ID, 0, &n);
+      check(xnn_define_multiply2(sg, -kInf, kInf, id_of(p.inputs[0], n), a, t, 0), &n, "multiply");
+      check(xnn_define_add2(sg, 0.0f, 1.0f, t, b, y, 0), &n, "add");
+    } else if (op == "Add") {
+      check(xnn_define_add2(sg, -kInf, kInf, operand(0), operand(1), y, 0), &n, "add");
+    } else if (op == "Mul") {
+      check(xnn_define_multiply2(sg, -kInf, kInf, operand(0), operand(1), y, 0), &n, "multiply");
+    } else if (op == "GlobalAveragePool") {
+      check(xnn_define_global_average_pooling_2d(sg, -kInf, kInf, id_of(p.inputs[0], n), y, 0), &n,
+            "global average pooling");
+    } else if (op == "Gemm") {
+      const onnx::Tensor& b = *values.at(p.inputs[1]).constant;
+      const bool trans_b = n.attr_i("transB", 0) != 0;
+      const size_t N = p.out[1], K = values.at(p.inputs[0]).dims[1];
+      const float alpha = n.attr_f("alpha", 1.0f), beta = n.attr_f("beta", 1.0f);
+      std::vector<float> filter(N * K); // [N, K], scaled by alpha
+      for (size_t o = 0; o < N; ++o)
+        for (size_t k = 0; k < K; ++k)
+          filter[o * K + k] = alpha * b.floats[trans_b ? o * K + k : k * N + o];
+      std::vector<float> bias(N, 0.0f);
+      if (p.inputs.size() > 2 && !p.inputs[2].empty()) {
+        const auto& c = values.at(p.inputs[2]).constant->floats;
+        for (size_t o = 0; o < N; ++o)
+          bias[o] = beta * c[o];
+      }
+      const uint32_t wid = constant_id(std::move(filter), {N, K}, n);
+      const uint32_t bid = constant_id(std::move(bias), {N}, n);
+      check(xnn_define_fully_connected(sg, -kInf, kInf, id_of(p.inputs[0], n), wid, bid, y, 0), &n,
+            "fully connected");
+    } else if (op == "Reshape") {
+      const Dims phys = physical(p.out);
+      check(xnn_define_static_reshape(sg, phys.size(), phys.data(), id_of(p.inputs[0], n), y, 0),
+            &n, "reshape");
+    } else {
+      refuse(n, "no XNNPACK lowering");
+    }
+    ++xnn_node_count;
+  }
+
+  xnn_runtime_t runtime = nullptr;
+  check(xnn_create_runtime_v2(sg, nullptr, 0, &runtime), nullptr, "create runtime");
+  runtimes.push_back(runtime);
+  check(xnn_setup_runtime(runtime, externals.size(), externals.data()), nullptr, "set up runtime");
+  steps.push_back([runtime] {
+    if (xnn_invoke_runtime(runtime) != xnn_status_success)
+      throw XnnpackError("XNNPACK: a runtime failed to run");
+  });
+}
+
+bool xnnpack_available(std::string* why) {
+  const xnn_status s = initialise();
+  if (s != xnn_status_success && why)
+    *why = s == xnn_status_unsupported_hardware
+               ? "XNNPACK does not support this CPU"
+               : "XNNPACK failed to initialise (status " + std::to_string(int(s)) + ")";
+  return s == xnn_status_success;
+}
+
+XnnpackProgram::XnnpackProgram(const onnx::Graph& g,
+                               const std::map<std::string, std::vector<size_t>>& input_dims)
+    : impl_(std::make_unique<Impl>()) {
+  std::string why;
+  if (!xnnpack_available(&why))
+    throw XnnpackError(why);
+  Impl& m = *impl_;
+  for (const auto& [name, t] : g.constants) {
+    Value& v = m.values[name];
+    v.constant = &t;
+    for (int64_t d : t.dims)
+      v.dims.push_back(size_t(d));
+  }
+  for (const onnx::ValueInfo& in : g.inputs) {
+    Value& v = m.values[in.name];
+    const auto over = input_dims.find(in.name);
+    v.dims = over != input_dims.end() ? over->second : to_dims(in.dims, "input '" + in.name + "'");
+    if (v.dims.empty() || v.dims.size() > 6 || bounded_elements(v.dims) == 0 ||
+        bounded_elements(v.dims) > kMaxValueElements)
+      throw XnnpackError("XNNPACK: input '" + in.name + "' has no usable size");
+    (v.dims.size() == 4 ? v.nhwc : v.plain) = m.new_buffer(host::elements(v.dims));
+    m.inputs.push_back(in.name);
+  }
+
+  std::vector<Planned> planned;
+  m.plan(g, planned);
+
+  std::set<std::string> graph_outputs;
+  for (const onnx::ValueInfo& out : g.outputs) {
+    const std::string r = m.resolve(out.name);
+    if (!m.values.count(r))
+      throw XnnpackError("XNNPACK: graph output '" + out.name + "' is never computed");
+    graph_outputs.insert(r);
+    m.output_alias[out.name] = r;
+    m.outputs.push_back(out.name);
+  }
+  // Nodes nothing needs are dropped (XNNPACK cannot run a node whose output
+  // no one reads): walk back from the outputs.
+  std::set<std::string> needed = graph_outputs;
+  for (size_t i = planned.size(); i-- > 0;) {
+    Planned& p = planned[i];
+    const std::string out =
+        p.kind == Kind::Alias ? m.resolve(p.node->outputs[0]) : p.node->outputs[0];
+    if (!needed.count(out) && !(p.kind == Kind::Alias && needed.count(p.node->outputs[0]))) {
+      if (p.kind != Kind::Alias)
+        p.kind = Kind::Dead;
+      continue;
+    }
+    for (const std::string& in : p.inputs)
+      needed.insert(in);
+  }
+  std::map<std::string, std::set<size_t>> consumers;
+  for (size_t i = 0; i < planned.size(); ++i)
+    if (planned[i].kind != Kind::Dead)
+      for (const std::string& in : planned[i].inputs)
+        consumers[in].insert(i);
+
+  for (size_t i = 0; i < planned.size();) {
+    if (planned[i].kind == Kind::Alias || planned[i].kind == Kind::Dead) {
+      ++i;
+      continue;
+    }
+    if (planned[i].kind == Kind::Host) {
+      m.emit_host(planned[i++]);
+      continue;
+    }
+    size_t j = i; // a run of XNNPACK nodes (and aliases, which need no node)
+    while (j < planned.size() && planned[j].kind != Kind::Host)
+      ++j;
+    m.emit_xnn(planned, i, j, consumers, graph_outputs);
+    i = j;
+  }
+  for (const std::string& name : graph_outputs)
+    m.get(name, true); // rank-4 outputs are read channels-last
+  for (auto& [name, v] : m.values)
+    v.constant = nullptr; // the graph's tensors: not needed, nor kept, after the build
+}
+
+XnnpackProgram::~XnnpackProgram() = default;
+
+size_t XnnpackProgram::Tensor::size() const {
+  return host::elements(dims);
+}
+
+XnnpackProgram::Tensor XnnpackProgram::input(std::string_view name) {
+  if (std::find(impl_->inputs.begin(), impl_->inputs.end(), name) == impl_->inputs.end())
+    throw std::out_of_range("XNNPACK program has no input '" + std::string(name) + "'");
+  Value& v = impl_->values.at(std::string(name));
+  return {impl_->data(v.dims.size() == 4 ? v.nhwc : v.plain), v.dims};
+}
+
+XnnpackProgram::Tensor XnnpackProgram::output(std::string_view name) const {
+  const auto it = impl_->output_alias.find(name);
+  if (it == impl_->output_alias.end())
+    throw std::out_of_range("XNNPACK program has no output '" + std::string(name) + "'");
+  Value& v = impl_->values.at(it->second);
+  return {impl_->data(v.dims.size() == 4 ? v.nhwc : v.plain), v.dims};
+}
+
+void XnnpackProgram::run() {
+  for (const auto& step : impl_->steps)
+    step();
+}
+
+std::string XnnpackProgram::summary() const {
+  return std::to_string(impl_->runtimes.size()) + " XNNPACK runtimes (" +
+         std::to_string(impl_->xnn_node_count) + " nodes), " +
+         std::to_string(impl_->host_step_count) + " host steps, " +
+         std::to_string((impl_->work + 500000) / 1000000) + " M multiply-adds";
+}
+
+} // namespace motiontrack

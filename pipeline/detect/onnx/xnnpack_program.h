@@ -1,0 +1,68 @@
+// An ONNX graph turned into XNNPACK runtimes: runs of nodes XNNPACK can do
+// become one XNNPACK subgraph each; the few it cannot (MatMul of two
+// runtime tensors, Transpose, Slice, Concat, Exp, a Conv whose weights are
+// computed) run on the host between them (host_ops.h). Built once, run many
+// times: every buffer is allocated at build time.
+//
+// Layout: XNNPACK wants 4-D tensors channels-last. Inputs and outputs of
+// rank 4 are therefore NHWC ([N, H, W, C] in memory for ONNX's [N, C, H, W]);
+// others are plain row-major. Inside, values move between layouts only
+// where a host op or an XNNPACK run needs the other one.
+//
+// Threading: one program per thread. No thread pool: the live pipeline's
+// workers are the parallelism.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pipeline/detect/onnx/onnx_graph.h"
+
+namespace motiontrack {
+
+// The graph cannot be run: an operator or attribute the converter does not
+// know, named with its node; or XNNPACK refused something.
+struct XnnpackError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// True when this build has XNNPACK and it initialises on this CPU; `why`
+// says why not otherwise.
+bool xnnpack_available(std::string* why = nullptr);
+
+class XnnpackProgram {
+public:
+  // `input_dims` overrides the graph's declared input shapes (ONNX order,
+  // e.g. {1, 3, 127, 127}); inputs not named keep theirs. The program keeps
+  // its own copy of the weights: the graph may go once it is built.
+  explicit XnnpackProgram(const onnx::Graph& graph,
+                          const std::map<std::string, std::vector<size_t>>& input_dims = {});
+  ~XnnpackProgram();
+  XnnpackProgram(const XnnpackProgram&) = delete;
+  XnnpackProgram& operator=(const XnnpackProgram&) = delete;
+
+  struct Tensor {
+    float* data = nullptr;
+    std::vector<size_t> dims; // ONNX order; rank-4 data is NHWC in memory
+    size_t size() const;
+  };
+  // Where to write an input before run(), and where to read an output
+  // after. Throws std::out_of_range for a name the graph does not have.
+  Tensor input(std::string_view name);
+  Tensor output(std::string_view name) const;
+
+  void run();
+
+  // "3 XNNPACK runtimes (52 nodes), 14 host steps": for logs and tests.
+  std::string summary() const;
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+} // namespace motiontrack

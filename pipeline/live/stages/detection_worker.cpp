@@ -1,0 +1,58 @@
+#include "pipeline/live/stages/detection_worker.h"
+
+#include "pipeline/mask/mask_segmenter.h"
+
+namespace motiontrack::live {
+
+void DetectionWorker::open(Detector& d) {
+  const DetectorFrame grey = DetectorFrame::from(cv::Mat(240, 320, CV_8UC3, cv::Scalar(128)));
+  const auto tmpl = d.make_template(grey, Box{140, 100, 40, 40});
+  SearchRequest q;
+  q.centre = q.window_centre = {160, 120};
+  q.prior = {40, 40};
+  q.crop_side = d.standard_crop_side(q.prior);
+  d.detect(grey, *tmpl, q);
+}
+
+void DetectionWorker::run() {
+  for (;;) {
+    PipelineContext::Job job;
+    ctx_.jobs.wait_dequeue(job);
+    if (!job.stream)
+      return;
+    FramePacket& p = *job.packet;
+    const StreamTracker& tr = *job.stream->tracker;
+    Detection& det = p.detections[size_t(job.slot)];
+    // A detection or a mask that throws is contained here: counted, and
+    // the target coasts on its prediction this frame (confidence 0 is
+    // below every θd) or goes without a mask.
+    bool detected = true;
+    try {
+      det = search(detector_, tr.detector_frame(), tr.target_template(p.ids[size_t(job.slot)]),
+                   p.requests[size_t(job.slot)]);
+    } catch (const std::exception& e) {
+      det = Detection{};
+      detected = false;
+      p.faulted.fetch_add(1, std::memory_order_relaxed); // ordered by `pending` below
+      ctx_.faults.record("detector", e.what());
+    }
+    if (job.stream->params.masks && det.mask.empty() && detected) {
+      try {
+        MaskParams mp;
+        mp.method = job.stream->params.mask_method;
+        det.mask = segment_in_box(tr.detector_frame().bgr, det.box, mp);
+      } catch (const std::exception& e) {
+        det.mask = cv::Mat();
+        ctx_.faults.record("mask", e.what());
+      }
+    }
+    // acq_rel: this slot's write is visible to whoever sees the count reach
+    // 0, and the last worker sees every other slot.
+    if (p.pending.fetch_sub(1, std::memory_order_acq_rel) == 1) {
+      ctx_.detected.enqueue(job.stream);
+      ctx_.update_bell.ring();
+    }
+  }
+}
+
+} // namespace motiontrack::live

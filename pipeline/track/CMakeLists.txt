@@ -1,0 +1,8 @@
+# motiontrack_track: the paper's tracker: the Kalman filter in reference
+# coordinates, the one tracking loop of a stream's targets, and the table of
+# its parameters.
+add_library(motiontrack_track
+  kalman_filter.cpp
+  stream_tracker.cpp
+  tracker_options.cpp)
+target_link_libraries(motiontrack_track PUBLIC motiontrack_common motiontrack_motion motiontrack_detect)

@@ -1,0 +1,550 @@
+// motiontrack-eval: runs trackers over sequence folders under the VOT
+// supervised protocol and reports accuracy, failures, EAO and the paper's
+// motion metrics, every variant side by side in one run. With no folder it
+// runs on the built-in synthetic scene, so it works on any machine.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <type_traits>
+#include <variant>
+
+#include <CLI/CLI.hpp>
+#include <opencv2/core/utility.hpp>
+#include <spdlog/spdlog.h>
+
+#include "pipeline/common/data_paths.h"
+#include "pipeline/detect/model_files.h"
+#include "pipeline/eval/plot.h"
+#include "pipeline/eval/protocol.h"
+#include "pipeline/eval/replay.h"
+#include "pipeline/eval/sequence.h"
+#include "pipeline/track/tracker_options.h"
+
+namespace mt = motiontrack;
+namespace ev = motiontrack::eval;
+
+namespace {
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, sep);)
+    if (!item.empty())
+      out.push_back(item);
+  return out;
+}
+
+struct Options {
+  std::vector<std::string> dirs;
+  std::string variants = "baseline,full";
+  int stride = 1;
+  double init_jitter = 0;
+  unsigned jitter_seed = 1;
+  std::string detector; // empty: nanotrack-v2 when models are found, else ncc
+  std::string models, backend = "auto";
+  std::string json_file, trace_file, plot_file, plot_sequence, plot_variant = "full";
+  int threads = 1;
+  int repeat = 1;
+  int replicates = 1; // runs scored per variant: the first plus jittered replicates
+  bool quiet = false, per_sequence = false;
+  bool live = false;
+  int workers = 1;
+  std::string export_mot;
+  int synthetic_targets = 3, synthetic_frames = 150;
+  mt::TrackerParams tracker;
+};
+
+// Every parameter of the method's table (pipeline/track/tracker_options.h)
+// as an option, with the table's range and meaning. The variant switches
+// (MD, MP, ASR) are --variants' business.
+void add_method_options(CLI::App& app, mt::TrackerParams& p) {
+  auto* g = "Method parameters";
+  for (const mt::TrackerOption& t : mt::tracker_options()) {
+    if (!*t.flag)
+      continue;
+    std::visit(
+        [&](auto* value) {
+          using T = std::remove_pointer_t<decltype(value)>;
+          if constexpr (std::is_same_v<T, bool>)
+            app.add_flag(t.flag, *value, t.help)->group(g);
+          else
+            app.add_option(t.flag, *value, t.help)
+                ->check(CLI::Range(T(t.lo), T(t.hi)))
+                ->group(g)
+                ->capture_default_str();
+        },
+        t.field(p));
+  }
+}
+
+// The `tracker:` section of a server config onto `p`, read as the server
+// reads it; the rest of the file is the server's business.
+void read_tracker_config(const std::string& file, mt::TrackerParams& p) {
+  constexpr std::uintmax_t kMaxConfigBytes = 4u << 20;
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(file, ec);
+  if (ec || size > kMaxConfigBytes)
+    throw CLI::ValidationError(
+        "--config",
+        file + ": " + (ec ? "cannot be read: " + ec.message() : "larger than 4 MiB, not a config"));
+  std::ifstream in(file, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  try {
+    mt::YamlSection top(mt::read_yaml(text.str(), file), "", file);
+    mt::read_tracker_section(top.section("tracker"), p);
+  } catch (const mt::ConfigError& e) {
+    throw CLI::ValidationError("--config", e.what());
+  }
+}
+
+// The method's parameters as run (before each variant sets its switches),
+// keyed as a config names them: what a result needs to be run again.
+nlohmann::json parameters_json(mt::TrackerParams p) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const mt::TrackerOption& t : mt::tracker_options())
+    std::visit([&](auto* value) { out[t.path()] = *value; }, t.field(p));
+  return out;
+}
+
+void print_table(const nlohmann::json& variants, const std::vector<std::string>& order) {
+  std::printf("%-10s %7s %5s %7s %6s %6s %8s %8s %9s %8s %7s %7s\n", "variant", "frames", "fail",
+              "fail/100", "acc", "eao", "pos_err", "out_err", "zero_vel", "vel_err", "vel_cos",
+              "fps");
+  for (const auto& name : order) {
+    const auto& s = variants.at(name).at("summary");
+    std::printf("%-10s %7ld %5ld %8.2f %6.3f %6.3f %8.2f %8.2f %9.2f %8.2f %7.3f %7.1f\n",
+                name.c_str(), s["frames"].get<long>(), s["failures"].get<long>(),
+                s["failures_per_100"].get<double>(), s["accuracy"].get<double>(),
+                s["eao"].get<double>(), s["pos_err"].get<double>(), s["out_err"].get<double>(),
+                s["pos_err_zero_velocity"].get<double>(), s["vel_err"].get<double>(),
+                s["vel_cos"].get<double>(), s["fps"].get<double>());
+  }
+}
+
+// The first run's figures and those of replicates 1..N−1: the same run with
+// every (re)initialisation box moved by up to --init-jitter px (0.01 when
+// none is given), seeds --jitter-seed + k. How far one clip's figures move
+// under a sub-pixel change is how chaotic the variant is there.
+nlohmann::json replicate_figures(const ev::Sequence& seq, const ev::Metrics& first,
+                                 const Options& o, const ev::ProtocolOptions& po,
+                                 const std::function<std::unique_ptr<ev::EvalTracker>()>& make) {
+  std::vector<double> accuracy{first.sequence_accuracy.value()};
+  std::vector<long> failures{first.failures};
+  for (int k = 1; k < o.replicates; ++k) {
+    ev::ProtocolOptions pk = po;
+    pk.init_jitter = po.init_jitter > 0 ? po.init_jitter : 0.01;
+    pk.jitter_seed = po.jitter_seed + unsigned(k);
+    const auto tracker = make();
+    const ev::SequenceResult r = ev::run_sequence(seq, *tracker, pk);
+    accuracy.push_back(r.total.sequence_accuracy.value());
+    failures.push_back(r.total.failures);
+  }
+  const auto [alo, ahi] = std::minmax_element(accuracy.begin(), accuracy.end());
+  const auto [flo, fhi] = std::minmax_element(failures.begin(), failures.end());
+  return {{"accuracy", accuracy},
+          {"failures", failures},
+          {"accuracy_range", *ahi - *alo},
+          {"failures_range", *fhi - *flo}};
+}
+
+// Over a variant's clips (per-target rows of a MOT clip left out): the mean
+// and largest per-clip range of accuracy and failures across replicates,
+// and the means over replicates of the clip-averaged figures.
+nlohmann::json stability_summary(const nlohmann::json& variant) {
+  double acc_range = 0, acc_range_max = 0, fail_range = 0, acc = 0, fail = 0;
+  int clips = 0;
+  for (const auto& [name, seq] : variant.at("sequences").items()) {
+    if (!seq.contains("replicates"))
+      continue;
+    const auto& r = seq["replicates"];
+    acc_range += r["accuracy_range"].get<double>();
+    acc_range_max = std::max(acc_range_max, r["accuracy_range"].get<double>());
+    fail_range += r["failures_range"].get<double>();
+    const auto& a = r["accuracy"];
+    const auto& f = r["failures"];
+    double sa = 0, sf = 0;
+    for (size_t k = 0; k < a.size(); ++k)
+      sa += a[k].get<double>(), sf += f[k].get<double>();
+    acc += sa / double(a.size());
+    fail += sf / double(f.size());
+    ++clips;
+  }
+  const double n = std::max(1, clips);
+  return {{"clips", clips},
+          {"accuracy_range_mean", acc_range / n},
+          {"accuracy_range_max", acc_range_max},
+          {"failures_range_mean", fail_range / n},
+          {"accuracy_mean", acc / n},
+          {"failures_total_mean", fail}};
+}
+
+void print_stability(const nlohmann::json& variants, const std::vector<std::string>& order) {
+  std::printf("\nreplicates: per-clip spread (max - min over runs)\n");
+  std::printf("%-10s %6s %10s %10s %10s %9s %9s\n", "variant", "clips", "acc_range", "acc_max",
+              "fail_range", "acc_mean", "fail_mean");
+  for (const auto& name : order) {
+    const auto& s = variants.at(name).at("summary").at("stability");
+    std::printf("%-10s %6d %10.4f %10.4f %10.2f %9.4f %9.2f\n", name.c_str(), s["clips"].get<int>(),
+                s["accuracy_range_mean"].get<double>(), s["accuracy_range_max"].get<double>(),
+                s["failures_range_mean"].get<double>(), s["accuracy_mean"].get<double>(),
+                s["failures_total_mean"].get<double>());
+  }
+}
+
+// --live: each sequence through the real LivePipeline and through the
+// evaluator's path, targets of the first frame, no re-initialisation; the
+// one-pass scores of both and how far apart their boxes are.
+int run_live(const Options& o, const std::vector<ev::Sequence>& seqs, const mt::DetectorParams& dp,
+             const std::vector<std::string>& variants) {
+  nlohmann::json out = {
+      {"mode", "live"}, {"workers", o.workers}, {"variants", nlohmann::json::object()}};
+  std::printf("%-22s %-9s %7s %9s %9s %7s %7s %10s %9s\n", "sequence", "variant", "frames",
+              "iou_live", "iou_eval", "zero_l", "zero_e", "max_diff", "mismatch");
+  bool agree = true;
+  // One network for the evaluator's path, loaded once (the live path loads
+  // its own per worker, as the server does).
+  const std::shared_ptr<mt::Detector> offline_detector = mt::Detector::create(dp);
+  for (const auto& v : variants) {
+    if (v == "csrt" || v == "kcf")
+      throw std::runtime_error("--live runs MotionTrack's variants only, not " + v);
+    const mt::TrackerParams tp = mt::TrackerParams::variant(v, o.tracker);
+    for (const auto& seq : seqs) {
+      const ev::Replay live = ev::replay_live(seq, tp, dp, o.workers);
+      const ev::Replay offline = ev::replay_offline(seq, tp, offline_detector);
+      const ev::ReplayScore sl = ev::score_replay(seq, live), so = ev::score_replay(seq, offline);
+      const ev::ReplayDiff d = ev::compare_replays(live, offline);
+      agree = agree && d.mismatched == 0 && d.max_px <= 1e-3;
+      std::printf("%-22s %-9s %7ld %9.4f %9.4f %7ld %7ld %10.2e %9ld\n", seq.name.c_str(),
+                  v.c_str(), sl.target_frames, sl.mean_iou, so.mean_iou, sl.zero_overlap,
+                  so.zero_overlap, d.max_px, d.mismatched);
+      out["variants"][v][seq.name] = {
+          {"target_frames", sl.target_frames},        {"mean_iou_live", sl.mean_iou},
+          {"mean_iou_offline", so.mean_iou},          {"zero_overlap_live", sl.zero_overlap},
+          {"zero_overlap_offline", so.zero_overlap},  {"max_box_diff_px", d.max_px},
+          {"mismatched_target_frames", d.mismatched}, {"seconds_live", live.seconds},
+          {"seconds_offline", offline.seconds}};
+    }
+  }
+  out["paths_agree"] = agree;
+  std::printf("live and offline paths %s\n", agree ? "agree (every box within 1e-3 px)" : "DIFFER");
+  if (!o.json_file.empty()) {
+    std::ofstream f(o.json_file);
+    if (!f)
+      throw std::runtime_error("cannot write " + o.json_file);
+    f << out.dump(2) << "\n";
+  }
+  return agree ? 0 : 3;
+}
+
+// --export-mot DIR: each sequence tracked in one pass from its first-frame
+// targets (the server's view, no re-initialisation), written as MOTChallenge
+// files DIR/<variant>/<sequence>.txt, with the ground truth in
+// DIR/gt/<sequence>.txt, so that TrackEval or py-motmetrics score them.
+int export_mot(const Options& o, const std::vector<ev::Sequence>& seqs,
+               const std::shared_ptr<mt::Detector>& detector,
+               const std::vector<std::string>& variants) {
+  namespace fs = std::filesystem;
+  const auto write = [](const fs::path& file, const auto& each_line) {
+    fs::create_directories(file.parent_path());
+    std::ofstream f(file);
+    if (!f)
+      throw std::runtime_error("cannot write " + file.string());
+    each_line(f);
+    spdlog::info("wrote {}", file.string());
+  };
+  for (const ev::Sequence& seq : seqs) {
+    write(fs::path(o.export_mot) / "gt" / (seq.name + ".txt"), [&](std::ofstream& f) {
+      for (size_t i = 0; i < seq.frames.size(); ++i)
+        for (const auto& [id, track] : seq.truth)
+          if (i < track.size() && track[i])
+            f << ev::mot_line(int(i) + 1, id, *track[i], 1.0) << '\n';
+    });
+    for (const auto& v : variants) {
+      if (v == "csrt" || v == "kcf")
+        throw std::runtime_error("--export-mot writes MotionTrack's variants only, not " + v);
+      const ev::Replay r =
+          ev::replay_offline(seq, mt::TrackerParams::variant(v, o.tracker), detector);
+      write(fs::path(o.export_mot) / v / (seq.name + ".txt"), [&](std::ofstream& f) {
+        for (size_t i = 0; i < r.boxes.size(); ++i)
+          for (const auto& [id, box] : r.boxes[i])
+            f << ev::mot_line(int(i) + 1, id, box, 1.0) << '\n';
+      });
+    }
+  }
+  return 0;
+}
+
+int run(const Options& o) {
+  cv::setNumThreads(o.threads);
+  const std::string models = mt::resolve_models_dir(o.models);
+  std::string detector_name = o.detector;
+  if (detector_name.empty()) {
+    const bool found =
+        !models.empty() && mt::has_nanotrack_model(std::filesystem::path(models) / "nanotrack-v2");
+    detector_name = found ? "nanotrack-v2" : "ncc";
+    spdlog::info("detector: {} ({})", detector_name,
+                 found ? "NanoTrack models found in " + models
+                       : "no NanoTrack models found (--models, MOTIONTRACK_MODELS or the "
+                         "repository's models/); "
+                         "using the model-free NCC detector");
+  } else {
+    spdlog::info("detector: {} (chosen by --detector)", detector_name);
+  }
+  mt::DetectorParams dp;
+  dp.kind = mt::parse_detector_kind(detector_name);
+  dp.backend = o.backend;
+  if (dp.kind != mt::DetectorKind::Ncc) {
+    if (models.empty())
+      throw std::runtime_error("--detector " + detector_name +
+                               " needs the models folder (--models or MOTIONTRACK_MODELS)");
+    dp.model_dir = (std::filesystem::path(models) / detector_name).string();
+    std::string why;
+    dp.backend = mt::resolve_detector_backend(dp, &why); // one backend for every detector made
+    spdlog::info("backend: {}{}", dp.backend, why.empty() ? "" : " (" + why + ")");
+  }
+
+  const auto variants = split(o.variants, ',');
+  if (variants.empty())
+    throw std::runtime_error("--variants is empty");
+  for (const auto& v : variants)
+    if (v != "csrt" && v != "kcf")
+      (void)mt::TrackerParams::variant(v); // validate names up front
+
+  std::vector<ev::Sequence> seqs;
+  if (o.dirs.empty()) {
+    const auto cache = std::filesystem::temp_directory_path() /
+                       ("motiontrack-synthetic-" + std::to_string(o.synthetic_targets) + "x" +
+                        std::to_string(o.synthetic_frames));
+    spdlog::info("no sequence folders given: using the built-in synthetic scene ({} targets, {} "
+                 "frames, camera shake), rendered to {}",
+                 o.synthetic_targets, o.synthetic_frames, cache.string());
+    seqs.push_back(
+        ev::synthetic_sequence(cache.string(), o.synthetic_targets, o.synthetic_frames, 7));
+  } else {
+    for (const auto& d : o.dirs)
+      seqs.push_back(ev::load_sequence(d));
+  }
+
+  if (o.live)
+    return run_live(o, seqs, dp, variants);
+  std::shared_ptr<mt::Detector> detector = mt::Detector::create(dp);
+  if (!o.export_mot.empty())
+    return export_mot(o, seqs, detector, variants);
+  nlohmann::json out = {{"stride", o.stride},
+                        {"init_jitter", o.init_jitter},
+                        {"jitter_seed", o.jitter_seed},
+                        {"backend", dp.backend},
+                        {"detector", detector_name},
+                        {"variants", nlohmann::json::object()},
+                        {"parameters", parameters_json(o.tracker)}};
+  std::map<std::string, ev::Metrics> totals;
+  std::map<std::string, std::vector<double>> run_seconds; // per variant, per repeat
+  std::vector<ev::TracePoint> plot_trace;
+  std::string plot_seq = o.plot_sequence.empty() ? seqs.front().name : o.plot_sequence;
+  const bool tty = isatty(STDERR_FILENO);
+  std::ofstream trace;
+  if (!o.trace_file.empty()) {
+    trace.open(o.trace_file);
+    if (!trace)
+      throw std::runtime_error("cannot write " + o.trace_file);
+    trace
+        << "sequence,variant,frame,target,gt_x,gt_y,gt_w,gt_h,x,y,w,h,pred_cx,pred_cy,confidence\n";
+  }
+  ev::ProtocolOptions po;
+  po.stride = o.stride;
+  po.init_jitter = o.init_jitter;
+  po.jitter_seed = o.jitter_seed;
+
+  const auto make_tracker = [&](const std::string& v) {
+    return (v == "csrt" || v == "kcf")
+               ? ev::make_opencv_tracker(v)
+               : ev::make_motiontrack(mt::TrackerParams::variant(v, o.tracker), detector);
+  };
+  for (size_t si = 0; si < seqs.size(); ++si) {
+    ev::Sequence& seq = seqs[si];
+    seq.preload(o.stride);
+    // Repeats interleave the variants, so that whatever else the machine is
+    // doing slows them alike; the results are deterministic, so only the
+    // first repeat is scored and the others only timed.
+    for (int rep = 0; rep < o.repeat; ++rep) {
+      for (const auto& v : variants) {
+        std::unique_ptr<ev::EvalTracker> tracker = make_tracker(v);
+        const auto progress = [&](size_t done, size_t total) {
+          if (!o.quiet && tty)
+            std::fprintf(stderr, "\r[%zu/%zu] %-20s %-9s frame %zu/%zu   ", si + 1, seqs.size(),
+                         seq.name.c_str(), v.c_str(), done, total);
+        };
+        const ev::SequenceResult r = ev::run_sequence(seq, *tracker, po, progress);
+        auto& seconds = run_seconds[v];
+        seconds.resize(o.repeat, 0.0);
+        seconds[rep] += r.total.seconds;
+        if (rep > 0)
+          continue;
+        auto& vj = out["variants"][v];
+        vj["sequences"][seq.name] = r.total.to_json();
+        if (seq.multi_target)
+          for (const auto& [id, m] : r.per_target) {
+            ev::Metrics mm = m;
+            vj["sequences"][seq.name + "/id" + std::to_string(id)] = mm.to_json();
+          }
+        if (o.replicates > 1)
+          vj["sequences"][seq.name]["replicates"] =
+              replicate_figures(seq, r.total, o, po, [&] { return make_tracker(v); });
+        totals[v].merge(r.total);
+        if (trace)
+          for (const auto& rec : r.records)
+            trace << seq.name << ',' << v << ',' << rec.frame << ',' << rec.target << ','
+                  << rec.truth.x << ',' << rec.truth.y << ',' << rec.truth.w << ',' << rec.truth.h
+                  << ',' << rec.output.x << ',' << rec.output.y << ',' << rec.output.w << ','
+                  << rec.output.h << ',' << rec.predicted.x << ',' << rec.predicted.y << ','
+                  << rec.confidence << '\n';
+        if (seq.name == plot_seq && v == o.plot_variant)
+          plot_trace = r.trace;
+        if (!o.quiet)
+          spdlog::info("{:<20} {:<9} failures {:>3}  accuracy {:.3f}  pos_err {:.2f}  zero-vel "
+                       "{:.2f}  {:.1f} fps",
+                       seq.name, v, r.total.failures, r.total.accuracy.value(),
+                       r.total.pos_err.value(), r.total.pos_err_zero_velocity.value(),
+                       r.total.seconds > 0 ? r.total.target_frames / r.total.seconds : 0.0);
+      }
+    }
+    seq = ev::Sequence{}; // drop the decoded frames
+  }
+  if (tty && !o.quiet)
+    std::fprintf(stderr, "\r%80s\r", "");
+  for (const auto& v : variants) {
+    // Timing: the median over repeats of the whole run's tracker time.
+    std::vector<double> s = run_seconds[v];
+    std::sort(s.begin(), s.end());
+    totals[v].seconds = s.empty() ? 0.0 : s[s.size() / 2];
+    out["variants"][v]["summary"] = totals[v].to_json();
+    out["variants"][v]["summary"]["repeats"] = o.repeat;
+    if (o.replicates > 1)
+      out["variants"][v]["summary"]["stability"] = stability_summary(out["variants"][v]);
+  }
+
+  std::printf("stride %d, detector %s, %zu sequence(s)\n", o.stride, detector_name.c_str(),
+              seqs.size());
+  print_table(out["variants"], variants);
+  if (o.replicates > 1)
+    print_stability(out["variants"], variants);
+  if (!o.json_file.empty()) {
+    std::ofstream f(o.json_file);
+    if (!f)
+      throw std::runtime_error("cannot write " + o.json_file);
+    f << out.dump(2) << "\n";
+    spdlog::info("wrote {}", o.json_file);
+  }
+  if (!o.plot_file.empty()) {
+    if (plot_trace.empty())
+      throw std::runtime_error("--plot: no trace for sequence '" + plot_seq + "' and variant '" +
+                               o.plot_variant + "' (check --plot-sequence and --plot-variant)");
+    ev::write_error_plot(o.plot_file,
+                         plot_seq + " (" + o.plot_variant + ", stride " + std::to_string(o.stride) +
+                             ")",
+                         plot_trace);
+    spdlog::info("wrote {}", o.plot_file);
+  }
+  return 0;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"motiontrack-eval: the paper's tracker against its baseline and peers, "
+               "under the VOT supervised protocol"};
+  Options o;
+  app.add_option("dirs", o.dirs,
+                 "sequence folders (frames + groundtruth.txt, or MOT gt.txt); "
+                 "none: the built-in synthetic scene")
+      ->check(CLI::ExistingDirectory);
+  app.add_option("--variants", o.variants,
+                 "comma-separated: baseline, asr, md, md+asr, mp, md+mp, mp+asr, full, csrt, kcf")
+      ->capture_default_str();
+  app.add_option("--init-jitter", o.init_jitter,
+                 "move each (re)initialisation box by up to this many pixels (seeded): the "
+                 "noise floor of a comparison")
+      ->check(CLI::Range(0.0, 16.0));
+  app.add_option("--jitter-seed", o.jitter_seed, "seed of --init-jitter")->capture_default_str();
+  app.add_option("--replicates", o.replicates,
+                 "score each variant this many times: the run, then replicates with the boxes "
+                 "jittered (--init-jitter, else 0.01 px; seeds --jitter-seed + k), and report "
+                 "each clip's spread")
+      ->check(CLI::Range(1, 50))
+      ->capture_default_str();
+  app.add_option("--stride", o.stride, "process every Nth frame")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--detector", o.detector,
+                 "nanotrack-v2 | nanotrack-v3 | ncc (default: nanotrack-v2 "
+                 "when the models are found, else ncc)");
+  app.add_option("--models", o.models,
+                 "folder holding nanotrack-v2/ and nanotrack-v3/ "
+                 "(default: $MOTIONTRACK_MODELS, then ../shared/models)");
+  app.add_option("--backend", o.backend,
+                 "NanoTrack backend: auto | xnnpack | opencv | opencl | cuda")
+      ->check(CLI::IsMember({"auto", "xnnpack", "opencv", "opencl", "cuda", "cpu"}))
+      ->capture_default_str();
+  app.add_option("--threads", o.threads, "OpenCV threads (1 for the single-thread figures)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--repeat", o.repeat, "time every run this many times, interleaved (fps = median)")
+      ->check(CLI::Range(1, 50))
+      ->capture_default_str();
+  app.add_option("--json", o.json_file, "write the results as JSON");
+  app.add_option("--export-mot", o.export_mot,
+                 "instead of scoring: track each sequence in one pass from its first-frame "
+                 "targets and write MOTChallenge files DIR/<variant>/<sequence>.txt (and the "
+                 "ground truth, DIR/gt/<sequence>.txt)");
+  app.add_option("--trace", o.trace_file,
+                 "write every scored frame as CSV (sequence, variant, "
+                 "frame, target, truth, output, predicted centre)");
+  app.add_option("--plot", o.plot_file, "write a PNG of the per-frame predicted-centre error");
+  app.add_option("--plot-sequence", o.plot_sequence, "sequence to plot (default: the first)");
+  app.add_option("--plot-variant", o.plot_variant, "variant to plot")->capture_default_str();
+  app.add_option("--synthetic-targets", o.synthetic_targets, "targets in the synthetic scene")
+      ->check(CLI::Range(1, 16))
+      ->capture_default_str();
+  app.add_option("--synthetic-frames", o.synthetic_frames, "frames in the synthetic scene")
+      ->check(CLI::Range(10, 5000))
+      ->capture_default_str();
+  app.add_flag("--quiet,-q", o.quiet, "no progress or per-sequence lines");
+  app.add_flag("--live", o.live,
+               "run each sequence through the real LivePipeline and the evaluator's path "
+               "(first-frame targets, no re-initialisation) and compare them; exit 3 when the "
+               "boxes differ");
+  app.add_option("--workers", o.workers, "--live: detection workers")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  // Before the method's options: CLI11 applies options in the order they were
+  // added, so each of them given beside --config overrides the file's value.
+  app.add_option_function<std::string>(
+         "--config", [&](const std::string& file) { read_tracker_config(file, o.tracker); },
+         "a server config (YAML) whose tracker: section sets the method's parameters, read as "
+         "the server reads it; the options below override it")
+      ->group("Method parameters");
+  add_method_options(app, o.tracker);
+  bool print_parameters = false;
+  app.add_flag("--print-parameters", print_parameters,
+               "print the method's parameters as a Markdown table (key, default, range, option, "
+               "meaning: docs/configuration.md holds it) and exit");
+  CLI11_PARSE(app, argc, argv);
+  if (print_parameters) {
+    std::cout << mt::tracker_options_markdown();
+    return 0;
+  }
+  try {
+    return run(o);
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}
