@@ -41,7 +41,9 @@ std::string tmp(const std::string& name) {
 }
 
 // A server config: one looping synthetic stream, NCC (the network is what
-// is tested), DDS with the given profile on the given domain.
+// is tested), DDS with the given profile on the given domain. A target the
+// tests add stays until they remove it (never lost by coasting nor merged
+// into another), however slow the machine between two commands.
 std::string server_config(const std::string& stream, const std::string& dds_xml, int domain,
                           const std::string& name = {}) {
   const std::string path = tmp(stream + ".yaml");
@@ -51,6 +53,7 @@ std::string server_config(const std::string& stream, const std::string& dds_xml,
                       << "metrics:\n  enabled: false\n"
                       << "dds:\n  config: " << dds_xml << "\n  domain: " << domain << "\n"
                       << "detector:\n  kind: ncc\n"
+                      << "tracker:\n  lost_after: 1000000000\n  merge_after: 0\n"
                       << "streams:\n  - id: " << stream << "\n    uri: synthetic\n"
                       << "    loop: true\n    synthetic:\n      targets: 1\n";
   return path;

@@ -190,9 +190,10 @@ TEST_P(RtspSource, ReconnectsAfterTheServerDiesAndKeepsTrackIds) {
   // the machine's load, and a target that moved on meanwhile is a test of
   // re-detection, not of the reconnect.)
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  const int resume = int(last_before) + 2;
+  // (The clip loops: on a slow machine the camera may have gone round it.)
+  const int resume = int(last_before + 2) % int(seq.frames.size());
   rtsp = std::make_unique<test::RtspTestServer>(dir, port);
-  ASSERT_EQ(rtsp->start(std::min(resume, 100), /*loop=*/true), "");
+  ASSERT_EQ(rtsp->start(resume, /*loop=*/true), "");
   ASSERT_TRUE(wait_for([&] { return log->size() >= count_before + 20; }, 20))
       << "tracking did not resume after the server came back";
   p.stop();
@@ -207,24 +208,27 @@ TEST_P(RtspSource, ReconnectsAfterTheServerDiesAndKeepsTrackIds) {
     ASSERT_EQ(f.tracks.size(), 1u);
     EXPECT_EQ(f.tracks[0].id, 1);
   }
+  // The time gap is kept: one step between processed frames spans the
+  // outage. The frames after it are those of the reconnected camera (by
+  // time, not by frame number: a looping camera numbers from its start).
+  size_t gap = 1;
+  for (size_t i = 1; i < frames.size(); ++i)
+    if (frames[i].media_s - frames[i - 1].media_s > frames[gap].media_s - frames[gap - 1].media_s)
+      gap = i;
+  ASSERT_LT(gap, frames.size());
+  EXPECT_GT(frames[gap].media_s - frames[gap - 1].media_s, 0.5);
   // Tracked again after the gap: most frames since the reconnect are
   // detections, not coasting, and the target is never lost. (Not "the last
   // frame": CI met one coasting last frame on a loaded machine, where the
   // camera resumes further from where the target was.)
   size_t after = 0, tracking = 0;
-  for (const auto& f : frames)
-    if (f.sequence > last_before) {
-      ++after;
-      tracking += f.tracks[0].result.state == TrackState::Tracking;
-      EXPECT_NE(f.tracks[0].result.state, TrackState::Lost);
-    }
+  for (size_t i = gap; i < frames.size(); ++i) {
+    ++after;
+    tracking += frames[i].tracks[0].result.state == TrackState::Tracking;
+    EXPECT_NE(frames[i].tracks[0].result.state, TrackState::Lost);
+  }
   ASSERT_GT(after, 0u);
   EXPECT_GE(double(tracking) / double(after), 0.8) << tracking << " of " << after;
-  // The time gap is kept: one step between processed frames spans the outage.
-  double longest = 0;
-  for (size_t i = 1; i < frames.size(); ++i)
-    longest = std::max(longest, frames[i].media_s - frames[i - 1].media_s);
-  EXPECT_GT(longest, 0.5);
 }
 
 MT_FOOTAGE_SUITE(RtspSource, "otb_crossing");
