@@ -11,6 +11,7 @@ set(MOTIONTRACK_TESTS
   test_detector
   test_geometry
   test_kalman_filter
+  test_mot_metrics
   test_protocol
   test_search_region
   test_sequence

@@ -2,6 +2,7 @@
 # replay of a sequence through the live pipeline.
 add_library(motiontrack_eval
   eval_tracker.cpp
+  mot_metrics.cpp
   plot.cpp
   protocol.cpp
   replay.cpp

@@ -1,0 +1,298 @@
+#include "pipeline/eval/mot_metrics.h"
+
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+
+namespace motiontrack::eval {
+
+namespace {
+
+// The Hungarian method on a square n × n matrix of finite costs (row-major):
+// the column of each row in an assignment of least total cost.
+std::vector<int> hungarian(const std::vector<double>& a, int n) {
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> u(n + 1, 0), v(n + 1, 0);
+  std::vector<int> p(n + 1, 0), way(n + 1, 0);
+  for (int i = 1; i <= n; ++i) {
+    p[0] = i;
+    int j0 = 0;
+    std::vector<double> minv(n + 1, inf);
+    std::vector<char> used(n + 1, 0);
+    do {
+      used[j0] = 1;
+      const int i0 = p[j0];
+      double delta = inf;
+      int j1 = 0;
+      for (int j = 1; j <= n; ++j) {
+        if (used[j])
+          continue;
+        const double cur = a[size_t(i0 - 1) * n + (j - 1)] - u[i0] - v[j];
+        if (cur < minv[j])
+          minv[j] = cur, way[j] = j0;
+        if (minv[j] < delta)
+          delta = minv[j], j1 = j;
+      }
+      for (int j = 0; j <= n; ++j) {
+        if (used[j])
+          u[p[j]] += delta, v[j] -= delta;
+        else
+          minv[j] -= delta;
+      }
+      j0 = j1;
+    } while (p[j0] != 0);
+    do {
+      const int j1 = way[j0];
+      p[j0] = p[j1];
+      j0 = j1;
+    } while (j0 != 0);
+  }
+  std::vector<int> column(n, -1);
+  for (int j = 1; j <= n; ++j)
+    if (p[j] > 0)
+      column[p[j] - 1] = j - 1;
+  return column;
+}
+
+struct FrameBoxes {
+  std::vector<int> ids;
+  std::vector<Box> boxes;
+};
+
+std::map<int, FrameBoxes> by_frame(const std::vector<MotRecord>& records) {
+  std::map<int, FrameBoxes> frames;
+  for (const MotRecord& r : records) {
+    frames[r.frame].ids.push_back(r.id);
+    frames[r.frame].boxes.push_back(r.box);
+  }
+  return frames;
+}
+
+// What the identity measures need: the frames each id is present in, and
+// the frames each (truth, output) pair could match in.
+struct IdentityCounts {
+  std::map<int, long> truth_frames, output_frames;
+  std::map<std::pair<int, int>, long> shared;
+};
+
+void add_identity_counts(MotCounts& c, const IdentityCounts& ic) {
+  std::vector<int> oids, hids;
+  for (const auto& [o, n] : ic.truth_frames)
+    oids.push_back(o);
+  for (const auto& [h, n] : ic.output_frames)
+    hids.push_back(h);
+  const int no = int(oids.size()), nh = int(hids.size()), n = no + nh;
+  if (n == 0)
+    return;
+  // py-motmetrics' matrix: truth ids × output ids, each truth id may also go
+  // unmatched (all its frames missed) and each output id too (all false).
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> fp(size_t(n) * n, 0.0), fn(size_t(n) * n, 0.0);
+  for (int r = no; r < n; ++r)
+    for (int col = 0; col < nh; ++col)
+      fp[size_t(r) * n + col] = nan;
+  for (int r = 0; r < no; ++r)
+    for (int col = nh; col < n; ++col)
+      fn[size_t(r) * n + col] = nan;
+  for (int r = 0; r < no; ++r) {
+    const double oc = double(ic.truth_frames.at(oids[r]));
+    for (int col = 0; col < nh; ++col)
+      fn[size_t(r) * n + col] = oc;
+    fn[size_t(r) * n + nh + r] = oc;
+  }
+  for (int col = 0; col < nh; ++col) {
+    const double hc = double(ic.output_frames.at(hids[col]));
+    for (int r = 0; r < no; ++r)
+      fp[size_t(r) * n + col] = hc;
+    fp[size_t(col + no) * n + col] = hc;
+  }
+  std::map<int, int> row_of, col_of;
+  for (int r = 0; r < no; ++r)
+    row_of[oids[r]] = r;
+  for (int col = 0; col < nh; ++col)
+    col_of[hids[col]] = col;
+  for (const auto& [pair, shared] : ic.shared) {
+    const size_t k = size_t(row_of.at(pair.first)) * n + col_of.at(pair.second);
+    fp[k] -= double(shared);
+    fn[k] -= double(shared);
+  }
+  std::vector<double> cost(size_t(n) * n);
+  for (size_t k = 0; k < cost.size(); ++k)
+    cost[k] = fp[k] + fn[k];
+  const std::vector<int> column = min_cost_assignment(cost, n, n);
+  double idfp = 0, idfn = 0;
+  for (int r = 0; r < n; ++r) {
+    if (column[r] < 0)
+      continue;
+    const size_t k = size_t(r) * n + column[r];
+    idfp += fp[k];
+    idfn += fn[k];
+  }
+  c.id_false_positives += long(std::lround(idfp));
+  c.id_false_negatives += long(std::lround(idfn));
+}
+
+} // namespace
+
+MotCounts& MotCounts::operator+=(const MotCounts& o) {
+  frames += o.frames;
+  objects += o.objects;
+  predictions += o.predictions;
+  matches += o.matches;
+  misses += o.misses;
+  false_positives += o.false_positives;
+  switches += o.switches;
+  fragmentations += o.fragmentations;
+  distance += o.distance;
+  unique_objects += o.unique_objects;
+  mostly_tracked += o.mostly_tracked;
+  partially_tracked += o.partially_tracked;
+  mostly_lost += o.mostly_lost;
+  id_true_positives += o.id_true_positives;
+  id_false_positives += o.id_false_positives;
+  id_false_negatives += o.id_false_negatives;
+  return *this;
+}
+
+std::vector<int> min_cost_assignment(const std::vector<double>& cost, int rows, int cols) {
+  const int n = std::max(rows, cols);
+  std::vector<int> out(rows, -1);
+  if (n == 0)
+    return out;
+  // A pair that may not be made, and a padding row or column, cost more
+  // than every pair that may be made together: the most pairs come first.
+  double big = 1;
+  for (const double c : cost)
+    if (std::isfinite(c))
+      big += std::abs(c);
+  std::vector<double> square(size_t(n) * n, big);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c)
+      if (const double v = cost[size_t(r) * cols + c]; std::isfinite(v))
+        square[size_t(r) * n + c] = v;
+  const std::vector<int> column = hungarian(square, n);
+  for (int r = 0; r < rows; ++r)
+    if (column[r] >= 0 && column[r] < cols && std::isfinite(cost[size_t(r) * cols + column[r]]))
+      out[r] = column[r];
+  return out;
+}
+
+MotCounts mot_counts(const std::vector<MotRecord>& truth, const std::vector<MotRecord>& output,
+                     double min_iou) {
+  const auto truth_frames = by_frame(truth), output_frames = by_frame(output);
+  std::set<int> frames;
+  for (const auto& [f, b] : truth_frames)
+    frames.insert(f);
+  for (const auto& [f, b] : output_frames)
+    frames.insert(f);
+  MotCounts c;
+  IdentityCounts ic;
+  std::map<int, int> matched_to;            // truth id → its last output id
+  std::map<int, std::vector<char>> tracked; // truth id → matched, frame by frame
+  const FrameBoxes none;
+  for (const int f : frames) {
+    const auto t = truth_frames.find(f), o = output_frames.find(f);
+    const FrameBoxes& gt = t == truth_frames.end() ? none : t->second;
+    const FrameBoxes& hy = o == output_frames.end() ? none : o->second;
+    const int no = int(gt.ids.size()), nh = int(hy.ids.size());
+    ++c.frames;
+    c.objects += no;
+    c.predictions += nh;
+    // Distances 1 − IoU; NaN where the pair may not match.
+    std::vector<double> d(size_t(no) * nh, std::numeric_limits<double>::quiet_NaN());
+    for (int i = 0; i < no; ++i)
+      for (int j = 0; j < nh; ++j)
+        if (const double v = iou(gt.boxes[i], hy.boxes[j]); v >= min_iou) {
+          d[size_t(i) * nh + j] = 1 - v;
+          ++ic.shared[{gt.ids[i], hy.ids[j]}];
+        }
+    for (int i = 0; i < no; ++i)
+      ++ic.truth_frames[gt.ids[i]];
+    for (int j = 0; j < nh; ++j)
+      ++ic.output_frames[hy.ids[j]];
+    std::vector<int> match(no, -1);
+    std::vector<char> taken(nh, 0);
+    // The matches of the last frame that still may match are kept.
+    for (int i = 0; i < no; ++i) {
+      const auto last = matched_to.find(gt.ids[i]);
+      if (last == matched_to.end())
+        continue;
+      for (int j = 0; j < nh; ++j)
+        if (!taken[j] && hy.ids[j] == last->second) {
+          if (std::isfinite(d[size_t(i) * nh + j])) {
+            match[i] = j;
+            taken[j] = 1;
+          }
+          break;
+        }
+    }
+    // The rest by the Hungarian method.
+    std::vector<double> rest = d;
+    for (int i = 0; i < no; ++i)
+      for (int j = 0; j < nh; ++j)
+        if (match[i] >= 0 || taken[j])
+          rest[size_t(i) * nh + j] = std::numeric_limits<double>::quiet_NaN();
+    const std::vector<int> assigned = min_cost_assignment(rest, no, nh);
+    for (int i = 0; i < no; ++i) {
+      if (match[i] >= 0 || assigned[i] < 0)
+        continue;
+      const int j = assigned[i];
+      const auto last = matched_to.find(gt.ids[i]);
+      if (last != matched_to.end() && last->second != hy.ids[j])
+        ++c.switches;
+      match[i] = j;
+      taken[j] = 1;
+    }
+    for (int i = 0; i < no; ++i) {
+      tracked[gt.ids[i]].push_back(match[i] >= 0);
+      if (match[i] < 0) {
+        ++c.misses;
+        continue;
+      }
+      ++c.matches;
+      c.distance += d[size_t(i) * nh + match[i]];
+      matched_to[gt.ids[i]] = hy.ids[match[i]];
+    }
+    for (int j = 0; j < nh; ++j)
+      c.false_positives += taken[j] ? 0 : 1;
+  }
+  for (const auto& [id, states] : tracked) {
+    long on = 0;
+    for (const char s : states)
+      on += s;
+    const double ratio = double(on) / double(states.size());
+    c.mostly_tracked += ratio >= 0.8;
+    c.mostly_lost += ratio < 0.2;
+    c.partially_tracked += ratio >= 0.2 && ratio < 0.8;
+    // Fragmentations: a tracked span broken, between its first and last
+    // tracked frames.
+    for (size_t k = 1; k < states.size(); ++k)
+      if (states[k - 1] && !states[k]) {
+        bool again = false;
+        for (size_t m = k + 1; m < states.size() && !again; ++m)
+          again = states[m];
+        c.fragmentations += again;
+      }
+  }
+  c.unique_objects = int(tracked.size());
+  add_identity_counts(c, ic);
+  c.id_true_positives = c.objects - c.id_false_negatives;
+  return c;
+}
+
+MotSummary mot_summary(const MotCounts& c) {
+  const auto ratio = [](double a, double b) { return b > 0 ? a / b : 0.0; };
+  MotSummary s;
+  s.counts = c;
+  s.mota = 1 - ratio(double(c.misses + c.switches + c.false_positives), double(c.objects));
+  s.motp = ratio(c.distance, double(c.matches));
+  s.recall = ratio(double(c.matches), double(c.objects));
+  s.precision = ratio(double(c.matches), double(c.matches + c.false_positives));
+  s.idp = ratio(double(c.id_true_positives), double(c.id_true_positives + c.id_false_positives));
+  s.idr = ratio(double(c.id_true_positives), double(c.id_true_positives + c.id_false_negatives));
+  s.idf1 = ratio(2.0 * double(c.id_true_positives), double(c.objects + c.predictions));
+  return s;
+}
+
+} // namespace motiontrack::eval

@@ -1,0 +1,54 @@
+// The multi-object tracking metrics of a tracker's output against the
+// ground truth, both as MOTChallenge records: CLEAR MOT (MOTA, MOTP, FP, FN,
+// identity switches, fragmentations, mostly tracked / partially / mostly
+// lost) and the identity measures (IDF1, IDP, IDR), computed the way
+// py-motmetrics computes them, so that the figures compare with published
+// ones:
+// - a pair may match where its IoU is at least min_iou (distance 1 − IoU);
+// - frame by frame, a match of the last frame is kept while it may still
+//   match; the rest are matched by the Hungarian method (most matches, then
+//   the least distance); a ground-truth id matched to another hypothesis
+//   than before is an identity switch;
+// - the identity measures from one global assignment of ground-truth ids to
+//   hypothesis ids that maximises the frames they share.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "pipeline/eval/sequence.h"
+
+namespace motiontrack::eval {
+
+// The counts a sequence gives; those of several sequences add up.
+struct MotCounts {
+  long frames = 0;
+  long objects = 0;     // ground-truth boxes
+  long predictions = 0; // hypothesis boxes
+  long matches = 0;     // including switches
+  long misses = 0, false_positives = 0, switches = 0, fragmentations = 0;
+  double distance = 0; // sum of 1 − IoU over the matches
+  int unique_objects = 0, mostly_tracked = 0, partially_tracked = 0, mostly_lost = 0;
+  long id_true_positives = 0, id_false_positives = 0, id_false_negatives = 0;
+
+  MotCounts& operator+=(const MotCounts& o);
+};
+
+struct MotSummary {
+  MotCounts counts;
+  double mota = 0, motp = 0; // MOTP as py-motmetrics reports it: the mean 1 − IoU of the matches
+  double recall = 0, precision = 0;
+  double idf1 = 0, idp = 0, idr = 0;
+};
+
+MotCounts mot_counts(const std::vector<MotRecord>& truth, const std::vector<MotRecord>& output,
+                     double min_iou = 0.5);
+MotSummary mot_summary(const MotCounts& counts);
+
+// The assignment of rows to columns of `cost` (rows × columns, row-major)
+// with the most pairs whose cost is finite, and among those the least total
+// cost; a non-finite cost is a pair that may not be made. Returns, per row,
+// its column or −1.
+std::vector<int> min_cost_assignment(const std::vector<double>& cost, int rows, int cols);
+
+} // namespace motiontrack::eval
