@@ -81,6 +81,39 @@ TEST(MotMetrics, AGapInATrackIsAFragmentation) {
   EXPECT_EQ(s.counts.partially_tracked, 1); // 4 of 6 frames
 }
 
+// HOTA's own definitions: a perfect output scores 1; one object followed
+// by two ids, each for half its frames at IoU 1, is detected perfectly
+// (DetA 1) and associated by half (each TP's pair: TPA 3, FNA 3, FPA 0), so
+// HOTA = √0.5.
+TEST(Hota, APerfectOutputAndAHalfAssociatedOne) {
+  std::vector<MotRecord> truth, split;
+  for (int f = 1; f <= 6; ++f) {
+    truth.push_back(rec(f, 1, 10 * f));
+    split.push_back(rec(f, f <= 3 ? 7 : 8, 10 * f));
+  }
+  const HotaSummary perfect = hota_summary(hota_counts(truth, truth));
+  EXPECT_NEAR(perfect.hota, 1, 1e-12);
+  EXPECT_NEAR(perfect.loc_a, 1, 1e-12);
+  const HotaSummary half = hota_summary(hota_counts(truth, split));
+  EXPECT_NEAR(half.det_a, 1, 1e-12);
+  EXPECT_NEAR(half.ass_a, 0.5, 1e-12);
+  EXPECT_NEAR(half.hota, std::sqrt(0.5), 1e-12);
+}
+
+// A box shifted to IoU 0.6 matches at the thresholds up to 0.6 (12 of 19)
+// and is a miss and a false positive above: DetA is the mean of 1 (12
+// times) and 0 (7 times), AssA 1 where matched (0 elsewhere), LocA 0.6.
+TEST(Hota, ALooseBoxCountsOnlyAtTheThresholdsItPasses) {
+  std::vector<MotRecord> truth{rec(1, 1, 0, 0, 10, 10)};
+  // Width 10 shifted by 2.5: intersection 75, union 125, IoU 0.6.
+  std::vector<MotRecord> out{rec(1, 4, 2.5, 0, 10, 10)};
+  const HotaSummary s = hota_summary(hota_counts(truth, out));
+  EXPECT_NEAR(s.det_a, 12.0 / 19, 1e-12);
+  EXPECT_NEAR(s.ass_a, 12.0 / 19, 1e-12);
+  EXPECT_NEAR(s.hota, 12.0 / 19, 1e-12);
+  EXPECT_NEAR(s.loc_a, (12 * 0.6 + 7 * 1.0) / 19, 1e-9); // TrackEval: 1 where nothing matched
+}
+
 // py-motmetrics' test_motchallenge_files: IDF1, IDP, IDR, Rcll, Prcn, GT, MT,
 // PT, ML, FP, FN, IDs, FM, MOTA, MOTP for each sequence and overall.
 TEST(MotMetrics, ReproducesPyMotmetricsOnTudCampusAndStadtmitte) {

@@ -295,4 +295,126 @@ MotSummary mot_summary(const MotCounts& c) {
   return s;
 }
 
+HotaCounts& HotaCounts::operator+=(const HotaCounts& o) {
+  for (int a = 0; a < kThresholds; ++a) {
+    tp[a] += o.tp[a];
+    fn[a] += o.fn[a];
+    fp[a] += o.fp[a];
+    ass_a_sum[a] += o.ass_a_sum[a];
+    loc_a_sum[a] += o.loc_a_sum[a];
+  }
+  return *this;
+}
+
+HotaCounts hota_counts(const std::vector<MotRecord>& truth, const std::vector<MotRecord>& output) {
+  const auto truth_frames = by_frame(truth), output_frames = by_frame(output);
+  std::set<int> frames;
+  for (const auto& [f, b] : truth_frames)
+    frames.insert(f);
+  for (const auto& [f, b] : output_frames)
+    frames.insert(f);
+  // Dense indices of the ids.
+  std::map<int, int> gi, ti;
+  for (const MotRecord& r : truth)
+    gi.emplace(r.id, int(gi.size()));
+  for (const MotRecord& r : output)
+    ti.emplace(r.id, int(ti.size()));
+  const int ng = int(gi.size()), nt = int(ti.size());
+  const FrameBoxes none;
+  const auto frame_of = [&](const std::map<int, FrameBoxes>& m, int f) -> const FrameBoxes& {
+    const auto it = m.find(f);
+    return it == m.end() ? none : it->second;
+  };
+  const auto similarity = [](const FrameBoxes& g, const FrameBoxes& t) {
+    std::vector<double> s(g.ids.size() * t.ids.size());
+    for (size_t i = 0; i < g.ids.size(); ++i)
+      for (size_t j = 0; j < t.ids.size(); ++j)
+        s[i * t.ids.size() + j] = iou(g.boxes[i], t.boxes[j]);
+    return s;
+  };
+  // The global alignment score of each (truth, output) pair of ids.
+  std::vector<double> potential(size_t(ng) * nt, 0), gt_count(ng, 0), tr_count(nt, 0);
+  for (const int f : frames) {
+    const FrameBoxes &g = frame_of(truth_frames, f), &t = frame_of(output_frames, f);
+    const size_t n = g.ids.size(), m = t.ids.size();
+    const std::vector<double> s = similarity(g, t);
+    std::vector<double> row(n, 0), col(m, 0);
+    for (size_t i = 0; i < n; ++i)
+      for (size_t j = 0; j < m; ++j)
+        row[i] += s[i * m + j], col[j] += s[i * m + j];
+    for (size_t i = 0; i < n; ++i)
+      for (size_t j = 0; j < m; ++j) {
+        const double denom = row[i] + col[j] - s[i * m + j];
+        if (denom > std::numeric_limits<double>::epsilon())
+          potential[size_t(gi[g.ids[i]]) * nt + ti[t.ids[j]]] += s[i * m + j] / denom;
+      }
+    for (const int id : g.ids)
+      ++gt_count[gi[id]];
+    for (const int id : t.ids)
+      ++tr_count[ti[id]];
+  }
+  std::vector<double> alignment(potential.size(), 0);
+  for (int a = 0; a < ng; ++a)
+    for (int b = 0; b < nt; ++b) {
+      const size_t k = size_t(a) * nt + b;
+      alignment[k] = potential[k] / (gt_count[a] + tr_count[b] - potential[k]);
+    }
+  HotaCounts h;
+  std::vector<std::vector<double>> matches(HotaCounts::kThresholds,
+                                           std::vector<double>(size_t(ng) * nt, 0));
+  constexpr double kEps = std::numeric_limits<double>::epsilon();
+  for (const int f : frames) {
+    const FrameBoxes &g = frame_of(truth_frames, f), &t = frame_of(output_frames, f);
+    const int n = int(g.ids.size()), m = int(t.ids.size());
+    if (n == 0 || m == 0) {
+      for (int a = 0; a < HotaCounts::kThresholds; ++a)
+        h.fp[a] += m, h.fn[a] += n;
+      continue;
+    }
+    const std::vector<double> s = similarity(g, t);
+    std::vector<double> cost(size_t(n) * m);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < m; ++j)
+        cost[size_t(i) * m + j] =
+            -alignment[size_t(gi[g.ids[i]]) * nt + ti[t.ids[j]]] * s[size_t(i) * m + j];
+    const std::vector<int> pair = min_cost_assignment(cost, n, m);
+    for (int a = 0; a < HotaCounts::kThresholds; ++a) {
+      const double alpha = 0.05 * (a + 1);
+      int matched = 0;
+      for (int i = 0; i < n; ++i) {
+        if (pair[i] < 0 || s[size_t(i) * m + pair[i]] < alpha - kEps)
+          continue;
+        ++matched;
+        h.loc_a_sum[a] += s[size_t(i) * m + pair[i]];
+        ++matches[a][size_t(gi[g.ids[i]]) * nt + ti[t.ids[pair[i]]]];
+      }
+      h.tp[a] += matched;
+      h.fn[a] += n - matched;
+      h.fp[a] += m - matched;
+    }
+  }
+  for (int a = 0; a < HotaCounts::kThresholds; ++a)
+    for (int x = 0; x < ng; ++x)
+      for (int y = 0; y < nt; ++y) {
+        const double c = matches[a][size_t(x) * nt + y];
+        if (c > 0)
+          h.ass_a_sum[a] += c * c / std::max(1.0, gt_count[x] + tr_count[y] - c);
+      }
+  return h;
+}
+
+HotaSummary hota_summary(const HotaCounts& c) {
+  HotaSummary s;
+  for (int a = 0; a < HotaCounts::kThresholds; ++a) {
+    const double det_a = c.tp[a] / std::max(1.0, c.tp[a] + c.fn[a] + c.fp[a]);
+    const double ass_a = c.ass_a_sum[a] / std::max(1.0, c.tp[a]);
+    const double loc_a = std::max(1e-10, c.loc_a_sum[a]) / std::max(1e-10, c.tp[a]);
+    s.det_a += det_a / HotaCounts::kThresholds;
+    s.ass_a += ass_a / HotaCounts::kThresholds;
+    s.loc_a += loc_a / HotaCounts::kThresholds;
+    s.hota += std::sqrt(det_a * ass_a) / HotaCounts::kThresholds;
+  }
+  return s;
+}
+
 } // namespace motiontrack::eval

@@ -13,6 +13,7 @@
 //   hypothesis ids that maximises the frames they share.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,26 @@ struct MotSummary {
 MotCounts mot_counts(const std::vector<MotRecord>& truth, const std::vector<MotRecord>& output,
                      double min_iou = 0.5);
 MotSummary mot_summary(const MotCounts& counts);
+
+// HOTA (Luiten et al., 2021) as TrackEval computes it: at each IoU threshold
+// α of 0.05, 0.10, …, 0.95, frame by frame the pairs that maximise the
+// global alignment score × IoU are matched where their IoU ≥ α; DetA =
+// TP / (TP + FN + FP), AssA the mean over the TPs of their pair's
+// TPA / (TPA + FNA + FPA), LocA the mean IoU of the TPs, HOTA = √(DetA·AssA);
+// each averaged over the thresholds. Several sequences: their TP, FN and FP
+// add up, AssA and LocA are weighted by TP.
+struct HotaCounts {
+  static constexpr int kThresholds = 19;
+  std::array<double, kThresholds> tp{}, fn{}, fp{}, ass_a_sum{}, loc_a_sum{};
+  HotaCounts& operator+=(const HotaCounts& o);
+};
+
+struct HotaSummary {
+  double hota = 0, det_a = 0, ass_a = 0, loc_a = 0;
+};
+
+HotaCounts hota_counts(const std::vector<MotRecord>& truth, const std::vector<MotRecord>& output);
+HotaSummary hota_summary(const HotaCounts& counts);
 
 // The assignment of rows to columns of `cost` (rows × columns, row-major)
 // with the most pairs whose cost is finite, and among those the least total
