@@ -69,6 +69,16 @@ std::map<int, FrameBoxes> by_frame(const std::vector<MotRecord>& records) {
   return frames;
 }
 
+// Every frame either side has a box in.
+std::set<int> frames_of(const std::map<int, FrameBoxes>& a, const std::map<int, FrameBoxes>& b) {
+  std::set<int> frames;
+  for (const auto& [f, boxes] : a)
+    frames.insert(f);
+  for (const auto& [f, boxes] : b)
+    frames.insert(f);
+  return frames;
+}
+
 // What the identity measures need: the frames each id is present in, and
 // the frames each (truth, output) pair could match in.
 struct IdentityCounts {
@@ -181,11 +191,7 @@ std::vector<int> min_cost_assignment(const std::vector<double>& cost, int rows, 
 MotCounts mot_counts(const std::vector<MotRecord>& truth, const std::vector<MotRecord>& output,
                      double min_iou) {
   const auto truth_frames = by_frame(truth), output_frames = by_frame(output);
-  std::set<int> frames;
-  for (const auto& [f, b] : truth_frames)
-    frames.insert(f);
-  for (const auto& [f, b] : output_frames)
-    frames.insert(f);
+  const std::set<int> frames = frames_of(truth_frames, output_frames);
   MotCounts c;
   IdentityCounts ic;
   std::map<int, int> matched_to;            // truth id → its last output id
@@ -308,11 +314,7 @@ HotaCounts& HotaCounts::operator+=(const HotaCounts& o) {
 
 HotaCounts hota_counts(const std::vector<MotRecord>& truth, const std::vector<MotRecord>& output) {
   const auto truth_frames = by_frame(truth), output_frames = by_frame(output);
-  std::set<int> frames;
-  for (const auto& [f, b] : truth_frames)
-    frames.insert(f);
-  for (const auto& [f, b] : output_frames)
-    frames.insert(f);
+  const std::set<int> frames = frames_of(truth_frames, output_frames);
   // Dense indices of the ids.
   std::map<int, int> gi, ti;
   for (const MotRecord& r : truth)
