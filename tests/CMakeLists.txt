@@ -146,7 +146,7 @@ if(NODE_EXECUTABLE)
     COMMAND ${PROJECT_SOURCE_DIR}/tests/tools/own-network.sh ${NODE_EXECUTABLE} --test --test-reporter=spec ${PROJECT_SOURCE_DIR}/web/tests/browser.test.mjs)
   set_tests_properties(web_browser PROPERTIES
     ENVIRONMENT "MOTIONTRACK_BUILD=${CMAKE_BINARY_DIR};MOTIONTRACK_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts"
-    LABELS "web;browser;dds" TIMEOUT 180 SKIP_REGULAR_EXPRESSION "skipped [1-9]")
+    LABELS "web;browser;dds" TIMEOUT 300 SKIP_REGULAR_EXPRESSION "skipped [1-9]")
   # The same checks against a gateway in a lab of hosts: servers
   # on two hosts, the gateway, chromium and the checking client on a third.
   # Root only (skipped with the reason otherwise); serial as the lab tests.

@@ -60,7 +60,9 @@ public:
     return {};
   }
 
-  NetLab(std::string name, int hosts) : name_(std::move(name)) {
+  // `prefix` (at most 5 characters) and three of this process's id: two
+  // suites on one machine (a busy machine's) never share a lab.
+  NetLab(const std::string& prefix, int hosts) : name_(own_name(prefix)) {
     std::system((netlab_script() + " down " + name_ + " > /dev/null 2>&1").c_str());
     ok_ =
         std::system((netlab_script() + " up " + name_ + " " + std::to_string(hosts)).c_str()) == 0;
@@ -70,6 +72,14 @@ public:
       if (::kill(pid, SIGKILL) == 0)
         ::waitpid(pid, nullptr, 0);
     std::system((netlab_script() + " down " + name_ + " > /dev/null 2>&1").c_str());
+  }
+  static std::string own_name(const std::string& prefix) {
+    static constexpr char kDigits[] = "0123456789abcdefghijklmnopqrstuvwxyz";
+    unsigned id = unsigned(::getpid()) % (36 * 36 * 36);
+    std::string suffix(3, '0');
+    for (int i = 2; i >= 0; --i, id /= 36)
+      suffix[size_t(i)] = kDigits[id % 36];
+    return prefix.substr(0, 5) + suffix;
   }
   NetLab(const NetLab&) = delete;
   NetLab& operator=(const NetLab&) = delete;

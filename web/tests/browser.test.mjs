@@ -66,7 +66,7 @@ test('a stream whose server restarted is drawn again, with its new frames\' trac
   await page.waitForFunction(([id, seq]) => {
     const s = window.motiontrack.stats()[id];
     return s.drawnSeq < seq && s.drawnTracksSeq === s.drawnSeq && s.drawnTracks.length > 0;
-  }, [stack.stream, shown], { timeout: 30000 });
+  }, [stack.stream, shown], { timeout: 90000 }); // a loaded machine restarts a server slowly
   const frames = await watch(stack, 5);
   assert.ok(frames.at(-1).frame < shown, `the server numbers from 0 again: ${frames.at(-1).frame} after ${shown}`);
 });

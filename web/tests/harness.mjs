@@ -61,7 +61,9 @@ export function stop(child) {
 }
 
 // The server's config: one synthetic 640×480 stream paced at 25 fps,
-// looping, its scene targets tracked, previews at `previewFps`.
+// looping, its scene targets tracked, previews at `previewFps`. A target
+// the checks add stays until they remove it (never lost by coasting nor
+// merged into another), however slow the machine between two steps.
 // `streamYaml` replaces the synthetic stream (indented as a list item's
 // keys, after "id"); `metrics` serves /metrics on a free port (logged).
 // `ddsConfig`: a Cyclone DDS profile other than the process's CYCLONEDDS_URI.
@@ -92,6 +94,9 @@ dds:
     max_height: 480
 detector:
   kind: ${detector}
+tracker:
+  lost_after: 1000000000
+  merge_after: 0
 streams:
   - id: ${stream}
 ${source}`;
@@ -197,7 +202,10 @@ export function labMissing() {
 // streams[1]); host 3: the gateway. Everything on the network profile and
 // a domain of its own; the browser and the DDS client run on host 3 too
 // (the gateway binds 127.0.0.1 there).
-export async function startLabStack({ lab = 'mtbrw', domain = 47 } = {}) {
+export async function startLabStack({ prefix = 'mtbrw', domain = 47 } = {}) {
+  // The prefix and three of this process's id: two suites on one machine
+  // never share a lab (scripts/netlab.sh names are at most 8 characters).
+  const lab = prefix.slice(0, 5) + (process.pid % 46656).toString(36).padStart(3, '0');
   spawnSync('bash', [netlab, 'down', lab]); // what a killed run left
   const up = spawnSync('bash', [netlab, 'up', lab, '3'], { encoding: 'utf8' });
   if (up.status !== 0) throw new Error(`netlab up: ${up.stderr}`);
