@@ -68,34 +68,130 @@ Box read_box(const Section& parent, const YAML::Node& n, const std::string& key)
 
 constexpr int kSyntheticStreamFrames = 250;
 
-StreamParams read_stream(Section s, const fs::path& base) {
-  StreamParams p;
+// A stream's id: required, not empty, printable and bounded.
+std::string read_stream_id(Section& s) {
+  std::string id_text;
   const YAML::Node id = s.child("id");
   if (!id)
     s.fail(s.node(), "missing the required key 'id'");
-  s.get("id", p.id);
-  if (p.id.empty())
+  s.get("id", id_text);
+  if (id_text.empty())
     s.fail(id, "id", "must not be empty");
-  if (const std::string why = net::text_problem(p.id, net::kMaxStreamIdLength); !why.empty())
+  if (const std::string why = net::text_problem(id_text, net::kMaxStreamIdLength); !why.empty())
     s.fail(id, "id", why);
+  return id_text;
+}
+
+// A stream's uri: required, bounded, and a path, rtsp://, /dev/videoN or
+// synthetic.
+std::string read_uri(Section& s) {
+  std::string u;
   const YAML::Node uri = s.child("uri");
   if (!uri)
     s.fail(s.node(), "missing the required key 'uri' (a path, rtsp://..., /dev/videoN or "
                      "synthetic)");
-  s.get("uri", p.source.uri);
-  if (p.source.uri.empty())
+  s.get("uri", u);
+  if (u.empty())
     s.fail(uri, "uri", "must not be empty (a path, rtsp://..., /dev/videoN or synthetic)");
-  if (const std::string why = net::text_problem(p.source.uri, net::kMaxUriLength); !why.empty())
+  if (const std::string why = net::text_problem(u, net::kMaxUriLength); !why.empty())
     s.fail(uri, "uri", why);
-  if (const auto sep = p.source.uri.find("://"); sep != std::string::npos) {
+  if (const auto sep = u.find("://"); sep != std::string::npos) {
     // Only RTSP comes over a network; anything else would be read as a
     // mangled local path and fail at run time, not here.
-    const std::string scheme = p.source.uri.substr(0, sep);
+    const std::string scheme = u.substr(0, sep);
     if (scheme != "rtsp" && scheme != "rtsps")
       s.fail(uri, "uri",
              "scheme '" + scheme.substr(0, 16) +
                  "' is not supported (rtsp://, a path, /dev/videoN or synthetic)");
   }
+  return u;
+}
+
+// A path-like uri of a file or folder source, taken from the config file's
+// folder when relative.
+std::string uri_beside_config(const SourceParams& source, const fs::path& base) {
+  const std::string& u = source.uri;
+  const bool path_like = u != "synthetic" && u.rfind("rtsp://", 0) != 0 &&
+                         u.rfind("rtsps://", 0) != 0 && u.rfind("/dev/", 0) != 0;
+  if (path_like && fs::path(u).is_relative() &&
+      (source.kind == SourceKind::Auto || source.kind == SourceKind::File ||
+       source.kind == SourceKind::Folder))
+    return (base / u).lexically_normal().string();
+  return u;
+}
+
+void read_reconnect(Section r, ReconnectParams& rp) {
+  r.get("initial_s", rp.initial_s, 0.01, 3600);
+  r.get("max_s", rp.max_s, 0.01, 3600);
+  r.get("factor", rp.factor, 1, 10);
+  r.get("jitter", rp.jitter, 0, 1);
+  r.get("max_attempts", rp.max_attempts, 0, kBig);
+  r.finish();
+  if (rp.max_s < rp.initial_s)
+    r.fail(r.child("max_s"), "max_s", "must be >= initial_s");
+}
+
+// The synthetic scene's keys; `track_targets` says whether its own targets
+// are tracked.
+void read_synthetic(Section y, SyntheticSceneParams& sp, bool& track_targets) {
+  y.get("width", sp.width, 64, 8192);
+  y.get("height", sp.height, 64, 8192);
+  y.get("targets", sp.targets, 0, 64);
+  y.get("frames", sp.frames, 1, kBig);
+  y.get("seed", sp.seed, 0, 4294967295.0);
+  y.get("shake_px", sp.shake_px, 0, 1000);
+  y.get("pan_px", sp.pan_px, 0, 1000);
+  y.get("target_speed", sp.target_speed, 0, 1000);
+  y.get("track_targets", track_targets);
+  y.finish();
+  // The scene allocates its whole world up front: bounded here, not at run
+  // time in the capture thread.
+  if (SyntheticScene::world_pixels(sp) > SyntheticScene::kMaxWorldPixels) {
+    const YAML::Node at = y.child("pan_px") ? y.child("pan_px") : y.node();
+    y.fail(at, "pan_px",
+           "with shake_px and frames this needs a world of " +
+               std::to_string(int(SyntheticScene::world_pixels(sp) / 1e6)) +
+               " Mpx, more than the 64 allowed");
+  }
+}
+
+// The initial targets: boxes (inside the scene's frame for the synthetic
+// source, whose size is known now) and labels.
+void read_targets(Section& s, const SourceParams& source, bool synthetic,
+                  std::vector<InitialTarget>& out) {
+  const YAML::Node targets = s.child("targets");
+  if (targets) {
+    if (!targets.IsSequence())
+      s.fail(targets, "targets", "expected a list of {box: [x, y, w, h], label: ...}");
+    for (size_t i = 0; i < targets.size(); ++i) {
+      Section t(targets[i], s.key_path("targets[" + std::to_string(i) + "]"), s.file());
+      const YAML::Node box = t.child("box");
+      if (!box)
+        t.fail(targets[i], "missing the required key 'box'");
+      InitialTarget it;
+      it.box = read_box(t, box, "box");
+      if (synthetic) {
+        // The synthetic scene's frame size is known now; others are checked
+        // on their first frame.
+        const auto& sp = source.synthetic;
+        if (!clipped_to_frame(it.box, sp.width, sp.height))
+          t.fail(box, "box",
+                 "is not inside the " + std::to_string(sp.width) + "x" + std::to_string(sp.height) +
+                     " frame of the synthetic scene");
+      }
+      t.get("label", it.label);
+      if (const std::string why = net::text_problem(it.label, net::kMaxLabelLength); !why.empty())
+        t.fail(t.child("label"), "label", why);
+      t.finish();
+      out.push_back(it);
+    }
+  }
+}
+
+StreamParams read_stream(Section s, const fs::path& base) {
+  StreamParams p;
+  p.id = read_stream_id(s);
+  p.source.uri = read_uri(s);
   std::string kind = "auto";
   s.get("kind", kind, {"auto", "file", "rtsp", "v4l2", "folder", "synthetic"});
   p.source.kind = source_kind_from_string(kind);
@@ -117,77 +213,12 @@ StreamParams read_stream(Section s, const fs::path& base) {
   s.get("standby", p.standby);
   s.get("mask_method", mask_method, {"colour", "grabcut"});
   p.mask_method = parse_mask_method(mask_method);
-  // Relative paths are relative to the config file.
-  const std::string& u = p.source.uri;
-  const bool path_like = u != "synthetic" && u.rfind("rtsp://", 0) != 0 &&
-                         u.rfind("rtsps://", 0) != 0 && u.rfind("/dev/", 0) != 0;
-  if (path_like && fs::path(u).is_relative() &&
-      (p.source.kind == SourceKind::Auto || p.source.kind == SourceKind::File ||
-       p.source.kind == SourceKind::Folder))
-    p.source.uri = (base / u).lexically_normal().string();
+  p.source.uri = uri_beside_config(p.source, base);
 
-  {
-    Section r = s.section("reconnect");
-    r.get("initial_s", p.reconnect.initial_s, 0.01, 3600);
-    r.get("max_s", p.reconnect.max_s, 0.01, 3600);
-    r.get("factor", p.reconnect.factor, 1, 10);
-    r.get("jitter", p.reconnect.jitter, 0, 1);
-    r.get("max_attempts", p.reconnect.max_attempts, 0, kBig);
-    r.finish();
-    if (p.reconnect.max_s < p.reconnect.initial_s)
-      r.fail(r.child("max_s"), "max_s", "must be >= initial_s");
-  }
+  read_reconnect(s.section("reconnect"), p.reconnect);
   bool track_scene_targets = synthetic && !s.child("targets");
-  {
-    Section y = s.section("synthetic");
-    auto& sp = p.source.synthetic;
-    y.get("width", sp.width, 64, 8192);
-    y.get("height", sp.height, 64, 8192);
-    y.get("targets", sp.targets, 0, 64);
-    y.get("frames", sp.frames, 1, kBig);
-    y.get("seed", sp.seed, 0, 4294967295.0);
-    y.get("shake_px", sp.shake_px, 0, 1000);
-    y.get("pan_px", sp.pan_px, 0, 1000);
-    y.get("target_speed", sp.target_speed, 0, 1000);
-    y.get("track_targets", track_scene_targets);
-    y.finish();
-    // The scene allocates its whole world up front: bounded here, not at run
-    // time in the capture thread.
-    if (SyntheticScene::world_pixels(sp) > SyntheticScene::kMaxWorldPixels) {
-      const YAML::Node at = y.child("pan_px") ? y.child("pan_px") : y.node();
-      y.fail(at, "pan_px",
-             "with shake_px and frames this needs a world of " +
-                 std::to_string(int(SyntheticScene::world_pixels(sp) / 1e6)) +
-                 " Mpx, more than the 64 allowed");
-    }
-  }
-  const YAML::Node targets = s.child("targets");
-  if (targets) {
-    if (!targets.IsSequence())
-      s.fail(targets, "targets", "expected a list of {box: [x, y, w, h], label: ...}");
-    for (size_t i = 0; i < targets.size(); ++i) {
-      Section t(targets[i], s.key_path("targets[" + std::to_string(i) + "]"), s.file());
-      const YAML::Node box = t.child("box");
-      if (!box)
-        t.fail(targets[i], "missing the required key 'box'");
-      InitialTarget it;
-      it.box = read_box(t, box, "box");
-      if (synthetic) {
-        // The synthetic scene's frame size is known now; others are checked
-        // on their first frame.
-        const auto& sp = p.source.synthetic;
-        if (!clipped_to_frame(it.box, sp.width, sp.height))
-          t.fail(box, "box",
-                 "is not inside the " + std::to_string(sp.width) + "x" + std::to_string(sp.height) +
-                     " frame of the synthetic scene");
-      }
-      t.get("label", it.label);
-      if (const std::string why = net::text_problem(it.label, net::kMaxLabelLength); !why.empty())
-        t.fail(t.child("label"), "label", why);
-      t.finish();
-      p.targets.push_back(it);
-    }
-  }
+  read_synthetic(s.section("synthetic"), p.source.synthetic, track_scene_targets);
+  read_targets(s, p.source, synthetic, p.targets);
   if (track_scene_targets) {
     if (resolve_kind(p.source) != SourceKind::Synthetic)
       s.fail(s.node(), "synthetic.track_targets is only for the synthetic source");
