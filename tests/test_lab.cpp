@@ -43,7 +43,8 @@ std::string tmp(const std::string& name) {
 // A server config: one looping synthetic stream, NCC (the network is what
 // is tested), DDS with the given profile on the given domain. A target the
 // tests add stays until they remove it (never lost by coasting nor merged
-// into another), however slow the machine between two commands.
+// into another, and a camera that shakes but does not pan never carries
+// it out of the frame), however slow the machine between two commands.
 std::string server_config(const std::string& stream, const std::string& dds_xml, int domain,
                           const std::string& name = {}) {
   const std::string path = tmp(stream + ".yaml");
@@ -55,7 +56,7 @@ std::string server_config(const std::string& stream, const std::string& dds_xml,
                       << "detector:\n  kind: ncc\n"
                       << "tracker:\n  lost_after: 1000000000\n  merge_after: 0\n"
                       << "streams:\n  - id: " << stream << "\n    uri: synthetic\n"
-                      << "    loop: true\n    synthetic:\n      targets: 1\n";
+                      << "    loop: true\n    synthetic:\n      targets: 1\n      pan_px: 0\n";
   return path;
 }
 

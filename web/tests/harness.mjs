@@ -63,7 +63,8 @@ export function stop(child) {
 // The server's config: one synthetic 640×480 stream paced at 25 fps,
 // looping, its scene targets tracked, previews at `previewFps`. A target
 // the checks add stays until they remove it (never lost by coasting nor
-// merged into another), however slow the machine between two steps.
+// merged into another, and a camera that shakes but does not pan never
+// carries it out of the frame), however slow the machine between two steps.
 // `streamYaml` replaces the synthetic stream (indented as a list item's
 // keys, after "id"); `metrics` serves /metrics on a free port (logged).
 // `ddsConfig`: a Cyclone DDS profile other than the process's CYCLONEDDS_URI.
@@ -77,6 +78,7 @@ export function serverConfig({ stream, domain, detector = 'ncc', targets = 2, pr
       width: 640
       height: 480
       targets: ${targets}
+      pan_px: 0
       frames: 100000
       track_targets: true
 `;
