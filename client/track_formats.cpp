@@ -1,9 +1,6 @@
 #include "client/track_formats.h"
 
-#include <cmath>
-#include <limits>
 #include <stdexcept>
-#include <type_traits>
 
 #include "net/track_json.h"
 #include "pipeline/eval/sequence.h"

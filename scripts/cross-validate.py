@@ -113,7 +113,7 @@ def run_point(build, data, extra, out, name, value, stride, rep=0):
     if extra:
         seqs += sorted(glob.glob(os.path.join(extra, "sequences", "*/")))
         mot += sorted(glob.glob(os.path.join(extra, "multi", "*/")))
-    cmd = [os.path.join(build, "server", "motiontrack-eval"), *seqs, *mot, "--detector",
+    cmd = [os.path.join(build, "tools", "motiontrack-eval"), *seqs, *mot, "--detector",
            "nanotrack-v2", "--threads", "1", "--variants", "full", "--stride", str(stride), "-q",
            "--json", path + ".tmp"]
     for other, held in HELD.items():

@@ -94,7 +94,7 @@ def main():
     # The programs are copied first: a rebuild during the run must not
     # change (or briefly remove) what it starts every second.
     b = os.path.join(work, "bin")
-    for sub in ("server", "web"):
+    for sub in ("server", "client", "web", "tools"):
         os.makedirs(os.path.join(b, sub))
     for rel in ("server/motiontrack-server", "client/motiontrack-client", "web/motiontrack-web",
                 "tools/motiontrack-web-load"):
@@ -149,7 +149,7 @@ def main():
             pass
         return out
 
-    client = [os.path.join(b, "server", "motiontrack-client"), "--domain", str(DOMAIN)]
+    client = [os.path.join(b, "client", "motiontrack-client"), "--domain", str(DOMAIN)]
     watchers = []  # (proc, start, stop_at, (time, cpu) at 2 s)
     watcher_cpu = []  # % of a core, per finished watcher
     watcher_minute = []  # the minute of the run it left in
@@ -206,7 +206,7 @@ def main():
             watchers.remove(w)
         # Viewers for 3 s.
         viewers.append(subprocess.Popen(
-            [os.path.join(b, "web", "motiontrack-web-load"), "--port", str(web_port), "--stream",
+            [os.path.join(b, "tools", "motiontrack-web-load"), "--port", str(web_port), "--stream",
              "soak", "-n", "2", "--seconds", "2", "--warmup", "1"],
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         for v in [v for v in viewers if v.poll() is not None]:

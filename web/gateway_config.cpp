@@ -2,11 +2,7 @@
 
 #include <arpa/inet.h>
 
-#include <cmath>
-#include <filesystem>
 #include <fstream>
-#include <map>
-#include <set>
 #include <sstream>
 
 #include <yaml-cpp/yaml.h>
