@@ -120,6 +120,17 @@ TEST(EvalCli, BadArgumentsAreRefused) {
   EXPECT_NE(run("--detector nanotrack-v2 --models /nonexistent --synthetic-frames 10"), 0);
 }
 
+// A result that cannot be written is an error naming the file, not a
+// silent success: the JSON, the trace and the MOT export on a full disk.
+TEST(EvalCli, AWriteThatFailsIsAnError) {
+  const std::string job = "--detector ncc --synthetic-frames 10 --variants full ";
+  for (const std::string& args : {job + "--json /dev/full", job + "--trace /dev/full"}) {
+    const auto [out, status] = output_of(args);
+    EXPECT_NE(status, 0) << args;
+    EXPECT_NE(out.find("/dev/full"), std::string::npos) << out;
+  }
+}
+
 // Every parameter of the table is an option of the evaluator, with the
 // table's range (the variant switches are --variants' business).
 TEST(EvalCli, TheHelpListsEveryParameterOfTheTableWithItsRange) {

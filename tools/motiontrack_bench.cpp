@@ -262,58 +262,97 @@ struct Result {
   }
 };
 
-// Masks for every target (masks: true) with this method, or none.
-std::optional<mt::MaskMethod> g_masks;
-// Streams start a fraction of a frame period apart (--phases spread), or
-// together (--phases together).
-bool g_phases_spread = true;
+// What one run plays and how: the clip, the detector and the timings.
+struct RunSetup {
+  Clip clip;
+  mt::DetectorParams dp;
+  double warmup_s = 3, seconds = 10;
+  int workers = 0;
+  std::optional<mt::MaskMethod> masks; // masks for every target with this method, or none
+  // Streams start a fraction of a frame period apart (--phases spread), or
+  // together (--phases together).
+  bool phases_spread = true;
+};
 
-Result run(int n, int m, const Clip& clip, const mt::DetectorParams& dp, double warmup_s,
-           double seconds, int workers, double fps = 25) {
+// n streams of the looped clip at `fps`, each tracking m of its people.
+std::vector<mt::StreamParams> bench_streams(const RunSetup& setup, int n, int m, double fps) {
   std::vector<mt::StreamParams> streams;
   for (int i = 0; i < n; ++i) {
     mt::StreamParams s;
     s.id = "cam" + std::to_string(i);
-    s.source.uri = clip.file;
+    s.source.uri = setup.clip.file;
     s.source.realtime = true;
     s.source.loop = true;
     s.source.fps = fps;
-    if (g_masks) {
+    if (setup.masks) {
       s.masks = true;
-      s.mask_method = *g_masks;
+      s.mask_method = *setup.masks;
     }
     for (int j = 0; j < m; ++j)
-      s.targets.push_back({clip.people[size_t(j) % clip.people.size()], ""});
+      s.targets.push_back({setup.clip.people[size_t(j) % setup.clip.people.size()], ""});
     streams.push_back(s);
   }
+  return streams;
+}
+
+// What the sink recorded and the streams counted over `wall` seconds.
+void fill_result(Result& r, LatencySink& sink, const std::vector<mt::StreamParams>& streams,
+                 const std::vector<mt::StreamStatus>& before,
+                 const std::vector<mt::StreamStatus>& after, double wall) {
+  const int n = int(streams.size());
+  r.sustained_tfps = double(sink.target_frames()) / wall;
+  const auto frames = sink.frames();
+  r.fps_min = 1e9;
+  for (int i = 0; i < n; ++i) {
+    r.captured += after[i].captured - before[i].captured;
+    r.dropped += after[i].dropped - before[i].dropped;
+    const auto it = frames.find(streams[i].id);
+    const double fps = it == frames.end() ? 0 : double(it->second) / wall;
+    r.fps_min = std::min(r.fps_min, fps);
+    r.fps_mean += fps / n;
+  }
+  auto samples = sink.samples();
+  std::vector<double> lat;
+  for (const auto& x : samples)
+    lat.push_back(x.ms);
+  r.p50_ms = quantile(lat, 0.5);
+  r.p99_ms = quantile(lat, 0.99);
+  // The eight slowest frames: what the top of the distribution is made of.
+  const size_t worst = std::min(samples.size(), size_t(8));
+  std::partial_sort(samples.begin(), samples.begin() + ptrdiff_t(worst), samples.end(),
+                    [](const auto& a, const auto& b) { return a.ms > b.ms; });
+  r.slowest.assign(samples.begin(), samples.begin() + ptrdiff_t(worst));
+  r.realtime = r.dropped == 0 && r.fps_min >= 0.99 * r.fps;
+}
+
+Result run(const RunSetup& setup, int n, int m, double fps = 25) {
+  const std::vector<mt::StreamParams> streams = bench_streams(setup, n, m, fps);
   mt::LivePipelineParams lp;
-  lp.workers = workers;
+  lp.workers = setup.workers;
   // Independent cameras' frames arrive at unrelated moments. Streams
   // started together would have every frame of every stream due at once,
   // each queueing behind the others', which is the worst case, not the
-  // usual one. So (g_phases_spread) stream i starts i/N of a frame period
+  // usual one. So (phases_spread) stream i starts i/N of a frame period
   // after the first, their frames evenly spread; otherwise all at once.
-  mt::LivePipeline p(lp, mt::TrackerParams::variant("full"), dp,
-                     g_phases_spread ? std::vector<mt::StreamParams>{streams[0]} : streams);
+  mt::LivePipeline p(lp, mt::TrackerParams::variant("full"), setup.dp,
+                     setup.phases_spread ? std::vector<mt::StreamParams>{streams[0]} : streams);
   auto sink = std::make_shared<LatencySink>();
   p.add_sink(sink);
   const auto started = std::chrono::steady_clock::now();
   p.start();
-  if (g_phases_spread)
+  if (setup.phases_spread)
     for (int i = 1; i < n; ++i) {
       std::this_thread::sleep_until(started + std::chrono::duration<double>(i / (n * fps)));
       const std::string refused = p.add_stream(streams[size_t(i)]);
       if (!refused.empty())
         throw std::runtime_error("cannot add stream " + streams[size_t(i)].id + ": " + refused);
     }
-  std::this_thread::sleep_for(std::chrono::duration<double>(warmup_s));
+  std::this_thread::sleep_for(std::chrono::duration<double>(setup.warmup_s));
   const auto before = p.status();
   const double cpu0 = cpu_seconds();
   const auto t0 = std::chrono::steady_clock::now();
-  const int64_t armed_ns =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(t0.time_since_epoch()).count();
   sink->armed = true;
-  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+  std::this_thread::sleep_for(std::chrono::duration<double>(setup.seconds));
   sink->armed = false;
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double cpu = cpu_seconds() - cpu0;
@@ -326,31 +365,9 @@ Result run(int n, int m, const Clip& clip, const mt::DetectorParams& dp, double 
   r.fps = fps;
   r.seconds = wall;
   r.offered_tfps = fps * n * m;
-  r.sustained_tfps = double(sink->target_frames()) / wall;
   r.cpu_cores = cpu / wall;
-  const auto frames = sink->frames();
-  r.fps_min = 1e9;
-  for (int i = 0; i < n; ++i) {
-    r.captured += after[i].captured - before[i].captured;
-    r.dropped += after[i].dropped - before[i].dropped;
-    const auto it = frames.find(streams[i].id);
-    const double fps = it == frames.end() ? 0 : double(it->second) / wall;
-    r.fps_min = std::min(r.fps_min, fps);
-    r.fps_mean += fps / n;
-  }
-  auto samples = sink->samples();
-  std::vector<double> lat;
-  for (const auto& x : samples)
-    lat.push_back(x.ms);
-  r.p50_ms = quantile(lat, 0.5);
-  r.p99_ms = quantile(lat, 0.99);
-  // The eight slowest frames: what the top of the distribution is made of.
-  const size_t worst = std::min(samples.size(), size_t(8));
-  std::partial_sort(samples.begin(), samples.begin() + ptrdiff_t(worst), samples.end(),
-                    [](const auto& a, const auto& b) { return a.ms > b.ms; });
-  r.slowest.assign(samples.begin(), samples.begin() + ptrdiff_t(worst));
-  r.armed_ns = armed_ns;
-  r.realtime = r.dropped == 0 && r.fps_min >= 0.99 * fps;
+  r.armed_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(t0.time_since_epoch()).count();
+  fill_result(r, *sink, streams, before, after, wall);
   spdlog::info("{}x{} at {:.1f} fps: offered {:.0f} tf/s, sustained {:.1f} tf/s, fps min {:.1f}, "
                "dropped {} of {}, "
                "latency p50 {:.1f} ms p99 {:.1f} ms, CPU {:.2f} cores{}",
@@ -359,216 +376,292 @@ Result run(int n, int m, const Clip& clip, const mt::DetectorParams& dp, double 
   return r;
 }
 
-} // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"MotionTrack live pipeline benchmark"};
-  std::string models, data, work = (fs::temp_directory_path() / "motiontrack-bench").string(),
-                            out_json, detector = "nanotrack-v2";
+struct BenchOptions {
+  std::string models, data, work = (fs::temp_directory_path() / "motiontrack-bench").string();
+  std::string out_json, detector = "nanotrack-v2", backend = "auto", masks;
+  std::string phases = "spread";
   double seconds = 10, warmup = 3;
-  int workers = 0, max_streams = 4;
-  app.add_option("--models", models,
+  int workers = 0, max_streams = 4, max_targets = 0;
+  std::vector<std::string> only;
+};
+
+// "NxM" of --only: streams and targets per stream, 1..64 each.
+std::pair<int, int> parse_configuration(const std::string& cfg) {
+  int n = 0, m = 0;
+  char x = 0;
+  std::istringstream in(cfg);
+  if (!(in >> n >> x >> m) || x != 'x' || n < 1 || m < 1 || n > 64 || m > 64)
+    throw std::runtime_error("--only: '" + cfg + "' is not NxM (1..64 each)");
+  return {n, m};
+}
+
+// The benchmark's runs, each bracketed by calibrations, and the JSON of
+// all of them.
+class Bench {
+public:
+  Bench(const BenchOptions& o, RunSetup setup, const std::string& data)
+      : o_(o), setup_(std::move(setup)), calibration_(setup_.dp, data),
+        cores_(int(std::max(1u, std::thread::hardware_concurrency()))),
+        all_cores_(setup_.dp, data, cores_),
+        people_(o.max_targets > 0 ? o.max_targets : int(setup_.clip.people.size())) {
+    out_["masks"] = o.masks.empty() ? "off" : o.masks;
+    out_["detector"] = o.detector;
+    out_["backend"] = setup_.dp.backend;
+    out_["cores"] = cores_;
+    out_["seconds_per_run"] = o.seconds;
+    out_["phases"] = o.phases;
+  }
+
+  // --only: just these configurations at 25 fps.
+  void only();
+  // The saturation, 70 % load and real-time sweep runs, each judged.
+  void full();
+  void write() const;
+
+private:
+  Result steady_run(int n, int m, const std::function<double(double)>& fps_for_limit);
+  Result steady_run_at_25(int n, int m) {
+    return steady_run(n, m, [](double) { return 25.0; });
+  }
+  Result saturation();
+  Result load70(double limit);
+  void realtime_sweep(double limit);
+  // The largest real-time N×M for n streams, stepping m from near 90 % of
+  // the limit to the boundary; every run in `sweep`.
+  Result sweep_streams(int n, double limit, json& sweep);
+
+  const BenchOptions& o_;
+  const RunSetup setup_;
+  DetectorCalibration calibration_;
+  const int cores_;
+  AllCoreCalibration all_cores_;
+  const int people_;
+  json out_;
+};
+
+// This shared machine's speed drifts, at times by tens of per cent within a
+// minute. So every run is bracketed by a detector calibration (100
+// detections on one thread), and it counts only when the two agree within
+// 10 %; otherwise it is run again (up to kAttempts times, then kept and
+// flagged). The limit of a run is cores × 1000 / the faster of its two
+// calibrations, which makes the ratio to it the stricter.
+Result Bench::steady_run(int n, int m, const std::function<double(double)>& fps_for_limit) {
+  constexpr int kAttempts = 6;
+  Result r;
+  for (int attempt = 1; attempt <= kAttempts; ++attempt) {
+    const double a0 = all_cores_.median_ms(100);
+    const double d0 = calibration_.median_ms(100);
+    const double fps = fps_for_limit(cores_ * 1000.0 / d0);
+    r = run(setup_, n, m, fps);
+    const double d1 = calibration_.median_ms(100);
+    const double a1 = all_cores_.median_ms(100);
+    r.detector_ms = {d0, d1};
+    r.limit = cores_ * 1000.0 / std::min(d0, d1);
+    r.detector_ms_all_cores = {a0, a1};
+    r.limit_all_cores = cores_ * 1000.0 / std::min(a0, a1);
+    spdlog::info("  detector {:.2f} → {:.2f} ms alone, {:.2f} → {:.2f} ms on all {} cores at once",
+                 d0, d1, a0, a1, cores_);
+    r.attempts = attempt;
+    r.steady = std::abs(d1 / d0 - 1) <= 0.10;
+    if (r.steady)
+      break;
+    spdlog::warn("machine speed drifted during the run (detector {:.2f} → {:.2f} ms): again", d0,
+                 d1);
+  }
+  return r;
+}
+
+void Bench::only() {
+  json runs = json::array();
+  for (const std::string& cfg : o_.only) {
+    const auto [n, m] = parse_configuration(cfg);
+    const Result r = steady_run_at_25(n, m);
+    runs.push_back(r.to_json());
+    spdlog::info("{}x{} at 25 fps, masks {}: {} (fps min {:.1f}), {} dropped, capture to "
+                 "publish p50 {:.1f} ms, p99 {:.1f} ms",
+                 n, m, o_.masks.empty() ? "off" : o_.masks,
+                 r.realtime ? "real time" : "NOT real time", r.fps_min, r.dropped, r.p50_ms,
+                 r.p99_ms);
+  }
+  out_["only"] = runs;
+}
+
+// Enough streams of all the people to offer ≥ 1.5 × the limit.
+Result Bench::saturation() {
+  const double d_first = calibration_.median_ms(200);
+  const double first_limit = cores_ * 1000.0 / d_first;
+  spdlog::info("detector {}: {:.2f} ms per detection on one thread; limit {} cores × 1000 / "
+               "{:.2f} = {:.1f} target-frames/s",
+               o_.detector, d_first, cores_, d_first, first_limit);
+  int sat_n = 1;
+  while (25.0 * sat_n * people_ < 1.5 * first_limit)
+    ++sat_n;
+  const Result sat = steady_run_at_25(sat_n, people_);
+  out_["detector_ms"] = std::min(sat.detector_ms[0], sat.detector_ms[1]);
+  out_["limit_target_fps"] = sat.limit;
+  out_["saturation"] = sat.to_json();
+  out_["saturation"]["ratio_to_limit"] = sat.sustained_tfps / sat.limit;
+  out_["saturation"]["ratio_to_all_cores_limit"] = sat.sustained_tfps / sat.limit_all_cores;
+  return sat;
+}
+
+// Two streams, M targets each, paced at the frame rate that offers exactly
+// 70 % of the limit measured just before the run.
+Result Bench::load70(double limit) {
+  const int light_n = 2;
+  const int light_m = std::clamp(int(std::lround(0.7 * limit / (25.0 * light_n))), 1, people_);
+  const Result light =
+      steady_run(light_n, light_m, [&](double lim) { return 0.7 * lim / (light_n * light_m); });
+  out_["load70"] = light.to_json();
+  out_["load70"]["offered_ratio_to_limit"] = light.offered_tfps / light.limit;
+  return light;
+}
+
+Result Bench::sweep_streams(int n, double limit, json& sweep) {
+  int m = std::min(std::max(1, int(std::floor(0.9 * limit / (25.0 * n)))), people_);
+  Result r = steady_run_at_25(n, m);
+  // Step up while real time, down while not, to the boundary.
+  if (r.realtime) {
+    while (m < people_) {
+      Result up = steady_run_at_25(n, m + 1);
+      sweep.push_back(up.to_json());
+      if (!up.realtime)
+        break;
+      r = up;
+      ++m;
+    }
+  } else {
+    while (m > 1 && !r.realtime) {
+      sweep.push_back(r.to_json());
+      r = steady_run_at_25(n, --m);
+    }
+  }
+  sweep.push_back(r.to_json());
+  return r;
+}
+
+// The largest N×M in real time, for 1..max_streams streams.
+void Bench::realtime_sweep(double limit) {
+  json sweep = json::array();
+  int largest = 0;
+  std::string largest_cfg;
+  for (int n = 1; n <= o_.max_streams; ++n) {
+    const Result r = sweep_streams(n, limit, sweep);
+    const std::string cfg = std::to_string(n) + "x" + std::to_string(r.targets);
+    if (r.realtime && n * r.targets > largest)
+      largest = n * r.targets, largest_cfg = cfg;
+    else if (r.realtime && n * r.targets == largest)
+      largest_cfg += ", " + cfg;
+    if (!r.realtime)
+      break; // more streams will not be real time either
+  }
+  out_["realtime_sweep"] = sweep;
+  out_["largest_realtime"] = {{"config", largest_cfg}, {"target_streams", largest}};
+  spdlog::info("largest real-time N×M: {}", largest_cfg.empty() ? "none" : largest_cfg);
+}
+
+void Bench::full() {
+  const Result sat = saturation();
+  const double limit = sat.limit;
+  const Result light = load70(limit);
+  realtime_sweep(limit);
+  const double ratio = sat.sustained_tfps / limit;
+  const bool sat_ok = ratio >= 0.85;
+  const bool light_ok = light.dropped == 0 && light.p99_ms <= 2 * light.p50_ms;
+  out_["met"] = {{"saturation_ge_85pct", sat_ok}, {"load70_zero_drops_p99_le_2x_p50", light_ok}};
+  spdlog::info(
+      "saturation {}x{}: {:.1f} of {:.1f} target-frames/s = {:.0f} % of the limit (≥ 85 %: {})",
+      sat.streams, people_, sat.sustained_tfps, limit, 100 * ratio, sat_ok ? "met" : "NOT met");
+  spdlog::info("  beside it, with every core detecting at once: {:.2f} ms a detection, limit "
+               "{:.1f} target-frames/s, saturation {:.0f} % of that",
+               std::min(sat.detector_ms_all_cores[0], sat.detector_ms_all_cores[1]),
+               sat.limit_all_cores, 100 * sat.sustained_tfps / sat.limit_all_cores);
+  spdlog::info(
+      "70 % load {}x{} ({:.0f} %): {} drops, p50 {:.1f} ms, p99 {:.1f} ms = {:.2f} × p50 ({})",
+      light.streams, light.targets, 100 * light.offered_tfps / light.limit, light.dropped,
+      light.p50_ms, light.p99_ms, light.p99_ms / std::max(1e-9, light.p50_ms),
+      light_ok ? "met" : "NOT met");
+  if (!sat.steady || !light.steady)
+    spdlog::warn("the machine's speed drifted during a gated run even after 6 attempts: "
+                 "read its figures with care (see detector_ms_before_after in the JSON)");
+}
+
+void Bench::write() const {
+  if (o_.out_json.empty())
+    return;
+  std::ofstream f(o_.out_json);
+  f << out_.dump(2) << "\n";
+  f.close();
+  if (!f)
+    throw std::runtime_error("cannot write " + o_.out_json);
+  spdlog::info("wrote {}", o_.out_json);
+}
+
+void add_options(CLI::App& app, BenchOptions& o) {
+  app.add_option("--models", o.models,
                  "NanoTrack models folder (default: MOTIONTRACK_MODELS, ../shared/models)");
-  app.add_option("--data", data, "data folder (default: MOTIONTRACK_DATA, ../shared/data)");
-  app.add_option("--work-dir", work, "where the encoded clip is kept");
-  app.add_option("--seconds", seconds, "measured time per configuration");
-  app.add_option("--warmup", warmup, "seconds run before measuring");
-  app.add_option("--workers", workers, "detection workers (0: one per core)");
-  app.add_option("--max-streams", max_streams, "the real-time sweep goes up to this many streams");
-  int max_targets = 0;
-  app.add_option("--max-targets", max_targets,
+  app.add_option("--data", o.data, "data folder (default: MOTIONTRACK_DATA, ../shared/data)");
+  app.add_option("--work-dir", o.work, "where the encoded clip is kept");
+  app.add_option("--seconds", o.seconds, "measured time per configuration");
+  app.add_option("--warmup", o.warmup, "seconds run before measuring");
+  app.add_option("--workers", o.workers, "detection workers (0: one per core)");
+  app.add_option("--max-streams", o.max_streams,
+                 "the real-time sweep goes up to this many streams");
+  app.add_option("--max-targets", o.max_targets,
                  "targets per stream at most (0: the clip's 7 people; more repeats them)")
       ->check(CLI::Range(0, 64));
-  app.add_option("--detector", detector, "nanotrack-v2 | nanotrack-v3");
-  std::string backend = "auto";
-  app.add_option("--backend", backend, "auto | xnnpack | opencv")->capture_default_str();
-  app.add_option("--json", out_json, "write the results here");
-  std::string masks;
-  app.add_option("--masks", masks, "every target gets a mask by this method: colour | grabcut")
+  app.add_option("--detector", o.detector, "nanotrack-v2 | nanotrack-v3");
+  app.add_option("--backend", o.backend, "auto | xnnpack | opencv")->capture_default_str();
+  app.add_option("--json", o.out_json, "write the results here");
+  app.add_option("--masks", o.masks, "every target gets a mask by this method: colour | grabcut")
       ->check(CLI::IsMember({"colour", "grabcut"}));
-  std::string phases = "spread";
-  app.add_option("--phases", phases,
+  app.add_option("--phases", o.phases,
                  "spread: stream i starts i/N of a frame period after the first (independent "
                  "cameras); together: all at once, every frame of every stream due together")
       ->check(CLI::IsMember({"spread", "together"}))
       ->capture_default_str();
-  std::vector<std::string> only;
-  app.add_option("--only", only,
+  app.add_option("--only", o.only,
                  "run just these NxM configurations at 25 fps (e.g. 2x4), no saturation or sweep")
       ->delimiter(',');
+}
+
+int bench(BenchOptions o) {
+  cv::setNumThreads(1);
+  o.models = mt::resolve_models_dir(o.models);
+  o.data = mt::resolve_data_dir(o.data);
+  if (o.models.empty() || o.data.empty())
+    throw std::runtime_error("needs the NanoTrack models and the data folder (--models, --data)");
+  fs::create_directories(o.work);
+  RunSetup setup;
+  setup.dp.kind = mt::parse_detector_kind(o.detector);
+  setup.dp.model_dir = (fs::path(o.models) / o.detector).string();
+  setup.dp.backend = o.backend;
+  setup.dp.backend = mt::resolve_detector_backend(setup.dp);
+  setup.clip = make_clip(o.data, o.work);
+  setup.warmup_s = o.warmup;
+  setup.seconds = o.seconds;
+  setup.workers = o.workers;
+  if (!o.masks.empty())
+    setup.masks = mt::parse_mask_method(o.masks);
+  setup.phases_spread = o.phases == "spread";
+  Bench b(o, std::move(setup), o.data);
+  if (o.only.empty())
+    b.full();
+  else
+    b.only();
+  b.write();
+  return 0;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"MotionTrack live pipeline benchmark"};
+  BenchOptions o;
+  add_options(app, o);
   CLI11_PARSE(app, argc, argv);
-  g_phases_spread = phases == "spread";
   try {
-    cv::setNumThreads(1);
-    models = mt::resolve_models_dir(models);
-    data = mt::resolve_data_dir(data);
-    if (models.empty() || data.empty())
-      throw std::runtime_error("needs the NanoTrack models and the data folder (--models, --data)");
-    fs::create_directories(work);
-    mt::DetectorParams dp;
-    dp.kind = mt::parse_detector_kind(detector);
-    dp.model_dir = (fs::path(models) / detector).string();
-    dp.backend = backend;
-    dp.backend = mt::resolve_detector_backend(dp);
-    const Clip clip = make_clip(data, work);
-    DetectorCalibration calibration(dp, data);
-    const int cores = int(std::max(1u, std::thread::hardware_concurrency()));
-    AllCoreCalibration all_cores(dp, data, cores);
-
-    // This shared machine's speed drifts, at times by tens of per cent within
-    // a minute. So every run is bracketed by a detector calibration (100
-    // detections on one thread), and it counts only when the two agree within
-    // 10 %; otherwise it is run again (up to kAttempts times, then kept and
-    // flagged).
-    // The limit of a run is cores × 1000 / the faster of its two calibrations,
-    // which makes the ratio to it the stricter.
-    const int people = max_targets > 0 ? max_targets : int(clip.people.size());
-    if (!masks.empty())
-      g_masks = mt::parse_mask_method(masks);
-    json out;
-    out["masks"] = masks.empty() ? "off" : masks;
-    out["detector"] = detector;
-    out["backend"] = dp.backend;
-    out["cores"] = cores;
-    out["seconds_per_run"] = seconds;
-    out["phases"] = phases;
-    constexpr int kAttempts = 6;
-    const auto steady_run = [&](int n, int m, const std::function<double(double)>& fps_for_limit) {
-      Result r;
-      for (int attempt = 1; attempt <= kAttempts; ++attempt) {
-        const double a0 = all_cores.median_ms(100);
-        const double d0 = calibration.median_ms(100);
-        const double fps = fps_for_limit(cores * 1000.0 / d0);
-        r = run(n, m, clip, dp, warmup, seconds, workers, fps);
-        const double d1 = calibration.median_ms(100);
-        const double a1 = all_cores.median_ms(100);
-        r.detector_ms = {d0, d1};
-        r.limit = cores * 1000.0 / std::min(d0, d1);
-        r.detector_ms_all_cores = {a0, a1};
-        r.limit_all_cores = cores * 1000.0 / std::min(a0, a1);
-        spdlog::info(
-            "  detector {:.2f} → {:.2f} ms alone, {:.2f} → {:.2f} ms on all {} cores at once", d0,
-            d1, a0, a1, cores);
-        r.attempts = attempt;
-        r.steady = std::abs(d1 / d0 - 1) <= 0.10;
-        if (r.steady)
-          break;
-        spdlog::warn("machine speed drifted during the run (detector {:.2f} → {:.2f} ms): again",
-                     d0, d1);
-      }
-      return r;
-    };
-    const auto at_25 = [](double) { return 25.0; };
-
-    if (!only.empty()) {
-      json runs = json::array();
-      for (const std::string& cfg : only) {
-        int n = 0, m = 0;
-        char x = 0;
-        std::istringstream in(cfg);
-        if (!(in >> n >> x >> m) || x != 'x' || n < 1 || m < 1 || n > 64 || m > 64)
-          throw std::runtime_error("--only: '" + cfg + "' is not NxM (1..64 each)");
-        const Result r = steady_run(n, m, at_25);
-        runs.push_back(r.to_json());
-        spdlog::info("{}x{} at 25 fps, masks {}: {} (fps min {:.1f}), {} dropped, capture to "
-                     "publish p50 {:.1f} ms, p99 {:.1f} ms",
-                     n, m, masks.empty() ? "off" : masks,
-                     r.realtime ? "real time" : "NOT real time", r.fps_min, r.dropped, r.p50_ms,
-                     r.p99_ms);
-      }
-      out["only"] = runs;
-      if (!out_json.empty())
-        std::ofstream(out_json) << out.dump(2) << "\n";
-      return 0;
-    }
-
-    // Saturation: enough streams of all `people` targets to offer ≥ 1.5 × the limit.
-    const double d_first = calibration.median_ms(200);
-    const double first_limit = cores * 1000.0 / d_first;
-    spdlog::info("detector {}: {:.2f} ms per detection on one thread; limit {} cores × 1000 / "
-                 "{:.2f} = {:.1f} target-frames/s",
-                 detector, d_first, cores, d_first, first_limit);
-    int sat_n = 1;
-    while (25.0 * sat_n * people < 1.5 * first_limit)
-      ++sat_n;
-    const Result sat = steady_run(sat_n, people, at_25);
-    const double limit = sat.limit;
-    out["detector_ms"] = std::min(sat.detector_ms[0], sat.detector_ms[1]);
-    out["limit_target_fps"] = limit;
-    out["saturation"] = sat.to_json();
-    out["saturation"]["ratio_to_limit"] = sat.sustained_tfps / limit;
-    out["saturation"]["ratio_to_all_cores_limit"] = sat.sustained_tfps / sat.limit_all_cores;
-
-    // 70 % load: two streams, M targets each, paced at the frame rate that
-    // offers exactly 70 % of the limit measured just before the run.
-    const int light_n = 2;
-    const int light_m = std::clamp(int(std::lround(0.7 * limit / (25.0 * light_n))), 1, people);
-    const Result light =
-        steady_run(light_n, light_m, [&](double lim) { return 0.7 * lim / (light_n * light_m); });
-    out["load70"] = light.to_json();
-    out["load70"]["offered_ratio_to_limit"] = light.offered_tfps / light.limit;
-
-    // The largest N×M in real time, for 1..max_streams streams.
-    json sweep = json::array();
-    int largest = 0;
-    std::string largest_cfg;
-    for (int n = 1; n <= max_streams; ++n) {
-      int m = std::max(1, int(std::floor(0.9 * limit / (25.0 * n))));
-      // (the sweep starts near 90 % of the limit and steps to the boundary)
-      m = std::min(m, people);
-      Result r = steady_run(n, m, at_25);
-      // Step up while real time, down while not, to the boundary.
-      if (r.realtime) {
-        while (m < people) {
-          Result up = steady_run(n, m + 1, at_25);
-          sweep.push_back(up.to_json());
-          if (!up.realtime)
-            break;
-          r = up;
-          ++m;
-        }
-      } else {
-        while (m > 1 && !r.realtime) {
-          sweep.push_back(r.to_json());
-          r = steady_run(n, --m, at_25);
-        }
-      }
-      sweep.push_back(r.to_json());
-      const std::string cfg = std::to_string(n) + "x" + std::to_string(m);
-      if (r.realtime && n * m > largest)
-        largest = n * m, largest_cfg = cfg;
-      else if (r.realtime && n * m == largest)
-        largest_cfg += ", " + cfg;
-      if (!r.realtime)
-        break; // more streams will not be real time either
-    }
-    out["realtime_sweep"] = sweep;
-    out["largest_realtime"] = {{"config", largest_cfg}, {"target_streams", largest}};
-
-    const double ratio = sat.sustained_tfps / limit;
-    const bool sat_ok = ratio >= 0.85;
-    const bool light_ok = light.dropped == 0 && light.p99_ms <= 2 * light.p50_ms;
-    out["met"] = {{"saturation_ge_85pct", sat_ok}, {"load70_zero_drops_p99_le_2x_p50", light_ok}};
-    spdlog::info(
-        "saturation {}x{}: {:.1f} of {:.1f} target-frames/s = {:.0f} % of the limit (≥ 85 %: {})",
-        sat_n, people, sat.sustained_tfps, limit, 100 * ratio, sat_ok ? "met" : "NOT met");
-    spdlog::info("  beside it, with every core detecting at once: {:.2f} ms a detection, limit "
-                 "{:.1f} target-frames/s, saturation {:.0f} % of that",
-                 std::min(sat.detector_ms_all_cores[0], sat.detector_ms_all_cores[1]),
-                 sat.limit_all_cores, 100 * sat.sustained_tfps / sat.limit_all_cores);
-    spdlog::info(
-        "70 % load {}x{} ({:.0f} %): {} drops, p50 {:.1f} ms, p99 {:.1f} ms = {:.2f} × p50 ({})",
-        light_n, light_m, 100 * light.offered_tfps / light.limit, light.dropped, light.p50_ms,
-        light.p99_ms, light.p99_ms / std::max(1e-9, light.p50_ms), light_ok ? "met" : "NOT met");
-    spdlog::info("largest real-time N×M: {}", largest_cfg.empty() ? "none" : largest_cfg);
-    if (!sat.steady || !light.steady)
-      spdlog::warn("the machine's speed drifted during a gated run even after 6 attempts: "
-                   "read its figures with care (see detector_ms_before_after in the JSON)");
-    if (!out_json.empty()) {
-      std::ofstream(out_json) << out.dump(2) << "\n";
-      spdlog::info("wrote {}", out_json);
-    }
-    return 0;
+    return bench(o);
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 1;

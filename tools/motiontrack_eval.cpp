@@ -199,6 +199,17 @@ void print_stability(const nlohmann::json& variants, const std::vector<std::stri
   }
 }
 
+// A JSON document written to `file`; a failed write is an error.
+void write_json(const std::string& file, const nlohmann::json& j) {
+  std::ofstream f(file);
+  if (!f)
+    throw std::runtime_error("cannot write " + file);
+  f << j.dump(2) << "\n";
+  f.close();
+  if (!f)
+    throw std::runtime_error("writing " + file + " failed");
+}
+
 // --live: each sequence through the real LivePipeline and through the
 // evaluator's path, targets of the first frame, no re-initialisation; the
 // one-pass scores of both and how far apart their boxes are.
@@ -235,12 +246,8 @@ int run_live(const Options& o, const std::vector<ev::Sequence>& seqs, const mt::
   }
   out["paths_agree"] = agree;
   std::printf("live and offline paths %s\n", agree ? "agree (every box within 1e-3 px)" : "DIFFER");
-  if (!o.json_file.empty()) {
-    std::ofstream f(o.json_file);
-    if (!f)
-      throw std::runtime_error("cannot write " + o.json_file);
-    f << out.dump(2) << "\n";
-  }
+  if (!o.json_file.empty())
+    write_json(o.json_file, out);
   return agree ? 0 : 3;
 }
 
@@ -258,6 +265,9 @@ int export_mot(const Options& o, const std::vector<ev::Sequence>& seqs,
     if (!f)
       throw std::runtime_error("cannot write " + file.string());
     each_line(f);
+    f.close();
+    if (!f)
+      throw std::runtime_error("writing " + file.string() + " failed");
     spdlog::info("wrote {}", file.string());
   };
   for (const ev::Sequence& seq : seqs) {
@@ -282,42 +292,55 @@ int export_mot(const Options& o, const std::vector<ev::Sequence>& seqs,
   return 0;
 }
 
-int run(const Options& o) {
-  cv::setNumThreads(o.threads);
+struct DetectorChoice {
+  std::string name;
+  mt::DetectorParams params;
+};
+
+// --detector, or NanoTrack v2 where its models are found and NCC where
+// not; with its models folder and the backend every detector will use.
+DetectorChoice choose_detector(const Options& o) {
   const std::string models = mt::resolve_models_dir(o.models);
-  std::string detector_name = o.detector;
-  if (detector_name.empty()) {
+  DetectorChoice d{o.detector, {}};
+  if (d.name.empty()) {
     const bool found =
         !models.empty() && mt::has_nanotrack_model(std::filesystem::path(models) / "nanotrack-v2");
-    detector_name = found ? "nanotrack-v2" : "ncc";
-    spdlog::info("detector: {} ({})", detector_name,
+    d.name = found ? "nanotrack-v2" : "ncc";
+    spdlog::info("detector: {} ({})", d.name,
                  found ? "NanoTrack models found in " + models
                        : "no NanoTrack models found (--models, MOTIONTRACK_MODELS or the "
                          "repository's models/); "
                          "using the model-free NCC detector");
   } else {
-    spdlog::info("detector: {} (chosen by --detector)", detector_name);
+    spdlog::info("detector: {} (chosen by --detector)", d.name);
   }
-  mt::DetectorParams dp;
-  dp.kind = mt::parse_detector_kind(detector_name);
-  dp.backend = o.backend;
-  if (dp.kind != mt::DetectorKind::Ncc) {
+  d.params.kind = mt::parse_detector_kind(d.name);
+  d.params.backend = o.backend;
+  if (d.params.kind != mt::DetectorKind::Ncc) {
     if (models.empty())
-      throw std::runtime_error("--detector " + detector_name +
+      throw std::runtime_error("--detector " + d.name +
                                " needs the models folder (--models or MOTIONTRACK_MODELS)");
-    dp.model_dir = (std::filesystem::path(models) / detector_name).string();
+    d.params.model_dir = (std::filesystem::path(models) / d.name).string();
     std::string why;
-    dp.backend = mt::resolve_detector_backend(dp, &why); // one backend for every detector made
-    spdlog::info("backend: {}{}", dp.backend, why.empty() ? "" : " (" + why + ")");
+    d.params.backend = mt::resolve_detector_backend(d.params, &why); // one for every detector made
+    spdlog::info("backend: {}{}", d.params.backend, why.empty() ? "" : " (" + why + ")");
   }
+  return d;
+}
 
+// --variants, every name checked before anything runs.
+std::vector<std::string> checked_variants(const Options& o) {
   const auto variants = split(o.variants, ',');
   if (variants.empty())
     throw std::runtime_error("--variants is empty");
   for (const auto& v : variants)
     if (v != "csrt" && v != "kcf")
-      (void)mt::TrackerParams::variant(v); // validate names up front
+      (void)mt::TrackerParams::variant(v);
+  return variants;
+}
 
+// The sequence folders given, or the built-in synthetic scene.
+std::vector<ev::Sequence> load_sequences(const Options& o) {
   std::vector<ev::Sequence> seqs;
   if (o.dirs.empty()) {
     const auto cache = std::filesystem::temp_directory_path() /
@@ -332,42 +355,166 @@ int run(const Options& o) {
     for (const auto& d : o.dirs)
       seqs.push_back(ev::load_sequence(d));
   }
+  return seqs;
+}
 
-  if (o.live)
-    return run_live(o, seqs, dp, variants);
-  std::shared_ptr<mt::Detector> detector = mt::Detector::create(dp);
-  if (!o.export_mot.empty())
-    return export_mot(o, seqs, detector, variants);
-  nlohmann::json out = {{"stride", o.stride},
-                        {"init_jitter", o.init_jitter},
-                        {"jitter_seed", o.jitter_seed},
-                        {"backend", dp.backend},
-                        {"detector", detector_name},
-                        {"variants", nlohmann::json::object()},
-                        {"parameters", parameters_json(o.tracker)}};
-  std::map<std::string, ev::Metrics> totals;
-  std::map<std::string, std::vector<double>> run_seconds; // per variant, per repeat
-  std::vector<ev::TracePoint> plot_trace;
-  std::string plot_seq = o.plot_sequence.empty() ? seqs.front().name : o.plot_sequence;
-  const bool tty = isatty(STDERR_FILENO);
-  std::ofstream trace;
-  if (!o.trace_file.empty()) {
-    trace.open(o.trace_file);
-    if (!trace)
-      throw std::runtime_error("cannot write " + o.trace_file);
-    trace
-        << "sequence,variant,frame,target,gt_x,gt_y,gt_w,gt_h,x,y,w,h,pred_cx,pred_cy,confidence\n";
+// --trace: one CSV row per scored target frame.
+class TraceFile {
+public:
+  explicit TraceFile(const std::string& file) : file_(file) {
+    if (file.empty())
+      return;
+    out_.open(file);
+    if (!out_)
+      throw std::runtime_error("cannot write " + file);
+    out_ << "sequence,variant,frame,target,gt_x,gt_y,gt_w,gt_h,x,y,w,h,pred_cx,pred_cy,"
+            "confidence\n";
   }
+
+  void add(const std::string& seq, const std::string& v,
+           const std::vector<ev::FrameRecord>& records) {
+    if (!out_.is_open())
+      return;
+    for (const auto& rec : records)
+      out_ << seq << ',' << v << ',' << rec.frame << ',' << rec.target << ',' << rec.truth.x << ','
+           << rec.truth.y << ',' << rec.truth.w << ',' << rec.truth.h << ',' << rec.output.x << ','
+           << rec.output.y << ',' << rec.output.w << ',' << rec.output.h << ',' << rec.predicted.x
+           << ',' << rec.predicted.y << ',' << rec.confidence << '\n';
+    if (!out_)
+      throw std::runtime_error("writing " + file_ + " failed");
+  }
+
+  // Everything written out; a write that failed is an error.
+  void close() {
+    if (!out_.is_open())
+      return;
+    out_.close();
+    if (!out_)
+      throw std::runtime_error("writing " + file_ + " failed");
+  }
+
+private:
+  std::string file_;
+  std::ofstream out_;
+};
+
+// Every variant's scored runs, gathered sequence by sequence, and what is
+// printed and written of them at the end.
+class Scoreboard {
+public:
+  Scoreboard(const Options& o, const DetectorChoice& d, const std::string& first_sequence)
+      : o_(o), detector_name_(d.name),
+        plot_seq_(o.plot_sequence.empty() ? first_sequence : o.plot_sequence),
+        trace_(o.trace_file) {
+    out_ = {{"stride", o.stride},
+            {"init_jitter", o.init_jitter},
+            {"jitter_seed", o.jitter_seed},
+            {"backend", d.params.backend},
+            {"detector", d.name},
+            {"variants", nlohmann::json::object()},
+            {"parameters", parameters_json(o.tracker)}};
+  }
+
+  void add_time(const std::string& v, int rep, double seconds) {
+    auto& s = run_seconds_[v];
+    s.resize(size_t(o_.repeat), 0.0);
+    s[size_t(rep)] += seconds;
+  }
+
+  // The scored (first) repeat of variant v on seq; `replicate` makes the
+  // tracker for its jittered replicates.
+  void add(const ev::Sequence& seq, const std::string& v, const ev::SequenceResult& r,
+           const ev::ProtocolOptions& po,
+           const std::function<std::unique_ptr<ev::EvalTracker>()>& replicate) {
+    auto& vj = out_["variants"][v];
+    vj["sequences"][seq.name] = r.total.to_json();
+    if (seq.multi_target)
+      for (const auto& [id, m] : r.per_target)
+        vj["sequences"][seq.name + "/id" + std::to_string(id)] = m.to_json();
+    if (o_.replicates > 1)
+      vj["sequences"][seq.name]["replicates"] = replicate_figures(seq, r.total, o_, po, replicate);
+    totals_[v].merge(r.total);
+    trace_.add(seq.name, v, r.records);
+    if (seq.name == plot_seq_ && v == o_.plot_variant)
+      plot_trace_ = r.trace;
+    if (!o_.quiet)
+      spdlog::info("{:<20} {:<9} failures {:>3}  accuracy {:.3f}  pos_err {:.2f}  zero-vel "
+                   "{:.2f}  {:.1f} fps",
+                   seq.name, v, r.total.failures, r.total.accuracy.value(), r.total.pos_err.value(),
+                   r.total.pos_err_zero_velocity.value(),
+                   r.total.seconds > 0 ? r.total.target_frames / r.total.seconds : 0.0);
+  }
+
+  void finish(const std::vector<std::string>& variants, size_t sequences);
+
+private:
+  void summarise(const std::vector<std::string>& variants);
+  void write_plot() const;
+
+  const Options& o_;
+  const std::string detector_name_, plot_seq_;
+  TraceFile trace_;
+  nlohmann::json out_;
+  std::map<std::string, ev::Metrics> totals_;
+  std::map<std::string, std::vector<double>> run_seconds_; // per variant, per repeat
+  std::vector<ev::TracePoint> plot_trace_;
+};
+
+void Scoreboard::summarise(const std::vector<std::string>& variants) {
+  for (const auto& v : variants) {
+    // Timing: the median over repeats of the whole run's tracker time.
+    std::vector<double> s = run_seconds_[v];
+    std::sort(s.begin(), s.end());
+    totals_[v].seconds = s.empty() ? 0.0 : s[s.size() / 2];
+    auto& summary = out_["variants"][v]["summary"];
+    summary = totals_[v].to_json();
+    summary["repeats"] = o_.repeat;
+    if (o_.replicates > 1)
+      summary["stability"] = stability_summary(out_["variants"][v]);
+  }
+}
+
+void Scoreboard::write_plot() const {
+  if (plot_trace_.empty())
+    throw std::runtime_error("--plot: no trace for sequence '" + plot_seq_ + "' and variant '" +
+                             o_.plot_variant + "' (check --plot-sequence and --plot-variant)");
+  ev::write_error_plot(o_.plot_file,
+                       plot_seq_ + " (" + o_.plot_variant + ", stride " +
+                           std::to_string(o_.stride) + ")",
+                       plot_trace_);
+  spdlog::info("wrote {}", o_.plot_file);
+}
+
+void Scoreboard::finish(const std::vector<std::string>& variants, size_t sequences) {
+  trace_.close();
+  summarise(variants);
+  std::printf("stride %d, detector %s, %zu sequence(s)\n", o_.stride, detector_name_.c_str(),
+              sequences);
+  print_table(out_["variants"], variants);
+  if (o_.replicates > 1)
+    print_stability(out_["variants"], variants);
+  if (!o_.json_file.empty()) {
+    write_json(o_.json_file, out_);
+    spdlog::info("wrote {}", o_.json_file);
+  }
+  if (!o_.plot_file.empty())
+    write_plot();
+}
+
+// Every variant on every sequence under the supervised protocol.
+void score_sequences(const Options& o, std::vector<ev::Sequence>& seqs,
+                     const std::shared_ptr<mt::Detector>& detector,
+                     const std::vector<std::string>& variants, Scoreboard& board) {
   ev::ProtocolOptions po;
   po.stride = o.stride;
   po.init_jitter = o.init_jitter;
   po.jitter_seed = o.jitter_seed;
-
   const auto make_tracker = [&](const std::string& v) {
     return (v == "csrt" || v == "kcf")
                ? ev::make_opencv_tracker(v)
                : ev::make_motiontrack(mt::TrackerParams::variant(v, o.tracker), detector);
   };
+  const bool tty = isatty(STDERR_FILENO);
   for (size_t si = 0; si < seqs.size(); ++si) {
     ev::Sequence& seq = seqs[si];
     seq.preload(o.stride);
@@ -383,76 +530,30 @@ int run(const Options& o) {
                          seq.name.c_str(), v.c_str(), done, total);
         };
         const ev::SequenceResult r = ev::run_sequence(seq, *tracker, po, progress);
-        auto& seconds = run_seconds[v];
-        seconds.resize(o.repeat, 0.0);
-        seconds[rep] += r.total.seconds;
-        if (rep > 0)
-          continue;
-        auto& vj = out["variants"][v];
-        vj["sequences"][seq.name] = r.total.to_json();
-        if (seq.multi_target)
-          for (const auto& [id, m] : r.per_target) {
-            ev::Metrics mm = m;
-            vj["sequences"][seq.name + "/id" + std::to_string(id)] = mm.to_json();
-          }
-        if (o.replicates > 1)
-          vj["sequences"][seq.name]["replicates"] =
-              replicate_figures(seq, r.total, o, po, [&] { return make_tracker(v); });
-        totals[v].merge(r.total);
-        if (trace)
-          for (const auto& rec : r.records)
-            trace << seq.name << ',' << v << ',' << rec.frame << ',' << rec.target << ','
-                  << rec.truth.x << ',' << rec.truth.y << ',' << rec.truth.w << ',' << rec.truth.h
-                  << ',' << rec.output.x << ',' << rec.output.y << ',' << rec.output.w << ','
-                  << rec.output.h << ',' << rec.predicted.x << ',' << rec.predicted.y << ','
-                  << rec.confidence << '\n';
-        if (seq.name == plot_seq && v == o.plot_variant)
-          plot_trace = r.trace;
-        if (!o.quiet)
-          spdlog::info("{:<20} {:<9} failures {:>3}  accuracy {:.3f}  pos_err {:.2f}  zero-vel "
-                       "{:.2f}  {:.1f} fps",
-                       seq.name, v, r.total.failures, r.total.accuracy.value(),
-                       r.total.pos_err.value(), r.total.pos_err_zero_velocity.value(),
-                       r.total.seconds > 0 ? r.total.target_frames / r.total.seconds : 0.0);
+        board.add_time(v, rep, r.total.seconds);
+        if (rep == 0)
+          board.add(seq, v, r, po, [&] { return make_tracker(v); });
       }
     }
     seq = ev::Sequence{}; // drop the decoded frames
   }
   if (tty && !o.quiet)
     std::fprintf(stderr, "\r%80s\r", "");
-  for (const auto& v : variants) {
-    // Timing: the median over repeats of the whole run's tracker time.
-    std::vector<double> s = run_seconds[v];
-    std::sort(s.begin(), s.end());
-    totals[v].seconds = s.empty() ? 0.0 : s[s.size() / 2];
-    out["variants"][v]["summary"] = totals[v].to_json();
-    out["variants"][v]["summary"]["repeats"] = o.repeat;
-    if (o.replicates > 1)
-      out["variants"][v]["summary"]["stability"] = stability_summary(out["variants"][v]);
-  }
+}
 
-  std::printf("stride %d, detector %s, %zu sequence(s)\n", o.stride, detector_name.c_str(),
-              seqs.size());
-  print_table(out["variants"], variants);
-  if (o.replicates > 1)
-    print_stability(out["variants"], variants);
-  if (!o.json_file.empty()) {
-    std::ofstream f(o.json_file);
-    if (!f)
-      throw std::runtime_error("cannot write " + o.json_file);
-    f << out.dump(2) << "\n";
-    spdlog::info("wrote {}", o.json_file);
-  }
-  if (!o.plot_file.empty()) {
-    if (plot_trace.empty())
-      throw std::runtime_error("--plot: no trace for sequence '" + plot_seq + "' and variant '" +
-                               o.plot_variant + "' (check --plot-sequence and --plot-variant)");
-    ev::write_error_plot(o.plot_file,
-                         plot_seq + " (" + o.plot_variant + ", stride " + std::to_string(o.stride) +
-                             ")",
-                         plot_trace);
-    spdlog::info("wrote {}", o.plot_file);
-  }
+int run(const Options& o) {
+  cv::setNumThreads(o.threads);
+  const DetectorChoice detector_choice = choose_detector(o);
+  const auto variants = checked_variants(o);
+  std::vector<ev::Sequence> seqs = load_sequences(o);
+  if (o.live)
+    return run_live(o, seqs, detector_choice.params, variants);
+  std::shared_ptr<mt::Detector> detector = mt::Detector::create(detector_choice.params);
+  if (!o.export_mot.empty())
+    return export_mot(o, seqs, detector, variants);
+  Scoreboard board(o, detector_choice, seqs.front().name);
+  score_sequences(o, seqs, detector, variants, board);
+  board.finish(variants, seqs.size());
   return 0;
 }
 

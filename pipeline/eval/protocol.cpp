@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <random>
 
 namespace motiontrack::eval {
@@ -95,27 +96,22 @@ Box jittered(const Box& b, const ProtocolOptions& opts, const std::string& seq, 
   return out;
 }
 
-} // namespace
-
-SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const ProtocolOptions& opts,
-                            const ProgressFn& progress) {
-  SequenceResult res;
-  res.name = seq.name;
-  std::map<int, TargetRun> runs;
-  std::map<int, std::pair<size_t, size_t>> life; // first and last annotated frame per id
-  for (const auto& [id, boxes] : seq.truth) {
-    size_t first = boxes.size(), last = 0;
-    for (size_t f = 0; f < boxes.size(); ++f)
-      if (boxes[f])
-        first = std::min(first, f), last = f;
-    life[id] = {first, last};
-    runs[id];
-    res.per_target[id];
-  }
-  const int trace_id = seq.truth.begin()->first;
-  const size_t stride = size_t(std::max(1, opts.stride));
-  const size_t n = seq.frames.size();
-  {
+// One sequence through the protocol: each target's run (initialised,
+// scored, failed and re-initialised after the gap) frame by frame.
+class SequenceRun {
+public:
+  SequenceRun(const Sequence& seq, EvalTracker& tracker, const ProtocolOptions& opts)
+      : seq_(seq), tracker_(tracker), opts_(opts), trace_id_(seq.truth.begin()->first) {
+    res_.name = seq.name;
+    for (const auto& [id, boxes] : seq.truth) {
+      size_t first = boxes.size(), last = 0;
+      for (size_t f = 0; f < boxes.size(); ++f)
+        if (boxes[f])
+          first = std::min(first, f), last = f;
+      life_[id] = {first, last};
+      runs_[id];
+      res_.per_target[id];
+    }
     std::vector<Box> first;
     for (const auto& [id, boxes] : seq.truth)
       if (!boxes.empty() && boxes[0])
@@ -123,134 +119,167 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
     tracker.set_initial_targets(first);
   }
 
-  for (size_t f = 0; f < n; f += stride) {
-    const cv::Mat img = seq.load_frame(f);
+  void process(size_t f) {
+    const cv::Mat img = seq_.load_frame(f);
     const auto t0 = std::chrono::steady_clock::now();
-    const auto outs = tracker.step(img, double(f));
+    const auto outs = tracker_.step(img, double(f));
     const auto t1 = std::chrono::steady_clock::now();
-    res.total.seconds += std::chrono::duration<double>(t1 - t0).count();
-    res.total.target_frames += long(outs.size());
-
+    res_.total.seconds += std::chrono::duration<double>(t1 - t0).count();
+    res_.total.target_frames += long(outs.size());
     std::map<int, Box> scored; // this frame's outputs, by ground-truth id (for id_swaps)
-    for (auto& entry : runs) {
-      // Not a structured binding: the lambdas below capture `run`, which
-      // clang 14 (the fuzzing build) cannot do with a binding.
-      const int id = entry.first;
-      TargetRun& run = entry.second;
-      Metrics& m = res.per_target[id];
-      const auto [first, last] = life[id];
-      if (f < first)
-        continue;
-      if (f > last) {
-        if (run.active) {
-          tracker.remove(run.tracker_id);
-          m.segments.push_back(std::move(run.segment));
-          run = TargetRun{};
-          run.wait = -1; // done for good
-        }
-        continue;
-      }
-      if (run.wait < 0)
-        continue;
-      const auto& truth = seq.truth.at(id)[f];
-      if (truth)
-        ++m.frames;
-
-      if (!run.active) {
-        if (run.wait > 0) {
-          --run.wait;
-          continue;
-        }
-        if (!truth)
-          continue;
-        // Initialisation after the step: the target starts on this frame.
-        run.active = true;
-        run.tracker_id = tracker.add(img, jittered(*truth, opts, seq.name, id, f), double(f));
-        run.since_init = 0;
-        run.segment = Segment{};
-        run.prev_out = run.prev_truth = truth->centre();
-        continue;
-      }
-
-      const auto fail = [&] {
-        ++m.failures;
-        run.segment.overlaps.push_back(0);
-        run.segment.failed = true;
-        m.segments.push_back(std::move(run.segment));
-        tracker.remove(run.tracker_id);
-        run = TargetRun{};
-        run.wait = opts.reinit_gap;
-      };
-      const auto it = outs.find(run.tracker_id);
-      if (it == outs.end()) { // the tracker gave it up
-        fail();
-        continue;
-      }
-      const StepOutput& out = it->second;
-      ++run.since_init;
-      (out.in_view ? (truth ? m.shown_present : m.shown_absent)
-                   : (truth ? m.hidden_present : m.hidden_absent))++;
-      if (!truth) { // unannotated frame (MOT): tracked, not scored
-        run.prev_out = out.box.centre();
-        run.prev_truth.reset();
-        continue;
-      }
-      const double overlap = iou(out.box, *truth);
-      res.records.push_back({int(f), id, *truth, out.box,
-                             out.predicted.value_or(run.prev_out.value_or(out.box.centre())),
-                             out.confidence});
-      const cv::Point2d tc = truth->centre();
-      if (run.prev_out) {
-        const cv::Point2d pred = out.predicted.value_or(*run.prev_out);
-        m.pos_err.add(dist(pred, tc));
-        m.pos_err_zero_velocity.add(dist(*run.prev_out, tc));
-        m.out_err.add(dist(out.box.centre(), tc));
-        if (id == trace_id)
-          res.trace.push_back({int(f), dist(pred, tc), dist(*run.prev_out, tc)});
-        if (run.prev_truth) {
-          const cv::Point2d vp = pred - *run.prev_out, vt = tc - *run.prev_truth;
-          m.vel_err.add(dist(vp, vt));
-          m.vel_mag.add(std::abs(std::hypot(vp.x, vp.y) - std::hypot(vt.x, vt.y)));
-          const double np = std::hypot(vp.x, vp.y), nt = std::hypot(vt.x, vt.y);
-          if (np > 1e-9 && nt > 1e-9)
-            m.vel_cos.add(vp.dot(vt) / (np * nt));
-        }
-      }
-      if (overlap <= 0) {
-        fail();
-        continue;
-      }
-      scored[id] = out.box;
-      run.segment.overlaps.push_back(overlap);
-      m.tracked_overlap.add(overlap);
-      if (run.since_init > opts.burn_in)
-        m.accuracy.add(overlap);
-      run.prev_out = out.box.centre();
-      run.prev_truth = tc;
-    }
-    for (const auto& [id, box] : scored) {
-      const double own = iou(box, *seq.truth.at(id)[f]);
-      for (const auto& [other, boxes] : seq.truth) {
-        if (other == id || !boxes[f])
-          continue;
-        const double o = iou(box, *boxes[f]);
-        if (o >= 0.5 && o > own) {
-          ++res.per_target[id].id_swaps;
-          break;
-        }
-      }
-    }
-    if (progress)
-      progress(f + 1, n);
+    for (auto& [id, run] : runs_)
+      if (const auto box = score(id, run, f, img, outs))
+        scored[id] = *box;
+    count_id_swaps(scored, f);
   }
-  for (auto& [id, run] : runs)
-    if (run.active)
-      res.per_target[id].segments.push_back(std::move(run.segment));
 
-  const double secs = res.total.seconds;
-  const long tf = res.total.target_frames;
+  SequenceResult finish();
+
+private:
+  // Target `id` on frame f: the box it is scored with, if any.
+  std::optional<Box> score(int id, TargetRun& run, size_t f, const cv::Mat& img,
+                           const std::map<int, StepOutput>& outs);
+  void start(int id, TargetRun& run, size_t f, const cv::Mat& img, const Box& truth) {
+    // Initialisation after the step: the target starts on this frame.
+    run.active = true;
+    run.tracker_id = tracker_.add(img, jittered(truth, opts_, seq_.name, id, f), double(f));
+    run.since_init = 0;
+    run.segment = Segment{};
+    run.prev_out = run.prev_truth = truth.centre();
+  }
+  // After the target's last annotated frame: its run ends for good.
+  void retire(Metrics& m, TargetRun& run) {
+    if (!run.active)
+      return;
+    tracker_.remove(run.tracker_id);
+    m.segments.push_back(std::move(run.segment));
+    run = TargetRun{};
+    run.wait = -1;
+  }
+  void fail(Metrics& m, TargetRun& run) {
+    ++m.failures;
+    run.segment.overlaps.push_back(0);
+    run.segment.failed = true;
+    m.segments.push_back(std::move(run.segment));
+    tracker_.remove(run.tracker_id);
+    run = TargetRun{};
+    run.wait = opts_.reinit_gap;
+  }
+  void add_motion_errors(int id, Metrics& m, const TargetRun& run, size_t f, const StepOutput& out,
+                         cv::Point2d truth_centre);
+  void count_id_swaps(const std::map<int, Box>& scored, size_t f);
+
+  const Sequence& seq_;
+  EvalTracker& tracker_;
+  const ProtocolOptions& opts_;
+  const int trace_id_;
+  SequenceResult res_;
+  std::map<int, TargetRun> runs_;
+  std::map<int, std::pair<size_t, size_t>> life_; // first and last annotated frame per id
+};
+
+std::optional<Box> SequenceRun::score(int id, TargetRun& run, size_t f, const cv::Mat& img,
+                                      const std::map<int, StepOutput>& outs) {
+  Metrics& m = res_.per_target[id];
+  const auto [first, last] = life_[id];
+  if (f < first)
+    return std::nullopt;
+  if (f > last) {
+    retire(m, run);
+    return std::nullopt;
+  }
+  if (run.wait < 0)
+    return std::nullopt;
+  const auto& truth = seq_.truth.at(id)[f];
+  if (truth)
+    ++m.frames;
+  if (!run.active) {
+    if (run.wait > 0)
+      --run.wait;
+    else if (truth)
+      start(id, run, f, img, *truth);
+    return std::nullopt;
+  }
+  const auto it = outs.find(run.tracker_id);
+  if (it == outs.end()) { // the tracker gave it up
+    fail(m, run);
+    return std::nullopt;
+  }
+  const StepOutput& out = it->second;
+  ++run.since_init;
+  (out.in_view ? (truth ? m.shown_present : m.shown_absent)
+               : (truth ? m.hidden_present : m.hidden_absent))++;
+  if (!truth) { // unannotated frame (MOT): tracked, not scored
+    run.prev_out = out.box.centre();
+    run.prev_truth.reset();
+    return std::nullopt;
+  }
+  const double overlap = iou(out.box, *truth);
+  res_.records.push_back({int(f), id, *truth, out.box,
+                          out.predicted.value_or(run.prev_out.value_or(out.box.centre())),
+                          out.confidence});
+  const cv::Point2d tc = truth->centre();
+  add_motion_errors(id, m, run, f, out, tc);
+  if (overlap <= 0) {
+    fail(m, run);
+    return std::nullopt;
+  }
+  run.segment.overlaps.push_back(overlap);
+  m.tracked_overlap.add(overlap);
+  if (run.since_init > opts_.burn_in)
+    m.accuracy.add(overlap);
+  run.prev_out = out.box.centre();
+  run.prev_truth = tc;
+  return out.box;
+}
+
+// The prediction's errors against the truth: position, against the
+// zero-velocity prediction too, and the predicted displacement's.
+void SequenceRun::add_motion_errors(int id, Metrics& m, const TargetRun& run, size_t f,
+                                    const StepOutput& out, cv::Point2d tc) {
+  if (!run.prev_out)
+    return;
+  const cv::Point2d pred = out.predicted.value_or(*run.prev_out);
+  m.pos_err.add(dist(pred, tc));
+  m.pos_err_zero_velocity.add(dist(*run.prev_out, tc));
+  m.out_err.add(dist(out.box.centre(), tc));
+  if (id == trace_id_)
+    res_.trace.push_back({int(f), dist(pred, tc), dist(*run.prev_out, tc)});
+  if (!run.prev_truth)
+    return;
+  const cv::Point2d vp = pred - *run.prev_out, vt = tc - *run.prev_truth;
+  m.vel_err.add(dist(vp, vt));
+  m.vel_mag.add(std::abs(std::hypot(vp.x, vp.y) - std::hypot(vt.x, vt.y)));
+  const double np = std::hypot(vp.x, vp.y), nt = std::hypot(vt.x, vt.y);
+  if (np > 1e-9 && nt > 1e-9)
+    m.vel_cos.add(vp.dot(vt) / (np * nt));
+}
+
+// A scored box that overlaps another target's truth (by 0.5 or more) more
+// than its own is an identity swap.
+void SequenceRun::count_id_swaps(const std::map<int, Box>& scored, size_t f) {
+  for (const auto& [id, box] : scored) {
+    const double own = iou(box, *seq_.truth.at(id)[f]);
+    for (const auto& [other, boxes] : seq_.truth) {
+      if (other == id || !boxes[f])
+        continue;
+      const double o = iou(box, *boxes[f]);
+      if (o >= 0.5 && o > own) {
+        ++res_.per_target[id].id_swaps;
+        break;
+      }
+    }
+  }
+}
+
+SequenceResult SequenceRun::finish() {
+  for (auto& [id, run] : runs_)
+    if (run.active)
+      res_.per_target[id].segments.push_back(std::move(run.segment));
+  const double secs = res_.total.seconds;
+  const long tf = res_.total.target_frames;
   Metrics total;
-  for (auto& [id, m] : res.per_target) {
+  for (auto& [id, m] : res_.per_target) {
     // A target whose every scored stretch was shorter than the burn-in
     // (a short track, or a large stride) is judged on the frames it was
     // tracked, burn-in included: one failure must not make it a zero.
@@ -264,8 +293,23 @@ SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const Pro
   // A single-target sequence counts once; a many-target clip once per target.
   total.seconds = secs;
   total.target_frames = tf;
-  res.total = std::move(total);
-  return res;
+  res_.total = std::move(total);
+  return std::move(res_);
+}
+
+} // namespace
+
+SequenceResult run_sequence(const Sequence& seq, EvalTracker& tracker, const ProtocolOptions& opts,
+                            const ProgressFn& progress) {
+  SequenceRun run(seq, tracker, opts);
+  const size_t stride = size_t(std::max(1, opts.stride));
+  const size_t n = seq.frames.size();
+  for (size_t f = 0; f < n; f += stride) {
+    run.process(f);
+    if (progress)
+      progress(f + 1, n);
+  }
+  return run.finish();
 }
 
 double expected_average_overlap(const std::vector<Segment>& segments, int lo, int hi,

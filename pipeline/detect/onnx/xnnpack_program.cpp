@@ -19,18 +19,17 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr size_t kPadFloats = XNN_EXTRA_BYTES / sizeof(float) + 1;
 // Bounds on what a model can make the program allocate: one value, and all
 // buffers together (a hostile model must not exhaust memory or time).
-// NanoTrack v2 and v3 need under 16 MiB in all. With 256 MiB a value and
-// 1 GiB in all, a 1 KB model found by the fuzzer (a 2448 x 2448 MatMul)
-// took 3.5 s of CPU under ASan; 4x what the real models need is enough.
+// NanoTrack v2 and v3 need under 16 MiB in all; four times that is enough,
+// and larger bounds let a 1 KB model the fuzzer found (one 2448 x 2448
+// MatMul) cost seconds of CPU.
 constexpr size_t kMaxValueElements = size_t(1) << 22; // 16 MiB of floats
 constexpr size_t kMaxTotalElements = size_t(1) << 24; // 64 MiB
 // And on the work one run asks for, in multiply-adds (an elementwise op
 // counts one per output value): memory alone does not bound time, since a
-// 1 KB model found by the fuzzer chained host MatMuls whose inner
-// dimension made one run take 9 s under ASan within the memory bounds.
-// NanoTrack's largest net (v3's search backbone) needs 61 M (the summary()
-// of each, recorded by XnnpackVersusOpenCv); 1 G is 17 times that, and
-// about 2.6 s of the naive host MatMul under ASan.
+// 1 KB model the fuzzer found chained host MatMuls whose inner dimension
+// made one run take seconds within the memory bounds. NanoTrack's largest
+// net (v3's search backbone) needs 61 M (XnnpackVersusOpenCv prints each
+// net's summary()); 1 G is 17 times that.
 constexpr uint64_t kMaxWork = uint64_t(1) << 30;
 
 // The element count, or kMaxValueElements + 1 when it is larger (no overflow).
@@ -105,12 +104,14 @@ struct Value {
   int plain = -1, nhwc = -1; // buffer indices; rank != 4 uses plain only
 };
 
+using Values = std::map<std::string, Value, std::less<>>;
+
 } // namespace
 
 struct XnnpackProgram::Impl {
   std::vector<std::vector<float>> buffers;
   std::deque<std::vector<float>> statics; // XNNPACK reads these for the runtimes' life
-  std::map<std::string, Value, std::less<>> values;
+  Values values;
   std::map<std::string, std::string, std::less<>> aliases;
   std::vector<std::function<void()>> steps;
   std::vector<xnn_runtime_t> runtimes;
@@ -179,9 +180,11 @@ struct XnnpackProgram::Impl {
     return statics.back().data();
   }
 
+  class Subgraph;
+  Planned plan_node(const onnx::Node& node);
   void plan(const onnx::Graph& g, std::vector<Planned>& planned);
   void emit_host(Planned& p);
-  void emit_xnn(std::vector<Planned>& planned, size_t from, size_t to,
+  void emit_xnn(const std::vector<Planned>& planned, size_t from, size_t to,
                 const std::map<std::string, std::set<size_t>>& consumers,
                 const std::set<std::string>& graph_outputs);
 };
@@ -226,290 +229,402 @@ std::vector<float> static_layout(const onnx::Tensor& t, size_t rank, Dims& phys)
 
 } // namespace
 
+namespace {
+
+// One node's plan: its inputs looked up and held to what its operator
+// accepts, its output's size and whether XNNPACK, the host or neither runs
+// it. Every refusal names the node.
+class NodePlanner {
+public:
+  NodePlanner(const onnx::Node& node, Planned& p, const Values& values)
+      : node_(node), p_(p), values_(values) {}
+
+  void plan_conv();
+  void plan_activation();
+  void plan_clip();
+  void plan_exp() { p_.out = x(), p_.kind = Kind::Host; }
+  void plan_elementwise();
+  void plan_global_average_pool();
+  void plan_gemm();
+  void plan_reshape();
+  void plan_transpose();
+  void plan_matmul();
+  void plan_slice();
+  void plan_concat();
+
+  // Multiply-adds per output value: the inner dimension of a product, the
+  // kernel of a convolution, the pooled plane; one for the rest. Every
+  // factor is bounded by kMaxValueElements, so the caller's sum cannot
+  // overflow before it is checked.
+  uint64_t work_per_output() const;
+
+  bool has(size_t i) const { return i < p_.inputs.size() && !p_.inputs[i].empty(); }
+  const Value& value(size_t i) const;
+  const Dims& x() const { return value(0).dims; }
+
+private:
+  const onnx::Tensor& constant(size_t i) const;
+  const onnx::Tensor& float_constant(size_t i) const;
+  // An optional input that, when it is a constant, must hold floats.
+  void floats_if_constant(size_t i) const;
+  float scalar(size_t i) const;
+  std::vector<int64_t> integers(size_t i) const;
+  host::SliceAxis slice_axis(int64_t start, int64_t end, int64_t step, size_t dim) const;
+  size_t reshape_entry(const std::vector<int64_t>& shape, size_t i, bool allow_zero) const;
+
+  const onnx::Node& node_;
+  Planned& p_;
+  const Values& values_;
+};
+
+const Value& NodePlanner::value(size_t i) const {
+  if (!has(i))
+    refuse(node_, "input " + std::to_string(i) + " is missing");
+  const auto it = values_.find(p_.inputs[i]);
+  if (it == values_.end())
+    refuse(node_, "input '" + p_.inputs[i] + "' is not defined before it is used");
+  return it->second;
+}
+
+const onnx::Tensor& NodePlanner::constant(size_t i) const {
+  const Value& v = value(i);
+  if (!v.constant)
+    refuse(node_, "input '" + p_.inputs[i] + "' must be a constant");
+  return *v.constant;
+}
+
+const onnx::Tensor& NodePlanner::float_constant(size_t i) const {
+  const onnx::Tensor& t = constant(i);
+  if (!t.is_float)
+    refuse(node_, "input '" + p_.inputs[i] + "' must hold floats");
+  return t;
+}
+
+void NodePlanner::floats_if_constant(size_t i) const {
+  if (has(i) && value(i).constant)
+    float_constant(i);
+}
+
+float NodePlanner::scalar(size_t i) const {
+  const onnx::Tensor& t = constant(i);
+  if (t.elements() != 1 || !t.is_float)
+    refuse(node_, "input '" + p_.inputs[i] + "' must be a float scalar");
+  return t.floats[0];
+}
+
+std::vector<int64_t> NodePlanner::integers(size_t i) const {
+  const onnx::Tensor& t = constant(i);
+  if (t.is_float)
+    refuse(node_, "input " + std::to_string(i) + " must hold integers");
+  return t.ints;
+}
+
+void NodePlanner::plan_conv() {
+  const Dims w = value(1).dims;
+  floats_if_constant(1);
+  floats_if_constant(2);
+  const int64_t group = node_.attr_i("group", 1);
+  if (group < 1 || group > 65536)
+    refuse(node_, "group out of range");
+  const std::string auto_pad =
+      node_.has("auto_pad") ? node_.attributes.at("auto_pad").s : std::string("NOTSET");
+  if (auto_pad != "NOTSET")
+    refuse(node_, "auto_pad " + auto_pad + " is not supported");
+  const auto pads = node_.attr_ints("pads", {0, 0, 0, 0});
+  const auto strides = node_.attr_ints("strides", {1, 1});
+  const auto dilations = node_.attr_ints("dilations", {1, 1});
+  if (x().size() != 4 || w.size() != 4 || pads.size() != 4 || strides.size() != 2 ||
+      dilations.size() != 2)
+    refuse(node_, "only 2-D convolutions are supported");
+  for (int64_t v : pads)
+    if (v < 0 || v > 1024)
+      refuse(node_, "padding out of range");
+  for (int64_t v : {strides[0], strides[1], dilations[0], dilations[1]})
+    if (v < 1 || v > 1024)
+      refuse(node_, "stride or dilation out of range");
+  p_.conv = {size_t(pads[0]),      size_t(pads[1]),      size_t(strides[0]), size_t(strides[1]),
+             size_t(dilations[0]), size_t(dilations[1]), size_t(group)};
+  p_.pad_bottom = size_t(pads[2]), p_.pad_right = size_t(pads[3]);
+  try {
+    p_.out = host::conv_dims(x(), w, p_.conv, p_.pad_bottom, p_.pad_right);
+  } catch (const std::invalid_argument& e) {
+    refuse(node_, e.what());
+  }
+  if (has(2) && host::elements(value(2).dims) != w[0])
+    refuse(node_, "bias size does not match the output channels");
+  p_.kind = value(1).constant && (!has(2) || value(2).constant) ? Kind::Xnn : Kind::Host;
+}
+
+void NodePlanner::plan_activation() {
+  p_.out = x(), p_.kind = Kind::Xnn;
+  if (node_.op_type == "Relu")
+    p_.lo = 0;
+}
+
+void NodePlanner::plan_clip() {
+  p_.out = x(), p_.kind = Kind::Xnn;
+  p_.lo = has(1) ? scalar(1) : node_.attr_f("min", -kInf);
+  p_.hi = has(2) ? scalar(2) : node_.attr_f("max", kInf);
+  if (!(p_.lo <= p_.hi))
+    refuse(node_, "min above max");
+}
+
+void NodePlanner::plan_elementwise() {
+  const Value &a = value(0), &b = value(1);
+  floats_if_constant(0);
+  floats_if_constant(1);
+  p_.out = broadcast(node_, a.dims, b.dims);
+  if (a.constant && b.constant)
+    refuse(node_, "both operands are constants (fold them before converting)");
+  if ((!a.constant && a.dims.size() != p_.out.size()) ||
+      (!b.constant && b.dims.size() != p_.out.size()))
+    refuse(node_, "a computed operand of lower rank than the result");
+  p_.kind = Kind::Xnn;
+}
+
+void NodePlanner::plan_global_average_pool() {
+  if (x().size() != 4)
+    refuse(node_, "input is not 4-D");
+  p_.out = {x()[0], x()[1], 1, 1}, p_.kind = Kind::Xnn;
+}
+
+void NodePlanner::plan_gemm() {
+  const onnx::Tensor& b = float_constant(1);
+  floats_if_constant(2);
+  if (has(2) && !value(2).constant)
+    refuse(node_, "a computed bias is not supported");
+  if (node_.attr_i("transA", 0) != 0)
+    refuse(node_, "transA is not supported");
+  if (x().size() != 2 || b.dims.size() != 2)
+    refuse(node_, "operands must be 2-D");
+  const bool trans_b = node_.attr_i("transB", 0) != 0;
+  const size_t k = size_t(b.dims[trans_b ? 1 : 0]), n = size_t(b.dims[trans_b ? 0 : 1]);
+  if (k != x()[1])
+    refuse(node_, "inner dimensions differ");
+  if (has(2) && size_t(constant(2).elements()) != n)
+    refuse(node_, "bias must have one value per output");
+  p_.out = {x()[0], n}, p_.kind = Kind::Xnn;
+}
+
+// Shape entry i as a size: 0 copies the input's dimension (unless
+// allowzero), -1 is 1 here and inferred by the caller.
+size_t NodePlanner::reshape_entry(const std::vector<int64_t>& shape, size_t i,
+                                  bool allow_zero) const {
+  int64_t d = shape[i];
+  if (d == 0 && !allow_zero) {
+    if (i >= x().size())
+      refuse(node_, "a 0 in the shape beyond the input's rank");
+    d = int64_t(x()[i]);
+  }
+  if (d == -1)
+    return 1;
+  if (d <= 0)
+    refuse(node_, "shape entry " + std::to_string(d));
+  return size_t(d);
+}
+
+void NodePlanner::plan_reshape() {
+  if (value(0).constant)
+    refuse(node_, "reshaping a constant (fold it before converting)");
+  const onnx::Tensor& shape = constant(1);
+  if (shape.is_float || shape.ints.empty() || shape.ints.size() > 6)
+    refuse(node_, "shape must be 1 to 6 integers");
+  const bool allow_zero = node_.attr_i("allowzero", 0) != 0;
+  Dims out;
+  int infer = -1;
+  size_t known = 1;
+  for (size_t i = 0; i < shape.ints.size(); ++i) {
+    const size_t d = reshape_entry(shape.ints, i, allow_zero);
+    if (shape.ints[i] == -1) {
+      if (infer >= 0)
+        refuse(node_, "more than one -1 in the shape");
+      infer = int(i);
+    }
+    out.push_back(d);
+    known *= d;
+  }
+  const size_t total = host::elements(x());
+  if (infer >= 0) {
+    if (known == 0 || total % known != 0)
+      refuse(node_, "shape does not divide the input");
+    out[size_t(infer)] = total / known;
+  }
+  if (host::elements(out) != total)
+    refuse(node_, dims_text(x()) + " cannot be reshaped to " + dims_text(out));
+  p_.out = out;
+  p_.kind = out == x()                                               ? Kind::Alias
+            : same_in_both_layouts(x()) && same_in_both_layouts(out) ? Kind::Xnn
+                                                                     : Kind::Host;
+}
+
+void NodePlanner::plan_transpose() {
+  std::vector<int64_t> perm = node_.attr_ints("perm", {});
+  if (perm.empty())
+    for (size_t i = x().size(); i-- > 0;)
+      perm.push_back(int64_t(i));
+  std::vector<bool> seen(x().size(), false);
+  if (perm.size() != x().size())
+    refuse(node_, "perm has the wrong length");
+  for (int64_t a : perm) {
+    if (a < 0 || size_t(a) >= x().size() || seen[size_t(a)])
+      refuse(node_, "perm is not a permutation");
+    seen[size_t(a)] = true;
+    p_.perm.push_back(size_t(a));
+    p_.out.push_back(x()[size_t(a)]);
+  }
+  p_.kind = Kind::Host;
+}
+
+void NodePlanner::plan_matmul() {
+  try {
+    p_.out = host::matmul_dims(x(), value(1).dims);
+  } catch (const std::invalid_argument& e) {
+    refuse(node_, e.what());
+  }
+  p_.kind = Kind::Host;
+}
+
+// One sliced axis of size `dim`: negative bounds count from the end and
+// both are clamped to the axis, as ONNX says.
+host::SliceAxis NodePlanner::slice_axis(int64_t start, int64_t end, int64_t step,
+                                        size_t dim) const {
+  if (step <= 0)
+    refuse(node_, "only positive steps are supported");
+  const auto clamp_bound = [&](int64_t v) {
+    if (v < 0)
+      v += int64_t(dim);
+    return std::clamp<int64_t>(v, 0, int64_t(dim));
+  };
+  const int64_t s = clamp_bound(start), e = clamp_bound(end);
+  const size_t count = e > s ? size_t((e - s + step - 1) / step) : 0;
+  if (count == 0)
+    refuse(node_, "empty slice");
+  return {s, step, count};
+}
+
+void NodePlanner::plan_slice() {
+  const auto starts = integers(1), ends = integers(2);
+  std::vector<int64_t> axes;
+  if (has(3))
+    axes = integers(3);
+  else
+    for (size_t i = 0; i < starts.size(); ++i)
+      axes.push_back(int64_t(i));
+  const std::vector<int64_t> steps = has(4) ? integers(4) : std::vector<int64_t>(starts.size(), 1);
+  if (ends.size() != starts.size() || axes.size() != starts.size() || steps.size() != starts.size())
+    refuse(node_, "starts, ends, axes and steps differ in length");
+  const size_t rank = x().size();
+  p_.slice.resize(rank);
+  for (size_t i = 0; i < rank; ++i)
+    p_.slice[i] = {0, 1, x()[i]};
+  for (size_t k = 0; k < starts.size(); ++k) {
+    const int64_t axis = axes[k] < 0 ? axes[k] + int64_t(rank) : axes[k];
+    if (axis < 0 || size_t(axis) >= rank)
+      refuse(node_, "axis out of range");
+    p_.slice[size_t(axis)] = slice_axis(starts[k], ends[k], steps[k], x()[size_t(axis)]);
+  }
+  for (const host::SliceAxis& a : p_.slice)
+    p_.out.push_back(a.count);
+  p_.kind = Kind::Host;
+}
+
+void NodePlanner::plan_concat() {
+  const Dims& first = x();
+  int64_t axis = node_.attr_i("axis", 0);
+  if (axis < 0)
+    axis += int64_t(first.size());
+  if (axis < 0 || size_t(axis) >= first.size())
+    refuse(node_, "axis out of range");
+  p_.axis = size_t(axis);
+  p_.out = first;
+  p_.out[p_.axis] = 0;
+  for (size_t i = 0; i < p_.inputs.size(); ++i) {
+    const Dims d = value(i).dims;
+    for (size_t k = 0; k < d.size(); ++k)
+      if (d.size() != first.size() || (k != p_.axis && d[k] != first[k]))
+        refuse(node_, "inputs differ outside the axis");
+    p_.out[p_.axis] += d[p_.axis];
+  }
+  p_.kind = Kind::Host;
+}
+
+uint64_t NodePlanner::work_per_output() const {
+  const std::string& op = node_.op_type;
+  if (op == "Conv")
+    return uint64_t(value(1).dims[1]) * value(1).dims[2] * value(1).dims[3];
+  if (op == "MatMul" || op == "Gemm")
+    return x().size() >= 2 ? x().back() : 1;
+  if (op == "GlobalAveragePool")
+    return uint64_t(x()[2]) * x()[3];
+  return 1;
+}
+
+// What the converter reads of each operator: the most inputs it takes
+// (ONNX's, for the forms read here) and how it is planned.
+struct OperatorForm {
+  size_t max_inputs;
+  void (NodePlanner::*plan)();
+};
+
+const std::map<std::string, OperatorForm, std::less<>>& operator_forms() {
+  static const std::map<std::string, OperatorForm, std::less<>> forms = {
+      {"Conv", {3, &NodePlanner::plan_conv}},
+      {"Relu", {1, &NodePlanner::plan_activation}},
+      {"Sigmoid", {1, &NodePlanner::plan_activation}},
+      {"HardSwish", {1, &NodePlanner::plan_activation}},
+      {"HardSigmoid", {1, &NodePlanner::plan_activation}},
+      {"Clip", {3, &NodePlanner::plan_clip}},
+      {"Exp", {1, &NodePlanner::plan_exp}},
+      {"Add", {2, &NodePlanner::plan_elementwise}},
+      {"Mul", {2, &NodePlanner::plan_elementwise}},
+      {"GlobalAveragePool", {1, &NodePlanner::plan_global_average_pool}},
+      {"Gemm", {3, &NodePlanner::plan_gemm}},
+      {"Reshape", {2, &NodePlanner::plan_reshape}},
+      {"Transpose", {1, &NodePlanner::plan_transpose}},
+      {"MatMul", {2, &NodePlanner::plan_matmul}},
+      {"Slice", {5, &NodePlanner::plan_slice}},
+      {"Concat", {4096, &NodePlanner::plan_concat}}};
+  return forms;
+}
+
+} // namespace
+
+Planned XnnpackProgram::Impl::plan_node(const onnx::Node& node) {
+  Planned p;
+  p.node = &node;
+  for (const std::string& in : node.inputs)
+    p.inputs.push_back(in.empty() ? in : resolve(in));
+  if (node.outputs.empty())
+    refuse(node, "no output");
+  for (const std::string& in : p.inputs)
+    if (!in.empty() && !values.count(in))
+      refuse(node, "input '" + in + "' is not defined before it is used");
+  const auto form = operator_forms().find(node.op_type);
+  if (form != operator_forms().end() && p.inputs.size() > form->second.max_inputs)
+    refuse(node, std::to_string(p.inputs.size()) + " inputs (at most " +
+                     std::to_string(form->second.max_inputs) + ")");
+  NodePlanner planner(node, p, values);
+  if (planner.x().size() > 6)
+    refuse(node, "input of rank " + std::to_string(planner.x().size()) + " (at most 6)");
+  if (form == operator_forms().end())
+    refuse(node, "operator not supported by the XNNPACK converter");
+  (planner.*form->second.plan)();
+
+  if (node.outputs.size() != 1)
+    refuse(node, "more than one output");
+  if (p.out.empty() || p.out.size() > 6 || bounded_elements(p.out) > kMaxValueElements ||
+      bounded_elements(p.out) == 0)
+    refuse(node, "output " + dims_text(p.out) + " is empty or too large");
+  work += planner.work_per_output() * bounded_elements(p.out);
+  if (work > kMaxWork)
+    refuse(node, "the model asks for more than " + std::to_string(kMaxWork >> 30) +
+                     " G multiply-adds a run");
+  return p;
+}
+
 void XnnpackProgram::Impl::plan(const onnx::Graph& g, std::vector<Planned>& planned) {
   for (const onnx::Node& node : g.nodes) {
-    Planned p;
-    p.node = &node;
-    for (const std::string& in : node.inputs)
-      p.inputs.push_back(in.empty() ? in : resolve(in));
-    auto has = [&](size_t i) { return i < p.inputs.size() && !p.inputs[i].empty(); };
-    auto value = [&](size_t i) -> const Value& {
-      if (!has(i))
-        refuse(node, "input " + std::to_string(i) + " is missing");
-      const auto it = values.find(p.inputs[i]);
-      if (it == values.end())
-        refuse(node, "input '" + p.inputs[i] + "' is not defined before it is used");
-      return it->second;
-    };
-    auto constant = [&](size_t i) -> const onnx::Tensor& {
-      const Value& v = value(i);
-      if (!v.constant)
-        refuse(node, "input '" + p.inputs[i] + "' must be a constant");
-      return *v.constant;
-    };
-    auto float_constant = [&](size_t i) -> const onnx::Tensor& {
-      const onnx::Tensor& t = constant(i);
-      if (!t.is_float)
-        refuse(node, "input '" + p.inputs[i] + "' must hold floats");
-      return t;
-    };
-    // An optional input that, when it is a constant, must hold floats.
-    auto floats_if_constant = [&](size_t i) {
-      if (has(i) && value(i).constant)
-        float_constant(i);
-    };
-    auto scalar = [&](size_t i) {
-      const onnx::Tensor& t = constant(i);
-      if (t.elements() != 1 || !t.is_float)
-        refuse(node, "input '" + p.inputs[i] + "' must be a float scalar");
-      return t.floats[0];
-    };
-    if (node.outputs.empty())
-      refuse(node, "no output");
-    const std::string& op = node.op_type;
-    for (const std::string& in : p.inputs)
-      if (!in.empty() && !values.count(in))
-        refuse(node, "input '" + in + "' is not defined before it is used");
-    // The most inputs each operator takes (ONNX's, for the forms read here).
-    static const std::map<std::string, size_t, std::less<>> kMaxInputs = {
-        {"Conv", 3},        {"Relu", 1},
-        {"Sigmoid", 1},     {"HardSwish", 1},
-        {"HardSigmoid", 1}, {"Clip", 3},
-        {"Exp", 1},         {"Add", 2},
-        {"Mul", 2},         {"GlobalAveragePool", 1},
-        {"Gemm", 3},        {"Reshape", 2},
-        {"Transpose", 1},   {"MatMul", 2},
-        {"Slice", 5},       {"Concat", 4096}};
-    const auto max_inputs = kMaxInputs.find(op);
-    if (max_inputs != kMaxInputs.end() && p.inputs.size() > max_inputs->second)
-      refuse(node, std::to_string(p.inputs.size()) + " inputs (at most " +
-                       std::to_string(max_inputs->second) + ")");
-    const Dims x = value(0).dims;
-    if (x.size() > 6)
-      refuse(node, "input of rank " + std::to_string(x.size()) + " (at most 6)");
-
-    if (op == "Conv") {
-      const Dims w = value(1).dims;
-      floats_if_constant(1);
-      floats_if_constant(2);
-      const int64_t group = node.attr_i("group", 1);
-      if (group < 1 || group > 65536)
-        refuse(node, "group out of range");
-      const std::string auto_pad =
-          node.has("auto_pad") ? node.attributes.at("auto_pad").s : std::string("NOTSET");
-      if (auto_pad != "NOTSET")
-        refuse(node, "auto_pad " + auto_pad + " is not supported");
-      const auto pads = node.attr_ints("pads", {0, 0, 0, 0});
-      const auto strides = node.attr_ints("strides", {1, 1});
-      const auto dilations = node.attr_ints("dilations", {1, 1});
-      if (x.size() != 4 || w.size() != 4 || pads.size() != 4 || strides.size() != 2 ||
-          dilations.size() != 2)
-        refuse(node, "only 2-D convolutions are supported");
-      for (int64_t v : pads)
-        if (v < 0 || v > 1024)
-          refuse(node, "padding out of range");
-      for (int64_t v : {strides[0], strides[1], dilations[0], dilations[1]})
-        if (v < 1 || v > 1024)
-          refuse(node, "stride or dilation out of range");
-      p.conv = {size_t(pads[0]),      size_t(pads[1]),      size_t(strides[0]), size_t(strides[1]),
-                size_t(dilations[0]), size_t(dilations[1]), size_t(group)};
-      p.pad_bottom = size_t(pads[2]), p.pad_right = size_t(pads[3]);
-      try {
-        p.out = host::conv_dims(x, w, p.conv, p.pad_bottom, p.pad_right);
-      } catch (const std::invalid_argument& e) {
-        refuse(node, e.what());
-      }
-      if (has(2) && host::elements(value(2).dims) != w[0])
-        refuse(node, "bias size does not match the output channels");
-      p.kind = value(1).constant && (!has(2) || value(2).constant) ? Kind::Xnn : Kind::Host;
-    } else if (op == "Relu" || op == "Sigmoid" || op == "HardSwish" || op == "HardSigmoid") {
-      p.out = x, p.kind = Kind::Xnn;
-      if (op == "Relu")
-        p.lo = 0;
-    } else if (op == "Clip") {
-      p.out = x, p.kind = Kind::Xnn;
-      p.lo = has(1) ? scalar(1) : node.attr_f("min", -kInf);
-      p.hi = has(2) ? scalar(2) : node.attr_f("max", kInf);
-      if (!(p.lo <= p.hi))
-        refuse(node, "min above max");
-    } else if (op == "Exp") {
-      p.out = x, p.kind = Kind::Host;
-    } else if (op == "Add" || op == "Mul") {
-      const Value &a = value(0), &b = value(1);
-      floats_if_constant(0);
-      floats_if_constant(1);
-      p.out = broadcast(node, a.dims, b.dims);
-      if (a.constant && b.constant)
-        refuse(node, "both operands are constants (fold them before converting)");
-      if ((!a.constant && a.dims.size() != p.out.size()) ||
-          (!b.constant && b.dims.size() != p.out.size()))
-        refuse(node, "a computed operand of lower rank than the result");
-      p.kind = Kind::Xnn;
-    } else if (op == "GlobalAveragePool") {
-      if (x.size() != 4)
-        refuse(node, "input is not 4-D");
-      p.out = {x[0], x[1], 1, 1}, p.kind = Kind::Xnn;
-    } else if (op == "Gemm") {
-      const onnx::Tensor& b = float_constant(1);
-      floats_if_constant(2);
-      if (has(2) && !value(2).constant)
-        refuse(node, "a computed bias is not supported");
-      if (node.attr_i("transA", 0) != 0)
-        refuse(node, "transA is not supported");
-      if (x.size() != 2 || b.dims.size() != 2)
-        refuse(node, "operands must be 2-D");
-      const bool trans_b = node.attr_i("transB", 0) != 0;
-      const size_t k = size_t(b.dims[trans_b ? 1 : 0]), n = size_t(b.dims[trans_b ? 0 : 1]);
-      if (k != x[1])
-        refuse(node, "inner dimensions differ");
-      if (has(2) && size_t(constant(2).elements()) != n)
-        refuse(node, "bias must have one value per output");
-      p.out = {x[0], n}, p.kind = Kind::Xnn;
-    } else if (op == "Reshape") {
-      if (value(0).constant)
-        refuse(node, "reshaping a constant (fold it before converting)");
-      const onnx::Tensor& shape = constant(1);
-      if (shape.is_float || shape.ints.empty() || shape.ints.size() > 6)
-        refuse(node, "shape must be 1 to 6 integers");
-      const bool allow_zero = node.attr_i("allowzero", 0) != 0;
-      Dims out;
-      int infer = -1;
-      size_t known = 1;
-      for (size_t i = 0; i < shape.ints.size(); ++i) {
-        int64_t d = shape.ints[i];
-        if (d == 0 && !allow_zero) {
-          if (i >= x.size())
-            refuse(node, "a 0 in the shape beyond the input's rank");
-          d = int64_t(x[i]);
-        }
-        if (d == -1) {
-          if (infer >= 0)
-            refuse(node, "more than one -1 in the shape");
-          infer = int(i), d = 1;
-        } else if (d <= 0) {
-          refuse(node, "shape entry " + std::to_string(d));
-        }
-        out.push_back(size_t(d));
-        known *= size_t(d);
-      }
-      const size_t total = host::elements(x);
-      if (infer >= 0) {
-        if (known == 0 || total % known != 0)
-          refuse(node, "shape does not divide the input");
-        out[size_t(infer)] = total / known;
-      }
-      if (host::elements(out) != total)
-        refuse(node, dims_text(x) + " cannot be reshaped to " + dims_text(out));
-      p.out = out;
-      p.kind = out == x                                               ? Kind::Alias
-               : same_in_both_layouts(x) && same_in_both_layouts(out) ? Kind::Xnn
-                                                                      : Kind::Host;
-    } else if (op == "Transpose") {
-      std::vector<int64_t> perm = node.attr_ints("perm", {});
-      if (perm.empty())
-        for (size_t i = x.size(); i-- > 0;)
-          perm.push_back(int64_t(i));
-      std::vector<bool> seen(x.size(), false);
-      if (perm.size() != x.size())
-        refuse(node, "perm has the wrong length");
-      for (int64_t a : perm) {
-        if (a < 0 || size_t(a) >= x.size() || seen[size_t(a)])
-          refuse(node, "perm is not a permutation");
-        seen[size_t(a)] = true;
-        p.perm.push_back(size_t(a));
-        p.out.push_back(x[size_t(a)]);
-      }
-      p.kind = Kind::Host;
-    } else if (op == "MatMul") {
-      try {
-        p.out = host::matmul_dims(x, value(1).dims);
-      } catch (const std::invalid_argument& e) {
-        refuse(node, e.what());
-      }
-      p.kind = Kind::Host;
-    } else if (op == "Slice") {
-      const auto ints = [&](size_t i) {
-        const onnx::Tensor& t = constant(i);
-        if (t.is_float)
-          refuse(node, "input " + std::to_string(i) + " must hold integers");
-        return t.ints;
-      };
-      const auto starts = ints(1), ends = ints(2);
-      std::vector<int64_t> axes, steps;
-      if (has(3))
-        axes = ints(3);
-      else
-        for (size_t i = 0; i < starts.size(); ++i)
-          axes.push_back(int64_t(i));
-      steps = has(4) ? ints(4) : std::vector<int64_t>(starts.size(), 1);
-      if (ends.size() != starts.size() || axes.size() != starts.size() ||
-          steps.size() != starts.size())
-        refuse(node, "starts, ends, axes and steps differ in length");
-      p.slice.resize(x.size());
-      for (size_t i = 0; i < x.size(); ++i)
-        p.slice[i] = {0, 1, x[i]};
-      for (size_t k = 0; k < starts.size(); ++k) {
-        int64_t axis = axes[k] < 0 ? axes[k] + int64_t(x.size()) : axes[k];
-        if (axis < 0 || size_t(axis) >= x.size())
-          refuse(node, "axis out of range");
-        const int64_t dim = int64_t(x[size_t(axis)]), step = steps[k];
-        if (step <= 0)
-          refuse(node, "only positive steps are supported");
-        auto clampi = [&](int64_t v) {
-          if (v < 0)
-            v += dim;
-          return std::clamp<int64_t>(v, 0, dim);
-        };
-        const int64_t s = clampi(starts[k]), e = clampi(ends[k]);
-        const size_t count = e > s ? size_t((e - s + step - 1) / step) : 0;
-        if (count == 0)
-          refuse(node, "empty slice");
-        p.slice[size_t(axis)] = {s, step, count};
-      }
-      for (const host::SliceAxis& a : p.slice)
-        p.out.push_back(a.count);
-      p.kind = Kind::Host;
-    } else if (op == "Concat") {
-      int64_t axis = node.attr_i("axis", 0);
-      if (axis < 0)
-        axis += int64_t(x.size());
-      if (axis < 0 || size_t(axis) >= x.size())
-        refuse(node, "axis out of range");
-      p.axis = size_t(axis);
-      p.out = x;
-      p.out[p.axis] = 0;
-      for (size_t i = 0; i < p.inputs.size(); ++i) {
-        const Dims d = value(i).dims;
-        for (size_t k = 0; k < d.size(); ++k)
-          if (d.size() != x.size() || (k != p.axis && d[k] != x[k]))
-            refuse(node, "inputs differ outside the axis");
-        p.out[p.axis] += d[p.axis];
-      }
-      p.kind = Kind::Host;
-    } else {
-      refuse(node, "operator not supported by the XNNPACK converter");
-    }
-
-    if (node.outputs.size() != 1)
-      refuse(node, "more than one output");
-    if (p.out.empty() || p.out.size() > 6 || bounded_elements(p.out) > kMaxValueElements ||
-        bounded_elements(p.out) == 0)
-      refuse(node, "output " + dims_text(p.out) + " is empty or too large");
-    // Multiply-adds per output value: the inner dimension of a product, the
-    // kernel of a convolution, the pooled plane; one for the rest. Every
-    // factor is bounded by kMaxValueElements, so the sum cannot overflow
-    // before it is checked.
-    uint64_t per_output = 1;
-    if (op == "Conv")
-      per_output = uint64_t(value(1).dims[1]) * value(1).dims[2] * value(1).dims[3];
-    else if (op == "MatMul" || op == "Gemm")
-      per_output = x.size() >= 2 ? x.back() : 1;
-    else if (op == "GlobalAveragePool")
-      per_output = uint64_t(x[2]) * x[3];
-    work += per_output * bounded_elements(p.out);
-    if (work > kMaxWork)
-      refuse(node, "the model asks for more than " + std::to_string(kMaxWork >> 30) +
-                       " G multiply-adds a run");
+    Planned p = plan_node(node);
     if (p.kind == Kind::Alias) {
       aliases[node.outputs[0]] = p.inputs[0];
     } else {
@@ -574,32 +689,46 @@ void XnnpackProgram::Impl::emit_host(Planned& p) {
   ++host_step_count;
 }
 
-void XnnpackProgram::Impl::emit_xnn(std::vector<Planned>& planned, size_t from, size_t to,
-                                    const std::map<std::string, std::set<size_t>>& consumers,
-                                    const std::set<std::string>& graph_outputs) {
-  // Tensor inputs of each op as XNNPACK sees them (the rest are attributes
-  // held in constants: Reshape's shape, Clip's bounds).
-  auto tensor_inputs = [](const Planned& p) {
-    const std::string& op = p.node->op_type;
-    if (op == "Add" || op == "Mul")
-      return size_t(2);
-    return size_t(1);
-  };
+namespace {
+
+// How many of an op's inputs XNNPACK takes as tensors (the rest are
+// attributes held in constants: Reshape's shape, Clip's bounds).
+size_t xnn_tensor_inputs(const Planned& p) {
+  const std::string& op = p.node->op_type;
+  return op == "Add" || op == "Mul" ? 2 : 1;
+}
+
+// The values the XNNPACK nodes of planned[from, to) compute.
+std::set<std::string> produced_in(const std::vector<Planned>& planned, size_t from, size_t to) {
   std::set<std::string> produced;
   for (size_t i = from; i < to; ++i)
     if (planned[i].kind == Kind::Xnn)
       produced.insert(planned[i].node->outputs[0]);
-  if (produced.empty())
-    return; // only aliases and dropped nodes
+  return produced;
+}
 
-  std::vector<std::string> ext_in, ext_out;
+// The computed values those nodes read from outside the run, in first-use
+// order (constants become static tensors instead).
+std::vector<std::string> read_from_outside(const std::vector<Planned>& planned, size_t from,
+                                           size_t to, const std::set<std::string>& produced,
+                                           const Values& values) {
+  std::vector<std::string> names;
   for (size_t i = from; i < to; ++i)
-    for (size_t k = 0; planned[i].kind == Kind::Xnn && k < tensor_inputs(planned[i]); ++k) {
+    for (size_t k = 0; planned[i].kind == Kind::Xnn && k < xnn_tensor_inputs(planned[i]); ++k) {
       const std::string& name = planned[i].inputs[k];
       if (!produced.count(name) && !values.at(name).constant &&
-          std::find(ext_in.begin(), ext_in.end(), name) == ext_in.end())
-        ext_in.push_back(name);
+          std::find(names.begin(), names.end(), name) == names.end())
+        names.push_back(name);
     }
+  return names;
+}
+
+// The values those nodes compute that a node outside the run reads, or
+// that the graph returns.
+std::vector<std::string> read_outside(const std::vector<Planned>& planned, size_t from, size_t to,
+                                      const std::map<std::string, std::set<size_t>>& consumers,
+                                      const std::set<std::string>& graph_outputs) {
+  std::vector<std::string> names;
   for (size_t i = from; i < to; ++i) {
     if (planned[i].kind != Kind::Xnn)
       continue;
@@ -610,151 +739,219 @@ void XnnpackProgram::Impl::emit_xnn(std::vector<Planned>& planned, size_t from, 
       for (size_t user : c->second)
         outside = outside || user < from || user >= to;
     if (outside)
-      ext_out.push_back(name);
+      names.push_back(name);
+  }
+  return names;
+}
+
+} // namespace
+
+// One run of XNNPACK nodes as one XNNPACK subgraph: its external values
+// bound to the program's buffers, its nodes lowered in order, and the
+// runtime that runs it appended to the program's steps.
+class XnnpackProgram::Impl::Subgraph {
+public:
+  Subgraph(Impl& m, size_t external_values) : m_(m), subgraph_(nullptr, xnn_delete_subgraph) {
+    xnn_subgraph_t sg = nullptr;
+    check(xnn_create_subgraph(uint32_t(external_values), 0, &sg), nullptr, "create subgraph");
+    subgraph_.reset(sg);
   }
 
-  xnn_subgraph_t sg = nullptr;
-  check(xnn_create_subgraph(uint32_t(ext_in.size() + ext_out.size()), 0, &sg), nullptr,
-        "create subgraph");
-  std::unique_ptr<xnn_subgraph, decltype(&xnn_delete_subgraph)> owner(sg, xnn_delete_subgraph);
-  std::map<std::string, uint32_t> ids;
-  std::vector<xnn_external_value> externals;
-  auto define = [&](const Dims& logical, const float* static_data, uint32_t external,
-                    uint32_t flags, const onnx::Node* n) {
+  void add_input(const std::string& name) {
+    const uint32_t external = uint32_t(externals_.size());
+    float* buffer = m_.get(name, true);
+    ids_[name] = define(m_.values.at(name).dims, external, XNN_VALUE_FLAG_EXTERNAL_INPUT, nullptr);
+    externals_.push_back({external, buffer});
+  }
+
+  void add_output(const std::string& name) {
+    const uint32_t external = uint32_t(externals_.size());
+    Value& v = m_.values.at(name);
+    const int buffer = m_.new_buffer(host::elements(v.dims));
+    (v.dims.size() == 4 ? v.nhwc : v.plain) = buffer;
+    ids_[name] = define(v.dims, external, XNN_VALUE_FLAG_EXTERNAL_OUTPUT, nullptr);
+    externals_.push_back({external, m_.data(buffer)});
+  }
+
+  void lower(const Planned& p);
+
+  // The runtime, set up on the bound buffers; the program owns it.
+  void finish() {
+    xnn_runtime_t runtime = nullptr;
+    check(xnn_create_runtime_v2(subgraph_.get(), nullptr, 0, &runtime), nullptr, "create runtime");
+    m_.runtimes.push_back(runtime);
+    check(xnn_setup_runtime(runtime, externals_.size(), externals_.data()), nullptr,
+          "set up runtime");
+    m_.steps.push_back([runtime] {
+      if (xnn_invoke_runtime(runtime) != xnn_status_success)
+        throw XnnpackError("XNNPACK: a runtime failed to run");
+    });
+  }
+
+private:
+  uint32_t define(const Dims& logical, uint32_t external, uint32_t flags, const onnx::Node* n) {
     const Dims phys = physical(logical);
     uint32_t id = 0;
-    check(xnn_define_tensor_value(sg, xnn_datatype_fp32, phys.size(), phys.data(), static_data,
-                                  external, flags, &id),
+    check(xnn_define_tensor_value(subgraph_.get(), xnn_datatype_fp32, phys.size(), phys.data(),
+                                  nullptr, external, flags, &id),
           n, "define tensor");
     return id;
-  };
-  for (const std::string& name : ext_in) {
-    const uint32_t external = uint32_t(externals.size());
-    float* buffer = get(name, true);
-    ids[name] =
-        define(values.at(name).dims, nullptr, external, XNN_VALUE_FLAG_EXTERNAL_INPUT, nullptr);
-    externals.push_back({external, buffer});
   }
-  for (const std::string& name : ext_out) {
-    const uint32_t external = uint32_t(externals.size());
-    Value& v = values.at(name);
-    const int buffer = new_buffer(host::elements(v.dims));
-    (v.dims.size() == 4 ? v.nhwc : v.plain) = buffer;
-    ids[name] = define(v.dims, nullptr, external, XNN_VALUE_FLAG_EXTERNAL_OUTPUT, nullptr);
-    externals.push_back({external, data(buffer)});
-  }
-  auto id_of = [&](const std::string& name, const onnx::Node& n) {
-    const auto it = ids.find(name);
-    if (it == ids.end())
+
+  uint32_t id_of(const std::string& name, const onnx::Node& n) const {
+    const auto it = ids_.find(name);
+    if (it == ids_.end())
       refuse(n, "input '" + name + "' is not available to XNNPACK");
     return it->second;
-  };
-  // A static tensor of these logical dims (already in XNNPACK's order).
-  auto constant_id = [&](std::vector<float> d, const Dims& phys, const onnx::Node& n) {
-    uint32_t id = 0;
-    check(xnn_define_tensor_value(sg, xnn_datatype_fp32, phys.size(), phys.data(),
-                                  static_data(std::move(d)), XNN_INVALID_VALUE_ID, 0, &id),
-          &n, "define constant");
-    return id;
-  };
-
-  for (size_t i = from; i < to; ++i) {
-    Planned& p = planned[i];
-    if (p.kind != Kind::Xnn)
-      continue;
-    const onnx::Node& n = *p.node;
-    const std::string& op = n.op_type;
-    const std::string& out_name = n.outputs[0];
-    if (!ids.count(out_name))
-      ids[out_name] = define(p.out, nullptr, XNN_INVALID_VALUE_ID, 0, &n);
-    const uint32_t y = ids[out_name];
-    auto operand = [&](size_t k) {
-      const Value& v = values.at(p.inputs[k]);
-      if (!v.constant)
-        return id_of(p.inputs[k], n);
-      Dims phys;
-      std::vector<float> d = static_layout(*v.constant, p.out.size(), phys);
-      return constant_id(std::move(d), phys, n);
-    };
-    if (op == "Conv") {
-      const onnx::Tensor& w = *values.at(p.inputs[1]).constant;
-      const size_t O = size_t(w.dims[0]), CG = size_t(w.dims[1]), KH = size_t(w.dims[2]),
-                   KW = size_t(w.dims[3]);
-      std::vector<float> filter(w.floats.size()); // OIHW -> OHWI
-      for (size_t o = 0; o < O; ++o)
-        for (size_t c = 0; c < CG; ++c)
-          for (size_t k = 0; k < KH * KW; ++k)
-            filter[(o * KH * KW + k) * CG + c] = w.floats[(o * CG + c) * KH * KW + k];
-      std::vector<float> bias(O, 0.0f);
-      if (p.inputs.size() > 2 && !p.inputs[2].empty())
-        bias = values.at(p.inputs[2]).constant->floats;
-      const uint32_t wid = constant_id(std::move(filter), {O, KH, KW, CG}, n);
-      const uint32_t bid = constant_id(std::move(bias), {O}, n);
-      const host::ConvShape& s = p.conv;
-      check(xnn_define_convolution_2d(sg, uint32_t(s.pad_top), uint32_t(p.pad_right),
-                                      uint32_t(p.pad_bottom), uint32_t(s.pad_left), uint32_t(KH),
-                                      uint32_t(KW), uint32_t(s.stride_h), uint32_t(s.stride_w),
-                                      uint32_t(s.dilation_h), uint32_t(s.dilation_w),
-                                      uint32_t(s.groups), CG, O / s.groups, -kInf, kInf,
-                                      id_of(p.inputs[0], n), wid, bid, y, 0),
-            &n, "convolution");
-    } else if (op == "Relu" || op == "Clip") {
-      check(xnn_define_clamp(sg, p.lo, p.hi, id_of(p.inputs[0], n), y, 0), &n, "clamp");
-    } else if (op == "HardSwish") {
-      check(xnn_define_hardswish(sg, id_of(p.inputs[0], n), y, 0), &n, "hardswish");
-    } else if (op == "Sigmoid") {
-      check(xnn_define_sigmoid(sg, id_of(p.inputs[0], n), y, 0), &n, "sigmoid");
-    } else if (op == "HardSigmoid") { // clamp(alpha x + beta, 0, 1)
-      const Dims ones(p.out.size(), 1);
-      const uint32_t a = constant_id({n.attr_f("alpha", 0.2f)}, ones, n);
-      const uint32_t b = constant_id({n.attr_f("beta", 0.5f)}, ones, n);
-      const uint32_t t = define(p.out, nullptr, XNN_INVALID_VALUE_ID, 0, &n);
-      check(xnn_define_multiply2(sg, -kInf, kInf, id_of(p.inputs[0], n), a, t, 0), &n, "multiply");
-      check(xnn_define_add2(sg, 0.0f, 1.0f, t, b, y, 0), &n, "add");
-    } else if (op == "Add") {
-      check(xnn_define_add2(sg, -kInf, kInf, operand(0), operand(1), y, 0), &n, "add");
-    } else if (op == "Mul") {
-      check(xnn_define_multiply2(sg, -kInf, kInf, operand(0), operand(1), y, 0), &n, "multiply");
-    } else if (op == "GlobalAveragePool") {
-      check(xnn_define_global_average_pooling_2d(sg, -kInf, kInf, id_of(p.inputs[0], n), y, 0), &n,
-            "global average pooling");
-    } else if (op == "Gemm") {
-      const onnx::Tensor& b = *values.at(p.inputs[1]).constant;
-      const bool trans_b = n.attr_i("transB", 0) != 0;
-      const size_t N = p.out[1], K = values.at(p.inputs[0]).dims[1];
-      const float alpha = n.attr_f("alpha", 1.0f), beta = n.attr_f("beta", 1.0f);
-      std::vector<float> filter(N * K); // [N, K], scaled by alpha
-      for (size_t o = 0; o < N; ++o)
-        for (size_t k = 0; k < K; ++k)
-          filter[o * K + k] = alpha * b.floats[trans_b ? o * K + k : k * N + o];
-      std::vector<float> bias(N, 0.0f);
-      if (p.inputs.size() > 2 && !p.inputs[2].empty()) {
-        const auto& c = values.at(p.inputs[2]).constant->floats;
-        for (size_t o = 0; o < N; ++o)
-          bias[o] = beta * c[o];
-      }
-      const uint32_t wid = constant_id(std::move(filter), {N, K}, n);
-      const uint32_t bid = constant_id(std::move(bias), {N}, n);
-      check(xnn_define_fully_connected(sg, -kInf, kInf, id_of(p.inputs[0], n), wid, bid, y, 0), &n,
-            "fully connected");
-    } else if (op == "Reshape") {
-      const Dims phys = physical(p.out);
-      check(xnn_define_static_reshape(sg, phys.size(), phys.data(), id_of(p.inputs[0], n), y, 0),
-            &n, "reshape");
-    } else {
-      refuse(n, "no XNNPACK lowering");
-    }
-    ++xnn_node_count;
   }
 
-  xnn_runtime_t runtime = nullptr;
-  check(xnn_create_runtime_v2(sg, nullptr, 0, &runtime), nullptr, "create runtime");
-  runtimes.push_back(runtime);
-  check(xnn_setup_runtime(runtime, externals.size(), externals.data()), nullptr, "set up runtime");
-  steps.push_back([runtime] {
-    if (xnn_invoke_runtime(runtime) != xnn_status_success)
-      throw XnnpackError("XNNPACK: a runtime failed to run");
-  });
+  // A static tensor of these dims (already in XNNPACK's order).
+  uint32_t constant_id(std::vector<float> d, const Dims& phys, const onnx::Node& n) {
+    uint32_t id = 0;
+    check(xnn_define_tensor_value(subgraph_.get(), xnn_datatype_fp32, phys.size(), phys.data(),
+                                  m_.static_data(std::move(d)), XNN_INVALID_VALUE_ID, 0, &id),
+          &n, "define constant");
+    return id;
+  }
+
+  // Input k of an elementwise op: a computed tensor, or a constant laid
+  // out for the result's rank.
+  uint32_t operand(const Planned& p, size_t k) {
+    const Value& v = m_.values.at(p.inputs[k]);
+    if (!v.constant)
+      return id_of(p.inputs[k], *p.node);
+    Dims phys;
+    std::vector<float> d = static_layout(*v.constant, p.out.size(), phys);
+    return constant_id(std::move(d), phys, *p.node);
+  }
+
+  void lower_conv(const Planned& p, uint32_t y);
+  void lower_hard_sigmoid(const Planned& p, uint32_t y);
+  void lower_gemm(const Planned& p, uint32_t y);
+
+  Impl& m_;
+  std::unique_ptr<xnn_subgraph, decltype(&xnn_delete_subgraph)> subgraph_;
+  std::map<std::string, uint32_t> ids_;
+  std::vector<xnn_external_value> externals_;
+};
+
+void XnnpackProgram::Impl::Subgraph::lower_conv(const Planned& p, uint32_t y) {
+  const onnx::Node& n = *p.node;
+  const onnx::Tensor& w = *m_.values.at(p.inputs[1]).constant;
+  const size_t O = size_t(w.dims[0]), CG = size_t(w.dims[1]), KH = size_t(w.dims[2]),
+               KW = size_t(w.dims[3]);
+  std::vector<float> filter(w.floats.size()); // OIHW -> OHWI
+  for (size_t o = 0; o < O; ++o)
+    for (size_t c = 0; c < CG; ++c)
+      for (size_t k = 0; k < KH * KW; ++k)
+        filter[(o * KH * KW + k) * CG + c] = w.floats[(o * CG + c) * KH * KW + k];
+  std::vector<float> bias(O, 0.0f);
+  if (p.inputs.size() > 2 && !p.inputs[2].empty())
+    bias = m_.values.at(p.inputs[2]).constant->floats;
+  const uint32_t wid = constant_id(std::move(filter), {O, KH, KW, CG}, n);
+  const uint32_t bid = constant_id(std::move(bias), {O}, n);
+  const host::ConvShape& s = p.conv;
+  check(xnn_define_convolution_2d(subgraph_.get(), uint32_t(s.pad_top), uint32_t(p.pad_right),
+                                  uint32_t(p.pad_bottom), uint32_t(s.pad_left), uint32_t(KH),
+                                  uint32_t(KW), uint32_t(s.stride_h), uint32_t(s.stride_w),
+                                  uint32_t(s.dilation_h), uint32_t(s.dilation_w),
+                                  uint32_t(s.groups), CG, O / s.groups, -kInf, kInf,
+                                  id_of(p.inputs[0], n), wid, bid, y, 0),
+        &n, "convolution");
+}
+
+// clamp(alpha x + beta, 0, 1): a multiply, then an add that clamps.
+void XnnpackProgram::Impl::Subgraph::lower_hard_sigmoid(const Planned& p, uint32_t y) {
+  const onnx::Node& n = *p.node;
+  const Dims ones(p.out.size(), 1);
+  const uint32_t a = constant_id({n.attr_f("alpha", 0.2f)}, ones, n);
+  const uint32_t b = constant_id({n.attr_f("beta", 0.5f)}, ones, n);
+  const uint32_t t = define(p.out, XNN_INVALID_VALUE_ID, 0, &n);
+  check(xnn_define_multiply2(subgraph_.get(), -kInf, kInf, id_of(p.inputs[0], n), a, t, 0), &n,
+        "multiply");
+  check(xnn_define_add2(subgraph_.get(), 0.0f, 1.0f, t, b, y, 0), &n, "add");
+}
+
+// A fully connected layer whose filter is B (or Bᵀ) scaled by alpha and
+// whose bias is C scaled by beta.
+void XnnpackProgram::Impl::Subgraph::lower_gemm(const Planned& p, uint32_t y) {
+  const onnx::Node& n = *p.node;
+  const onnx::Tensor& b = *m_.values.at(p.inputs[1]).constant;
+  const bool trans_b = n.attr_i("transB", 0) != 0;
+  const size_t N = p.out[1], K = m_.values.at(p.inputs[0]).dims[1];
+  const float alpha = n.attr_f("alpha", 1.0f), beta = n.attr_f("beta", 1.0f);
+  std::vector<float> filter(N * K); // [N, K]
+  for (size_t o = 0; o < N; ++o)
+    for (size_t k = 0; k < K; ++k)
+      filter[o * K + k] = alpha * b.floats[trans_b ? o * K + k : k * N + o];
+  std::vector<float> bias(N, 0.0f);
+  if (p.inputs.size() > 2 && !p.inputs[2].empty()) {
+    const auto& c = m_.values.at(p.inputs[2]).constant->floats;
+    for (size_t o = 0; o < N; ++o)
+      bias[o] = beta * c[o];
+  }
+  const uint32_t wid = constant_id(std::move(filter), {N, K}, n);
+  const uint32_t bid = constant_id(std::move(bias), {N}, n);
+  check(xnn_define_fully_connected(subgraph_.get(), -kInf, kInf, id_of(p.inputs[0], n), wid, bid, y,
+                                   0),
+        &n, "fully connected");
+}
+
+void XnnpackProgram::Impl::Subgraph::lower(const Planned& p) {
+  const onnx::Node& n = *p.node;
+  const std::string& op = n.op_type;
+  const std::string& out_name = n.outputs[0];
+  if (!ids_.count(out_name))
+    ids_[out_name] = define(p.out, XNN_INVALID_VALUE_ID, 0, &n);
+  const uint32_t y = ids_[out_name];
+  xnn_subgraph_t sg = subgraph_.get();
+  if (op == "Conv") {
+    lower_conv(p, y);
+  } else if (op == "Relu" || op == "Clip") {
+    check(xnn_define_clamp(sg, p.lo, p.hi, id_of(p.inputs[0], n), y, 0), &n, "clamp");
+  } else if (op == "HardSwish") {
+    check(xnn_define_hardswish(sg, id_of(p.inputs[0], n), y, 0), &n, "hardswish");
+  } else if (op == "Sigmoid") {
+    check(xnn_define_sigmoid(sg, id_of(p.inputs[0], n), y, 0), &n, "sigmoid");
+  } else if (op == "HardSigmoid") {
+    lower_hard_sigmoid(p, y);
+  } else if (op == "Add") {
+    check(xnn_define_add2(sg, -kInf, kInf, operand(p, 0), operand(p, 1), y, 0), &n, "add");
+  } else if (op == "Mul") {
+    check(xnn_define_multiply2(sg, -kInf, kInf, operand(p, 0), operand(p, 1), y, 0), &n,
+          "multiply");
+  } else if (op == "GlobalAveragePool") {
+    check(xnn_define_global_average_pooling_2d(sg, -kInf, kInf, id_of(p.inputs[0], n), y, 0), &n,
+          "global average pooling");
+  } else if (op == "Gemm") {
+    lower_gemm(p, y);
+  } else if (op == "Reshape") {
+    const Dims phys = physical(p.out);
+    check(xnn_define_static_reshape(sg, phys.size(), phys.data(), id_of(p.inputs[0], n), y, 0), &n,
+          "reshape");
+  } else {
+    refuse(n, "no XNNPACK lowering");
+  }
+  ++m_.xnn_node_count;
+}
+
+void XnnpackProgram::Impl::emit_xnn(const std::vector<Planned>& planned, size_t from, size_t to,
+                                    const std::map<std::string, std::set<size_t>>& consumers,
+                                    const std::set<std::string>& graph_outputs) {
+  const std::set<std::string> produced = produced_in(planned, from, to);
+  if (produced.empty())
+    return; // only aliases and dropped nodes
+  const std::vector<std::string> ins = read_from_outside(planned, from, to, produced, values);
+  const std::vector<std::string> outs = read_outside(planned, from, to, consumers, graph_outputs);
+  Subgraph subgraph(*this, ins.size() + outs.size());
+  for (const std::string& name : ins)
+    subgraph.add_input(name);
+  for (const std::string& name : outs)
+    subgraph.add_output(name);
+  for (size_t i = from; i < to; ++i)
+    if (planned[i].kind == Kind::Xnn)
+      subgraph.lower(planned[i]);
+  subgraph.finish();
 }
 
 bool xnnpack_available(std::string* why) {
