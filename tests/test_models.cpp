@@ -54,7 +54,7 @@ TEST(Models, ShippedFilesMatchTheirChecksums) {
     EXPECT_EQ(sha256_hex(read_file(kModels / name)), sum);
     ++checked;
   }
-  EXPECT_EQ(checked, 4); // two backbones, two heads
+  EXPECT_EQ(checked, 6); // two backbones, two heads; YOLOX-nano and its class names
 }
 
 TEST(Models, RewrittenUpstreamHeadsAreTheOpenCvReadyHeads) {

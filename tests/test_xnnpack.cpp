@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 #include <Eigen/Core>
 #include <gtest/gtest.h>
@@ -154,6 +155,40 @@ TEST(HostOps, SliceAndConcat) {
   std::vector<float> cat(6);
   host::concat({a.data(), b.data()}, {{2, 2}, {2, 1}}, 1, cat.data());
   EXPECT_EQ(cat, (std::vector<float>{1, 2, 9, 3, 4, 8}));
+}
+
+// Random cuts of a 4-D tensor, whole trailing axes among them (copied as
+// blocks), against the index arithmetic of the definition.
+TEST(HostOps, SliceMatchesIndexArithmeticOnRandomCuts) {
+  const host::Dims d{2, 5, 6, 3};
+  std::vector<float> in(host::elements(d));
+  for (size_t i = 0; i < in.size(); ++i)
+    in[i] = float(i);
+  cv::RNG rng(11);
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<host::SliceAxis> axes(4);
+    for (size_t a = 0; a < 4; ++a) {
+      if (rng.uniform(0, 3) == 0) { // whole
+        axes[a] = {0, 1, d[a]};
+        continue;
+      }
+      const int64_t start = rng.uniform(0, int(d[a])), step = rng.uniform(1, 4);
+      axes[a] = {start, step, size_t((int64_t(d[a]) - start + step - 1) / step)};
+    }
+    std::vector<float> out(axes[0].count * axes[1].count * axes[2].count * axes[3].count);
+    host::slice(in.data(), d, axes, out.data());
+    size_t k = 0;
+    for (size_t i0 = 0; i0 < axes[0].count; ++i0)
+      for (size_t i1 = 0; i1 < axes[1].count; ++i1)
+        for (size_t i2 = 0; i2 < axes[2].count; ++i2)
+          for (size_t i3 = 0; i3 < axes[3].count; ++i3) {
+            const size_t idx[4] = {i0, i1, i2, i3};
+            size_t src = 0;
+            for (size_t a = 0; a < 4; ++a)
+              src = src * d[a] + size_t(axes[a].start + int64_t(idx[a]) * axes[a].step);
+            ASSERT_EQ(out[k++], in[src]) << "trial " << trial;
+          }
+  }
 }
 
 TEST(HostOps, GroupedConvolutionWithPadding) {
@@ -536,10 +571,186 @@ TEST(XnnpackProgram, SmallGraphMatchesHandResult) {
   EXPECT_EQ(p.summary(), "1 XNNPACK runtimes (2 nodes), 1 host steps, 0 M multiply-adds");
 }
 
+// Values of an NCHW tensor written to (or read from) a program's NHWC
+// buffer, so that the expectations below are in ONNX's own layout.
+void set_nchw(XnnpackProgram::Tensor t, const std::vector<float>& nchw) {
+  ASSERT_EQ(t.size(), nchw.size());
+  host::nchw_to_nhwc(nchw.data(), t.dims, t.data);
+}
+std::vector<float> get_nchw(const XnnpackProgram::Tensor& t) {
+  std::vector<float> out(t.size());
+  host::nhwc_to_nchw(t.data, t.dims, out.data());
+  return out;
+}
+
+onnx::Node node(const std::string& name, const std::string& op, std::vector<std::string> in,
+                const std::string& out) {
+  onnx::Node n;
+  n.name = name, n.op_type = op, n.inputs = std::move(in), n.outputs = {out};
+  return n;
+}
+
+onnx::Attribute ints(std::vector<int64_t> v) {
+  onnx::Attribute a;
+  a.ints = std::move(v);
+  return a;
+}
+
+onnx::Attribute text(const std::string& v) {
+  onnx::Attribute a;
+  a.s = v;
+  return a;
+}
+
+// Padded positions never win: on an input of negative values a window at
+// the edge takes the maximum of its pixels inside the image (not 0).
+TEST(XnnpackProgram, MaxPoolTakesTheMaximumOfEachWindowInsideTheImage) {
+  const size_t C = 2, H = 5, W = 6;
+  std::vector<float> x(C * H * W);
+  cv::RNG rng(3);
+  for (float& v : x)
+    v = -float(rng.uniform(1.0, 100.0));
+  for (const auto& [k, pad, stride] :
+       std::vector<std::tuple<int, int, int>>{{3, 1, 1}, {5, 2, 2}, {2, 0, 2}}) {
+    SCOPED_TRACE("kernel " + std::to_string(k) + " pad " + std::to_string(pad) + " stride " +
+                 std::to_string(stride));
+    onnx::Graph g;
+    g.inputs.push_back({"x", {1, int64_t(C), int64_t(H), int64_t(W)}});
+    g.outputs.push_back({"y", {}});
+    onnx::Node pool = node("pool", "MaxPool", {"x"}, "y");
+    pool.attributes["kernel_shape"] = ints({k, k});
+    pool.attributes["pads"] = ints({pad, pad, pad, pad});
+    pool.attributes["strides"] = ints({stride, stride});
+    g.nodes = {pool};
+    XnnpackProgram p(g);
+    set_nchw(p.input("x"), x);
+    p.run();
+    const auto out = p.output("y");
+    const size_t oh = (H + 2 * pad - k) / stride + 1, ow = (W + 2 * pad - k) / stride + 1;
+    ASSERT_EQ(out.dims, (std::vector<size_t>{1, C, oh, ow}));
+    const std::vector<float> y = get_nchw(out);
+    for (size_t c = 0; c < C; ++c)
+      for (size_t oy = 0; oy < oh; ++oy)
+        for (size_t ox = 0; ox < ow; ++ox) {
+          float best = -1e30f;
+          for (int dy = 0; dy < k; ++dy)
+            for (int dx = 0; dx < k; ++dx) {
+              const int iy = int(oy) * stride - pad + dy, ix = int(ox) * stride - pad + dx;
+              if (iy >= 0 && ix >= 0 && iy < int(H) && ix < int(W))
+                best = std::max(best, x[(c * H + size_t(iy)) * W + size_t(ix)]);
+            }
+          EXPECT_EQ(y[(c * oh + oy) * ow + ox], best) << c << " " << oy << " " << ox;
+        }
+  }
+}
+
+// Nearest-neighbour upsampling by an integer factor, from scales (as
+// YOLOX's graph gives them) or from sizes: every pixel repeated, exactly.
+TEST(XnnpackProgram, ResizeByAnIntegerFactorRepeatsEachPixel) {
+  const size_t C = 3, H = 4, W = 5;
+  std::vector<float> x(C * H * W);
+  for (size_t i = 0; i < x.size(); ++i)
+    x[i] = float(i) * 0.37f - 7;
+  for (const size_t s : {2, 3}) {
+    SCOPED_TRACE("factor " + std::to_string(s));
+    onnx::Graph g;
+    g.inputs.push_back({"x", {1, int64_t(C), int64_t(H), int64_t(W)}});
+    g.outputs.push_back({"y", {}});
+    onnx::Node resize;
+    if (s == 2) { // Resize-11 with scales, asymmetric coordinates, floor
+      g.constants["scales"] = onnx::Tensor{{4}, {1, 1, 2, 2}, {}, true};
+      resize = node("up", "Resize", {"x", "", "scales"}, "y");
+      resize.attributes["coordinate_transformation_mode"] = text("asymmetric");
+      resize.attributes["nearest_mode"] = text("floor");
+      resize.attributes["mode"] = text("nearest");
+    } else { // with sizes and the defaults (half-pixel, round prefer floor)
+      g.constants["scales"] = onnx::Tensor{{0}, {}, {}, true};
+      g.constants["sizes"] =
+          onnx::Tensor{{4}, {}, {1, int64_t(C), int64_t(3 * H), int64_t(3 * W)}, false};
+      resize = node("up", "Resize", {"x", "", "scales", "sizes"}, "y");
+    }
+    g.nodes = {resize};
+    XnnpackProgram p(g);
+    set_nchw(p.input("x"), x);
+    p.run();
+    const auto out = p.output("y");
+    ASSERT_EQ(out.dims, (std::vector<size_t>{1, C, s * H, s * W}));
+    const std::vector<float> y = get_nchw(out);
+    for (size_t c = 0; c < C; ++c)
+      for (size_t oy = 0; oy < s * H; ++oy)
+        for (size_t ox = 0; ox < s * W; ++ox)
+          ASSERT_EQ(y[(c * s * H + oy) * s * W + ox], x[(c * H + oy / s) * W + ox / s])
+              << c << " " << oy << " " << ox;
+  }
+}
+
+TEST(XnnpackProgram, AResizeThatIsNotARepetitionIsRefusedWithItsNode) {
+  onnx::Graph g = one_node("Resize");
+  g.constants["scales"] = onnx::Tensor{{4}, {1, 1, 2, 2}, {}, true};
+  g.nodes[0].inputs = {"x", "", "scales"};
+  g.nodes[0].attributes["mode"] = text("linear");
+  try {
+    XnnpackProgram p(g);
+    FAIL() << "accepted";
+  } catch (const XnnpackError& e) {
+    EXPECT_NE(std::string(e.what()).find("node 'n1' (Resize)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("mode linear"), std::string::npos) << e.what();
+  }
+  g.nodes[0].attributes["mode"] = text("nearest");
+  g.constants["scales"] = onnx::Tensor{{4}, {1, 1, 1.5f, 1.5f}, {}, true};
+  EXPECT_THROW(XnnpackProgram{g}, XnnpackError); // not an integer factor
+}
+
+// YOLOX's first layer (Focus): strided Slices of the image, concatenated
+// on channels. On a value XNNPACK computed they run channels-last, with
+// no layout change in between: the same values as in NCHW.
+TEST(XnnpackProgram, SliceAndConcatOfAComputedValueRunChannelsLast) {
+  const size_t C = 4, H = 6, W = 6;
+  onnx::Graph g;
+  g.inputs.push_back({"x", {1, int64_t(C), int64_t(H), int64_t(W)}});
+  g.outputs.push_back({"y", {}});
+  g.constants["even"] = onnx::Tensor{{2}, {}, {0, 0}, false};
+  g.constants["odd"] = onnx::Tensor{{2}, {}, {1, 1}, false};
+  g.constants["end"] = onnx::Tensor{{2}, {}, {int64_t(H), int64_t(W)}, false};
+  g.constants["axes"] = onnx::Tensor{{2}, {}, {2, 3}, false};
+  g.constants["steps"] = onnx::Tensor{{2}, {}, {2, 2}, false};
+  onnx::Node cat = node("cat", "Concat", {"a", "b"}, "y");
+  cat.attributes["axis"].i = 1;
+  g.nodes = {node("relu", "Relu", {"x"}, "r"),
+             node("even", "Slice", {"r", "even", "end", "axes", "steps"}, "a"),
+             node("odd", "Slice", {"r", "odd", "end", "axes", "steps"}, "b"), cat};
+  XnnpackProgram p(g);
+  std::vector<float> x(C * H * W);
+  for (size_t i = 0; i < x.size(); ++i)
+    x[i] = float(i % 7) - 3;
+  set_nchw(p.input("x"), x);
+  p.run();
+  const auto out = p.output("y");
+  ASSERT_EQ(out.dims, (std::vector<size_t>{1, 2 * C, H / 2, W / 2}));
+  const std::vector<float> y = get_nchw(out);
+  for (size_t c = 0; c < 2 * C; ++c)
+    for (size_t oy = 0; oy < H / 2; ++oy)
+      for (size_t ox = 0; ox < W / 2; ++ox) {
+        const size_t off = c < C ? 0 : 1, ic = c % C;
+        const float v = x[(ic * H + 2 * oy + off) * W + 2 * ox + off];
+        EXPECT_EQ(y[(c * (H / 2) + oy) * (W / 2) + ox], std::max(0.0f, v));
+      }
+  EXPECT_EQ(p.summary(), "1 XNNPACK runtimes (1 nodes), 3 host steps, 0 M multiply-adds");
+}
+
 // An input of fuzz_onnx_program's corpus (every fuzz run replays it first).
 std::string corpus_input(const std::string& name) {
   return file_bytes(std::filesystem::path(MOTIONTRACK_SOURCE_DIR) /
                     "tests/fuzz/corpus/fuzz_onnx_program" / name);
+}
+
+// The fuzzer's seed of YOLOX's operators (MaxPool, Resize, a strided
+// Slice, Concat), written by hand: read, converted and run.
+TEST(XnnpackProgram, TheSeedOfYoloxsOperatorsConvertsAndRuns) {
+  const onnx::Graph g = onnx::read_graph(corpus_input("yolox-ops.onnx"));
+  XnnpackProgram program(g);
+  program.run();
+  EXPECT_EQ(program.output("y").dims, (std::vector<size_t>{1, 8, 8, 8}));
 }
 
 // Found by fuzz_onnx_program in a 10-minute run: a 1 KB model

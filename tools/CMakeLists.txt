@@ -23,3 +23,8 @@ target_link_libraries(motiontrack-mask-eval PRIVATE motiontrack_live motiontrack
 # The viewer load of the web benchmark (scripts/benchmark-web.sh).
 add_executable(motiontrack-web-load load_viewers.cpp)
 target_link_libraries(motiontrack-web-load PRIVATE motiontrack_web motiontrack_civetweb CLI11::CLI11)
+
+# The object detector against multi-target ground truth.
+add_executable(motiontrack-detect-eval motiontrack_detect_eval.cpp)
+target_link_libraries(motiontrack-detect-eval PRIVATE motiontrack_eval CLI11::CLI11 spdlog::spdlog
+  nlohmann_json::nlohmann_json)

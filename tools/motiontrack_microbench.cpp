@@ -62,6 +62,10 @@
 //     (pipeline/live/ffmpeg_video: one decoder thread) or 1 cv::VideoCapture
 //     (OpenCV 4.6: a frame thread per core). The same pixels. CPU time is the
 //     process's (all threads); items_per_second: frames per CPU second.
+//   ObjectDetectorFrame/<backend>: YOLOX-nano on one 640x480 frame on one
+//     thread (letterbox to 416 x 416, the network, decoding and
+//     suppression), backend 0 = OpenCV DNN, 1 = XNNPACK; the synthetic
+//     scene's frame (a crowd of textured shapes).
 //   MaskInBox/<method>/<side>: one target's mask (0: colour, 1: grabcut) for
 //     a box of that many pixels a side on a 854x480 frame (a disc on a
 //     texture: DAVIS's frame size; 48 px is a pedestrian of the crowd clip).
@@ -80,6 +84,7 @@
 #include "pipeline/common/geometry.h"
 #include "pipeline/detect/crop.h"
 #include "pipeline/detect/detector.h"
+#include "pipeline/detect/object_detector.h"
 #include "pipeline/detect/onnx/clip_rewrite.h"
 #include "pipeline/eval/sequence.h"
 #include "pipeline/live/sources/ffmpeg_video.h"
@@ -171,6 +176,20 @@ static void DetectorSearch(benchmark::State& state) {
   set_label(state);
 }
 BENCHMARK(DetectorSearch)->ArgsProduct({{2, 3}, {0, 1}})->Unit(benchmark::kMillisecond);
+
+static void ObjectDetectorFrame(benchmark::State& state) {
+  cv::setNumThreads(1);
+  mt::SyntheticScene scene{mt::SyntheticSceneParams{}};
+  const cv::Mat frame = scene.frame(10);
+  mt::ObjectDetectorParams p;
+  p.model_dir = (std::filesystem::path(MOTIONTRACK_SOURCE_DIR) / "models" / "yolox-nano").string();
+  p.backend = state.range(0) == 0 ? "opencv" : "xnnpack";
+  const auto detector = mt::ObjectDetector::create(p);
+  for (auto _ : state)
+    benchmark::DoNotOptimize(detector->detect(frame).size());
+  state.SetLabel(detector->backend());
+}
+BENCHMARK(ObjectDetectorFrame)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 static void SearchCrop(benchmark::State& state) {
   cv::setNumThreads(1);

@@ -9,6 +9,7 @@ add_library(motiontrack_detect
   nanotrack_detector.cpp
   nanotrack_nets.cpp
   ncc_detector.cpp
+  object_detector.cpp
   score_window.cpp
   onnx/clip_rewrite.cpp
   onnx/host_ops.cpp

@@ -182,18 +182,39 @@ void slice(const float* in, const Dims& d, const std::vector<SliceAxis>& axes, f
   const size_t rank = d.size();
   if (rank > 6 || axes.size() != rank)
     throw std::invalid_argument("slice: rank above 6");
+  // Trailing axes taken whole are one contiguous block for each position
+  // of the others: copied as a block, not value by value.
+  size_t inner = rank, block = 1;
+  while (inner > 0 && axes[inner - 1].start == 0 && axes[inner - 1].step == 1 &&
+         axes[inner - 1].count == d[inner - 1])
+    block *= d[--inner];
+  if (inner == 0) {
+    std::memcpy(out, in, block * sizeof(float));
+    return;
+  }
   size_t stride[6] = {};
   for (size_t i = rank, s = 1; i-- > 0; s *= d[i])
     stride[i] = s;
-  size_t index[6] = {}, n = 1;
-  for (const SliceAxis& a : axes)
-    n *= a.count;
-  for (size_t k = 0; k < n; ++k) {
-    size_t src = 0;
-    for (size_t i = 0; i < rank; ++i)
-      src += size_t(axes[i].start + int64_t(index[i]) * axes[i].step) * stride[i];
-    out[k] = in[src];
-    for (size_t i = rank; i-- > 0;) {
+  // The last axis that is cut is walked in the innermost loop; the axes
+  // before it by an odometer, once per row.
+  const SliceAxis& last = axes[inner - 1];
+  const size_t jump = size_t(last.step) * stride[inner - 1];
+  size_t rows = 1, index[6] = {};
+  for (size_t i = 0; i + 1 < inner; ++i)
+    rows *= axes[i].count;
+  for (size_t r = 0; r < rows; ++r) {
+    size_t base = size_t(last.start) * stride[inner - 1];
+    for (size_t i = 0; i + 1 < inner; ++i)
+      base += size_t(axes[i].start + int64_t(index[i]) * axes[i].step) * stride[i];
+    const float* src = in + base;
+    if (block == 1) {
+      for (size_t j = 0; j < last.count; ++j)
+        *out++ = src[j * jump];
+    } else {
+      for (size_t j = 0; j < last.count; ++j, out += block)
+        std::memcpy(out, src + j * jump, block * sizeof(float));
+    }
+    for (size_t i = inner - 1; i-- > 0;) {
       if (++index[i] < axes[i].count)
         break;
       index[i] = 0;

@@ -96,6 +96,8 @@ struct Planned {
   std::vector<size_t> perm;
   std::vector<host::SliceAxis> slice;
   size_t axis = 0;
+  size_t kernel_h = 0, kernel_w = 0; // MaxPool's window
+  size_t scale = 1;                  // Resize's integer factor
 };
 
 struct Value {
@@ -184,6 +186,7 @@ struct XnnpackProgram::Impl {
   Planned plan_node(const onnx::Node& node);
   void plan(const onnx::Graph& g, std::vector<Planned>& planned);
   void emit_host(Planned& p);
+  void emit_channels_last_copy(const Planned& p);
   void emit_xnn(const std::vector<Planned>& planned, size_t from, size_t to,
                 const std::map<std::string, std::set<size_t>>& consumers,
                 const std::set<std::string>& graph_outputs);
@@ -251,6 +254,8 @@ public:
   void plan_matmul();
   void plan_slice();
   void plan_concat();
+  void plan_max_pool();
+  void plan_resize();
 
   // Multiply-adds per output value: the inner dimension of a product, the
   // kernel of a convolution, the pooled plane; one for the rest. Every
@@ -271,6 +276,11 @@ private:
   std::vector<int64_t> integers(size_t i) const;
   host::SliceAxis slice_axis(int64_t start, int64_t end, int64_t step, size_t dim) const;
   size_t reshape_entry(const std::vector<int64_t>& shape, size_t i, bool allow_zero) const;
+  std::string attr_s(const char* name, const char* fallback) const {
+    return node_.has(name) ? node_.attributes.at(name).s : std::string(fallback);
+  }
+  void refuse_auto_pad() const;
+  size_t resize_factor() const;
 
   const onnx::Node& node_;
   Planned& p_;
@@ -319,6 +329,12 @@ std::vector<int64_t> NodePlanner::integers(size_t i) const {
   return t.ints;
 }
 
+void NodePlanner::refuse_auto_pad() const {
+  const std::string auto_pad = attr_s("auto_pad", "NOTSET");
+  if (auto_pad != "NOTSET")
+    refuse(node_, "auto_pad " + auto_pad + " is not supported");
+}
+
 void NodePlanner::plan_conv() {
   const Dims w = value(1).dims;
   floats_if_constant(1);
@@ -326,10 +342,7 @@ void NodePlanner::plan_conv() {
   const int64_t group = node_.attr_i("group", 1);
   if (group < 1 || group > 65536)
     refuse(node_, "group out of range");
-  const std::string auto_pad =
-      node_.has("auto_pad") ? node_.attributes.at("auto_pad").s : std::string("NOTSET");
-  if (auto_pad != "NOTSET")
-    refuse(node_, "auto_pad " + auto_pad + " is not supported");
+  refuse_auto_pad();
   const auto pads = node_.attr_ints("pads", {0, 0, 0, 0});
   const auto strides = node_.attr_ints("strides", {1, 1});
   const auto dilations = node_.attr_ints("dilations", {1, 1});
@@ -548,6 +561,87 @@ void NodePlanner::plan_concat() {
   p_.kind = Kind::Host;
 }
 
+void NodePlanner::plan_max_pool() {
+  refuse_auto_pad();
+  if (node_.attr_i("ceil_mode", 0) != 0 || node_.attr_i("storage_order", 0) != 0)
+    refuse(node_, "ceil_mode and storage_order are not supported");
+  const auto kernel = node_.attr_ints("kernel_shape", {});
+  const auto pads = node_.attr_ints("pads", {0, 0, 0, 0});
+  const auto strides = node_.attr_ints("strides", {1, 1});
+  const auto dilations = node_.attr_ints("dilations", {1, 1});
+  if (x().size() != 4 || kernel.size() != 2 || pads.size() != 4 || strides.size() != 2 ||
+      dilations.size() != 2)
+    refuse(node_, "only 2-D pooling is supported");
+  for (int64_t v : {kernel[0], kernel[1], strides[0], strides[1], dilations[0], dilations[1]})
+    if (v < 1 || v > 1024)
+      refuse(node_, "kernel, stride or dilation out of range");
+  const bool padded = pads[0] > 0 || pads[1] > 0 || pads[2] > 0 || pads[3] > 0;
+  // XNNPACK reads a window's padded positions as the nearest pixel of the
+  // image, which leaves the maximum unchanged only when that pixel is in
+  // the window: no dilation, and no window wholly in the padding.
+  if (padded && (dilations[0] != 1 || dilations[1] != 1))
+    refuse(node_, "dilation with padding is not supported");
+  for (size_t i = 0; i < 4; ++i)
+    if (pads[i] < 0 || pads[i] >= kernel[i % 2])
+      refuse(node_, "padding must be smaller than the window");
+  p_.conv = {size_t(pads[0]),
+             size_t(pads[1]),
+             size_t(strides[0]),
+             size_t(strides[1]),
+             size_t(dilations[0]),
+             size_t(dilations[1]),
+             1};
+  p_.pad_bottom = size_t(pads[2]), p_.pad_right = size_t(pads[3]);
+  p_.kernel_h = size_t(kernel[0]), p_.kernel_w = size_t(kernel[1]);
+  const size_t eh = (p_.kernel_h - 1) * p_.conv.dilation_h + 1;
+  const size_t ew = (p_.kernel_w - 1) * p_.conv.dilation_w + 1;
+  const size_t ih = x()[2] + p_.conv.pad_top + p_.pad_bottom;
+  const size_t iw = x()[3] + p_.conv.pad_left + p_.pad_right;
+  if (ih < eh || iw < ew)
+    refuse(node_, "the window is larger than the padded input");
+  p_.out = {x()[0], x()[1], (ih - eh) / p_.conv.stride_h + 1, (iw - ew) / p_.conv.stride_w + 1};
+  p_.kind = Kind::Xnn;
+}
+
+// The integer factor of a nearest-neighbour Resize that repeats each pixel
+// s x s times, from its scales (or, where they are empty, its sizes).
+size_t NodePlanner::resize_factor() const {
+  // Resize-10 takes (X, scales); Resize-11 and later (X, roi, scales, sizes).
+  const size_t scales_at = p_.inputs.size() == 2 ? 1 : 2;
+  std::vector<double> scales;
+  if (has(scales_at) && constant(scales_at).elements() > 0)
+    for (float f : float_constant(scales_at).floats)
+      scales.push_back(f);
+  else if (has(3))
+    for (int64_t d : integers(3))
+      scales.push_back(scales.size() < x().size() ? double(d) / double(x()[scales.size()]) : 0.0);
+  if (scales.size() != 4)
+    refuse(node_, "needs 4 scales or 4 sizes");
+  const double s = scales[2];
+  if (scales[0] != 1 || scales[1] != 1 || scales[3] != s || s != std::floor(s) || s < 1 || s > 16)
+    refuse(node_, "only the same integer factor (1 to 16) on height and width is supported");
+  return size_t(s);
+}
+
+void NodePlanner::plan_resize() {
+  if (x().size() != 4)
+    refuse(node_, "only 4-D inputs are resized");
+  const std::string mode = attr_s("mode", "nearest");
+  const std::string transform = attr_s("coordinate_transformation_mode", "half_pixel");
+  const std::string rounding = attr_s("nearest_mode", "round_prefer_floor");
+  // With an integer factor s, these map output pixel k s + j (j < s) to
+  // input pixel k: each input pixel repeated s x s times.
+  const bool repeats = (transform == "asymmetric" && rounding == "floor") ||
+                       ((transform == "half_pixel" || transform == "pytorch_half_pixel") &&
+                        (rounding == "round_prefer_floor" || rounding == "round_prefer_ceil"));
+  if (mode != "nearest" || !repeats)
+    refuse(node_, "only nearest-neighbour upsampling by an integer factor is supported (mode " +
+                      mode + ", " + transform + ", " + rounding + ")");
+  p_.scale = resize_factor();
+  p_.out = {x()[0], x()[1], x()[2] * p_.scale, x()[3] * p_.scale};
+  p_.kind = Kind::Xnn;
+}
+
 uint64_t NodePlanner::work_per_output() const {
   const std::string& op = node_.op_type;
   if (op == "Conv")
@@ -556,6 +650,8 @@ uint64_t NodePlanner::work_per_output() const {
     return x().size() >= 2 ? x().back() : 1;
   if (op == "GlobalAveragePool")
     return uint64_t(x()[2]) * x()[3];
+  if (op == "MaxPool")
+    return uint64_t(p_.kernel_h) * p_.kernel_w;
   return 1;
 }
 
@@ -583,7 +679,9 @@ const std::map<std::string, OperatorForm, std::less<>>& operator_forms() {
       {"Transpose", {1, &NodePlanner::plan_transpose}},
       {"MatMul", {2, &NodePlanner::plan_matmul}},
       {"Slice", {5, &NodePlanner::plan_slice}},
-      {"Concat", {4096, &NodePlanner::plan_concat}}};
+      {"Concat", {4096, &NodePlanner::plan_concat}},
+      {"MaxPool", {1, &NodePlanner::plan_max_pool}},
+      {"Resize", {4, &NodePlanner::plan_resize}}};
   return forms;
 }
 
@@ -636,6 +734,34 @@ void XnnpackProgram::Impl::plan(const onnx::Graph& g, std::vector<Planned>& plan
   }
 }
 
+// Slice and Concat only move values, so a rank-4 one whose input XNNPACK
+// computed runs channels-last, on the tensors' NHWC dimensions: no layout
+// change before it nor after it when XNNPACK reads its result.
+void XnnpackProgram::Impl::emit_channels_last_copy(const Planned& p) {
+  static constexpr size_t kNhwcAxis[4] = {0, 3, 1, 2}; // where each NCHW axis is in NHWC
+  Value& out = values.at(p.node->outputs[0]);
+  out.nhwc = new_buffer(host::elements(out.dims));
+  float* dst = data(out.nhwc);
+  if (p.node->op_type == "Slice") {
+    const float* src = get(p.inputs[0], true);
+    const Dims in = physical(values.at(p.inputs[0]).dims);
+    std::vector<host::SliceAxis> axes(4);
+    for (size_t a = 0; a < 4; ++a)
+      axes[kNhwcAxis[a]] = p.slice[a];
+    steps.push_back([=] { host::slice(src, in, axes, dst); });
+  } else {
+    std::vector<const float*> ins;
+    std::vector<Dims> dims;
+    for (const std::string& name : p.inputs) {
+      ins.push_back(get(name, true));
+      dims.push_back(physical(values.at(name).dims));
+    }
+    const size_t axis = kNhwcAxis[p.axis];
+    steps.push_back([=] { host::concat(ins, dims, axis, dst); });
+  }
+  ++host_step_count;
+}
+
 void XnnpackProgram::Impl::emit_host(Planned& p) {
   const onnx::Node& node = *p.node;
   const std::string& op = node.op_type;
@@ -654,6 +780,11 @@ void XnnpackProgram::Impl::emit_host(Planned& p) {
     float* dst = data(nhwc ? out.nhwc : out.plain);
     steps.push_back([src, dst, n] { host::exp(src, n, dst); });
     ++host_step_count;
+    return;
+  }
+  if ((op == "Slice" || op == "Concat") && out.dims.size() == 4 &&
+      values.at(p.inputs[0]).nhwc >= 0) {
+    emit_channels_last_copy(p);
     return;
   }
   out.plain = new_buffer(n);
@@ -828,6 +959,8 @@ private:
   void lower_conv(const Planned& p, uint32_t y);
   void lower_hard_sigmoid(const Planned& p, uint32_t y);
   void lower_gemm(const Planned& p, uint32_t y);
+  void lower_max_pool(const Planned& p, uint32_t y);
+  void lower_resize(const Planned& p, uint32_t y);
 
   Impl& m_;
   std::unique_ptr<xnn_subgraph, decltype(&xnn_delete_subgraph)> subgraph_;
@@ -897,6 +1030,33 @@ void XnnpackProgram::Impl::Subgraph::lower_gemm(const Planned& p, uint32_t y) {
         &n, "fully connected");
 }
 
+void XnnpackProgram::Impl::Subgraph::lower_max_pool(const Planned& p, uint32_t y) {
+  const onnx::Node& n = *p.node;
+  const host::ConvShape& s = p.conv;
+  check(xnn_define_max_pooling_2d(subgraph_.get(), uint32_t(s.pad_top), uint32_t(p.pad_right),
+                                  uint32_t(p.pad_bottom), uint32_t(s.pad_left),
+                                  uint32_t(p.kernel_h), uint32_t(p.kernel_w), uint32_t(s.stride_h),
+                                  uint32_t(s.stride_w), uint32_t(s.dilation_h),
+                                  uint32_t(s.dilation_w), -kInf, kInf, id_of(p.inputs[0], n), y, 0),
+        &n, "max pooling");
+}
+
+// Nearest-neighbour upsampling by s, for which XNNPACK has no node: a
+// depthwise deconvolution of stride s whose s x s kernel is all ones
+// copies each input pixel into its s x s block, exactly (one product by 1
+// per output value).
+void XnnpackProgram::Impl::Subgraph::lower_resize(const Planned& p, uint32_t y) {
+  const onnx::Node& n = *p.node;
+  const size_t channels = p.out[1], s = p.scale;
+  const uint32_t wid =
+      constant_id(std::vector<float>(channels * s * s, 1.0f), {channels, s, s, 1}, n);
+  const uint32_t bid = constant_id(std::vector<float>(channels, 0.0f), {channels}, n);
+  check(xnn_define_deconvolution_2d(subgraph_.get(), 0, 0, 0, 0, 0, 0, uint32_t(s), uint32_t(s),
+                                    uint32_t(s), uint32_t(s), 1, 1, uint32_t(channels), 1, 1, -kInf,
+                                    kInf, id_of(p.inputs[0], n), wid, bid, y, 0),
+        &n, "nearest-neighbour upsampling");
+}
+
 void XnnpackProgram::Impl::Subgraph::lower(const Planned& p) {
   const onnx::Node& n = *p.node;
   const std::string& op = n.op_type;
@@ -925,6 +1085,10 @@ void XnnpackProgram::Impl::Subgraph::lower(const Planned& p) {
           "global average pooling");
   } else if (op == "Gemm") {
     lower_gemm(p, y);
+  } else if (op == "MaxPool") {
+    lower_max_pool(p, y);
+  } else if (op == "Resize") {
+    lower_resize(p, y);
   } else if (op == "Reshape") {
     const Dims phys = physical(p.out);
     check(xnn_define_static_reshape(sg, phys.size(), phys.data(), id_of(p.inputs[0], n), y, 0), &n,

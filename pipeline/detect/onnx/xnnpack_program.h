@@ -1,13 +1,16 @@
 // An ONNX graph turned into XNNPACK runtimes: runs of nodes XNNPACK can do
-// become one XNNPACK subgraph each; the few it cannot (MatMul of two
-// runtime tensors, Transpose, Slice, Concat, Exp, a Conv whose weights are
-// computed) run on the host between them (host_ops.h). Built once, run many
-// times: every buffer is allocated at build time.
+// (with MaxPool, and a nearest-neighbour Resize by an integer factor as a
+// depthwise deconvolution) become one XNNPACK subgraph each; the few it
+// cannot (MatMul of two runtime tensors, Transpose, Slice, Concat, Exp, a
+// Conv whose weights are computed) run on the host between them
+// (host_ops.h). Built once, run many times: every buffer is allocated at
+// build time.
 //
 // Layout: XNNPACK wants 4-D tensors channels-last. Inputs and outputs of
 // rank 4 are therefore NHWC ([N, H, W, C] in memory for ONNX's [N, C, H, W]);
 // others are plain row-major. Inside, values move between layouts only
-// where a host op or an XNNPACK run needs the other one.
+// where a host op or an XNNPACK run needs the other one; Slice and Concat,
+// which only move values, run in whichever layout their input has.
 //
 // Threading: one program per thread. No thread pool: the live pipeline's
 // workers are the parallelism.
