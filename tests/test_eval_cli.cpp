@@ -113,8 +113,63 @@ TEST(EvalCli, ExportMotWritesTracksAndTruthThatReadBack) {
   EXPECT_NE(run(dir + " --detector ncc --variants kcf --export-mot " + out.string()), 0);
 }
 
+// --mot scores the one-pass tracks as a multi-object tracker; --score-mot
+// scores files: the ground truth against itself is perfect on every
+// figure, and the exported tracks give what --mot gave for them.
+TEST(EvalCli, MotScoresTheOnePassTracksAndFilesAlike) {
+  const std::string dir = test::synthetic_footage(3, 30);
+  const eval::Sequence seq = eval::load_sequence(dir);
+  const fs::path scratch = motiontrack::test::scratch_dir();
+  const fs::path json = scratch / "mot.json", exported = scratch / "mot-export";
+  ASSERT_EQ(run(dir + " --detector ncc --variants full --mot --json " + json.string()), 0);
+  const auto j = read_json(json);
+  const auto& m = j["variants"]["full"]["sequences"][seq.name];
+  EXPECT_EQ(m["objects"], 3 * 30);
+  EXPECT_EQ(m["unique_objects"], 3);
+  for (const char* k : {"mota", "idf1", "hota", "det_a", "ass_a"}) {
+    EXPECT_LE(m[k].get<double>(), 1.0) << k;
+    EXPECT_GT(m[k].get<double>(), 0.3) << k << ": the synthetic targets are tracked";
+  }
+  EXPECT_EQ(j["variants"]["full"]["summary"]["mota"], m["mota"]); // one sequence
+
+  ASSERT_EQ(run(dir + " --detector ncc --variants full --export-mot " + exported.string()), 0);
+  const std::string gt = (exported / "gt" / (seq.name + ".txt")).string();
+  const std::string tracks = (exported / "full" / (seq.name + ".txt")).string();
+  const fs::path self = scratch / "self.json", files = scratch / "files.json";
+  ASSERT_EQ(run("--score-mot " + gt + " " + gt + " --json " + self.string()), 0);
+  for (const char* k : {"mota", "idf1", "idp", "idr", "hota", "det_a", "ass_a", "loc_a"})
+    EXPECT_NEAR(read_json(self)["mot"][k].get<double>(), 1.0, 1e-9) << k;
+  ASSERT_EQ(run("--score-mot " + gt + " " + tracks + " --json " + files.string()), 0);
+  const auto f = read_json(files)["mot"];
+  for (const char* k : {"mota", "idf1", "hota"}) // the files print boxes to 1e-3 px
+    EXPECT_NEAR(f[k].get<double>(), m[k].get<double>(), 1e-3) << k;
+  EXPECT_NE(run("--score-mot " + gt), 0); // two files
+}
+
+// The detector-only peer on the real crowd clip: YOLOX-nano's people
+// associated by ByteTrack follow most of the crowd (the clip's people
+// enter and leave; first-frame targets cannot follow those who come later).
+TEST(EvalCli, TheDetectorOnlyPeerFollowsTheCrowd) {
+  const std::string data = resolve_data_dir();
+  const fs::path clip = fs::path(data) / "multi" / "tud_stadtmitte_a";
+  if (data.empty() || !fs::is_directory(clip))
+    GTEST_SKIP() << "the crowd clip is not here: set MOTIONTRACK_DATA";
+  const fs::path json = motiontrack::test::scratch_dir() / "peer.json";
+  ASSERT_EQ(
+      run(clip.string() + " --variants full,bytetrack --mot --cadence 2 --json " + json.string()),
+      0);
+  const auto j = read_json(json);
+  EXPECT_EQ(j["cadence"], 2);
+  const auto& peer = j["variants"]["bytetrack"]["summary"];
+  EXPECT_GT(peer["mota"].get<double>(), 0.5);
+  EXPECT_GT(peer["idf1"].get<double>(), 0.5);
+  EXPECT_GT(peer["unique_objects"].get<int>(), 7); // the people who come later too
+}
+
 TEST(EvalCli, BadArgumentsAreRefused) {
   EXPECT_NE(run("--variants warp"), 0);
+  EXPECT_NE(run("--detector ncc --synthetic-frames 10 --variants bytetrack"), 0); // --mot's peer
+  EXPECT_NE(run("--detector ncc --synthetic-frames 10 --variants full --mot --cadence 0"), 0);
   EXPECT_NE(run("--detector yolo"), 0);
   EXPECT_NE(run("/nonexistent/folder"), 0);
   EXPECT_NE(run("--detector nanotrack-v2 --models /nonexistent --synthetic-frames 10"), 0);

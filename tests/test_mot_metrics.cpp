@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "pipeline/common/assignment.h"
 #include "pipeline/eval/mot_metrics.h"
 
 namespace motiontrack::eval {

@@ -21,10 +21,13 @@
 
 #include "pipeline/common/data_paths.h"
 #include "pipeline/detect/model_files.h"
+#include "pipeline/detect/object_detector.h"
+#include "pipeline/eval/mot_metrics.h"
 #include "pipeline/eval/plot.h"
 #include "pipeline/eval/protocol.h"
 #include "pipeline/eval/replay.h"
 #include "pipeline/eval/sequence.h"
+#include "pipeline/track/byte_tracker.h"
 #include "pipeline/track/tracker_options.h"
 
 namespace mt = motiontrack;
@@ -57,6 +60,9 @@ struct Options {
   bool live = false;
   int workers = 1;
   std::string export_mot;
+  bool mot = false;
+  int cadence = 1;                    // the detector-only peer's: detections every this many frames
+  std::vector<std::string> score_mot; // ground truth, output
   int synthetic_targets = 3, synthetic_frames = 150;
   mt::TrackerParams tracker;
 };
@@ -251,6 +257,184 @@ int run_live(const Options& o, const std::vector<ev::Sequence>& seqs, const mt::
   return agree ? 0 : 3;
 }
 
+// One output's multi-object figures against its ground truth (CLEAR MOT,
+// the identity measures, HOTA), counts of several sequences added up.
+struct MotScore {
+  ev::MotCounts mot;
+  ev::HotaCounts hota;
+
+  void add(const std::vector<ev::MotRecord>& truth, const std::vector<ev::MotRecord>& output) {
+    mot += ev::mot_counts(truth, output);
+    hota += ev::hota_counts(truth, output);
+  }
+  MotScore& operator+=(const MotScore& o) {
+    mot += o.mot, hota += o.hota;
+    return *this;
+  }
+  nlohmann::json to_json() const {
+    const ev::MotSummary s = ev::mot_summary(mot);
+    const ev::HotaSummary h = ev::hota_summary(hota);
+    const ev::MotCounts& c = mot;
+    return {{"mota", s.mota},
+            {"motp", s.motp},
+            {"idf1", s.idf1},
+            {"idp", s.idp},
+            {"idr", s.idr},
+            {"recall", s.recall},
+            {"precision", s.precision},
+            {"hota", h.hota},
+            {"det_a", h.det_a},
+            {"ass_a", h.ass_a},
+            {"loc_a", h.loc_a},
+            {"frames", c.frames},
+            {"objects", c.objects},
+            {"unique_objects", c.unique_objects},
+            {"mostly_tracked", c.mostly_tracked},
+            {"partially_tracked", c.partially_tracked},
+            {"mostly_lost", c.mostly_lost},
+            {"false_positives", c.false_positives},
+            {"misses", c.misses},
+            {"switches", c.switches},
+            {"fragmentations", c.fragmentations}};
+  }
+};
+
+void print_mot_header() {
+  std::printf("%-22s %-9s %7s %7s %7s %7s %7s %6s %6s %6s %5s\n", "sequence", "variant", "MOTA",
+              "MOTP", "IDF1", "HOTA", "DetA", "FP", "FN", "IDs", "MT");
+}
+
+void print_mot_row(const std::string& seq, const std::string& v, const nlohmann::json& j) {
+  std::printf("%-22s %-9s %7.3f %7.3f %7.3f %7.3f %7.3f %6ld %6ld %6ld %5d\n", seq.c_str(),
+              v.c_str(), j["mota"].get<double>(), j["motp"].get<double>(), j["idf1"].get<double>(),
+              j["hota"].get<double>(), j["det_a"].get<double>(), j["false_positives"].get<long>(),
+              j["misses"].get<long>(), j["switches"].get<long>(), j["mostly_tracked"].get<int>());
+}
+
+// A sequence's ground truth as MOTChallenge records (frames from 1).
+std::vector<ev::MotRecord> truth_records(const ev::Sequence& seq) {
+  std::vector<ev::MotRecord> out;
+  for (const auto& [id, track] : seq.truth)
+    for (size_t i = 0; i < track.size(); ++i)
+      if (track[i])
+        out.push_back({int(i) + 1, id, *track[i], 1.0, 0});
+  return out;
+}
+
+// The peer of the MOT figures, a --variants name of --mot and --export-mot.
+constexpr const char* kDetectorOnlyPeer = "bytetrack";
+
+// One pass over a sequence as a multi-object tracker gives it: MotionTrack's
+// variants from the first frame's targets (the server's view: no
+// re-initialisation, nobody starts the targets that come later), or the
+// detector-only peer, YOLOX-nano's people every --cadence frames associated
+// by ByteTrack's two rounds (the frames between coast on the filter).
+class OnePass {
+public:
+  OnePass(const Options& o, std::shared_ptr<mt::Detector> detector)
+      : o_(o), detector_(std::move(detector)) {}
+
+  std::vector<ev::MotRecord> records(const ev::Sequence& seq, const std::string& v) {
+    if (v == kDetectorOnlyPeer)
+      return peer_records(seq);
+    if (v == "csrt" || v == "kcf")
+      throw std::runtime_error("--mot and --export-mot run MotionTrack's variants and " +
+                               std::string(kDetectorOnlyPeer) + ", not " + v);
+    const ev::Replay r =
+        ev::replay_offline(seq, mt::TrackerParams::variant(v, o_.tracker), detector_);
+    std::vector<ev::MotRecord> out;
+    for (size_t i = 0; i < r.boxes.size(); ++i)
+      for (const auto& [id, box] : r.boxes[i])
+        out.push_back({int(i) + 1, id, box, 1.0, 0});
+    return out;
+  }
+
+private:
+  std::vector<ev::MotRecord> peer_records(const ev::Sequence& seq) {
+    mt::ObjectDetector& detector = object_detector();
+    const int person = detector.class_id("person");
+    mt::ByteTracker tracker;
+    std::vector<ev::MotRecord> out;
+    for (size_t f = 0; f < seq.frames.size(); ++f) {
+      std::vector<mt::ByteTrackOutput> tracks;
+      if (f % size_t(o_.cadence) == 0) {
+        std::vector<mt::ScoredBox> people;
+        for (const mt::ObjectDetection& d : detector.detect(seq.load_frame(f)))
+          if (d.class_id == person)
+            people.push_back({d.box, d.score});
+        tracks = tracker.update(people);
+      } else {
+        tracks = tracker.coast();
+      }
+      for (const mt::ByteTrackOutput& t : tracks)
+        out.push_back({int(f) + 1, t.id, t.box, t.score, 0});
+    }
+    return out;
+  }
+
+  // YOLOX-nano from the models folder, down to ByteTrack's weak detections.
+  mt::ObjectDetector& object_detector() {
+    if (!object_detector_) {
+      const std::string models = mt::resolve_models_dir(o_.models);
+      mt::ObjectDetectorParams p;
+      p.model_dir = (std::filesystem::path(models) / "yolox-nano").string();
+      p.min_score = mt::ByteTrackParams{}.low_score;
+      object_detector_ = mt::ObjectDetector::create(p);
+      spdlog::info("{}: YOLOX-nano on {}, detections every {} frame(s)", kDetectorOnlyPeer,
+                   object_detector_->backend(), o_.cadence);
+    }
+    return *object_detector_;
+  }
+
+  const Options& o_;
+  std::shared_ptr<mt::Detector> detector_;
+  std::unique_ptr<mt::ObjectDetector> object_detector_;
+};
+
+// --score-mot GT OUTPUT: two MOTChallenge files scored, nothing tracked.
+int score_mot_files(const Options& o) {
+  MotScore score;
+  score.add(ev::read_mot_file(o.score_mot[0]), ev::read_mot_file(o.score_mot[1]));
+  const nlohmann::json j = score.to_json();
+  print_mot_header();
+  print_mot_row(std::filesystem::path(o.score_mot[1]).filename().string(), "-", j);
+  if (!o.json_file.empty())
+    write_json(
+        o.json_file,
+        {{"mode", "score-mot"}, {"truth", o.score_mot[0]}, {"output", o.score_mot[1]}, {"mot", j}});
+  return 0;
+}
+
+// --mot: each sequence tracked in one pass from its first-frame targets (the
+// server's view: no re-initialisation, nobody starts the targets that come
+// later) and scored as a multi-object tracker, each variant side by side.
+int score_mot(const Options& o, const std::vector<ev::Sequence>& seqs,
+              const std::shared_ptr<mt::Detector>& detector,
+              const std::vector<std::string>& variants) {
+  nlohmann::json out = {{"mode", "mot"}, {"parameters", parameters_json(o.tracker)}};
+  out["cadence"] = o.cadence;
+  std::map<std::string, MotScore> totals;
+  OnePass one_pass(o, detector);
+  print_mot_header();
+  for (const ev::Sequence& seq : seqs) {
+    const std::vector<ev::MotRecord> truth = truth_records(seq);
+    for (const auto& v : variants) {
+      MotScore score;
+      score.add(truth, one_pass.records(seq, v));
+      out["variants"][v]["sequences"][seq.name] = score.to_json();
+      print_mot_row(seq.name, v, out["variants"][v]["sequences"][seq.name]);
+      totals[v] += score;
+    }
+  }
+  for (const auto& v : variants) {
+    out["variants"][v]["summary"] = totals[v].to_json();
+    print_mot_row("all", v, out["variants"][v]["summary"]);
+  }
+  if (!o.json_file.empty())
+    write_json(o.json_file, out);
+  return 0;
+}
+
 // --export-mot DIR: each sequence tracked in one pass from its first-frame
 // targets (the server's view, no re-initialisation), written as MOTChallenge
 // files DIR/<variant>/<sequence>.txt, with the ground truth in
@@ -270,6 +454,7 @@ int export_mot(const Options& o, const std::vector<ev::Sequence>& seqs,
       throw std::runtime_error("writing " + file.string() + " failed");
     spdlog::info("wrote {}", file.string());
   };
+  OnePass one_pass(o, detector);
   for (const ev::Sequence& seq : seqs) {
     write(fs::path(o.export_mot) / "gt" / (seq.name + ".txt"), [&](std::ofstream& f) {
       for (size_t i = 0; i < seq.frames.size(); ++i)
@@ -278,14 +463,10 @@ int export_mot(const Options& o, const std::vector<ev::Sequence>& seqs,
             f << ev::mot_line(int(i) + 1, id, *track[i], 1.0) << '\n';
     });
     for (const auto& v : variants) {
-      if (v == "csrt" || v == "kcf")
-        throw std::runtime_error("--export-mot writes MotionTrack's variants only, not " + v);
-      const ev::Replay r =
-          ev::replay_offline(seq, mt::TrackerParams::variant(v, o.tracker), detector);
+      const std::vector<ev::MotRecord> records = one_pass.records(seq, v);
       write(fs::path(o.export_mot) / v / (seq.name + ".txt"), [&](std::ofstream& f) {
-        for (size_t i = 0; i < r.boxes.size(); ++i)
-          for (const auto& [id, box] : r.boxes[i])
-            f << ev::mot_line(int(i) + 1, id, box, 1.0) << '\n';
+        for (const ev::MotRecord& r : records)
+          f << ev::mot_line(r.frame, r.id, r.box, r.confidence) << '\n';
       });
     }
   }
@@ -333,9 +514,12 @@ std::vector<std::string> checked_variants(const Options& o) {
   const auto variants = split(o.variants, ',');
   if (variants.empty())
     throw std::runtime_error("--variants is empty");
-  for (const auto& v : variants)
-    if (v != "csrt" && v != "kcf")
+  for (const auto& v : variants) {
+    if (v == kDetectorOnlyPeer && !o.mot && o.export_mot.empty())
+      throw std::runtime_error("--variants " + v + " is a peer of --mot and --export-mot only");
+    if (v != "csrt" && v != "kcf" && v != kDetectorOnlyPeer)
       (void)mt::TrackerParams::variant(v);
+  }
   return variants;
 }
 
@@ -543,6 +727,8 @@ void score_sequences(const Options& o, std::vector<ev::Sequence>& seqs,
 
 int run(const Options& o) {
   cv::setNumThreads(o.threads);
+  if (!o.score_mot.empty())
+    return score_mot_files(o);
   const DetectorChoice detector_choice = choose_detector(o);
   const auto variants = checked_variants(o);
   std::vector<ev::Sequence> seqs = load_sequences(o);
@@ -551,6 +737,8 @@ int run(const Options& o) {
   std::shared_ptr<mt::Detector> detector = mt::Detector::create(detector_choice.params);
   if (!o.export_mot.empty())
     return export_mot(o, seqs, detector, variants);
+  if (o.mot)
+    return score_mot(o, seqs, detector, variants);
   Scoreboard board(o, detector_choice, seqs.front().name);
   score_sequences(o, seqs, detector, variants, board);
   board.finish(variants, seqs.size());
@@ -568,7 +756,8 @@ int main(int argc, char** argv) {
                  "none: the built-in synthetic scene")
       ->check(CLI::ExistingDirectory);
   app.add_option("--variants", o.variants,
-                 "comma-separated: baseline, asr, md, md+asr, mp, md+mp, mp+asr, full, csrt, kcf")
+                 "comma-separated: baseline, asr, md, md+asr, mp, md+mp, mp+asr, full, csrt, kcf; "
+                 "bytetrack (with --mot or --export-mot: the detector-only peer)")
       ->capture_default_str();
   app.add_option("--init-jitter", o.init_jitter,
                  "move each (re)initialisation box by up to this many pixels (seeded): the "
@@ -605,6 +794,21 @@ int main(int argc, char** argv) {
                  "instead of scoring: track each sequence in one pass from its first-frame "
                  "targets and write MOTChallenge files DIR/<variant>/<sequence>.txt (and the "
                  "ground truth, DIR/gt/<sequence>.txt)");
+  app.add_flag("--mot", o.mot,
+               "instead of the supervised protocol: track each sequence in one pass from its "
+               "first-frame targets and score it as a multi-object tracker (MOTA, MOTP, IDF1, "
+               "IDP, IDR, MT/PT/ML, FP, FN, identity switches, fragmentations, HOTA, DetA, "
+               "AssA, LocA)");
+  app.add_option("--cadence", o.cadence,
+                 "--mot, --export-mot: the detector-only peer (--variants bytetrack) runs the "
+                 "object detector every this many frames")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  app.add_option("--score-mot", o.score_mot,
+                 "score a MOTChallenge output file against a ground-truth file (GT OUTPUT) "
+                 "with the --mot figures; nothing is tracked")
+      ->expected(2)
+      ->check(CLI::ExistingFile);
   app.add_option("--trace", o.trace_file,
                  "write every scored frame as CSV (sequence, variant, "
                  "frame, target, truth, output, predicted centre)");

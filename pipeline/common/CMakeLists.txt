@@ -1,7 +1,8 @@
 # motiontrack_common: what every part of the core uses: boxes and homography
-# mapping, pooled image buffers, downscaling, the CPU's features, where data
+# mapping, the least-cost assignment, pooled image buffers, downscaling, the CPU's features, where data
 # and models are found, and the strict YAML reader of every configuration.
 add_library(motiontrack_common
+  assignment.cpp
   buffer_pool.cpp
   cpu_features.cpp
   data_paths.cpp

@@ -66,10 +66,6 @@ struct HotaSummary {
 HotaCounts hota_counts(const std::vector<MotRecord>& truth, const std::vector<MotRecord>& output);
 HotaSummary hota_summary(const HotaCounts& counts);
 
-// The assignment of rows to columns of `cost` (rows × columns, row-major)
-// with the most pairs whose cost is finite, and among those the least total
-// cost; a non-finite cost is a pair that may not be made. Returns, per row,
-// its column or −1.
-std::vector<int> min_cost_assignment(const std::vector<double>& cost, int rows, int cols);
+
 
 } // namespace motiontrack::eval

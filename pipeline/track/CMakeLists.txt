@@ -1,7 +1,9 @@
 # motiontrack_track: the paper's tracker: the Kalman filter in reference
 # coordinates, the one tracking loop of a stream's targets, and the table of
-# its parameters.
+# its parameters; and a detector-only multi-object tracker (ByteTrack's
+# association), the peer of the MOT figures.
 add_library(motiontrack_track
+  byte_tracker.cpp
   kalman_filter.cpp
   stream_tracker.cpp
   tracker_options.cpp)
