@@ -7,6 +7,7 @@ include(GoogleTest)
 # MOTIONTRACK_DATA) is present, the same tests also run on it, as test
 # cases of their own (".../vot_book"); without it they are not listed.
 set(MOTIONTRACK_TESTS
+  test_auto_targets
   test_byte_tracker
   test_camera_motion
   test_detector

@@ -148,8 +148,9 @@ TEST(EvalCli, MotScoresTheOnePassTracksAndFilesAlike) {
 
 // The detector-only peer on the real crowd clip: YOLOX-nano's people
 // associated by ByteTrack follow most of the crowd (the clip's people
-// enter and leave; first-frame targets cannot follow those who come later).
-TEST(EvalCli, TheDetectorOnlyPeerFollowsTheCrowd) {
+// enter and leave; first-frame targets cannot follow those who come later),
+// and so do targets the detector starts for the paper's tracker.
+TEST(EvalCli, TheDetectorOnlyPeerAndAutomaticTargetsFollowTheCrowd) {
   const std::string data = resolve_data_dir();
   const fs::path clip = fs::path(data) / "multi" / "tud_stadtmitte_a";
   if (data.empty() || !fs::is_directory(clip))
@@ -164,6 +165,15 @@ TEST(EvalCli, TheDetectorOnlyPeerFollowsTheCrowd) {
   EXPECT_GT(peer["mota"].get<double>(), 0.5);
   EXPECT_GT(peer["idf1"].get<double>(), 0.5);
   EXPECT_GT(peer["unique_objects"].get<int>(), 7); // the people who come later too
+  // The product's mode: the detector starts the targets, the paper's
+  // tracker follows them; far more of the crowd than the first frame's.
+  const fs::path auto_json = motiontrack::test::scratch_dir() / "auto.json";
+  ASSERT_EQ(run(clip.string() + " --variants full --mot --auto-targets --cadence 2 --json " +
+                auto_json.string()),
+            0);
+  const double first_frame = j["variants"]["full"]["summary"]["mota"].get<double>();
+  const double started = read_json(auto_json)["variants"]["full"]["summary"]["mota"].get<double>();
+  EXPECT_GT(started, first_frame + 0.2) << "first-frame targets " << first_frame;
 }
 
 TEST(EvalCli, BadArgumentsAreRefused) {

@@ -27,6 +27,7 @@
 #include "pipeline/eval/protocol.h"
 #include "pipeline/eval/replay.h"
 #include "pipeline/eval/sequence.h"
+#include "pipeline/track/auto_targets.h"
 #include "pipeline/track/byte_tracker.h"
 #include "pipeline/track/tracker_options.h"
 
@@ -61,7 +62,8 @@ struct Options {
   int workers = 1;
   std::string export_mot;
   bool mot = false;
-  int cadence = 1;                    // the detector-only peer's: detections every this many frames
+  int cadence = 1; // the object detector runs every this many frames
+  bool auto_targets = false;
   std::vector<std::string> score_mot; // ground truth, output
   int synthetic_targets = 3, synthetic_frames = 150;
   mt::TrackerParams tracker;
@@ -340,6 +342,8 @@ public:
     if (v == "csrt" || v == "kcf")
       throw std::runtime_error("--mot and --export-mot run MotionTrack's variants and " +
                                std::string(kDetectorOnlyPeer) + ", not " + v);
+    if (o_.auto_targets)
+      return auto_target_records(seq, v);
     const ev::Replay r =
         ev::replay_offline(seq, mt::TrackerParams::variant(v, o_.tracker), detector_);
     std::vector<ev::MotRecord> out;
@@ -350,19 +354,44 @@ public:
   }
 
 private:
-  std::vector<ev::MotRecord> peer_records(const ev::Sequence& seq) {
+  // The people YOLOX-nano finds on one frame.
+  std::vector<mt::ScoredBox> people(const cv::Mat& frame) {
     mt::ObjectDetector& detector = object_detector();
     const int person = detector.class_id("person");
+    std::vector<mt::ScoredBox> out;
+    for (const mt::ObjectDetection& d : detector.detect(frame))
+      if (d.class_id == person)
+        out.push_back({d.box, d.score});
+    return out;
+  }
+
+  // --auto-targets: nobody gives targets; the object detector's people
+  // start, confirm and end them every --cadence frames, and the paper's
+  // tracker follows them on every frame.
+  std::vector<ev::MotRecord> auto_target_records(const ev::Sequence& seq, const std::string& v) {
+    mt::StreamTracker tracker(mt::TrackerParams::variant(v, o_.tracker), detector_);
+    mt::AutoTargets targets;
+    std::vector<ev::MotRecord> out;
+    for (size_t f = 0; f < seq.frames.size(); ++f) {
+      const cv::Mat img = seq.load_frame(f);
+      const mt::FrameResult r = tracker.process(img, double(f));
+      for (const mt::TargetResult& t : r.targets)
+        out.push_back({int(f) + 1, t.id, t.box, t.confidence, 0});
+      if (f % size_t(o_.cadence) == 0)
+        targets.apply(tracker, img, double(f), r.targets, people(img));
+      else
+        targets.end_departed(tracker, img.size(), r.targets);
+    }
+    return out;
+  }
+
+  std::vector<ev::MotRecord> peer_records(const ev::Sequence& seq) {
     mt::ByteTracker tracker;
     std::vector<ev::MotRecord> out;
     for (size_t f = 0; f < seq.frames.size(); ++f) {
       std::vector<mt::ByteTrackOutput> tracks;
       if (f % size_t(o_.cadence) == 0) {
-        std::vector<mt::ScoredBox> people;
-        for (const mt::ObjectDetection& d : detector.detect(seq.load_frame(f)))
-          if (d.class_id == person)
-            people.push_back({d.box, d.score});
-        tracks = tracker.update(people);
+        tracks = tracker.update(people(seq.load_frame(f)));
       } else {
         tracks = tracker.coast();
       }
@@ -799,6 +828,9 @@ int main(int argc, char** argv) {
                "first-frame targets and score it as a multi-object tracker (MOTA, MOTP, IDF1, "
                "IDP, IDR, MT/PT/ML, FP, FN, identity switches, fragmentations, HOTA, DetA, "
                "AssA, LocA)");
+  app.add_flag("--auto-targets", o.auto_targets,
+               "--mot, --export-mot: MotionTrack's variants start from no targets; the object "
+               "detector's people start, confirm and end them every --cadence frames");
   app.add_option("--cadence", o.cadence,
                  "--mot, --export-mot: the detector-only peer (--variants bytetrack) runs the "
                  "object detector every this many frames")
