@@ -48,11 +48,21 @@ void ShiTomasiCorners::detect(const cv::Mat& grey, const cv::Mat& mask, int max_
     return; // no interior pixel: OpenCV finds none either
   const size_t n = size_t(w) * size_t(h);
   xx_.resize(n), xy_.resize(n), yy_.resize(n), eig_.resize(n);
+  gradient_products(grey);
+  least_eigenvalues(w, h);
+  if (!threshold(mask, w, h, quality))
+    return;
+  local_maxima(mask, w, h);
+  select(w, h, max_corners, min_distance, corners);
+}
 
-  // 1. Sobel gradients and their products (integers, exact in float: at
-  // most 1020^2, and their 3x3 sums below 2^24): the grey image in float
-  // first, then plain loops over rows the compiler vectorises, each row's two
-  // ends mirrored.
+// Sobel gradients and their products (integers, exact in float: at
+// most 1020^2, and their 3x3 sums below 2^24): the grey image in float
+// first, then plain loops over rows the compiler vectorises, each row's two
+// ends mirrored.
+void ShiTomasiCorners::gradient_products(const cv::Mat& grey) {
+  const int w = grey.cols, h = grey.rows;
+  const size_t n = size_t(w) * size_t(h);
   pixels_.resize(n);
   for (int y = 0; y < h; ++y) {
     const uchar* __restrict in = grey.ptr<uchar>(y);
@@ -82,13 +92,15 @@ void ShiTomasiCorners::detect(const cv::Mat& grey, const cv::Mat& mask, int max_
     }
     at(w - 1, w - 2, w - 2);
   }
+}
 
-  // 2. 3x3 block sums of the products (mirrored at the borders, as OpenCV's
-  // box filter does on its product image), then the least eigenvalue in
-  // float, as OpenCV computes it. OpenCV scales the gradients by
-  // 1 / (4 * 3 * 255) first; the same scale here, so that the values are its
-  // values (the threshold and order do not depend on it). The sums are exact
-  // in float (below 2^24).
+// 3x3 block sums of the products (mirrored at the borders, as OpenCV's
+// box filter does on its product image), then the least eigenvalue in
+// float, as OpenCV computes it. OpenCV scales the gradients by
+// 1 / (4 * 3 * 255) first; the same scale here, so that the values are its
+// values (the threshold and order do not depend on it). The sums are exact
+// in float (below 2^24).
+void ShiTomasiCorners::least_eigenvalues(int w, int h) {
   const float s2 = float(1.0 / ((4.0 * 3.0 * 255.0) * (4.0 * 3.0 * 255.0)));
   vxx_.resize(size_t(w) + 2), vxy_.resize(size_t(w) + 2), vyy_.resize(size_t(w) + 2);
   for (int y = 0; y < h; ++y) {
@@ -111,8 +123,11 @@ void ShiTomasiCorners::detect(const cv::Mat& grey, const cv::Mat& mask, int max_
       e[x] = (p + q) - std::sqrt((p - q) * (p - q) + r * r);
     }
   }
+}
 
-  // 3. The threshold: quality x the best eigenvalue where the mask allows.
+// The threshold: quality x the best eigenvalue where the mask allows.
+bool ShiTomasiCorners::threshold(const cv::Mat& mask, int w, int h, double quality) {
+  const size_t n = size_t(w) * size_t(h);
   constexpr float kNone = -std::numeric_limits<float>::infinity();
   float best = kNone;
   for (int y = 0; y < h; ++y) {
@@ -127,16 +142,20 @@ void ShiTomasiCorners::detect(const cv::Mat& grey, const cv::Mat& mask, int max_
     }
   }
   if (best == kNone)
-    return; // the mask allows nothing
+    return false; // the mask allows nothing
   // Thresholded in place (OpenCV's THRESH_TOZERO).
-  const float threshold = float(double(best) * quality);
+  const float cut = float(double(best) * quality);
   float* __restrict all = eig_.data();
   for (size_t i = 0; i < n; ++i)
-    all[i] = all[i] > threshold ? all[i] : 0.f;
+    all[i] = all[i] > cut ? all[i] : 0.f;
+  return true;
+}
 
-  // 4. Local maxima of the thresholded map: where it equals its 3x3
-  // dilation (rows' maxima of three, then their maximum down the column),
-  // inside the one-pixel frame OpenCV leaves out.
+// Local maxima of the thresholded map: where it equals its 3x3
+// dilation (rows' maxima of three, then their maximum down the column),
+// inside the one-pixel frame OpenCV leaves out.
+void ShiTomasiCorners::local_maxima(const cv::Mat& mask, int w, int h) {
+  const size_t n = size_t(w) * size_t(h);
   row_max_.resize(n);
   for (int y = 0; y < h; ++y)
     row_max3(&eig_[size_t(y) * size_t(w)], w, &row_max_[size_t(y) * size_t(w)]);
@@ -156,9 +175,12 @@ void ShiTomasiCorners::detect(const cv::Mat& grey, const cv::Mat& mask, int max_
   std::sort(candidates_.begin(), candidates_.end(), [](const auto& a, const auto& b) {
     return a.first != b.first ? a.first > b.first : a.second > b.second;
   });
+}
 
-  // 5. Strongest first, none within min_distance of one already taken (a
-  // grid of min_distance cells: only the 3x3 cells around are looked at).
+// Strongest first, none within min_distance of one already taken (a
+// grid of min_distance cells: only the 3x3 cells around are looked at).
+void ShiTomasiCorners::select(int w, int h, int max_corners, double min_distance,
+                              std::vector<cv::Point2f>& corners) {
   const auto take = [&](int index) {
     corners.emplace_back(float(index % w), float(index / w));
     return max_corners > 0 && int(corners.size()) == max_corners;

@@ -31,6 +31,15 @@ public:
               double min_distance, std::vector<cv::Point2f>& corners);
 
 private:
+  // The five steps of detect(), each on the buffers below.
+  void gradient_products(const cv::Mat& grey);
+  void least_eigenvalues(int w, int h);
+  bool threshold(const cv::Mat& mask, int w, int h,
+                 double quality); // false: the mask allows nothing
+  void local_maxima(const cv::Mat& mask, int w, int h);
+  void select(int w, int h, int max_corners, double min_distance,
+              std::vector<cv::Point2f>& corners);
+
   std::vector<float> pixels_;          // the grey image in float
   std::vector<float> xx_, xy_, yy_;    // gradient products, one image each
   std::vector<float> vxx_, vxy_, vyy_; // their column sums, one row
