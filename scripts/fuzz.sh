@@ -16,7 +16,7 @@ targets=("$@")
 if ((${#targets[@]} == 0)); then
   targets=(fuzz_server_config fuzz_gateway_config fuzz_onnx_rewrite fuzz_onnx_program
            fuzz_mask_rle fuzz_recording_line fuzz_mot_file fuzz_text_limits fuzz_web_requests
-           fuzz_dds_command fuzz_video_file fuzz_image_header)
+           fuzz_dds_command fuzz_video_file fuzz_image_header fuzz_class_names)
 fi
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang \
   -DCMAKE_CXX_COMPILER=clang++ -DMOTIONTRACK_FUZZ=ON -DMOTIONTRACK_BUILD_TESTS=OFF > /dev/null

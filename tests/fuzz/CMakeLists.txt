@@ -10,6 +10,7 @@ set(MOTIONTRACK_FUZZ_TARGETS
   fuzz_onnx_program:motiontrack_pipeline
   fuzz_recording_line:motiontrack_track_formats
   fuzz_mot_file:motiontrack_eval
+  fuzz_class_names:motiontrack_detect
   fuzz_video_file:motiontrack_live
   fuzz_image_header:motiontrack_live
   fuzz_text_limits:motiontrack_settings
