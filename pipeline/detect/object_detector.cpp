@@ -42,16 +42,23 @@ void check_output_shape(const std::vector<size_t>& dims, int side, size_t classe
                              " input and " + std::to_string(classes) + " class names");
 }
 
+// The side S of the model's input [1, 3, S, S], S a multiple of the
+// largest stride.
+int square_input_side(const std::vector<int64_t>& dims, const fs::path& file) {
+  if (dims.size() != 4 || dims[0] != 1 || dims[1] != 3 || dims[2] <= 0 || dims[2] % 32 != 0 ||
+      dims[2] != dims[3])
+    throw std::runtime_error("YOLOX: " + file.string() +
+                             ": the input is not [1, 3, S, S] with S a multiple of 32");
+  return int(dims[2]);
+}
+
 class XnnpackYolox final : public ObjectDetector {
 public:
   XnnpackYolox(const ObjectDetectorParams& p, std::vector<std::string> names, const fs::path& file,
                std::unique_ptr<XnnpackProgram> program)
       : ObjectDetector(p, std::move(names)), program_(std::move(program)) {
-    const auto in = program_->input("images");
-    if (in.dims.size() != 4 || in.dims[1] != 3 || in.dims[2] != in.dims[3] || in.dims[2] % 32)
-      throw std::runtime_error("YOLOX: " + file.string() +
-                               ": the input is not [1, 3, S, S] with S a multiple of 32");
-    side_ = int(in.dims[2]);
+    const auto& dims = program_->input("images").dims;
+    side_ = square_input_side(std::vector<int64_t>(dims.begin(), dims.end()), file);
     check_output_shape(program_->output("output").dims, side_, class_names().size(), file);
   }
 
@@ -78,12 +85,10 @@ public:
     } catch (const cv::Exception& e) {
       throw std::runtime_error("YOLOX: OpenCV cannot load " + file.string() + ": " + e.what());
     }
-    const onnx::Graph g = onnx::read_graph(read_model_file(file));
-    if (g.inputs.size() != 1 || g.inputs[0].dims.size() != 4 || g.inputs[0].dims[2] <= 0 ||
-        g.inputs[0].dims[2] % 32 != 0 || g.inputs[0].dims[2] != g.inputs[0].dims[3])
-      throw std::runtime_error("YOLOX: " + file.string() +
-                               ": the input is not [1, 3, S, S] with S a multiple of 32");
-    side_ = int(g.inputs[0].dims[2]);
+    const onnx::Graph g = onnx::read_graph(bytes); // the rewrite leaves the inputs as they are
+    if (g.inputs.size() != 1)
+      throw std::runtime_error("YOLOX: " + file.string() + ": one input expected");
+    side_ = square_input_side(g.inputs[0].dims, file);
     input_.create(side_, side_, CV_32FC3);
   }
 

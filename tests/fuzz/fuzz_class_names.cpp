@@ -12,12 +12,9 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const motiontrack::fuzz::ScratchFile file("motiontrack-fuzz-names", ".names");
-  const std::string& path = file.path();
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f)
+  if (!file.write(data, size))
     return 0;
-  std::fwrite(data, 1, size, f);
-  std::fclose(f);
+  const std::string& path = file.path();
   try {
     for (const std::string& name : motiontrack::read_class_names(path))
       for (const char c : name)

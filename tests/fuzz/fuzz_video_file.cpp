@@ -15,11 +15,8 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const motiontrack::fuzz::ScratchFile file("motiontrack-fuzz-video", "");
-  std::FILE* f = std::fopen(file.path().c_str(), "wb");
-  if (!f)
+  if (!file.write(data, size))
     return 0;
-  std::fwrite(data, 1, size, f);
-  std::fclose(f);
   motiontrack::FfmpegVideoOptions o;
   o.uri = file.path();
   o.max_side = 1024; // keeps a hostile header's frame size within the fuzzer's memory

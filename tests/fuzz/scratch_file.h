@@ -5,6 +5,8 @@
 
 #include <unistd.h>
 
+#include <cstddef>
+#include <cstdint>
 #include <cstdio>
 #include <string>
 
@@ -18,6 +20,15 @@ public:
   ScratchFile(const ScratchFile&) = delete;
   ScratchFile& operator=(const ScratchFile&) = delete;
   const std::string& path() const { return path_; }
+  // The file's whole content replaced by these bytes; false when it cannot
+  // be written (the input is then skipped).
+  bool write(const uint8_t* data, size_t size) const {
+    std::FILE* f = std::fopen(path_.c_str(), "wb");
+    if (!f)
+      return false;
+    const bool written = std::fwrite(data, 1, size, f) == size;
+    return std::fclose(f) == 0 && written;
+  }
 
 private:
   std::string path_;
