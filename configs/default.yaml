@@ -71,6 +71,11 @@ detector:
   penalty_k: -1
   lr: -1
 
+object_detector:           # YOLOX-nano (models/yolox-nano/), for streams with auto_targets only
+  backend: auto            # auto (XNNPACK, else OpenCV DNN) | xnnpack | opencv
+  min_score: 0.3           # a detection's score (objectness × class) at least this
+  nms_iou: 0.45            # of two detections of one class overlapping more, the lower goes
+
 tracker:
   variant: full            # baseline | asr | md | md+asr | mp | md+mp | mp+asr | full
   # decouple / predict / adaptive_region: switch MD / MP / ASR one by one (override variant)
@@ -165,3 +170,14 @@ streams:
     # targets:             # initial targets (added on the first frame)
     #   - box: [x, y, w, h]
     #     label: person
+    # auto_targets:        # the section turns them on: the object detector starts tracks itself
+    #   enabled: true
+    #   classes: [person]  # names from models/yolox-nano/coco.names; the class is the label
+    #   every_frames: 5    # the detector's cadence (and at once after a track is lost)
+    #   min_score: 0.6     # an uncovered detection of at least this starts a track
+    #   not_seen_s: 0.6    # unconfirmed this long, while others of its class are seen: "not seen"
+    #   max_targets: 64    # within pipeline.max_targets_per_stream
+    #   min_size: 8        # px; smaller detections start nothing
+    #   zones: []          # polygons [[x, y], ...] where tracks may start (by the box's bottom
+    #                      # middle); empty: anywhere
+    #   exclude_zones: []  # polygons where they may not

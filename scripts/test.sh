@@ -20,7 +20,8 @@ ctest --test-dir "$build" --output-on-failure -j "$(nproc)"
 tsan="$build-tsan"
 cmake -S . -B "$tsan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMOTIONTRACK_BUILD_TESTS=ON \
   -DMOTIONTRACK_TSAN=ON
-cmake --build "$tsan" --target test_spsc_ring test_live_pipeline test_web_gateway
+cmake --build "$tsan" --target test_spsc_ring test_live_pipeline test_live_auto_targets \
+  test_web_gateway
 export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 exitcode=66"
 # NCC rather than NanoTrack: MotionTrack's own code on both sides of every
 # hand-over, and a run TSan's slowdown keeps short. Left out: the drop test
@@ -30,6 +31,7 @@ export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 exitcode=
 export MOTIONTRACK_TEST_DETECTOR=ncc
 "$tsan/tests/test_spsc_ring"
 "$tsan/tests/test_live_pipeline" --gtest_filter='-*LiveSourceDrops*:*LivePipelineOn*'
+"$tsan/tests/test_live_auto_targets"
 CYCLONEDDS_URI=${CYCLONEDDS_URI:-file://$PWD/configs/cyclonedds-loopback.xml} "$tsan/tests/test_web_gateway"
 echo "test.sh: ThreadSanitizer run clean"
 

@@ -29,6 +29,15 @@ using Section = YamlSection;
 
 constexpr double kBig = 1e9;
 
+// The object detector of the streams with automatic targets (its model
+// comes from the models folder, as NanoTrack's does).
+void read_object_detector(Section s, ObjectDetectorParams& o) {
+  s.get("backend", o.backend, {"auto", "xnnpack", "opencv"});
+  s.get("min_score", o.min_score, 0.01, 1);
+  s.get("nms_iou", o.nms_iou, 0.05, 1);
+  s.finish();
+}
+
 void read_detector(Section s, ServerConfig& c) {
   s.get("kind", c.detector_kind, {"auto", "nanotrack-v2", "nanotrack-v3", "ncc"});
   s.get("models", c.detector.model_dir);
@@ -188,6 +197,84 @@ void read_targets(Section& s, const SourceParams& source, bool synthetic,
   }
 }
 
+// A zone: a list of at least three [x, y] corners in frame pixels.
+Zone read_zone(const Section& parent, const YAML::Node& n, const std::string& key) {
+  constexpr size_t kMaxCorners = 64;
+  if (!n.IsSequence() || n.size() < 3 || n.size() > kMaxCorners)
+    parent.fail(n, key,
+                "expected a polygon, a list of 3 to " + std::to_string(kMaxCorners) +
+                    " [x, y] corners, found " + yaml_show(n));
+  Zone zone;
+  for (size_t i = 0; i < n.size(); ++i) {
+    const YAML::Node& c = n[i];
+    if (!c.IsSequence() || c.size() != 2)
+      parent.fail(c, key,
+                  "corner " + std::to_string(i + 1) + ": expected [x, y], found " + yaml_show(c));
+    double v[2];
+    for (int j = 0; j < 2; ++j) {
+      try {
+        v[j] = c[j].as<double>();
+      } catch (const YAML::Exception&) {
+        parent.fail(c[j], key, "expected a number, found " + yaml_show(c[j]));
+      }
+      if (!std::isfinite(v[j]) || std::abs(v[j]) > kMaxFrameSide)
+        parent.fail(c[j], key,
+                    yaml_show(c[j]) + " is not a number within ±" +
+                        std::to_string(int(kMaxFrameSide)) + " px");
+    }
+    zone.push_back({v[0], v[1]});
+  }
+  return zone;
+}
+
+std::vector<Zone> read_zones(Section& s, const std::string& key) {
+  constexpr size_t kMaxZones = 16;
+  std::vector<Zone> zones;
+  const YAML::Node list = s.child(key);
+  if (!list)
+    return zones;
+  if (!list.IsSequence() || list.size() > kMaxZones)
+    s.fail(list, key,
+           "expected a list of at most " + std::to_string(kMaxZones) +
+               " polygons (each a list of [x, y] corners), found " + yaml_show(list));
+  for (size_t i = 0; i < list.size(); ++i)
+    zones.push_back(read_zone(s, list[i], key + "[" + std::to_string(i) + "]"));
+  return zones;
+}
+
+// Automatic targets: the section's presence turns them on (enabled: false
+// keeps the section and turns them off).
+void read_auto_targets(Section s, AutoTargetConfig& at) {
+  if (!s.node())
+    return;
+  at.enabled = true;
+  s.get("enabled", at.enabled);
+  if (const YAML::Node classes = s.child("classes")) {
+    constexpr size_t kMaxClasses = 80;
+    if (!classes.IsSequence() || classes.size() == 0 || classes.size() > kMaxClasses)
+      s.fail(classes, "classes",
+             "expected a list of 1 to " + std::to_string(kMaxClasses) +
+                 " class names (e.g. [person, car]), found " + yaml_show(classes));
+    at.classes.clear();
+    for (const auto& c : classes) {
+      if (!c.IsScalar())
+        s.fail(c, "classes", "expected a class name, found " + yaml_show(c));
+      if (const std::string why = net::text_problem(c.Scalar(), net::kMaxLabelLength); !why.empty())
+        s.fail(c, "classes", why);
+      at.classes.push_back(c.Scalar());
+    }
+  }
+  s.get("every_frames", at.every_frames, 1, 10000);
+  auto& r = at.rules;
+  s.get("min_score", r.start_score, 0, 1);
+  s.get("not_seen_s", r.not_seen_s, 0.01, 3600);
+  s.get("max_targets", r.max_targets, 1, 10000);
+  s.get("min_size", r.min_side, 1, kMaxFrameSide);
+  r.start_zones = read_zones(s, "zones");
+  r.no_start_zones = read_zones(s, "exclude_zones");
+  s.finish();
+}
+
 StreamParams read_stream(Section s, const fs::path& base) {
   StreamParams p;
   p.id = read_stream_id(s);
@@ -216,6 +303,7 @@ StreamParams read_stream(Section s, const fs::path& base) {
   p.source.uri = uri_beside_config(p.source, base);
 
   read_reconnect(s.section("reconnect"), p.reconnect);
+  read_auto_targets(s.section("auto_targets"), p.auto_targets);
   bool track_scene_targets = synthetic && !s.child("targets");
   read_synthetic(s.section("synthetic"), p.source.synthetic, track_scene_targets);
   read_targets(s, p.source, synthetic, p.targets);
@@ -354,6 +442,7 @@ ServerConfig parse_config(const std::string& text, const std::string& name) {
   read_dds(top.section("dds"), c.dds);
   read_pipeline(top.section("pipeline"), c);
   read_detector(top.section("detector"), c);
+  read_object_detector(top.section("object_detector"), c.pipeline.object_detector);
   read_tracker_section(top.section("tracker"), c.tracker);
   read_streams(top, root, name, c);
   top.finish();
@@ -401,6 +490,8 @@ std::string resolve_detector(ServerConfig& c) {
                         ", which is not there");
   }
   c.detector.kind = parse_detector_kind(kind);
+  if (!models.empty())
+    c.pipeline.object_detector.model_dir = (fs::path(models) / "yolox-nano").string();
   if (kind == "ncc")
     return "detector: ncc (" + why + ")";
   c.detector.model_dir = (fs::path(models) / kind).string();

@@ -97,7 +97,8 @@ net::FrameData to_net(const FrameTracks& f) {
   d.height = uint32_t(f.frame_size.height);
   for (const auto& t : f.tracks)
     d.tracks.push_back(to_net(f.stream_id, f, t));
-  d.ended.assign(f.removed.begin(), f.removed.end());
+  for (const EndedTrack& e : f.ended)
+    d.ended.push_back(e.id);
   return d;
 }
 

@@ -13,9 +13,10 @@ void LogSink::on_frame(const FrameTracks& f) {
       spdlog::info("stream {}: track {}{} starts at {:.0f},{:.0f} {:.0f}x{:.0f} (frame {})",
                    f.stream_id, t.id, t.label.empty() ? "" : " (" + net::printable(t.label) + ")",
                    t.result.box.x, t.result.box.y, t.result.box.w, t.result.box.h, f.sequence);
-  for (const int id : f.removed) {
-    spdlog::info("stream {}: track {} ended (frame {})", f.stream_id, id, f.sequence);
-    known.erase(id);
+  for (const EndedTrack& e : f.ended) {
+    spdlog::info("stream {}: track {} ended: {} (frame {})", f.stream_id, e.id, e.reason,
+                 f.sequence);
+    known.erase(e.id);
   }
 }
 

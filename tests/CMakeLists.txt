@@ -45,8 +45,9 @@ add_dependencies(test_eval_cli motiontrack-eval)
 gtest_discover_tests(test_eval_cli DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "cli")
 
 # The live pipeline and the server's parts. test_spsc_ring and
-# test_live_pipeline are also built with ThreadSanitizer by scripts/test.sh.
-foreach(name test_spsc_ring test_live_pipeline)
+# test_live_pipeline and test_live_auto_targets are also built with ThreadSanitizer by
+# scripts/test.sh.
+foreach(name test_spsc_ring test_live_pipeline test_live_auto_targets)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE motiontrack_live GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

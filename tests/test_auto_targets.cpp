@@ -16,11 +16,24 @@ std::shared_ptr<Detector> ncc() {
   return Detector::create(p);
 }
 
-std::vector<ScoredBox> detections(const std::vector<Box>& boxes, float score = 0.9f) {
+std::vector<ScoredBox> detections(const std::vector<Box>& boxes, float score = 0.9f,
+                                  int class_id = 0) {
   std::vector<ScoredBox> out;
   for (const Box& b : boxes)
-    out.push_back({b, score});
+    out.push_back({b, score, class_id});
   return out;
+}
+
+// Frame f of a 25 fps stream.
+AutoTargetFrame at(const cv::Mat& img, int f) {
+  return {img, double(f), f / 25.0};
+}
+
+// Three rounds of five frames at 25 fps.
+AutoTargetParams three_rounds() {
+  AutoTargetParams p;
+  p.not_seen_s = 15 / 25.0;
+  return p;
 }
 
 // Rounds every 5 frames on the truth: every object gets one target, and
@@ -38,10 +51,11 @@ TEST(AutoTargets, EachObjectGetsOneTargetAndKeepsIt) {
     if (f % 5 != 0)
       continue;
     const AutoTargetRound round =
-        targets.apply(tracker, img, f, r.targets, detections(scene.truth(f)));
+        targets.apply(tracker, at(img, f), r.targets, detections(scene.truth(f)));
     if (f == 0) {
       EXPECT_EQ(round.started.size(), scene.truth(0).size());
-      first = round.started;
+      for (const StartedTarget& t : round.started)
+        first.push_back(t.id);
     } else {
       EXPECT_TRUE(round.started.empty()) << "frame " << f << ": a second target on an object";
       EXPECT_TRUE(round.ended.empty()) << "frame " << f;
@@ -57,7 +71,7 @@ TEST(AutoTargets, WeakAndTinyDetectionsStartNothing) {
   AutoTargets targets;
   const cv::Mat img = scene.frame(0);
   const FrameResult r = tracker.process(img, 0);
-  const auto round = targets.apply(tracker, img, 0, r.targets,
+  const auto round = targets.apply(tracker, at(img, 0), r.targets,
                                    {{scene.truth(0)[0], 0.4f}, {{300, 300, 5, 5}, 0.95f}});
   EXPECT_TRUE(round.started.empty());
   EXPECT_TRUE(tracker.target_ids().empty());
@@ -69,7 +83,7 @@ TEST(AutoTargets, ATargetNoDetectionConfirmsEndsNotSeen) {
   sp.pan_px = 0;
   const SyntheticScene scene(sp);
   StreamTracker tracker(TrackerParams::variant("full"), ncc());
-  AutoTargets targets;
+  AutoTargets targets(three_rounds());
   std::vector<std::pair<int, std::string>> ended;
   int started = 0;
   for (int f = 0; f < 30; ++f) {
@@ -81,9 +95,9 @@ TEST(AutoTargets, ATargetNoDetectionConfirmsEndsNotSeen) {
     std::vector<Box> seen = scene.truth(f);
     if (f >= 5)
       seen.erase(seen.begin());
-    const auto round = targets.apply(tracker, img, f, r.targets, detections(seen));
+    const auto round = targets.apply(tracker, at(img, f), r.targets, detections(seen));
     if (f == 0)
-      started = round.started.front();
+      started = round.started.front().id;
     ended.insert(ended.end(), round.ended.begin(), round.ended.end());
   }
   ASSERT_EQ(ended.size(), 1u);
@@ -106,6 +120,101 @@ TEST(AutoTargets, ATargetOutsideTheFrameEndsLeftTheFrame) {
   ASSERT_EQ(round.ended.size(), 1u);
   EXPECT_EQ(round.ended[0].second, "left the frame");
   EXPECT_TRUE(tracker.target_ids().empty());
+}
+
+TEST(AutoTargets, ZonesHoldTheirInsideAndEdges) {
+  const Zone square{{0, 0}, {10, 0}, {10, 10}, {0, 10}};
+  EXPECT_TRUE(zone_holds(square, {5, 5}));
+  EXPECT_TRUE(zone_holds(square, {10, 5})); // on an edge
+  EXPECT_TRUE(zone_holds(square, {0, 0}));  // a corner
+  EXPECT_FALSE(zone_holds(square, {10.5, 5}));
+  EXPECT_FALSE(zone_holds(square, {-1, -1}));
+  const Zone ell{{0, 0}, {10, 0}, {10, 4}, {4, 4}, {4, 10}, {0, 10}}; // not convex
+  EXPECT_TRUE(zone_holds(ell, {2, 8}));
+  EXPECT_FALSE(zone_holds(ell, {8, 8}));
+  EXPECT_FALSE(zone_holds(Zone{{0, 0}, {10, 10}}, {5, 5})); // two corners hold nothing
+}
+
+// A detection starts a track only where its feet (the middle of its box's
+// bottom edge) stand in a start zone and in no no-start zone.
+TEST(AutoTargets, TracksStartOnlyWhereTheZonesAllow) {
+  AutoTargetParams p;
+  p.start_zones = {{{0, 200}, {640, 200}, {640, 480}, {0, 480}}};    // the lower part of the frame
+  p.no_start_zones = {{{500, 0}, {640, 0}, {640, 480}, {500, 480}}}; // but not the right edge
+  EXPECT_TRUE(zones_allow(p, {100, 150, 40, 80}));                   // feet at 230
+  EXPECT_FALSE(zones_allow(p, {100, 50, 40, 80}));  // feet at 130: above the start zone
+  EXPECT_FALSE(zones_allow(p, {540, 150, 40, 80})); // in the no-start zone
+
+  const SyntheticScene scene(SyntheticSceneParams{});
+  StreamTracker tracker(TrackerParams::variant("full"), ncc());
+  AutoTargets targets(p);
+  const cv::Mat img = scene.frame(0);
+  const FrameResult r = tracker.process(img, 0);
+  const auto round = targets.apply(
+      tracker, at(img, 0), r.targets,
+      {{{100, 150, 40, 80}, 0.9f}, {{100, 50, 40, 80}, 0.9f}, {{540, 150, 40, 80}, 0.9f}});
+  ASSERT_EQ(round.started.size(), 1u);
+  EXPECT_EQ(tracker.target_ids().size(), 1u);
+}
+
+// The caller's last word (its budget of targets) is kept.
+TEST(AutoTargets, ACallerThatRefusesAStartIsObeyed) {
+  const SyntheticScene scene(SyntheticSceneParams{});
+  StreamTracker tracker(TrackerParams::variant("full"), ncc());
+  AutoTargets targets;
+  const cv::Mat img = scene.frame(0);
+  const FrameResult r = tracker.process(img, 0);
+  int asked = 0;
+  const auto round = targets.apply(tracker, at(img, 0), r.targets, detections(scene.truth(0)),
+                                   [&](const ScoredBox&) { return ++asked == 1; });
+  EXPECT_EQ(asked, int(scene.truth(0).size()));
+  EXPECT_EQ(round.started.size(), 1u);
+}
+
+// A target is confirmed only by its own class; rounds that see nothing of
+// its class do not count against it; a target somebody else gave is never
+// ended "not seen".
+TEST(AutoTargets, OnlyItsClassConfirmsATargetAndOnlyItsClassSeenEndsIt) {
+  SyntheticSceneParams sp;
+  sp.pan_px = 0;
+  const SyntheticScene scene(sp);
+  StreamTracker tracker(TrackerParams::variant("full"), ncc());
+  AutoTargets targets(three_rounds());
+  cv::Mat img = scene.frame(0);
+  FrameResult r = tracker.process(img, 0);
+  const std::vector<Box> truth = scene.truth(0);
+  ASSERT_GE(truth.size(), 3u);
+  // Object 0 starts as class 1; object 1 is given (a user's box).
+  auto round = targets.apply(tracker, at(img, 0), r.targets, {{truth[0], 0.9f, 1}});
+  ASSERT_EQ(round.started.size(), 1u);
+  const int cls1 = round.started[0].id;
+  EXPECT_EQ(targets.class_of(cls1), 1);
+  const int given = tracker.add_target(img, truth[1], 0);
+  EXPECT_EQ(targets.class_of(given), -1);
+  std::vector<std::pair<int, std::string>> ended;
+  for (int f = 1; f <= 35; ++f) {
+    img = scene.frame(f);
+    r = tracker.process(img, f);
+    if (f % 5 != 0)
+      continue;
+    // Up to frame 20 nothing of class 1 is seen at all (only a class-2
+    // detection on object 0): no round counts. From 25 on, class 1 is
+    // seen elsewhere (object 2), never on object 0: rounds 25, 30 and 35
+    // count, and it ends on the third.
+    std::vector<ScoredBox> seen{{scene.truth(f)[0], 0.9f, 2}};
+    if (f >= 25)
+      seen.push_back({scene.truth(f)[2], 0.9f, 1});
+    round = targets.apply(tracker, at(img, f), r.targets, seen);
+    for (const auto& e : round.ended) {
+      ended.push_back(e);
+      EXPECT_EQ(f, 35) << "ended '" << e.second << "' at frame " << f;
+    }
+  }
+  ASSERT_EQ(ended.size(), 1u);
+  EXPECT_EQ(ended[0].first, cls1);
+  EXPECT_EQ(ended[0].second, "not seen");
+  const std::vector<int> ids = tracker.target_ids();
+  EXPECT_NE(std::find(ids.begin(), ids.end(), given), ids.end()) << "a given target was ended";
 }
 
 } // namespace

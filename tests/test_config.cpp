@@ -69,6 +69,10 @@ TEST(Config, ShippedDefaultLoadsWithTheDocumentedValues) {
   EXPECT_EQ(c.dds.preview.max_height, PreviewConfig{}.max_height);
   EXPECT_EQ(c.dds.preview.quality, PreviewConfig{}.quality);
   EXPECT_DOUBLE_EQ(c.dds.preview.fps, PreviewConfig{}.fps);
+  EXPECT_EQ(c.pipeline.object_detector.backend, ObjectDetectorParams{}.backend);
+  EXPECT_FLOAT_EQ(c.pipeline.object_detector.min_score, ObjectDetectorParams{}.min_score);
+  EXPECT_FLOAT_EQ(c.pipeline.object_detector.nms_iou, ObjectDetectorParams{}.nms_iou);
+  EXPECT_FALSE(c.streams[0].auto_targets.enabled) << "the demo stream's targets are given";
 }
 
 // A stream entry with only id and uri gets what the shipped file shows for
@@ -160,6 +164,77 @@ TEST(Config, ReadsTheMaskMethodAndRefusesAnUnknownOne) {
   const std::string e =
       refusal("streams:\n  - id: s\n    uri: synthetic\n    mask_method: magic\n");
   EXPECT_NE(e.find("bad.yaml:4:18: streams[0].mask_method"), std::string::npos) << e;
+}
+
+TEST(Config, ReadsAutomaticTargetsWithTheirZones) {
+  const ServerConfig c =
+      parse_config("object_detector:\n  min_score: 0.4\n"
+                   "streams:\n"
+                   "  - id: door\n"
+                   "    uri: synthetic\n"
+                   "    auto_targets:\n"
+                   "      classes: [person, car]\n"
+                   "      every_frames: 3\n"
+                   "      min_score: 0.7\n"
+                   "      not_seen_s: 2.5\n"
+                   "      max_targets: 6\n"
+                   "      min_size: 12\n"
+                   "      zones: [[[0, 200], [640, 200], [640, 480]]]\n"
+                   "      exclude_zones: [[[0, 0], [10, 0], [10, 10], [0, 10]]]\n"
+                   "  - id: plain\n"
+                   "    uri: synthetic\n"
+                   "  - id: bare\n"
+                   "    uri: synthetic\n"
+                   "    auto_targets: {}\n",
+                   "a.yaml");
+  EXPECT_FLOAT_EQ(c.pipeline.object_detector.min_score, 0.4f);
+  const AutoTargetConfig& at = c.streams.at(0).auto_targets;
+  EXPECT_TRUE(at.enabled);
+  EXPECT_EQ(at.classes, (std::vector<std::string>{"person", "car"}));
+  EXPECT_EQ(at.every_frames, 3);
+  EXPECT_FLOAT_EQ(at.rules.start_score, 0.7f);
+  EXPECT_DOUBLE_EQ(at.rules.not_seen_s, 2.5);
+  EXPECT_EQ(at.rules.max_targets, 6);
+  EXPECT_DOUBLE_EQ(at.rules.min_side, 12);
+  ASSERT_EQ(at.rules.start_zones.size(), 1u);
+  EXPECT_EQ(at.rules.start_zones[0].size(), 3u);
+  EXPECT_EQ(at.rules.start_zones[0][2], cv::Point2d(640, 480));
+  EXPECT_EQ(at.rules.no_start_zones.at(0).size(), 4u);
+  EXPECT_FALSE(c.streams.at(1).auto_targets.enabled) << "off unless the section is there";
+  EXPECT_TRUE(c.streams.at(2).auto_targets.enabled) << "the section alone turns them on";
+  EXPECT_EQ(c.streams.at(2).auto_targets.classes, (std::vector<std::string>{"person"}));
+}
+
+TEST(Config, RefusesAutomaticTargetsThatCannotMeanAnything) {
+  const auto with = [](const std::string& section) {
+    return refusal("streams:\n  - id: s\n    uri: synthetic\n    auto_targets:\n" + section);
+  };
+  for (const auto& [section, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"      classes: []\n", "bad.yaml:5:16: streams[0].auto_targets.classes: expected a "
+                                   "list of 1 to 80 class names"},
+           {"      classes: person\n", "streams[0].auto_targets.classes: expected a list"},
+           {"      classes: [[a]]\n", "streams[0].auto_targets.classes: expected a class name"},
+           {"      every_frames: 0\n", "streams[0].auto_targets.every_frames: 0 is out of range"},
+           {"      min_score: 1.5\n", "streams[0].auto_targets.min_score: 1.5 is out of range"},
+           {"      not_seen_s: -1\n", "streams[0].auto_targets.not_seen_s: -1 is out of range"},
+           {"      zones: [[[0, 0], [1, 1]]]\n",
+            "streams[0].auto_targets.zones[0]: expected a polygon, a list of 3 to 64"},
+           {"      zones: [[[0, 0], [1, 1], [2]]]\n",
+            "streams[0].auto_targets.zones[0]: corner 3: expected [x, y]"},
+           {"      zones: [[[0, 0], [1, 1], [.nan, 2]]]\n",
+            "streams[0].auto_targets.zones[0]: '.nan' is not a number within"},
+           {"      exclude_zones: [[[0, 0], [1, 1], [1e9, 2]]]\n",
+            "streams[0].auto_targets.exclude_zones[0]: '1e9' is not a number within"},
+           {"      zones: {a: 1}\n",
+            "streams[0].auto_targets.zones: expected a list of at most 16"},
+           {"      colour: red\n", "streams[0].auto_targets.colour: unknown key"},
+       }) {
+    const std::string e = with(section);
+    EXPECT_NE(e.find(expected), std::string::npos) << section << " → " << e;
+  }
+  EXPECT_NE(refusal("object_detector:\n  backend: tpu\n" + std::string(kStream))
+                .find("object_detector.backend: 'tpu' is not one of"),
+            std::string::npos);
 }
 
 TEST(Config, RefusesOutOfRange) {

@@ -174,6 +174,18 @@ TEST(EvalCli, TheDetectorOnlyPeerAndAutomaticTargetsFollowTheCrowd) {
   const double first_frame = j["variants"]["full"]["summary"]["mota"].get<double>();
   const double started = read_json(auto_json)["variants"]["full"]["summary"]["mota"].get<double>();
   EXPECT_GT(started, first_frame + 0.2) << "first-frame targets " << first_frame;
+  // The server's path (the live pipeline's automatic targets) does as well
+  // as the evaluator's: the same rules, the real stages.
+  const fs::path live_json = motiontrack::test::scratch_dir() / "live.json";
+  ASSERT_EQ(run(clip.string() + " --variants full --mot --auto-targets --live --cadence 2 --json " +
+                live_json.string()),
+            0);
+  const auto live = read_json(live_json);
+  EXPECT_EQ(live["path"], "live");
+  EXPECT_GT(live["variants"]["full"]["summary"]["mota"].get<double>(), first_frame + 0.2);
+  EXPECT_GT(live["variants"]["full"]["summary"]["idf1"].get<double>(), 0.5);
+  EXPECT_NE(run(clip.string() + " --variants full --mot --live"), 0) << "--live --mot needs "
+                                                                        "--auto-targets";
 }
 
 TEST(EvalCli, BadArgumentsAreRefused) {

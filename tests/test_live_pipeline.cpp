@@ -320,8 +320,8 @@ TEST(LivePipeline, RuntimeTargetApiAddsRemovesAndRefuses) {
   ASSERT_FALSE(frames.empty());
   bool saw_removed = false;
   for (const auto& f : frames)
-    for (int id : f.removed)
-      saw_removed = saw_removed || id == 2;
+    for (const EndedTrack& e : f.ended)
+      saw_removed = saw_removed || (e.id == 2 && e.reason == "removed");
   EXPECT_TRUE(saw_removed) << "the removal is published with the frame it took effect on";
   EXPECT_EQ(p.status()[0].state, StreamState::Ended) << "stop() publishes the final state";
 }
@@ -714,9 +714,9 @@ TEST(LivePipeline, FaultsOfASinkAndOfTheDetectorAreContainedCountedAndReportedOn
   pipeline->start();
   ASSERT_TRUE(pipeline->wait_until_done(60));
   pipeline->stop();
-  const double ran_ns = double(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                   std::chrono::steady_clock::now() - began)
-                                   .count());
+  const double ran_ns = double(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - began)
+          .count());
 
   const auto frames = collected->frames("s");
   ASSERT_EQ(frames.size(), 30u) << "every frame reaches the sink after the broken one";

@@ -333,8 +333,9 @@ constexpr const char* kDetectorOnlyPeer = "bytetrack";
 // by ByteTrack's two rounds (the frames between coast on the filter).
 class OnePass {
 public:
-  OnePass(const Options& o, std::shared_ptr<mt::Detector> detector)
-      : o_(o), detector_(std::move(detector)) {}
+  OnePass(const Options& o, std::shared_ptr<mt::Detector> detector,
+          const mt::DetectorParams& detector_params)
+      : o_(o), detector_(std::move(detector)), detector_params_(detector_params) {}
 
   std::vector<ev::MotRecord> records(const ev::Sequence& seq, const std::string& v) {
     if (v == kDetectorOnlyPeer)
@@ -370,7 +371,20 @@ private:
   // tracker follows them on every frame.
   std::vector<ev::MotRecord> auto_target_records(const ev::Sequence& seq, const std::string& v) {
     mt::StreamTracker tracker(mt::TrackerParams::variant(v, o_.tracker), detector_);
-    mt::AutoTargets targets;
+    // Sequences carry no frame rate: a nominal 25 fps clock, and "not seen"
+    // after three rounds unconfirmed whatever the cadence.
+    constexpr double kNominalFps = 25;
+    mt::AutoTargetParams params;
+    params.not_seen_s = 3.0 * o_.cadence / kNominalFps;
+    if (o_.live) {
+      // The server's path: the folder at 25 fps, the same rules.
+      mt::AutoTargetConfig config;
+      config.every_frames = o_.cadence;
+      config.rules = params;
+      return ev::replay_live_mot(seq, mt::TrackerParams::variant(v, o_.tracker), detector_params_,
+                                 o_.workers, config);
+    }
+    mt::AutoTargets targets(params);
     std::vector<ev::MotRecord> out;
     for (size_t f = 0; f < seq.frames.size(); ++f) {
       const cv::Mat img = seq.load_frame(f);
@@ -378,7 +392,7 @@ private:
       for (const mt::TargetResult& t : r.targets)
         out.push_back({int(f) + 1, t.id, t.box, t.confidence, 0});
       if (f % size_t(o_.cadence) == 0)
-        targets.apply(tracker, img, double(f), r.targets, people(img));
+        targets.apply(tracker, {img, double(f), double(f) / kNominalFps}, r.targets, people(img));
       else
         targets.end_departed(tracker, img.size(), r.targets);
     }
@@ -417,6 +431,7 @@ private:
 
   const Options& o_;
   std::shared_ptr<mt::Detector> detector_;
+  mt::DetectorParams detector_params_; // the live path's (each worker makes its own)
   std::unique_ptr<mt::ObjectDetector> object_detector_;
 };
 
@@ -439,11 +454,12 @@ int score_mot_files(const Options& o) {
 // later) and scored as a multi-object tracker, each variant side by side.
 int score_mot(const Options& o, const std::vector<ev::Sequence>& seqs,
               const std::shared_ptr<mt::Detector>& detector,
-              const std::vector<std::string>& variants) {
+              const mt::DetectorParams& detector_params, const std::vector<std::string>& variants) {
   nlohmann::json out = {{"mode", "mot"}, {"parameters", parameters_json(o.tracker)}};
   out["cadence"] = o.cadence;
+  out["path"] = o.live ? "live" : "evaluator";
   std::map<std::string, MotScore> totals;
-  OnePass one_pass(o, detector);
+  OnePass one_pass(o, detector, detector_params);
   print_mot_header();
   for (const ev::Sequence& seq : seqs) {
     const std::vector<ev::MotRecord> truth = truth_records(seq);
@@ -470,6 +486,7 @@ int score_mot(const Options& o, const std::vector<ev::Sequence>& seqs,
 // DIR/gt/<sequence>.txt, so that TrackEval or py-motmetrics score them.
 int export_mot(const Options& o, const std::vector<ev::Sequence>& seqs,
                const std::shared_ptr<mt::Detector>& detector,
+               const mt::DetectorParams& detector_params,
                const std::vector<std::string>& variants) {
   namespace fs = std::filesystem;
   const auto write = [](const fs::path& file, const auto& each_line) {
@@ -483,7 +500,7 @@ int export_mot(const Options& o, const std::vector<ev::Sequence>& seqs,
       throw std::runtime_error("writing " + file.string() + " failed");
     spdlog::info("wrote {}", file.string());
   };
-  OnePass one_pass(o, detector);
+  OnePass one_pass(o, detector, detector_params);
   for (const ev::Sequence& seq : seqs) {
     write(fs::path(o.export_mot) / "gt" / (seq.name + ".txt"), [&](std::ofstream& f) {
       for (size_t i = 0; i < seq.frames.size(); ++i)
@@ -761,13 +778,17 @@ int run(const Options& o) {
   const DetectorChoice detector_choice = choose_detector(o);
   const auto variants = checked_variants(o);
   std::vector<ev::Sequence> seqs = load_sequences(o);
-  if (o.live)
+  const bool one_pass = o.mot || !o.export_mot.empty();
+  if (o.live && one_pass && !o.auto_targets)
+    throw std::runtime_error("--live with --mot or --export-mot runs --auto-targets (the "
+                             "first-frame targets' two paths are compared by --live alone)");
+  if (o.live && !one_pass)
     return run_live(o, seqs, detector_choice.params, variants);
   std::shared_ptr<mt::Detector> detector = mt::Detector::create(detector_choice.params);
   if (!o.export_mot.empty())
-    return export_mot(o, seqs, detector, variants);
+    return export_mot(o, seqs, detector, detector_choice.params, variants);
   if (o.mot)
-    return score_mot(o, seqs, detector, variants);
+    return score_mot(o, seqs, detector, detector_choice.params, variants);
   Scoreboard board(o, detector_choice, seqs.front().name);
   score_sequences(o, seqs, detector, variants, board);
   board.finish(variants, seqs.size());
@@ -857,7 +878,8 @@ int main(int argc, char** argv) {
   app.add_flag("--live", o.live,
                "run each sequence through the real LivePipeline and the evaluator's path "
                "(first-frame targets, no re-initialisation) and compare them; exit 3 when the "
-               "boxes differ");
+               "boxes differ. With --mot --auto-targets (or --export-mot): the product's "
+               "figures of the live path (the server's automatic targets)");
   app.add_option("--workers", o.workers, "--live: detection workers")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();

@@ -68,7 +68,8 @@ public:
   static std::unique_ptr<ObjectDetector> create(const ObjectDetectorParams& params);
   virtual ~ObjectDetector() = default;
 
-  std::vector<ObjectDetection> detect(const cv::Mat& bgr);
+  // Virtual for tests that decide what is found (a detector of their own).
+  virtual std::vector<ObjectDetection> detect(const cv::Mat& bgr);
   // "xnnpack" or "opencv".
   virtual std::string backend() const = 0;
   const std::vector<std::string>& class_names() const { return class_names_; }

@@ -1,5 +1,6 @@
 #include "pipeline/eval/replay.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <mutex>
@@ -50,15 +51,69 @@ private:
   std::vector<std::map<int, Box>> boxes_;
 };
 
-} // namespace
+// Every track of every frame, as MOTChallenge records.
+class CollectRecords final : public TrackSink {
+public:
+  void on_frame(const FrameTracks& f) override {
+    std::lock_guard lock(mu_);
+    for (const auto& rec : f.tracks)
+      records_.push_back({int(f.index) + 1, rec.id, rec.result.box, rec.result.confidence, 0});
+    frames_ = std::max(frames_, f.index + 1);
+  }
+  std::vector<MotRecord> take(int64_t& frames) {
+    std::lock_guard lock(mu_);
+    frames = frames_;
+    return std::move(records_);
+  }
 
-Replay replay_live(const Sequence& seq, const TrackerParams& tracker,
-                   const DetectorParams& detector, int workers) {
-  const std::vector<int> ids = first_targets(seq);
+private:
+  std::mutex mu_;
+  std::vector<MotRecord> records_;
+  int64_t frames_ = 0;
+};
+
+StreamParams folder_stream(const Sequence& seq) {
   StreamParams sp;
   sp.id = seq.name;
   sp.source.uri = std::filesystem::path(seq.frames.at(0)).parent_path().string();
   sp.source.kind = SourceKind::Folder;
+  return sp;
+}
+
+} // namespace
+
+std::vector<MotRecord> replay_live_mot(const Sequence& seq, const TrackerParams& tracker,
+                                       const DetectorParams& detector, int workers,
+                                       const AutoTargetConfig& auto_targets,
+                                       const ObjectDetectorParams& objects) {
+  StreamParams sp = folder_stream(seq);
+  sp.auto_targets = auto_targets;
+  sp.auto_targets.enabled = true;
+  LivePipelineParams lp;
+  lp.workers = workers;
+  lp.object_detector = objects;
+  lp.max_targets_per_stream = std::max(lp.max_targets_per_stream, auto_targets.rules.max_targets);
+  lp.max_targets = std::max(lp.max_targets, lp.max_targets_per_stream);
+  LivePipeline pipeline(lp, tracker, detector, {sp});
+  auto sink = std::make_shared<CollectRecords>();
+  pipeline.add_sink(sink);
+  pipeline.start();
+  if (!pipeline.wait_until_done(3600))
+    throw std::runtime_error("live replay of " + seq.name + " did not finish within an hour");
+  pipeline.stop();
+  int64_t frames = 0;
+  std::vector<MotRecord> out = sink->take(frames);
+  if (size_t(frames) != seq.frames.size())
+    throw std::runtime_error("live replay of " + seq.name + ": " + std::to_string(frames) +
+                             " frames published, " + std::to_string(seq.frames.size()) +
+                             " in the sequence");
+  return out;
+}
+
+Replay replay_live(const Sequence& seq, const TrackerParams& tracker,
+                   const DetectorParams& detector, int workers) {
+  const std::vector<int> ids = first_targets(seq);
+  StreamParams sp = folder_stream(seq);
   for (const int id : ids)
     sp.targets.push_back({*seq.truth.at(id)[0], "gt" + std::to_string(id)});
   LivePipelineParams lp;

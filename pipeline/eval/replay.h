@@ -15,6 +15,7 @@
 
 #include "pipeline/detect/detector.h"
 #include "pipeline/eval/sequence.h"
+#include "pipeline/live/live_types.h"
 #include "pipeline/track/stream_tracker.h"
 
 namespace motiontrack::eval {
@@ -31,6 +32,16 @@ Replay replay_live(const Sequence& seq, const TrackerParams& tracker,
                    const DetectorParams& detector, int workers);
 Replay replay_offline(const Sequence& seq, const TrackerParams& tracker,
                       std::shared_ptr<Detector> detector);
+
+// A sequence through the real LivePipeline with no given targets: the
+// stream's automatic targets (`auto_targets`, enabled) start and end them,
+// with the pipeline's object detector. Every published track on every
+// frame as MOTChallenge records (frame 1-based), a track's first frame
+// included; "the server's path" of the MOT figures.
+std::vector<MotRecord> replay_live_mot(const Sequence& seq, const TrackerParams& tracker,
+                                       const DetectorParams& detector, int workers,
+                                       const AutoTargetConfig& auto_targets,
+                                       const ObjectDetectorParams& objects = {});
 
 // The one-pass (no re-initialisation) scores of a replay: mean IoU over
 // every annotated target-frame (a target no longer tracked scores 0), and

@@ -1,12 +1,15 @@
 #include "pipeline/live/live_pipeline.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <mutex>
 #include <set>
 #include <stdexcept>
 
+#include "pipeline/common/data_paths.h"
 #include "pipeline/live/live_stream.h"
 #include "pipeline/live/stages/capture_handover.h"
 #include "pipeline/live/stages/detection_worker.h"
@@ -167,10 +170,66 @@ struct LivePipeline::Impl : live::PipelineContext {
     return {};
   }
 
+  // ---- automatic targets ----
+  // The object detector's classes, loaded once (a detector made and let go:
+  // the workers make their own), for checking and labelling the streams'
+  // classes; "" when loaded, else why it cannot be. Under list_mu.
+  std::string load_object_classes() {
+    if (!object_class_names.empty())
+      return {};
+    try {
+      const auto d = params.object_detector_factory
+                         ? params.object_detector_factory(params.object_detector)
+                         : ObjectDetector::create(params.object_detector);
+      object_class_names = d->class_names();
+    } catch (const std::exception& e) {
+      return std::string("the object detector cannot be loaded: ") + e.what();
+    }
+    if (object_class_names.empty())
+      return "the object detector has no classes";
+    return {};
+  }
+
+  // Why a stream's automatic targets cannot run ("" when they can): the
+  // detector must load and know every class asked for.
+  std::string auto_target_refusal(const StreamParams& sp) {
+    const AutoTargetConfig& at = sp.auto_targets;
+    if (!at.enabled)
+      return {};
+    const std::string where = "stream '" + sp.id + "': auto_targets: ";
+    if (const std::string why = load_object_classes(); !why.empty())
+      return where + why;
+    if (at.classes.empty())
+      return where + "classes: none given";
+    if (at.every_frames < 1)
+      return where + "every_frames: must be at least 1";
+    for (const std::string& c : at.classes)
+      if (std::find(object_class_names.begin(), object_class_names.end(), c) ==
+          object_class_names.end())
+        return where + "classes: '" + c.substr(0, 64) +
+               "' is not a class of the object detector (e.g. person, car, bicycle; the list: " +
+               "coco.names beside its model)";
+    return {};
+  }
+
+  // After auto_target_refusal said "".
+  void set_up_auto_targets(LiveStream& s) {
+    const AutoTargetConfig& at = s.params.auto_targets;
+    if (!at.enabled)
+      return;
+    s.auto_targets = std::make_unique<AutoTargets>(at.rules);
+    s.object_class_names = object_class_names;
+    for (const std::string& c : at.classes)
+      s.object_classes.push_back(
+          int(std::find(object_class_names.begin(), object_class_names.end(), c) -
+              object_class_names.begin()));
+  }
+
   std::shared_ptr<LiveStream> make_stream(const StreamParams& sp) {
     auto s =
         std::make_shared<LiveStream>(sp, next_index++, params, tracker_params, template_detector);
     s->target_count.store(int(sp.targets.size()));
+    set_up_auto_targets(*s);
     return s;
   }
 
@@ -228,6 +287,9 @@ LivePipeline::LivePipeline(const LivePipelineParams& params, const TrackerParams
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.params = params;
+  if (m.params.object_detector.model_dir.empty())
+    m.params.object_detector.model_dir =
+        (std::filesystem::path(resolve_models_dir()) / "yolox-nano").string();
   m.tracker_params = tracker;
   m.fail_stream = [&m](LiveStream& s, const std::string& why) { m.fail(s, why); };
   m.retire_stream = [&m](LiveStream& s) { m.retire(s); };
@@ -251,6 +313,9 @@ LivePipeline::LivePipeline(const LivePipelineParams& params, const TrackerParams
   for (const auto& sp : streams) {
     if (const std::string why = m.refusal_for(sp, list); !why.empty())
       throw std::invalid_argument(why);
+    if (const std::string why = m.auto_target_refusal(sp); !why.empty())
+      throw std::invalid_argument(why);
+    m.objects_wanted = m.objects_wanted || sp.auto_targets.enabled;
     total += int(sp.targets.size());
     list.push_back(m.make_stream(sp));
   }
@@ -452,6 +517,8 @@ std::string LivePipeline::add_stream(const StreamParams& params) {
       return "the server is stopping";
     const auto list = m.streams();
     if (std::string why = m.refusal_for(params, *list); !why.empty())
+      return why;
+    if (std::string why = m.auto_target_refusal(params); !why.empty())
       return why;
     const int n = int(params.targets.size());
     if (m.total_targets.fetch_add(n) + n > m.params.max_targets) {

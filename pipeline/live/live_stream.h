@@ -41,6 +41,11 @@ struct FramePacket {
   std::vector<int> ids;
   std::vector<SearchRequest> requests;
   std::vector<Detection> detections;
+  // Automatic targets: whether the object detector looks at this frame,
+  // and what of the stream's classes it found (the worker of the frame's
+  // object job writes it).
+  bool find_objects = false;
+  std::vector<ScoredBox> objects;
   std::atomic<int> pending{0}; // detection jobs not finished
   std::atomic<int> faulted{0}; // detection jobs that threw
   int64_t detect_start_ns = 0;
@@ -92,6 +97,13 @@ struct LiveStream {
   PacketPtr in_flight;
   std::map<int, std::string> labels;
   int faulty_frames = 0; // in a row: every detection of the frame threw
+  // Automatic targets (when params.auto_targets.enabled): the rules'
+  // state, the classes kept (ids of the object detector's), their names
+  // for labels, and a round asked for at once because a track was lost.
+  std::unique_ptr<AutoTargets> auto_targets;
+  std::vector<int> object_classes;
+  std::vector<std::string> object_class_names;
+  bool find_objects_next = false;
 
   // Progress, published with release by the stage that made it and read
   // with acquire by the stage that waits on it.
@@ -173,8 +185,13 @@ struct PipelineContext {
   struct Job {
     LiveStream* stream = nullptr; // nullptr: the worker exits
     FramePacket* packet = nullptr;
-    int slot = 0;
+    int slot = 0; // the target's detection slot, or kFindObjects
   };
+  static constexpr int kFindObjects = -1; // the frame's object detection
+  // The object detector's class names, once a stream with automatic targets
+  // has made the pipeline load it (under list_mu); empty before.
+  std::vector<std::string> object_class_names;
+  bool objects_wanted = false; // a configured stream has automatic targets (workers load early)
   moodycamel::BlockingConcurrentQueue<Job> jobs;          // prediction → workers
   moodycamel::ConcurrentQueue<LiveStream*> detected;      // workers → update (frame complete)
   SpscRing<std::unique_ptr<FrameTracks>> to_publish{256}; // update → publish (all streams)

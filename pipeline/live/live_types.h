@@ -14,9 +14,11 @@
 
 #include "pipeline/common/geometry.h"
 #include "pipeline/detect/detector.h"
+#include "pipeline/detect/object_detector.h"
 #include "pipeline/live/sources/frame_source.h"
 #include "pipeline/mask/mask_segmenter.h"
 #include "pipeline/motion/camera_motion.h"
+#include "pipeline/track/auto_targets.h"
 #include "pipeline/track/stream_tracker.h"
 
 namespace motiontrack {
@@ -38,6 +40,18 @@ struct InitialTarget {
   int id = 0; // 0: the next id; > 0: kept (a standby taking over keeps the primary's)
 };
 
+// Targets the object detector starts on a stream by itself: every
+// `every_frames` frames (and on the frame after a track is lost) the
+// detector looks at the whole frame; a detection of one of `classes` that
+// no track covers starts one, labelled with its class, where the zones
+// allow (pipeline/track/auto_targets.h has the rules).
+struct AutoTargetConfig {
+  bool enabled = false;
+  std::vector<std::string> classes{"person"}; // names of the object detector's classes
+  int every_frames = 5;
+  AutoTargetParams rules;
+};
+
 struct StreamParams {
   std::string id;
   SourceParams source;
@@ -48,6 +62,7 @@ struct StreamParams {
   // workers.
   bool masks = false;
   MaskMethod mask_method = MaskMethod::Colour;
+  AutoTargetConfig auto_targets;
   // The server's, not the pipeline's: this server is the stream's standby
   // (server/standby.h); it opens the camera only when the primary is lost.
   bool standby = false;
@@ -75,6 +90,14 @@ struct LivePipelineParams {
   // Makes each worker's and the template detector (empty: Detector::create).
   // A seam for tests that need a detector that fails on purpose.
   std::function<std::unique_ptr<Detector>(const DetectorParams&)> detector_factory;
+  // The object detector of the streams with automatic targets (one per
+  // worker, made when the first such stream needs it); model_dir "": the
+  // models folder's yolox-nano (MOTIONTRACK_MODELS, the repository's).
+  ObjectDetectorParams object_detector;
+  // Makes each worker's object detector (empty: ObjectDetector::create):
+  // the same seam, for tests that decide what is found.
+  std::function<std::unique_ptr<ObjectDetector>(const ObjectDetectorParams&)>
+      object_detector_factory;
 };
 
 enum class StreamState { Connecting, Live, Reconnecting, Ended, Failed };
@@ -101,6 +124,13 @@ struct TrackRecord {
   cv::Mat mask;        // CV_8U over mask_rect(result.box), 255 on the target; empty: none
 };
 
+// Why a track ended: "lost" (the tracker lost it), "removed" (a command),
+// "left the frame" or "not seen" (automatic targets).
+struct EndedTrack {
+  int id = 0;
+  std::string reason;
+};
+
 struct FrameTracks {
   std::string stream_id;
   int64_t sequence = 0;   // frame number within the source
@@ -111,8 +141,8 @@ struct FrameTracks {
   cv::Size frame_size;
   MotionEstimate motion;
   std::vector<TrackRecord> tracks;
-  std::vector<int> removed; // ids that ended with this frame (lost or removed)
-  cv::Mat frame;            // the frame itself (shared, not copied), for previews and overlays
+  std::vector<EndedTrack> ended; // the tracks that ended with this frame, and why
+  cv::Mat frame;                 // the frame itself (shared, not copied), for previews and overlays
 };
 
 // Receives every processed frame's tracks, in order per stream, on the

@@ -19,71 +19,163 @@ double outside_share(const Box& b, const cv::Size& frame) {
   return 1 - inside / b.area();
 }
 
+// Rounds' clocks are sums of frame intervals: a target unconfirmed for
+// exactly not_seen_s must not survive on the last bit of a double.
+constexpr double kClockSlack = 1e-9;
+
 } // namespace
+
+bool zone_holds(const Zone& zone, const cv::Point2d& p) {
+  if (zone.size() < 3)
+    return false;
+  // Even-odd crossings of a ray to the right, and the edges themselves.
+  bool inside = false;
+  for (size_t i = 0, j = zone.size() - 1; i < zone.size(); j = i++) {
+    const cv::Point2d& a = zone[i];
+    const cv::Point2d& b = zone[j];
+    const double cross = (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+    const bool on_segment =
+        std::abs(cross) <= 1e-9 * (1 + std::abs(b.x - a.x) + std::abs(b.y - a.y)) &&
+        p.x >= std::min(a.x, b.x) && p.x <= std::max(a.x, b.x) && p.y >= std::min(a.y, b.y) &&
+        p.y <= std::max(a.y, b.y);
+    if (on_segment)
+      return true;
+    if ((a.y > p.y) != (b.y > p.y) && p.x < a.x + (b.x - a.x) * (p.y - a.y) / (b.y - a.y))
+      inside = !inside;
+  }
+  return inside;
+}
+
+bool zones_allow(const AutoTargetParams& params, const Box& box) {
+  const cv::Point2d foot{box.cx(), box.y + box.h};
+  const auto holds = [&](const Zone& z) { return zone_holds(z, foot); };
+  if (!params.start_zones.empty() &&
+      std::none_of(params.start_zones.begin(), params.start_zones.end(), holds))
+    return false;
+  return std::none_of(params.no_start_zones.begin(), params.no_start_zones.end(), holds);
+}
+
+int AutoTargets::class_of(int id) const {
+  const auto it = followed_.find(id);
+  return it == followed_.end() ? -1 : it->second.class_id;
+}
 
 AutoTargetRound AutoTargets::end_departed(StreamTracker& tracker, const cv::Size& frame,
                                           const std::vector<TargetResult>& results) {
   AutoTargetRound round;
   for (const TargetResult& t : results)
     if (outside_share(t.box, frame) >= params_.outside_share && tracker.remove_target(t.id)) {
-      unconfirmed_.erase(t.id);
+      followed_.erase(t.id);
       round.ended.emplace_back(t.id, "left the frame");
     }
   return round;
 }
 
-AutoTargetRound AutoTargets::apply(StreamTracker& tracker, const cv::Mat& bgr, double time,
+AutoTargetRound AutoTargets::apply(StreamTracker& tracker, const AutoTargetFrame& frame,
                                    const std::vector<TargetResult>& results,
-                                   const std::vector<ScoredBox>& detections) {
-  AutoTargetRound round = end_departed(tracker, bgr.size(), results);
+                                   const std::vector<ScoredBox>& detections,
+                                   const MayStart& may_start) {
+  AutoTargetRound round = end_departed(tracker, frame.bgr.size(), results);
   std::vector<const TargetResult*> live;
   for (const TargetResult& t : results)
     if (std::none_of(round.ended.begin(), round.ended.end(),
                      [&](const auto& e) { return e.first == t.id; }))
       live.push_back(&t);
-  // Targets against detections: the pairs of least total 1 − IoU among
-  // those that overlap enough.
+  std::vector<bool> covered(detections.size(), false);
+  confirm_or_end(tracker, frame.seconds, live, detections, covered, round);
+  start_uncovered(tracker, frame, live, detections, covered, may_start, round);
+  forget_gone(tracker);
+  return round;
+}
+
+// Targets against detections: the pairs of least total 1 − IoU among those
+// of one class that overlap enough. A target given by someone else (a
+// config, a command) covers detections but is never ended for want of
+// one: the detector may not know what it is.
+void AutoTargets::confirm_or_end(StreamTracker& tracker, double seconds,
+                                 const std::vector<const TargetResult*>& live,
+                                 const std::vector<ScoredBox>& detections,
+                                 std::vector<bool>& covered, AutoTargetRound& round) {
   const int rows = int(live.size()), cols = int(detections.size());
   std::vector<double> cost(size_t(rows) * size_t(cols), std::numeric_limits<double>::infinity());
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c)
-      if (const double o = iou(live[size_t(r)]->box, detections[size_t(c)].box);
-          o >= params_.cover_iou)
+  for (int r = 0; r < rows; ++r) {
+    const int cls = class_of(live[size_t(r)]->id);
+    for (int c = 0; c < cols; ++c) {
+      const ScoredBox& d = detections[size_t(c)];
+      if (cls >= 0 && d.class_id != cls)
+        continue;
+      if (const double o = iou(live[size_t(r)]->box, d.box); o >= params_.cover_iou)
         cost[size_t(r) * size_t(cols) + size_t(c)] = 1 - o;
+    }
+  }
   const std::vector<int> column = min_cost_assignment(cost, rows, cols);
-  std::vector<bool> covered(detections.size(), false);
   for (int r = 0; r < rows; ++r) {
     const int id = live[size_t(r)]->id;
-    if (column[size_t(r)] >= 0) {
+    if (column[size_t(r)] >= 0)
       covered[size_t(column[size_t(r)])] = true;
-      unconfirmed_[id] = 0;
-    } else if (++unconfirmed_[id] >= params_.unconfirmed_rounds && tracker.remove_target(id)) {
-      unconfirmed_.erase(id);
+    const auto it = followed_.find(id);
+    if (it == followed_.end())
+      continue;
+    Followed& f = it->second;
+    const double since_last = seconds - f.last_round_s;
+    f.last_round_s = seconds;
+    if (column[size_t(r)] >= 0) {
+      f.unseen_s = 0;
+      continue;
+    }
+    // A round that saw nothing of the class says nothing about this one
+    // (the light went, the detector missed the whole frame).
+    const bool class_seen = std::any_of(detections.begin(), detections.end(),
+                                        [&](const auto& d) { return d.class_id == f.class_id; });
+    if (class_seen)
+      f.unseen_s += since_last;
+    if (f.unseen_s + kClockSlack >= params_.not_seen_s && tracker.remove_target(id)) {
+      followed_.erase(it);
       round.ended.emplace_back(id, "not seen");
     }
   }
-  // A detection that overlaps any target at all, matched or not, starts
-  // nothing: two targets on one object are worse than one missed.
+}
+
+// A detection that overlaps any target at all, matched or not, starts
+// nothing: two targets on one object are worse than one missed.
+void AutoTargets::start_uncovered(StreamTracker& tracker, const AutoTargetFrame& frame,
+                                  const std::vector<const TargetResult*>& live,
+                                  const std::vector<ScoredBox>& detections,
+                                  const std::vector<bool>& covered, const MayStart& may_start,
+                                  AutoTargetRound& round) {
+  std::vector<Box> taken;
+  for (const TargetResult* t : live)
+    taken.push_back(t->box);
   for (size_t c = 0; c < detections.size(); ++c) {
     const ScoredBox& d = detections[c];
     if (covered[c] || d.score < params_.start_score || d.box.w < params_.min_side ||
-        d.box.h < params_.min_side || int(tracker.target_ids().size()) >= params_.max_targets)
+        d.box.h < params_.min_side || int(tracker.target_ids().size()) >= params_.max_targets ||
+        !zones_allow(params_, d.box))
       continue;
-    const bool overlaps = std::any_of(live.begin(), live.end(), [&](const TargetResult* t) {
-      return iou(t->box, d.box) >= params_.cover_iou;
+    const bool overlaps = std::any_of(taken.begin(), taken.end(), [&](const Box& b) {
+      return iou(b, d.box) >= params_.cover_iou;
     });
-    if (overlaps)
+    if (overlaps || (may_start && !may_start(d)))
       continue;
-    const int id = tracker.add_target(bgr, d.box, time);
-    unconfirmed_[id] = 0;
-    round.started.push_back(id);
+    int id = 0;
+    try {
+      id = tracker.add_target(frame.bgr, d.box, frame.time);
+    } catch (const std::exception& e) {
+      round.failed.push_back(e.what());
+      continue;
+    }
+    followed_[id] = Followed{d.class_id, frame.seconds, 0};
+    round.started.push_back({id, d.box, d.class_id, d.score});
   }
-  // Targets the tracker dropped by itself (lost) are forgotten here too.
+}
+
+// Targets the tracker dropped by itself (lost) or that were removed are
+// forgotten here too.
+void AutoTargets::forget_gone(const StreamTracker& tracker) {
   const std::vector<int> ids = tracker.target_ids();
-  for (auto it = unconfirmed_.begin(); it != unconfirmed_.end();)
-    it = std::find(ids.begin(), ids.end(), it->first) == ids.end() ? unconfirmed_.erase(it)
+  for (auto it = followed_.begin(); it != followed_.end();)
+    it = std::find(ids.begin(), ids.end(), it->first) == ids.end() ? followed_.erase(it)
                                                                    : std::next(it);
-  return round;
 }
 
 } // namespace motiontrack

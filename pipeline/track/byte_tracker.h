@@ -20,6 +20,7 @@ namespace motiontrack {
 struct ScoredBox {
   Box box;
   float score = 0;
+  int class_id = 0; // the detector's class (ByteTracker does not look at it)
 };
 
 struct ByteTrackParams {

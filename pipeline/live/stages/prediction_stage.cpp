@@ -25,20 +25,28 @@ bool PredictionStage::process(LiveStream& s) {
     p->requests.push_back(std::move(req));
   }
   p->detections.resize(p->ids.size());
+  const AutoTargetConfig& at = s.params.auto_targets;
+  p->find_objects = at.enabled && (p->index % at.every_frames == 0 || s.find_objects_next);
+  s.find_objects_next = false;
   s.stage_time[int(Stage::Prediction)].record_ns(elapsed_since(t0));
   const int n = int(p->ids.size());
-  p->pending.store(n, std::memory_order_relaxed);
+  const int jobs = n + (p->find_objects ? 1 : 0);
+  p->pending.store(jobs, std::memory_order_relaxed);
   p->detect_start_ns = steady_now_ns();
   FramePacket* raw = p.get();
   s.in_flight = std::move(p);
   s.busy.store(true, std::memory_order_relaxed); // only this thread reads it as false→true
-  if (n == 0) {
+  if (jobs == 0) {
     ctx_.detected.enqueue(&s);
     ctx_.update_bell.ring();
-  } else {
-    for (int i = 0; i < n; ++i)
-      ctx_.jobs.enqueue(PipelineContext::Job{&s, raw, i});
+    return true;
   }
+  // The whole frame's detection first: it is the longest, and the targets'
+  // jobs go to the other workers meanwhile.
+  if (raw->find_objects)
+    ctx_.jobs.enqueue(PipelineContext::Job{&s, raw, PipelineContext::kFindObjects});
+  for (int i = 0; i < n; ++i)
+    ctx_.jobs.enqueue(PipelineContext::Job{&s, raw, i});
   return true;
 }
 

@@ -1,7 +1,9 @@
 // The prediction stage: the tracker's begin_frame with the homography
 // stage's estimate, and plan_frame (every target's Kalman prediction,
 // adaptive region and request, the other targets' predictions shared);
-// then one detection job per target for the worker pool.
+// then one detection job per target for the worker pool, and on a stream
+// with automatic targets, on its cadence (or after a track was lost), one
+// job for the object detector on the whole frame.
 //
 // Reads: the `fitted` ring; writes: the packet's ids and requests, the
 // stream's tracker and in_flight; sets `busy` until the update stage has

@@ -8,7 +8,7 @@
 
 namespace motiontrack::live {
 
-void UpdateStage::apply_commands(LiveStream& s, FramePacket& p, std::vector<int>& removed,
+void UpdateStage::apply_commands(LiveStream& s, FramePacket& p, std::vector<EndedTrack>& ended,
                                  std::vector<TrackRecord>& added, std::vector<Answer>& answers) {
   StreamTracker& tr = *s.tracker;
   // A target that cannot start (its box, or a template the detector could
@@ -68,7 +68,7 @@ void UpdateStage::apply_commands(LiveStream& s, FramePacket& p, std::vector<int>
       answers.push_back({std::move(c), id != 0, id, id != 0 ? std::string() : template_error});
     } else if (tr.remove_target(c.id)) {
       s.labels.erase(c.id);
-      removed.push_back(c.id);
+      ended.push_back({c.id, "removed"});
       give_back_places(s.target_count, ctx_.total_targets);
       const int id = c.id;
       answers.push_back({std::move(c), true, id, {}});
@@ -107,12 +107,15 @@ void UpdateStage::update(LiveStream& s) {
   // The tracker's lifecycle: tracks lost on this frame are gone now.
   for (const int id : tr.end_frame()) {
     s.labels.erase(id);
-    out->removed.push_back(id);
+    out->ended.push_back({id, "lost"});
     give_back_places(s.target_count, ctx_.total_targets);
+    s.find_objects_next = true; // automatic targets: look again at once
   }
   std::vector<TrackRecord> added;
   std::vector<Answer> answers;
-  apply_commands(s, *p, out->removed, added, answers);
+  apply_commands(s, *p, out->ended, added, answers);
+  if (s.auto_targets)
+    run_auto_targets(s, *p, *out, added);
   // What flow(k+2) keeps out of its background: every target as it now stands.
   s.motion.record(p->index, tr.target_boxes());
   for (auto& rec : added)
@@ -124,7 +127,8 @@ void UpdateStage::update(LiveStream& s) {
     std::lock_guard lock(s.status_mu);
     s.last_tracks.clear();
     for (const auto& rec : out->tracks)
-      if (std::find(out->removed.begin(), out->removed.end(), rec.id) == out->removed.end())
+      if (std::none_of(out->ended.begin(), out->ended.end(),
+                       [&](const EndedTrack& e) { return e.id == rec.id; }))
         s.last_tracks.push_back(rec);
   }
   for (Answer& a : answers)
@@ -144,6 +148,58 @@ void UpdateStage::update(LiveStream& s) {
   s.busy.store(false, std::memory_order_release);
   ctx_.flow_bell.ring();
   ctx_.predict_bell.ring();
+}
+
+void UpdateStage::run_auto_targets(LiveStream& s, const FramePacket& p, FrameTracks& out,
+                                   std::vector<TrackRecord>& added) {
+  StreamTracker& tr = *s.tracker;
+  // The tracks as they stand after this frame's commands: not the ones
+  // that ended, and those added now.
+  std::vector<TargetResult> results;
+  for (const TrackRecord& rec : out.tracks)
+    if (std::none_of(out.ended.begin(), out.ended.end(),
+                     [&](const EndedTrack& e) { return e.id == rec.id; }))
+      results.push_back(rec.result);
+  for (const TrackRecord& rec : added)
+    results.push_back(rec.result);
+  // Each start takes a place of the stream's and the server's budget.
+  const auto may_start = [&](const ScoredBox&) {
+    TargetPlaces::Full full{};
+    auto places = TargetPlaces::claim(s.target_count, ctx_.params.max_targets_per_stream,
+                                      ctx_.total_targets, ctx_.params.max_targets, 1, full);
+    if (places)
+      places->keep();
+    return places.has_value();
+  };
+  const AutoTargetRound round =
+      p.find_objects ? s.auto_targets->apply(tr, {p.frame.bgr, p.time, p.frame.media_s}, results,
+                                             p.objects, may_start)
+                     : s.auto_targets->end_departed(tr, p.frame.bgr.size(), results);
+  for (const std::string& why : round.failed) {
+    give_back_places(s.target_count, ctx_.total_targets);
+    ctx_.faults.record("detector template", why);
+  }
+  for (const auto& [id, reason] : round.ended) {
+    s.labels.erase(id);
+    out.ended.push_back({id, reason});
+    give_back_places(s.target_count, ctx_.total_targets);
+    // A track added on this frame that ends on it too is not listed.
+    added.erase(std::remove_if(added.begin(), added.end(),
+                               [id = id](const TrackRecord& r) { return r.id == id; }),
+                added.end());
+  }
+  for (const StartedTarget& t : round.started) {
+    const auto& names = s.object_class_names;
+    TrackRecord rec;
+    rec.id = t.id;
+    rec.label = t.class_id >= 0 && size_t(t.class_id) < names.size() ? names[size_t(t.class_id)]
+                                                                     : std::string();
+    s.labels[t.id] = rec.label;
+    rec.result.id = t.id;
+    rec.result.box = rec.result.predicted = t.box;
+    rec.result.confidence = 1;
+    added.push_back(rec);
+  }
 }
 
 void UpdateStage::count_faulty_frame(LiveStream& s, const FramePacket& p) {

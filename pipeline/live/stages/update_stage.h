@@ -1,9 +1,10 @@
 // The update stage: finishes a stream's frame once every detection is in.
 // The tracker's finish() per target (Kalman update or coasting), its
 // end_frame() (slice hand-over, lost tracks removed), then the runtime
-// API's commands (adds start on this frame, removals), the boxes the flow
-// of frame k+2 will exclude, and the frame's FrameTracks to the publish
-// stage.
+// API's commands (adds start on this frame, removals), the automatic
+// targets' round (tracks started by the object detector's finds, tracks
+// ended "left the frame" or "not seen"), the boxes the flow of frame k+2
+// will exclude, and the frame's FrameTracks to the publish stage.
 //
 // Reads: the `detected` queue, the stream's in_flight packet and commands;
 // writes: the tracker, labels, counters, StreamMotion::record(k), and
@@ -31,8 +32,13 @@ private:
     std::string error;
   };
   void update(LiveStream& s);
-  void apply_commands(LiveStream& s, FramePacket& p, std::vector<int>& removed,
+  void apply_commands(LiveStream& s, FramePacket& p, std::vector<EndedTrack>& ended,
                       std::vector<TrackRecord>& added, std::vector<Answer>& answers);
+  // The automatic targets' round on this frame (a stream with them only):
+  // on a frame the object detector looked at, starts and confirmations;
+  // on every frame, the tracks that left it end.
+  void run_auto_targets(LiveStream& s, const FramePacket& p, FrameTracks& out,
+                        std::vector<TrackRecord>& added);
   // A frame whose every detection threw adds to the stream's run of such
   // frames; at fail_after_faulty_frames the stream is failed alone.
   void count_faulty_frame(LiveStream& s, const FramePacket& p);
