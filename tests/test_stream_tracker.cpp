@@ -57,6 +57,26 @@ TEST(StreamTracker, CameraMotionIsSharedAndReported) {
   EXPECT_GE(applied, 15); // a textured scene: decoupling applies on most frames
 }
 
+// A second measurement (an object detector's box) pulls the target's
+// output towards it, and is refused for an unknown id or an empty box.
+TEST(StreamTracker, ACorrectionPullsTheTargetTowardsTheOtherDetectorsBox) {
+  const SyntheticScene scene(SyntheticSceneParams{});
+  StreamTracker tracker(TrackerParams::variant("full"), ncc());
+  cv::Mat img = scene.frame(0);
+  tracker.process(img, 0);
+  const int id = tracker.add_target(img, scene.truth(0)[0], 0);
+  tracker.process(scene.frame(1), 1);
+  const Box before = tracker.target_boxes().at(0);
+  Box other = before;
+  other.x += 20;
+  ASSERT_TRUE(tracker.correct_target(id, other));
+  const Box after = tracker.target_boxes().at(0);
+  EXPECT_GT(after.x, before.x + 1) << "the correction moved nothing";
+  EXPECT_LT(after.x, other.x) << "one measurement does not replace the filter's state";
+  EXPECT_FALSE(tracker.correct_target(id + 1, other));
+  EXPECT_FALSE(tracker.correct_target(id, Box{10, 10, 0, 5}));
+}
+
 TEST(StreamTracker, IdsAreNeverReused) {
   SyntheticSceneParams sp;
   const SyntheticScene scene(sp);

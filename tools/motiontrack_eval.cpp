@@ -64,6 +64,7 @@ struct Options {
   bool mot = false;
   int cadence = 1; // the object detector runs every this many frames
   bool auto_targets = false;
+  bool no_correction = false; // --auto-targets: confirming detections do not correct the tracks
   std::vector<std::string> score_mot; // ground truth, output
   int synthetic_targets = 3, synthetic_frames = 150;
   mt::TrackerParams tracker;
@@ -376,6 +377,7 @@ private:
     constexpr double kNominalFps = 25;
     mt::AutoTargetParams params;
     params.not_seen_s = 3.0 * o_.cadence / kNominalFps;
+    params.correct = !o_.no_correction;
     if (o_.live) {
       // The server's path: the folder at 25 fps, the same rules.
       mt::AutoTargetConfig config;
@@ -852,6 +854,9 @@ int main(int argc, char** argv) {
   app.add_flag("--auto-targets", o.auto_targets,
                "--mot, --export-mot: MotionTrack's variants start from no targets; the object "
                "detector's people start, confirm and end them every --cadence frames");
+  app.add_flag("--no-correction", o.no_correction,
+               "--auto-targets: a confirming detection does not correct the track it covers "
+               "(the ablation of that step)");
   app.add_option("--cadence", o.cadence,
                  "--mot, --export-mot: the detector-only peer (--variants bytetrack) runs the "
                  "object detector every this many frames")

@@ -32,6 +32,9 @@ struct AutoTargetParams {
   double outside_share = 0.5; // "left the frame" once this share of its box is outside
   double min_side = 8;        // detections smaller than this (px) start nothing
   int max_targets = 64;       // no more are started beyond this many
+  // A confirming detection is also a measurement of the target it covers
+  // (StreamTracker::correct_target): the tracker's box drifts less.
+  bool correct = true;
   // Where a detection stands is the middle of its box's bottom edge (a
   // person's feet, a car's road contact), so that a zone drawn on the
   // ground means what it shows. Empty start_zones: anywhere in the frame.

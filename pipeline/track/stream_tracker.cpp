@@ -113,6 +113,23 @@ bool StreamTracker::remove_target(int id) {
   return targets_.erase(id) > 0;
 }
 
+bool StreamTracker::correct_target(int id, const Box& box) {
+  const auto it = targets_.find(id);
+  if (it == targets_.end() || !box.valid())
+    return false;
+  Target& t = it->second;
+  const Box measured = to_reference(box);
+  if (!finite(measured))
+    return false;
+  t.kf.update(measured);
+  const Box out = to_frame(t.kf.box());
+  if (!finite(out))
+    return false;
+  t.last_ref = t.kf.box();
+  t.last_frame_box = out;
+  return true;
+}
+
 std::vector<int> StreamTracker::target_ids() const {
   std::vector<int> ids;
   for (const auto& [id, t] : targets_)

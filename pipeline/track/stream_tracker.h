@@ -207,6 +207,12 @@ public:
   // be in use; later ids continue after it.
   int add_target(const cv::Mat& bgr, const Box& box, double time, int id = 0);
   bool remove_target(int id);
+  // A second measurement of a target on the frame last finished (`box`, in
+  // its pixels): another detector's box (an object detector's, which
+  // confirmed the target) updates its filter and becomes its last output,
+  // so that the next frame's search starts from both. False when the id is
+  // unknown or the box does not map to the reference.
+  bool correct_target(int id, const Box& box);
   std::vector<int> target_ids() const;
   // Every target's last output in the frame last processed: what the next
   // frames' backgrounds exclude (StreamMotion::record).
