@@ -178,6 +178,7 @@ streams:
     #   not_seen_s: 0.6    # unconfirmed this long, while others of its class are seen: "not seen"
     #   max_targets: 64    # within pipeline.max_targets_per_stream
     #   min_size: 8        # px; smaller detections start nothing
+    #   reacquire_s: 0     # > 0: an ended track may be found again by its appearance this long
     #   zones: []          # polygons [[x, y], ...] where tracks may start (by the box's bottom
     #                      # middle); empty: anywhere
     #   exclude_zones: []  # polygons where they may not

@@ -270,6 +270,7 @@ void read_auto_targets(Section s, AutoTargetConfig& at) {
   s.get("not_seen_s", r.not_seen_s, 0.01, 3600);
   s.get("max_targets", r.max_targets, 1, 10000);
   s.get("min_size", r.min_side, 1, kMaxFrameSide);
+  s.get("reacquire_s", r.reacquire_s, 0, 60);
   r.start_zones = read_zones(s, "zones");
   r.no_start_zones = read_zones(s, "exclude_zones");
   s.finish();

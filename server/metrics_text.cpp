@@ -91,7 +91,7 @@ std::string prometheus_text(const std::vector<StreamMetrics>& streams, int worke
 
   header(o, "motiontrack_stage_seconds", "summary",
          "Time a frame spends in each stage (detection: from the first job queued to the "
-         "last target done).");
+         "last target done; objects: one run of the object detector, within detection).");
   for (const auto& m : streams)
     for (int i = 0; i < kStageCount; ++i)
       summary(o, "motiontrack_stage_seconds",

@@ -116,7 +116,7 @@ TEST(AutoTargets, ATargetOutsideTheFrameEndsLeftTheFrame) {
   TargetResult outside;
   outside.id = id;
   outside.box = {630, 100, 40, 40}; // three quarters beyond the right edge
-  const auto round = targets.end_departed(tracker, img.size(), {outside});
+  const auto round = targets.end_departed(tracker, at(img, 0), {outside});
   ASSERT_EQ(round.ended.size(), 1u);
   EXPECT_EQ(round.ended[0].second, "left the frame");
   EXPECT_TRUE(tracker.target_ids().empty());
@@ -215,6 +215,59 @@ TEST(AutoTargets, OnlyItsClassConfirmsATargetAndOnlyItsClassSeenEndsIt) {
   EXPECT_EQ(ended[0].second, "not seen");
   const std::vector<int> ids = tracker.target_ids();
   EXPECT_NE(std::find(ids.begin(), ids.end(), given), ids.end()) << "a given target was ended";
+}
+
+// With reacquire_s, a track that ended "not seen" and is detected again
+// soon after, where it was, starts again under its old id; without it, a
+// new id.
+TEST(AutoTargets, ATrackFoundAgainByItsAppearanceKeepsItsId) {
+  SyntheticSceneParams sp;
+  sp.pan_px = 0;
+  sp.shake_px = 0;
+  sp.target_speed = 1;
+  const SyntheticScene scene(sp);
+  for (const double reacquire_s : {0.0, 2.0}) {
+    AutoTargetParams p = three_rounds();
+    p.reacquire_s = reacquire_s;
+    StreamTracker tracker(TrackerParams::variant("full"), ncc());
+    AutoTargets targets(p);
+    int first = 0, again = 0;
+    bool ended = false, found_again = false;
+    for (int f = 0; f <= 30; f += 1) {
+      const cv::Mat img = scene.frame(f);
+      const FrameResult r = tracker.process(img, f);
+      if (f % 5 != 0)
+        continue;
+      // Object 0 unseen by the detector on rounds 5 to 15 (it ends on 15),
+      // seen again from 20; the others always.
+      std::vector<ScoredBox> seen;
+      const std::vector<Box> truth = scene.truth(f);
+      for (size_t i = 0; i < truth.size(); ++i)
+        if (i != 0 || f < 5 || f >= 20)
+          seen.push_back({truth[i], 0.9f, 0});
+      const auto round = targets.apply(tracker, at(img, f), r.targets, seen);
+      for (const auto& e : round.ended)
+        ended = ended || (e.first == first && e.second == "not seen");
+      for (const StartedTarget& t : round.started) {
+        if (f == 0 && iou(t.box, truth[0]) > 0.9)
+          first = t.id;
+        if (f > 0 && iou(t.box, truth[0]) > 0.5) {
+          again = t.id;
+          found_again = t.found_again;
+        }
+      }
+    }
+    ASSERT_NE(first, 0);
+    EXPECT_TRUE(ended) << "reacquire_s " << reacquire_s;
+    ASSERT_NE(again, 0) << "reacquire_s " << reacquire_s << ": object 0 got no track again";
+    if (reacquire_s > 0) {
+      EXPECT_EQ(again, first) << "found again under another id";
+      EXPECT_TRUE(found_again);
+    } else {
+      EXPECT_NE(again, first);
+      EXPECT_FALSE(found_again);
+    }
+  }
 }
 
 } // namespace

@@ -179,6 +179,7 @@ TEST(Config, ReadsAutomaticTargetsWithTheirZones) {
                    "      not_seen_s: 2.5\n"
                    "      max_targets: 6\n"
                    "      min_size: 12\n"
+                   "      reacquire_s: 1.5\n"
                    "      zones: [[[0, 200], [640, 200], [640, 480]]]\n"
                    "      exclude_zones: [[[0, 0], [10, 0], [10, 10], [0, 10]]]\n"
                    "  - id: plain\n"
@@ -196,6 +197,7 @@ TEST(Config, ReadsAutomaticTargetsWithTheirZones) {
   EXPECT_DOUBLE_EQ(at.rules.not_seen_s, 2.5);
   EXPECT_EQ(at.rules.max_targets, 6);
   EXPECT_DOUBLE_EQ(at.rules.min_side, 12);
+  EXPECT_DOUBLE_EQ(at.rules.reacquire_s, 1.5);
   ASSERT_EQ(at.rules.start_zones.size(), 1u);
   EXPECT_EQ(at.rules.start_zones[0].size(), 3u);
   EXPECT_EQ(at.rules.start_zones[0][2], cv::Point2d(640, 480));

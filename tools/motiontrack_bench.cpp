@@ -217,6 +217,10 @@ struct Result {
   uint64_t captured = 0, dropped = 0;
   double p50_ms = 0, p99_ms = 0;
   double cpu_cores = 0; // CPU seconds per wall second (2 = both cores busy)
+  // --auto-targets: the object detector's runs, their median, and their
+  // share of the CPU time the process spent.
+  uint64_t object_runs = 0;
+  double object_ms_p50 = 0, object_share = 0;
   bool realtime = false;
   double fps = 25;
   std::array<double, 2> detector_ms{}; // calibration before and after the run
@@ -241,6 +245,9 @@ struct Result {
             {"latency_p50_ms", p50_ms},
             {"latency_p99_ms", p99_ms},
             {"cpu_cores", cpu_cores},
+            {"object_detector_runs", object_runs},
+            {"object_detector_ms_p50", object_ms_p50},
+            {"object_detector_cpu_share", object_share},
             {"realtime", realtime},
             {"fps", fps},
             {"detector_ms_before_after", detector_ms},
@@ -272,6 +279,9 @@ struct RunSetup {
   // Streams start a fraction of a frame period apart (--phases spread), or
   // together (--phases together).
   bool phases_spread = true;
+  // --auto-targets N: no targets given; the object detector looks every N
+  // frames and starts up to M per stream itself (0: the M people given).
+  int auto_every = 0;
 };
 
 // n streams of the looped clip at `fps`, each tracking m of its people.
@@ -288,8 +298,14 @@ std::vector<mt::StreamParams> bench_streams(const RunSetup& setup, int n, int m,
       s.masks = true;
       s.mask_method = *setup.masks;
     }
-    for (int j = 0; j < m; ++j)
-      s.targets.push_back({setup.clip.people[size_t(j) % setup.clip.people.size()], ""});
+    if (setup.auto_every > 0) {
+      s.auto_targets.enabled = true;
+      s.auto_targets.every_frames = setup.auto_every;
+      s.auto_targets.rules.max_targets = m;
+    } else {
+      for (int j = 0; j < m; ++j)
+        s.targets.push_back({setup.clip.people[size_t(j) % setup.clip.people.size()], ""});
+    }
     streams.push_back(s);
   }
   return streams;
@@ -325,6 +341,17 @@ void fill_result(Result& r, LatencySink& sink, const std::vector<mt::StreamParam
   r.realtime = r.dropped == 0 && r.fps_min >= 0.99 * r.fps;
 }
 
+// The object detector's runs and seconds so far, over every stream.
+std::pair<uint64_t, double> object_detector_time(const mt::LivePipeline& p) {
+  uint64_t runs = 0;
+  double seconds = 0;
+  for (const auto& m : p.metrics()) {
+    runs += m.stage[int(mt::Stage::Objects)]->count();
+    seconds += m.stage[int(mt::Stage::Objects)]->sum_s();
+  }
+  return {runs, seconds};
+}
+
 Result run(const RunSetup& setup, int n, int m, double fps = 25) {
   const std::vector<mt::StreamParams> streams = bench_streams(setup, n, m, fps);
   mt::LivePipelineParams lp;
@@ -349,6 +376,7 @@ Result run(const RunSetup& setup, int n, int m, double fps = 25) {
     }
   std::this_thread::sleep_for(std::chrono::duration<double>(setup.warmup_s));
   const auto before = p.status();
+  const auto [objects_runs0, objects_s0] = object_detector_time(p);
   const double cpu0 = cpu_seconds();
   const auto t0 = std::chrono::steady_clock::now();
   sink->armed = true;
@@ -356,7 +384,11 @@ Result run(const RunSetup& setup, int n, int m, double fps = 25) {
   sink->armed = false;
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double cpu = cpu_seconds() - cpu0;
+  const auto [objects_runs1, objects_s1] = object_detector_time(p);
   const auto after = p.status();
+  double objects_p50_s = 0;
+  for (const auto& m : p.metrics())
+    objects_p50_s = std::max(objects_p50_s, m.stage[int(mt::Stage::Objects)]->quantile_s(0.5));
   p.stop();
 
   Result r;
@@ -368,11 +400,17 @@ Result run(const RunSetup& setup, int n, int m, double fps = 25) {
   r.cpu_cores = cpu / wall;
   r.armed_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(t0.time_since_epoch()).count();
   fill_result(r, *sink, streams, before, after, wall);
+  r.object_runs = objects_runs1 - objects_runs0;
+  r.object_ms_p50 = objects_p50_s * 1e3;
+  r.object_share = cpu > 0 ? (objects_s1 - objects_s0) / cpu : 0;
   spdlog::info("{}x{} at {:.1f} fps: offered {:.0f} tf/s, sustained {:.1f} tf/s, fps min {:.1f}, "
                "dropped {} of {}, "
                "latency p50 {:.1f} ms p99 {:.1f} ms, CPU {:.2f} cores{}",
                n, m, fps, r.offered_tfps, r.sustained_tfps, r.fps_min, r.dropped, r.captured,
                r.p50_ms, r.p99_ms, r.cpu_cores, r.realtime ? ", real time" : "");
+  if (r.object_runs > 0)
+    spdlog::info("  object detector: {} runs, p50 {:.1f} ms, {:.0f} % of the CPU time",
+                 r.object_runs, r.object_ms_p50, 100 * r.object_share);
   return r;
 }
 
@@ -380,6 +418,7 @@ struct BenchOptions {
   std::string models, data, work = (fs::temp_directory_path() / "motiontrack-bench").string();
   std::string out_json, detector = "nanotrack-v2", backend = "auto", masks;
   std::string phases = "spread";
+  int auto_every = 0;
   double seconds = 10, warmup = 3;
   int workers = 0, max_streams = 4, max_targets = 0;
   std::vector<std::string> only;
@@ -410,6 +449,7 @@ public:
     out_["cores"] = cores_;
     out_["seconds_per_run"] = o.seconds;
     out_["phases"] = o.phases;
+    out_["auto_targets_every"] = o.auto_every;
   }
 
   // --only: just these configurations at 25 fps.
@@ -620,6 +660,10 @@ void add_options(CLI::App& app, BenchOptions& o) {
                  "cameras); together: all at once, every frame of every stream due together")
       ->check(CLI::IsMember({"spread", "together"}))
       ->capture_default_str();
+  app.add_option("--auto-targets", o.auto_every,
+                 "no targets given: each stream's object detector (YOLOX-nano) looks every this "
+                 "many frames and starts up to M targets itself (0: the clip's people given)")
+      ->check(CLI::Range(0, 1000));
   app.add_option("--only", o.only,
                  "run just these NxM configurations at 25 fps (e.g. 2x4), no saturation or sweep")
       ->delimiter(',');
@@ -644,6 +688,7 @@ int bench(BenchOptions o) {
   if (!o.masks.empty())
     setup.masks = mt::parse_mask_method(o.masks);
   setup.phases_spread = o.phases == "spread";
+  setup.auto_every = o.auto_every;
   Bench b(o, std::move(setup), o.data);
   if (o.only.empty())
     b.full();

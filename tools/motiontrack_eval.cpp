@@ -65,6 +65,7 @@ struct Options {
   int cadence = 1; // the object detector runs every this many frames
   bool auto_targets = false;
   bool no_correction = false; // --auto-targets: confirming detections do not correct the tracks
+  double reacquire_s = 0;     // --auto-targets: an ended track may be found again this long
   std::vector<std::string> score_mot; // ground truth, output
   int synthetic_targets = 3, synthetic_frames = 150;
   mt::TrackerParams tracker;
@@ -378,6 +379,8 @@ private:
     mt::AutoTargetParams params;
     params.not_seen_s = 3.0 * o_.cadence / kNominalFps;
     params.correct = !o_.no_correction;
+    params.theta_d = mt::TrackerParams::variant(v, o_.tracker).theta_d;
+    params.reacquire_s = o_.reacquire_s;
     if (o_.live) {
       // The server's path: the folder at 25 fps, the same rules.
       mt::AutoTargetConfig config;
@@ -396,7 +399,7 @@ private:
       if (f % size_t(o_.cadence) == 0)
         targets.apply(tracker, {img, double(f), double(f) / kNominalFps}, r.targets, people(img));
       else
-        targets.end_departed(tracker, img.size(), r.targets);
+        targets.end_departed(tracker, {img, double(f), double(f) / kNominalFps}, r.targets);
     }
     return out;
   }
@@ -857,6 +860,11 @@ int main(int argc, char** argv) {
   app.add_flag("--no-correction", o.no_correction,
                "--auto-targets: a confirming detection does not correct the track it covers "
                "(the ablation of that step)");
+  app.add_option("--reacquire-s", o.reacquire_s,
+                 "--auto-targets: an ended track may be found again by its appearance for this "
+                 "long (auto_targets.reacquire_s; 0: never)")
+      ->check(CLI::Range(0.0, 60.0))
+      ->capture_default_str();
   app.add_option("--cadence", o.cadence,
                  "--mot, --export-mot: the detector-only peer (--variants bytetrack) runs the "
                  "object detector every this many frames")

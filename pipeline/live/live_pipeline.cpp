@@ -24,7 +24,7 @@ namespace motiontrack {
 
 const char* to_string(Stage s) {
   static const char* names[] = {"decode",    "flow",   "homography", "prediction",
-                                "detection", "update", "publish"};
+                                "detection", "update", "publish",    "objects"};
   return names[int(s)];
 }
 
@@ -217,7 +217,9 @@ struct LivePipeline::Impl : live::PipelineContext {
     const AutoTargetConfig& at = s.params.auto_targets;
     if (!at.enabled)
       return;
-    s.auto_targets = std::make_unique<AutoTargets>(at.rules);
+    AutoTargetParams rules = at.rules;
+    rules.theta_d = tracker_params.theta_d; // "found again" is the tracker's own test
+    s.auto_targets = std::make_unique<AutoTargets>(rules);
     s.object_class_names = object_class_names;
     for (const std::string& c : at.classes)
       s.object_classes.push_back(

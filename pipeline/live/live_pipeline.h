@@ -53,8 +53,10 @@
 
 namespace motiontrack {
 
-enum class Stage { Decode, Flow, Homography, Prediction, Detection, Update, Publish };
-constexpr int kStageCount = 7;
+// Objects: one run of the object detector on a whole frame (automatic
+// targets), inside the detection stage's time.
+enum class Stage { Decode, Flow, Homography, Prediction, Detection, Update, Publish, Objects };
+constexpr int kStageCount = 8;
 const char* to_string(Stage s);
 
 // Per stream, for the metrics endpoint and the periodic log line.

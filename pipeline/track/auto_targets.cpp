@@ -1,6 +1,7 @@
 #include "pipeline/track/auto_targets.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "pipeline/common/assignment.h"
@@ -60,14 +61,68 @@ int AutoTargets::class_of(int id) const {
   return it == followed_.end() ? -1 : it->second.class_id;
 }
 
-AutoTargetRound AutoTargets::end_departed(StreamTracker& tracker, const cv::Size& frame,
+void AutoTargets::end(StreamTracker& tracker, int id, const Box& last_box, double seconds,
+                      const std::string& reason, AutoTargetRound& round) {
+  const auto it = followed_.find(id);
+  std::unique_ptr<TargetTemplate> tmpl = tracker.release_target(id);
+  if (!tmpl) { // the tracker has already let it go (lost): it ended then, not now
+    if (it != followed_.end())
+      followed_.erase(it);
+    return;
+  }
+  if (it != followed_.end() && params_.reacquire_s > 0 && params_.max_remembered > 0) {
+    if (int(remembered_.size()) >= params_.max_remembered)
+      remembered_.erase(remembered_.begin());
+    remembered_.push_back({id, it->second.class_id, seconds, last_box, std::move(tmpl)});
+  }
+  if (it != followed_.end())
+    followed_.erase(it);
+  round.ended.emplace_back(id, reason);
+}
+
+// Only the tracks remembered recently, of the detection's class, last seen
+// near it, are asked (each ask is one detection by the tracker's
+// detector); the best answer that finds the detection's box wins.
+int AutoTargets::found_again(StreamTracker& tracker, const ScoredBox& d, double seconds) {
+  remembered_.erase(std::remove_if(remembered_.begin(), remembered_.end(),
+                                   [&](const Remembered& r) {
+                                     return seconds - r.ended_s > params_.reacquire_s;
+                                   }),
+                    remembered_.end());
+  Detector& detector = tracker.detector();
+  SearchRequest q;
+  q.centre = q.window_centre = d.box.centre();
+  q.prior = {d.box.w, d.box.h};
+  q.crop_side = detector.standard_crop_side(q.prior);
+  size_t best = remembered_.size();
+  double best_confidence = params_.theta_d;
+  for (size_t i = 0; i < remembered_.size(); ++i) {
+    const Remembered& r = remembered_[i];
+    const cv::Point2d gap = r.last_box.centre() - d.box.centre();
+    if (r.class_id != d.class_id ||
+        std::hypot(gap.x, gap.y) > params_.reacquire_reach * std::max(r.last_box.h, 1.0))
+      continue;
+    const Detection answer = detector.detect(tracker.detector_frame(), *r.tmpl, q);
+    if (answer.confidence >= best_confidence && iou(answer.box, d.box) >= params_.reacquire_iou) {
+      best = i;
+      best_confidence = answer.confidence;
+    }
+  }
+  if (best == remembered_.size())
+    return 0;
+  const int id = remembered_[best].id;
+  remembered_.erase(remembered_.begin() + ptrdiff_t(best));
+  return id;
+}
+
+AutoTargetRound AutoTargets::end_departed(StreamTracker& tracker, const AutoTargetFrame& frame,
                                           const std::vector<TargetResult>& results) {
   AutoTargetRound round;
+  const std::vector<int> ids = tracker.target_ids();
   for (const TargetResult& t : results)
-    if (outside_share(t.box, frame) >= params_.outside_share && tracker.remove_target(t.id)) {
-      followed_.erase(t.id);
-      round.ended.emplace_back(t.id, "left the frame");
-    }
+    if (outside_share(t.box, frame.bgr.size()) >= params_.outside_share &&
+        std::find(ids.begin(), ids.end(), t.id) != ids.end())
+      end(tracker, t.id, t.box, frame.seconds, "left the frame", round);
   return round;
 }
 
@@ -75,7 +130,7 @@ AutoTargetRound AutoTargets::apply(StreamTracker& tracker, const AutoTargetFrame
                                    const std::vector<TargetResult>& results,
                                    const std::vector<ScoredBox>& detections,
                                    const MayStart& may_start) {
-  AutoTargetRound round = end_departed(tracker, frame.bgr.size(), results);
+  AutoTargetRound round = end_departed(tracker, frame, results);
   std::vector<const TargetResult*> live;
   for (const TargetResult& t : results)
     if (std::none_of(round.ended.begin(), round.ended.end(),
@@ -131,10 +186,8 @@ void AutoTargets::confirm_or_end(StreamTracker& tracker, double seconds,
                                         [&](const auto& d) { return d.class_id == f.class_id; });
     if (class_seen)
       f.unseen_s += since_last;
-    if (f.unseen_s + kClockSlack >= params_.not_seen_s && tracker.remove_target(id)) {
-      followed_.erase(it);
-      round.ended.emplace_back(id, "not seen");
-    }
+    if (f.unseen_s + kClockSlack >= params_.not_seen_s)
+      end(tracker, id, live[size_t(r)]->box, seconds, "not seen", round);
   }
 }
 
@@ -159,15 +212,16 @@ void AutoTargets::start_uncovered(StreamTracker& tracker, const AutoTargetFrame&
     });
     if (overlaps || (may_start && !may_start(d)))
       continue;
-    int id = 0;
+    int id = 0, again = 0;
     try {
-      id = tracker.add_target(frame.bgr, d.box, frame.time);
+      again = found_again(tracker, d, frame.seconds);
+      id = tracker.add_target(frame.bgr, d.box, frame.time, again);
     } catch (const std::exception& e) {
       round.failed.push_back(e.what());
       continue;
     }
     followed_[id] = Followed{d.class_id, frame.seconds, 0};
-    round.started.push_back({id, d.box, d.class_id, d.score});
+    round.started.push_back({id, d.box, d.class_id, d.score, again != 0});
   }
 }
 

@@ -35,6 +35,18 @@ struct AutoTargetParams {
   // A confirming detection is also a measurement of the target it covers
   // (StreamTracker::correct_target): the tracker's box drifts less.
   bool correct = true;
+  // Found again: a detection that would start a track is first shown to
+  // the tracks this ended in the last reacquire_s seconds (of its class,
+  // last seen within reacquire_reach of their height from it); the one
+  // whose appearance model answers on it best, with at least the
+  // detector's theta_d and a box overlapping it by reacquire_iou, starts
+  // again under its old id. 0: never (the default: on the crowd clips a
+  // NanoTrack template answers on other people too; docs/configuration.md).
+  double reacquire_s = 0;
+  double reacquire_reach = 3;
+  double reacquire_iou = 0.5;
+  double theta_d = 0.35;   // the tracker's θd (TrackerParams::theta_d)
+  int max_remembered = 16; // ended tracks kept for finding again, the newest
   // Where a detection stands is the middle of its box's bottom edge (a
   // person's feet, a car's road contact), so that a zone drawn on the
   // ground means what it shows. Empty start_zones: anywhere in the frame.
@@ -54,7 +66,8 @@ struct StartedTarget {
   int id = 0;
   Box box; // the detection's
   int class_id = 0;
-  float score = 0; // the detection's that started it
+  float score = 0;          // the detection's that started it
+  bool found_again = false; // an ended track's id, found again by its appearance
 };
 
 struct AutoTargetRound {
@@ -86,7 +99,7 @@ public:
                         const std::vector<ScoredBox>& detections, const MayStart& may_start = {});
 
   // Between rounds: the targets on this frame that have left it end.
-  AutoTargetRound end_departed(StreamTracker& tracker, const cv::Size& frame,
+  AutoTargetRound end_departed(StreamTracker& tracker, const AutoTargetFrame& frame,
                                const std::vector<TargetResult>& results);
 
   // The class of a target this started (-1 for one it did not).
@@ -107,9 +120,24 @@ private:
                        const std::vector<ScoredBox>& detections, const std::vector<bool>& covered,
                        const MayStart& may_start, AutoTargetRound& round);
   void forget_gone(const StreamTracker& tracker);
+  // Ends a target this follows, keeping its appearance to find it again.
+  void end(StreamTracker& tracker, int id, const Box& last_box, double seconds,
+           const std::string& reason, AutoTargetRound& round);
+  // The ended track a detection shows, by appearance; 0 when none.
+  int found_again(StreamTracker& tracker, const ScoredBox& d, double seconds);
+
+  // An ended track that may still be found again.
+  struct Remembered {
+    int id = 0;
+    int class_id = 0;
+    double ended_s = 0;
+    Box last_box;
+    std::unique_ptr<TargetTemplate> tmpl;
+  };
 
   AutoTargetParams params_;
-  std::map<int, Followed> followed_; // the targets this started, by id
+  std::map<int, Followed> followed_;   // the targets this started, by id
+  std::vector<Remembered> remembered_; // oldest first
 };
 
 } // namespace motiontrack

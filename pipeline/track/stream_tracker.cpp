@@ -113,6 +113,15 @@ bool StreamTracker::remove_target(int id) {
   return targets_.erase(id) > 0;
 }
 
+std::unique_ptr<TargetTemplate> StreamTracker::release_target(int id) {
+  const auto it = targets_.find(id);
+  if (it == targets_.end())
+    return nullptr;
+  std::unique_ptr<TargetTemplate> tmpl = std::move(it->second.tmpl);
+  targets_.erase(it);
+  return tmpl;
+}
+
 bool StreamTracker::correct_target(int id, const Box& box) {
   const auto it = targets_.find(id);
   if (it == targets_.end() || !box.valid())

@@ -207,6 +207,9 @@ public:
   // be in use; later ids continue after it.
   int add_target(const cv::Mat& bgr, const Box& box, double time, int id = 0);
   bool remove_target(int id);
+  // Removes the target and hands its appearance model to the caller (for
+  // finding it again later); nullptr when the id is unknown.
+  std::unique_ptr<TargetTemplate> release_target(int id);
   // A second measurement of a target on the frame last finished (`box`, in
   // its pixels): another detector's box (an object detector's, which
   // confirmed the target) updates its filter and becomes its last output,

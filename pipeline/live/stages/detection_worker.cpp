@@ -58,7 +58,8 @@ void DetectionWorker::run() {
 // was seen).
 void DetectionWorker::find_objects(const PipelineContext::Job& job) {
   FramePacket& p = *job.packet;
-  const LiveStream& s = *job.stream;
+  LiveStream& s = *job.stream;
+  const int64_t t0 = steady_now_ns();
   try {
     for (const ObjectDetection& d : object_detector().detect(p.frame.bgr))
       if (std::find(s.object_classes.begin(), s.object_classes.end(), d.class_id) !=
@@ -68,6 +69,7 @@ void DetectionWorker::find_objects(const PipelineContext::Job& job) {
     p.objects.clear();
     ctx_.faults.record("object detector", e.what());
   }
+  s.stage_time[int(Stage::Objects)].record_ns(elapsed_since(t0));
 }
 
 void DetectionWorker::detect_target(const PipelineContext::Job& job) {

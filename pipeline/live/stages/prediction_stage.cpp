@@ -26,7 +26,10 @@ bool PredictionStage::process(LiveStream& s) {
   }
   p->detections.resize(p->ids.size());
   const AutoTargetConfig& at = s.params.auto_targets;
-  p->find_objects = at.enabled && (p->index % at.every_frames == 0 || s.find_objects_next);
+  // Streams look on different frames (their index staggers the phase), so
+  // that many cameras' whole-frame detections do not all fall due at once.
+  p->find_objects = at.enabled && ((p->index + s.index) % at.every_frames == 0 ||
+                                   s.find_objects_next || p->index == 0);
   s.find_objects_next = false;
   s.stage_time[int(Stage::Prediction)].record_ns(elapsed_since(t0));
   const int n = int(p->ids.size());

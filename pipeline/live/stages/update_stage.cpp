@@ -171,10 +171,10 @@ void UpdateStage::run_auto_targets(LiveStream& s, const FramePacket& p, FrameTra
       places->keep();
     return places.has_value();
   };
+  const AutoTargetFrame frame{p.frame.bgr, p.time, p.frame.media_s};
   const AutoTargetRound round =
-      p.find_objects ? s.auto_targets->apply(tr, {p.frame.bgr, p.time, p.frame.media_s}, results,
-                                             p.objects, may_start)
-                     : s.auto_targets->end_departed(tr, p.frame.bgr.size(), results);
+      p.find_objects ? s.auto_targets->apply(tr, frame, results, p.objects, may_start)
+                     : s.auto_targets->end_departed(tr, frame, results);
   for (const std::string& why : round.failed) {
     give_back_places(s.target_count, ctx_.total_targets);
     ctx_.faults.record("detector template", why);
