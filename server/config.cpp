@@ -256,6 +256,7 @@ void read_auto_targets(Section s, AutoTargetConfig& at) {
              "expected a list of 1 to " + std::to_string(kMaxClasses) +
                  " class names (e.g. [person, car]), found " + yaml_show(classes));
     at.classes.clear();
+    at.classes_from = yaml_where(s.file(), classes.Mark()) + ": " + s.key_path("classes");
     for (const auto& c : classes) {
       if (!c.IsScalar())
         s.fail(c, "classes", "expected a class name, found " + yaml_show(c));

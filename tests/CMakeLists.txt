@@ -96,7 +96,8 @@ gtest_discover_tests(test_rtsp_source DISCOVERY_TIMEOUT 60
 
 # motiontrack-server end to end (exit codes, SIGTERM, /metrics).
 add_executable(test_server_cli test_server_cli.cpp own_network.cpp)
-target_link_libraries(test_server_cli PRIVATE motiontrack_settings GTest::gtest GTest::gtest_main)
+target_link_libraries(test_server_cli PRIVATE motiontrack_settings motiontrack_common GTest::gtest
+  GTest::gtest_main)
 target_compile_definitions(test_server_cli PRIVATE
   MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>" MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_server_cli motiontrack-server)

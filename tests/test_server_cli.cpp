@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "http_test_client.h"
+#include "pipeline/common/data_paths.h"
 #include "rtsp_test_server.h"
 #include "tests/test_support.h"
 
@@ -105,6 +106,50 @@ TEST(ServerCli, RecordedSourceRunsToItsEndAndExitsZero) {
   EXPECT_NE(log.find("final: stream s: ended"), std::string::npos) << log;
   EXPECT_NE(log.find("40 processed, 0 dropped"), std::string::npos) << log;
   EXPECT_NE(log.find("final: stream s track 3"), std::string::npos) << log;
+}
+
+// A stream's automatic targets asking for a class the object detector does
+// not know refuse the start, naming the file, line and key.
+TEST(ServerCli, AnUnknownClassOfAutomaticTargetsIsRefusedWithFileLineAndKey) {
+  const std::string cfg = write_config(
+      "unicorn", std::string(kQuiet) + "metrics:\n  enabled: false\ndetector:\n  kind: ncc\n"
+                                       "streams:\n  - id: s\n    uri: synthetic\n"
+                                       "    auto_targets:\n      classes: [person, unicorn]\n");
+  const Child c = start({"--config", cfg});
+  EXPECT_NE(wait_exit(c, 60), 0);
+  const std::string log = read_file(c.log);
+  EXPECT_NE(log.find(cfg + ":13:16: streams[0].auto_targets.classes: 'unicorn' is not a class"),
+            std::string::npos)
+      << log;
+}
+
+// The real crowd clip with no target given: the server's object detector
+// (YOLOX-nano) starts the people's tracks, labelled with their class, and
+// tracks that are no longer seen end with their reason in the log.
+TEST(ServerCli, AutomaticTargetsStartThePeopleOfACrowdAndEndThemWithAReason) {
+  const std::string data = motiontrack::resolve_data_dir();
+  const fs::path clip = fs::path(data) / "multi" / "tud_stadtmitte_a";
+  if (data.empty() || !fs::is_directory(clip))
+    GTEST_SKIP() << "the crowd clip is not here: set MOTIONTRACK_DATA";
+  const std::string cfg =
+      write_config("crowd", std::string(kQuiet) +
+                                "metrics:\n  enabled: false\nstreams:\n  - id: street\n"
+                                "    uri: " +
+                                clip.string() +
+                                "\n"
+                                "    auto_targets:\n      every_frames: 5\n");
+  const Child c = start({"--config", cfg});
+  EXPECT_EQ(wait_exit(c, 300), 0);
+  const std::string log = read_file(c.log);
+  int started = 0;
+  for (size_t at = log.find("(person) starts at"); at != std::string::npos;
+       at = log.find("(person) starts at", at + 1))
+    ++started;
+  EXPECT_GE(started, 6) << "the clip shows 6 to 9 people at a time\n" << log;
+  EXPECT_NE(log.find("stream street: track 1 (person) starts at"), std::string::npos) << log;
+  EXPECT_NE(log.find("ended: not seen"), std::string::npos) << log;
+  EXPECT_NE(log.find("final: stream street: ended"), std::string::npos) << log;
+  EXPECT_NE(log.find("(person): tracking at"), std::string::npos) << log;
 }
 
 TEST(ServerCli, SigtermDrainsPublishesFinalStatesAndExitsZero) {

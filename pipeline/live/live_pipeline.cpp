@@ -206,7 +206,8 @@ struct LivePipeline::Impl : live::PipelineContext {
     for (const std::string& c : at.classes)
       if (std::find(object_class_names.begin(), object_class_names.end(), c) ==
           object_class_names.end())
-        return where + "classes: '" + c.substr(0, 64) +
+        return (at.classes_from.empty() ? where + "classes" : at.classes_from) + ": '" +
+               c.substr(0, 64) +
                "' is not a class of the object detector (e.g. person, car, bicycle; the list: " +
                "coco.names beside its model)";
     return {};

@@ -50,6 +50,9 @@ struct AutoTargetConfig {
   std::vector<std::string> classes{"person"}; // names of the object detector's classes
   int every_frames = 5;
   AutoTargetParams rules;
+  // Where `classes` was read ("file:line:column: streams[0].auto_targets.classes"),
+  // for the refusal of a class the detector does not know; "": not from a file.
+  std::string classes_from;
 };
 
 struct StreamParams {

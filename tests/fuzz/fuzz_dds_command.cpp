@@ -104,6 +104,10 @@ void write_seeds(World& w, const std::string& dir) {
   add_stream.server = "";
   add_stream.spec = "id: cam5\nuri: synthetic\nrealtime: true\n";
   seed("add-stream", add_stream);
+  net::CommandData add_auto_stream = add_stream;
+  add_auto_stream.spec = "id: cam6\nuri: synthetic\nauto_targets:\n  classes: [person, car]\n"
+                         "  every_frames: 5\n  zones: [[[0, 200], [640, 200], [640, 480]]]\n";
+  seed("add-stream-auto-targets", add_auto_stream);
   net::CommandData remove_stream;
   remove_stream.kind = net::CommandKind::RemoveStream;
   remove_stream.stream_id = "s";
