@@ -10,13 +10,10 @@ namespace motiontrack {
 using json = nlohmann::json;
 
 json frame_to_json(const net::FrameData& f) {
-  json j{{"stream", f.stream_id},
-         {"frame", f.frame_seq},
-         {"capture_ns", f.capture_ns},
-         {"publish_ns", f.publish_ns},
-         {"width", f.width},
-         {"height", f.height},
-         {"ended", f.ended}};
+  json j{{"stream", f.stream_id},      {"frame", f.frame_seq},
+         {"capture_ns", f.capture_ns}, {"publish_ns", f.publish_ns},
+         {"width", f.width},           {"height", f.height},
+         {"ended", f.ended},           {"ended_reasons", f.ended_reasons}};
   j["tracks"] = json::array();
   for (const auto& t : f.tracks)
     j["tracks"].push_back(net::track_to_json(t));
@@ -34,6 +31,17 @@ net::FrameData frame_from_json(const json& j) {
   f.width = net::json_field<uint32_t>(j, "width");
   f.height = net::json_field<uint32_t>(j, "height");
   f.ended = net::json_field<std::vector<int32_t>>(j, "ended");
+  // Recordings made before reasons were kept have none.
+  if (j.contains("ended_reasons")) {
+    const json reasons = net::json_field<json>(j, "ended_reasons");
+    if (!reasons.is_array() || reasons.size() != f.ended.size())
+      throw std::runtime_error("\"ended_reasons\": expected one string per \"ended\" id");
+    for (const json& r : reasons) {
+      if (!r.is_string())
+        throw std::runtime_error("\"ended_reasons\": expected strings");
+      f.ended_reasons.push_back(r.get<std::string>());
+    }
+  }
   const json tracks = net::json_field<json>(j, "tracks");
   if (!tracks.is_array())
     throw std::runtime_error("\"tracks\": expected an array");

@@ -30,6 +30,8 @@ struct TrackData {
   std::string label;
   uint32_t mask_width = 0, mask_height = 0;
   std::vector<uint32_t> mask_counts; // COCO-style RLE, column-major; empty: no mask
+  std::string object_class;          // the object detector's class; "": given by hand
+  float class_score = 0;             // the score of the detection that last confirmed it
 };
 
 struct FrameData {
@@ -38,6 +40,7 @@ struct FrameData {
   uint32_t width = 0, height = 0;
   std::vector<TrackData> tracks;
   std::vector<int32_t> ended;
+  std::vector<std::string> ended_reasons; // one per ended id ("" when a peer sent none)
 };
 
 struct MotionData {

@@ -34,7 +34,8 @@ Publisher::~Publisher() = default;
 
 void Publisher::publish_frame(const FrameData& f) {
   std::vector<motiontrack_wire_Track> tracks;
-  const motiontrack_wire_FrameTracks w = wire::to_wire(f, tracks);
+  std::vector<char*> reasons;
+  const motiontrack_wire_FrameTracks w = wire::to_wire(f, tracks, reasons);
   // FrameTracks first: the whole-frame sample is what overlays wait for.
   check(dds_write(e_->frames.get(), &w), "write FrameTracks");
   for (const auto& t : tracks)

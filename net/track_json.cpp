@@ -116,6 +116,10 @@ json track_to_json(const TrackData& t) {
          {"search_region", box_json(t.search_region)}};
   if (!t.mask_counts.empty())
     j["mask"] = {{"width", t.mask_width}, {"height", t.mask_height}, {"counts", t.mask_counts}};
+  if (!t.object_class.empty()) {
+    j["class"] = t.object_class;
+    j["class_score"] = t.class_score;
+  }
   return j;
 }
 
@@ -125,6 +129,10 @@ TrackData track_from_json(const json& tj) {
   TrackData t;
   t.track_id = field_of<int32_t>(tj, "id");
   t.label = field_of<std::string>(tj, "label");
+  if (tj.contains("class")) { // only tracks the object detector started have one
+    t.object_class = field_of<std::string>(tj, "class");
+    t.class_score = field_of<float>(tj, "class_score");
+  }
   t.box = box_from(field_of<json>(tj, "box"), "box");
   t.confidence = field_of<float>(tj, "confidence");
   t.state = state_from(field_of<std::string>(tj, "state"));

@@ -47,6 +47,8 @@ inline motiontrack_wire_Track to_wire(const TrackData& t) {
   w.mask_counts._length = w.mask_counts._maximum = uint32_t(t.mask_counts.size());
   w.mask_counts._buffer = const_cast<uint32_t*>(t.mask_counts.data());
   w.mask_counts._release = false;
+  w.object_class = cstr(t.object_class);
+  w.class_score = t.class_score;
   return w;
 }
 
@@ -70,6 +72,8 @@ inline TrackData from_wire(const motiontrack_wire_Track& w) {
   t.mask_width = w.mask_width;
   t.mask_height = w.mask_height;
   t.mask_counts.assign(w.mask_counts._buffer, w.mask_counts._buffer + w.mask_counts._length);
+  t.object_class = str(w.object_class);
+  t.class_score = w.class_score;
   return t;
 }
 
@@ -90,7 +94,8 @@ inline dds_sequence_motiontrack_wire_Track to_wire(const std::vector<TrackData>&
 
 // To the wire, pointing into f and into `tracks` (its tracks converted).
 inline motiontrack_wire_FrameTracks to_wire(const FrameData& f,
-                                            std::vector<motiontrack_wire_Track>& tracks) {
+                                            std::vector<motiontrack_wire_Track>& tracks,
+                                            std::vector<char*>& reasons) {
   motiontrack_wire_FrameTracks w{};
   w.stream_id = cstr(f.stream_id);
   w.frame_seq = f.frame_seq;
@@ -101,6 +106,11 @@ inline motiontrack_wire_FrameTracks to_wire(const FrameData& f,
   w.tracks = to_wire(f.tracks, tracks);
   w.ended._length = w.ended._maximum = uint32_t(f.ended.size());
   w.ended._buffer = const_cast<int32_t*>(f.ended.data());
+  reasons.clear();
+  for (const auto& r : f.ended_reasons)
+    reasons.push_back(cstr(r));
+  w.ended_reasons._length = w.ended_reasons._maximum = uint32_t(reasons.size());
+  w.ended_reasons._buffer = reasons.data();
   return w;
 }
 
@@ -153,6 +163,9 @@ inline FrameData from_wire(const motiontrack_wire_FrameTracks& w) {
   for (uint32_t k = 0; k < w.tracks._length; ++k)
     f.tracks.push_back(from_wire(w.tracks._buffer[k]));
   f.ended.assign(w.ended._buffer, w.ended._buffer + w.ended._length);
+  // A reason for each ended id, "" where the sender gave fewer.
+  for (uint32_t k = 0; k < w.ended._length; ++k)
+    f.ended_reasons.push_back(k < w.ended_reasons._length ? str(w.ended_reasons._buffer[k]) : "");
   return f;
 }
 

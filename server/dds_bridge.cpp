@@ -77,6 +77,8 @@ net::TrackData to_net(const std::string& stream, const FrameTracks& f, const Tra
   for (int i = 0; i < 6; ++i)
     d.covariance[size_t(i)] = float(r.covariance[size_t(i)]);
   d.label = t.label;
+  d.object_class = t.object_class;
+  d.class_score = t.class_score;
   if (!t.mask.empty()) {
     d.mask_width = uint32_t(t.mask.cols);
     d.mask_height = uint32_t(t.mask.rows);
@@ -97,8 +99,10 @@ net::FrameData to_net(const FrameTracks& f) {
   d.height = uint32_t(f.frame_size.height);
   for (const auto& t : f.tracks)
     d.tracks.push_back(to_net(f.stream_id, f, t));
-  for (const EndedTrack& e : f.ended)
+  for (const EndedTrack& e : f.ended) {
     d.ended.push_back(e.id);
+    d.ended_reasons.push_back(e.reason);
+  }
   return d;
 }
 

@@ -115,6 +115,19 @@ gtest_discover_tests(test_dds DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "dds" RUN_S
 
 # The IDL through a second vendor's generator (fastddsgen), skipped with the
 # reason when it is not installed.
+# A reader built on an older IDL (before members were appended to Track and
+# FrameTracks) reads the server's frames.
+idlc_generate(TARGET motiontrack_idl_before_class FILES wire/motiontrack_before_class.idl
+  WARNINGS no-implicit-extensibility)
+add_executable(test_wire_compat test_wire_compat.cpp own_network.cpp)
+target_link_libraries(test_wire_compat PRIVATE motiontrack_idl_before_class CycloneDDS::ddsc
+  GTest::gtest GTest::gtest_main)
+target_include_directories(test_wire_compat PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(test_wire_compat PRIVATE
+  MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>")
+add_dependencies(test_wire_compat motiontrack-server)
+gtest_discover_tests(test_wire_compat DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "dds" RUN_SERIAL TRUE)
+
 add_test(NAME Idl.FastDdsGenAcceptsIt
   COMMAND bash ${PROJECT_SOURCE_DIR}/tests/tools/idl_second_generator.sh
     ${PROJECT_SOURCE_DIR}/net/motiontrack.idl)

@@ -208,6 +208,66 @@ TEST(Dds, TwoClientsReceiveEveryFrameInOrderAndALateJoinerGetsTheStatus) {
   EXPECT_EQ(it->kind, "synthetic");
 }
 
+// What the object detector took a track for (class and score) and why a
+// track ended travel over DDS, and through the client's JSON and back.
+TEST(Dds, ClassScoreAndEndReasonsTravelWithTheTracks) {
+  net::QosParams qos;
+  qos.reliable_tracks = true;
+  const std::string id = unique("class");
+  net::Participant ps, pc;
+  net::Publisher publisher(ps, qos);
+  net::Client client(pc, qos, id);
+  ASSERT_TRUE(wait_for([&] { return publisher.frame_readers() >= 1; }, 10));
+  net::FrameData f;
+  f.stream_id = id;
+  f.frame_seq = 7;
+  f.width = 640;
+  f.height = 480;
+  net::TrackData t;
+  t.stream_id = id;
+  t.track_id = 3;
+  t.frame_seq = 7;
+  t.box = {10, 20, 30, 60};
+  t.label = t.object_class = "person";
+  t.class_score = 0.87f;
+  net::TrackData given = t;
+  given.track_id = 4;
+  given.label = "door";
+  given.object_class.clear();
+  given.class_score = 0;
+  f.tracks = {t, given};
+  f.ended = {1, 2};
+  f.ended_reasons = {"left the frame", "not seen"};
+  publisher.publish_frame(f);
+  std::vector<net::FrameData> got;
+  for (int i = 0; i < 100 && got.empty(); ++i)
+    got = client.frames(0.1);
+  ASSERT_EQ(got.size(), 1u);
+  ASSERT_EQ(got[0].tracks.size(), 2u);
+  EXPECT_EQ(got[0].tracks[0].object_class, "person");
+  EXPECT_FLOAT_EQ(got[0].tracks[0].class_score, 0.87f);
+  EXPECT_EQ(got[0].tracks[1].object_class, "");
+  EXPECT_EQ(got[0].ended, (std::vector<int32_t>{1, 2}));
+  EXPECT_EQ(got[0].ended_reasons, (std::vector<std::string>{"left the frame", "not seen"}));
+  // The client's JSON (watch --format json, recordings) carries them too,
+  // and a recording without them (made before) still reads.
+  const nlohmann::json j = frame_to_json(got[0]);
+  EXPECT_EQ(j["tracks"][0]["class"], "person");
+  EXPECT_FALSE(j["tracks"][1].contains("class"));
+  const net::FrameData back = frame_from_json(j);
+  EXPECT_EQ(back.tracks[0].object_class, "person");
+  EXPECT_FLOAT_EQ(back.tracks[0].class_score, 0.87f);
+  EXPECT_EQ(back.ended_reasons, got[0].ended_reasons);
+  nlohmann::json old = j;
+  old.erase("ended_reasons");
+  old["tracks"][0].erase("class");
+  old["tracks"][0].erase("class_score");
+  EXPECT_TRUE(frame_from_json(old).ended_reasons.empty());
+  nlohmann::json bad = j;
+  bad["ended_reasons"] = {"only one"};
+  EXPECT_THROW(frame_from_json(bad), std::runtime_error);
+}
+
 // A participant that reads the Command topic and never answers (a recorder
 // or a monitor on the domain) must not hold every command back until its
 // timeout: the caller waited for as many reply writers as Command readers.

@@ -147,8 +147,13 @@ TEST(LiveAutoTargets, EachObjectGetsOneTrackLabelledWithItsClass) {
   const auto frames = run_to_end(pipeline_params(sp, kAll), {auto_stream("cam", sp)});
   ASSERT_EQ(frames.size(), 40u);
   ASSERT_EQ(frames[0].tracks.size(), 3u) << "every object starts on the first frame";
-  for (const auto& t : frames[0].tracks)
+  for (const auto& t : frames[0].tracks) {
     EXPECT_EQ(t.label, "person");
+    EXPECT_EQ(t.object_class, "person");
+    EXPECT_FLOAT_EQ(t.class_score, 0.9f) << "the score of the detection that started it";
+  }
+  for (const auto& t : frames.back().tracks)
+    EXPECT_EQ(t.object_class, "person") << "every frame's record of the track carries it";
   EXPECT_EQ(ids_seen(frames).size(), 3u) << "no object got a second track";
   for (const auto& f : frames)
     for (const auto& e : f.ended)

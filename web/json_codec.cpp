@@ -33,7 +33,8 @@ std::string tracks_message(const net::FrameData& f) {
                             {"width", f.width},
                             {"height", f.height},
                             {"tracks", std::move(tracks)},
-                            {"ended", f.ended}};
+                            {"ended", f.ended},
+                            {"ended_reasons", f.ended_reasons}};
   return j.dump();
 }
 

@@ -95,7 +95,13 @@ struct LiveStream {
   // Prediction and update stages (one thread at a time: `busy`).
   std::unique_ptr<StreamTracker> tracker;
   PacketPtr in_flight;
-  std::map<int, std::string> labels;
+  // What each target is called: its label, and for automatic targets the
+  // class and score (copied into every TrackRecord of it).
+  struct Tag {
+    std::string label, object_class;
+    float class_score = 0;
+  };
+  std::map<int, Tag> tags;
   int faulty_frames = 0; // in a row: every detection of the frame threw
   // Automatic targets (when params.auto_targets.enabled): the rules'
   // state, the classes kept (ids of the object detector's), their names

@@ -123,6 +123,11 @@ struct StreamStatus {
 struct TrackRecord {
   int id = 0;
   std::string label;
+  // Automatic targets: the object detector's class (its name) and the score
+  // of the detection that last confirmed the track; "" and 0 for a target
+  // given by hand.
+  std::string object_class;
+  float class_score = 0;
   TargetResult result; // box, confidence, state, prediction, search, velocity
   cv::Mat mask;        // CV_8U over mask_rect(result.box), 255 on the target; empty: none
 };

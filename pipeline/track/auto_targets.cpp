@@ -176,6 +176,7 @@ void AutoTargets::confirm_or_end(StreamTracker& tracker, double seconds,
     f.last_round_s = seconds;
     if (column[size_t(r)] >= 0) {
       f.unseen_s = 0;
+      round.confirmed.emplace_back(id, detections[size_t(column[size_t(r)])].score);
       if (params_.correct)
         tracker.correct_target(id, detections[size_t(column[size_t(r)])].box);
       continue;

@@ -73,6 +73,7 @@ struct StartedTarget {
 struct AutoTargetRound {
   std::vector<StartedTarget> started;
   std::vector<std::pair<int, std::string>> ended; // id and reason
+  std::vector<std::pair<int, float>> confirmed;   // id and the covering detection's score
   // Starts that may_start allowed but the tracker could not make (its
   // detector threw on the template): why, one each.
   std::vector<std::string> failed;

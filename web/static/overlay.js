@@ -121,7 +121,10 @@ export function drawTracks(ctx, frame, scale, opts) {
         ctx.stroke();
       }
     }
-    const text = `#${t.id}${t.label ? ' ' + t.label : ''} ${(t.confidence * 100).toFixed(0)}%` +
+    // A track the object detector started carries its class (its label
+    // too, unless renamed) and the score of its last confirming detection.
+    const cls = t.class ? `${t.class !== t.label ? ' ' + t.class : ''} ${t.class_score.toFixed(2)}` : '';
+    const text = `#${t.id}${t.label ? ' ' + t.label : ''}${cls} ${(t.confidence * 100).toFixed(0)}%` +
                  (lost ? ` ${t.state}` : '');
     const tw = ctx.measureText(text).width + 6;
     const ty = y > 18 ? y : y + h + 18;

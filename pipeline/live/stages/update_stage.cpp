@@ -29,7 +29,7 @@ void UpdateStage::apply_commands(LiveStream& s, FramePacket& p, std::vector<Ende
       refuse(template_error);
       return 0;
     }
-    s.labels[id] = label;
+    s.tags[id] = {label, {}, 0};
     TrackRecord rec;
     rec.id = id;
     rec.label = label;
@@ -67,7 +67,7 @@ void UpdateStage::apply_commands(LiveStream& s, FramePacket& p, std::vector<Ende
       const int id = add(c.box, c.label);
       answers.push_back({std::move(c), id != 0, id, id != 0 ? std::string() : template_error});
     } else if (tr.remove_target(c.id)) {
-      s.labels.erase(c.id);
+      s.tags.erase(c.id);
       ended.push_back({c.id, "removed"});
       give_back_places(s.target_count, ctx_.total_targets);
       const int id = c.id;
@@ -96,7 +96,10 @@ void UpdateStage::update(LiveStream& s) {
   for (size_t i = 0; i < p->ids.size(); ++i) {
     TrackRecord rec;
     rec.id = p->ids[i];
-    rec.label = s.labels[rec.id];
+    const LiveStream::Tag& tag = s.tags[rec.id];
+    rec.label = tag.label;
+    rec.object_class = tag.object_class;
+    rec.class_score = tag.class_score;
     rec.result = tr.finish(rec.id, p->detections[i]);
     // The mask belongs to the detection: published when the output is it.
     if (rec.result.updated && !ctx_.tracker_params.output_posterior)
@@ -106,7 +109,7 @@ void UpdateStage::update(LiveStream& s) {
   count_faulty_frame(s, *p);
   // The tracker's lifecycle: tracks lost on this frame are gone now.
   for (const int id : tr.end_frame()) {
-    s.labels.erase(id);
+    s.tags.erase(id);
     out->ended.push_back({id, "lost"});
     give_back_places(s.target_count, ctx_.total_targets);
     s.find_objects_next = true; // automatic targets: look again at once
@@ -180,7 +183,7 @@ void UpdateStage::run_auto_targets(LiveStream& s, const FramePacket& p, FrameTra
     ctx_.faults.record("detector template", why);
   }
   for (const auto& [id, reason] : round.ended) {
-    s.labels.erase(id);
+    s.tags.erase(id);
     out.ended.push_back({id, reason});
     give_back_places(s.target_count, ctx_.total_targets);
     // A track added on this frame that ends on it too is not listed.
@@ -188,13 +191,25 @@ void UpdateStage::run_auto_targets(LiveStream& s, const FramePacket& p, FrameTra
                                [id = id](const TrackRecord& r) { return r.id == id; }),
                 added.end());
   }
+  // A confirmation's score is the track's from this frame on.
+  for (const auto& [id, score] : round.confirmed) {
+    const auto tag = s.tags.find(id);
+    if (tag == s.tags.end())
+      continue;
+    tag->second.class_score = score;
+    for (TrackRecord& rec : out.tracks)
+      if (rec.id == id)
+        rec.class_score = score;
+  }
   for (const StartedTarget& t : round.started) {
     const auto& names = s.object_class_names;
     TrackRecord rec;
     rec.id = t.id;
-    rec.label = t.class_id >= 0 && size_t(t.class_id) < names.size() ? names[size_t(t.class_id)]
-                                                                     : std::string();
-    s.labels[t.id] = rec.label;
+    rec.label = rec.object_class = t.class_id >= 0 && size_t(t.class_id) < names.size()
+                                       ? names[size_t(t.class_id)]
+                                       : std::string();
+    rec.class_score = t.score;
+    s.tags[t.id] = {rec.label, rec.object_class, rec.class_score};
     rec.result.id = t.id;
     rec.result.box = rec.result.predicted = t.box;
     rec.result.confidence = 1;
