@@ -7,6 +7,8 @@
 
 #include <arpa/inet.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +20,7 @@
 
 #include "pipeline/common/data_paths.h"
 #include "pipeline/detect/model_files.h"
+#include "pipeline/detect/object_detector.h"
 #include "pipeline/track/tracker_options.h"
 
 namespace motiontrack {
@@ -469,6 +472,35 @@ ServerConfig load_config(const std::string& path) {
   return parse_config(ss.str(), path);
 }
 
+// The classes the streams' automatic targets ask for, checked against the
+// object detector's list (its coco.names) here, so that --check and a
+// start refuse an unknown one by its file and line like any other key.
+// (The pipeline checks them again against the model it loads, and checks
+// a stream added at runtime.)
+void check_auto_target_classes(const ServerConfig& c) {
+  std::vector<std::string> names;
+  for (const StreamParams& s : c.streams) {
+    if (!s.auto_targets.enabled)
+      continue;
+    if (names.empty()) {
+      const fs::path file = fs::path(c.pipeline.object_detector.model_dir) / "coco.names";
+      try {
+        names = read_class_names(file.string());
+      } catch (const std::exception& e) {
+        throw ConfigError(c.file + ": streams with auto_targets need the object detector (" +
+                          e.what() + ")");
+      }
+    }
+    for (const std::string& cls : s.auto_targets.classes)
+      if (std::find(names.begin(), names.end(), cls) == names.end())
+        throw ConfigError(s.auto_targets.classes_from + ": '" + cls +
+                          "' is not a class of the object detector (e.g. person, car, bicycle; "
+                          "the list: " +
+                          (fs::path(c.pipeline.object_detector.model_dir) / "coco.names").string() +
+                          ")");
+  }
+}
+
 std::string resolve_detector(ServerConfig& c) {
   const std::string models = resolve_models_dir(c.detector.model_dir);
   std::string kind = c.detector_kind;
@@ -494,6 +526,7 @@ std::string resolve_detector(ServerConfig& c) {
   c.detector.kind = parse_detector_kind(kind);
   if (!models.empty())
     c.pipeline.object_detector.model_dir = (fs::path(models) / "yolox-nano").string();
+  check_auto_target_classes(c);
   if (kind == "ncc")
     return "detector: ncc (" + why + ")";
   c.detector.model_dir = (fs::path(models) / kind).string();

@@ -82,9 +82,11 @@ StreamParams parse_stream_entry(const std::string& yaml_text, const std::string&
                                 const std::string& base_dir);
 
 // Fills detector.kind and detector.model_dir from detector_kind and the
-// models folder (option, MOTIONTRACK_MODELS, ../shared); returns a line
-// saying what was chosen and why. Throws ConfigError when a NanoTrack kind
-// is asked for and its models are not found.
+// models folder (option, MOTIONTRACK_MODELS, ../shared), and the object
+// detector's folder; returns a line saying what was chosen and why. Throws
+// ConfigError when a NanoTrack kind is asked for and its models are not
+// found, or when a stream's automatic targets ask for a class the object
+// detector does not have (named by file, line and key).
 std::string resolve_detector(ServerConfig& config);
 
 } // namespace motiontrack

@@ -115,12 +115,14 @@ TEST(ServerCli, AnUnknownClassOfAutomaticTargetsIsRefusedWithFileLineAndKey) {
       "unicorn", std::string(kQuiet) + "metrics:\n  enabled: false\ndetector:\n  kind: ncc\n"
                                        "streams:\n  - id: s\n    uri: synthetic\n"
                                        "    auto_targets:\n      classes: [person, unicorn]\n");
-  const Child c = start({"--config", cfg});
-  EXPECT_NE(wait_exit(c, 60), 0);
-  const std::string log = read_file(c.log);
-  EXPECT_NE(log.find(cfg + ":13:16: streams[0].auto_targets.classes: 'unicorn' is not a class"),
-            std::string::npos)
-      << log;
+  for (const bool check : {false, true}) { // a start, and --check
+    const Child c = check ? start({"--check", "--config", cfg}) : start({"--config", cfg});
+    EXPECT_EQ(wait_exit(c, 60), 2) << "a refused config";
+    const std::string log = read_file(c.log);
+    EXPECT_NE(log.find(cfg + ":13:16: streams[0].auto_targets.classes: 'unicorn' is not a class"),
+              std::string::npos)
+        << log;
+  }
 }
 
 // The real crowd clip with no target given: the server's object detector
