@@ -153,11 +153,12 @@ void UpdateStage::update(LiveStream& s) {
   ctx_.predict_bell.ring();
 }
 
-void UpdateStage::run_auto_targets(LiveStream& s, const FramePacket& p, FrameTracks& out,
-                                   std::vector<TrackRecord>& added) {
-  StreamTracker& tr = *s.tracker;
-  // The tracks as they stand after this frame's commands: not the ones
-  // that ended, and those added now.
+namespace {
+
+// The tracks as they stand after this frame's commands: not the ones that
+// ended, and those added now.
+std::vector<TargetResult> standing_tracks(const FrameTracks& out,
+                                          const std::vector<TrackRecord>& added) {
   std::vector<TargetResult> results;
   for (const TrackRecord& rec : out.tracks)
     if (std::none_of(out.ended.begin(), out.ended.end(),
@@ -165,6 +166,43 @@ void UpdateStage::run_auto_targets(LiveStream& s, const FramePacket& p, FrameTra
       results.push_back(rec.result);
   for (const TrackRecord& rec : added)
     results.push_back(rec.result);
+  return results;
+}
+
+// A confirmation's score is the track's from this frame on.
+void take_confirmations(LiveStream& s, const AutoTargetRound& round, FrameTracks& out) {
+  for (const auto& [id, score] : round.confirmed) {
+    const auto tag = s.tags.find(id);
+    if (tag == s.tags.end())
+      continue;
+    tag->second.class_score = score;
+    for (TrackRecord& rec : out.tracks)
+      if (rec.id == id)
+        rec.class_score = score;
+  }
+}
+
+// A started track's record on its first frame, labelled with its class.
+TrackRecord started_record(LiveStream& s, const StartedTarget& t) {
+  const auto& names = s.object_class_names;
+  TrackRecord rec;
+  rec.id = t.id;
+  rec.label = rec.object_class = t.class_id >= 0 && size_t(t.class_id) < names.size()
+                                     ? names[size_t(t.class_id)]
+                                     : std::string();
+  rec.class_score = t.score;
+  s.tags[t.id] = {rec.label, rec.object_class, rec.class_score};
+  rec.result.id = t.id;
+  rec.result.box = rec.result.predicted = t.box;
+  rec.result.confidence = 1;
+  return rec;
+}
+
+} // namespace
+
+void UpdateStage::run_auto_targets(LiveStream& s, const FramePacket& p, FrameTracks& out,
+                                   std::vector<TrackRecord>& added) {
+  StreamTracker& tr = *s.tracker;
   // Each start takes a place of the stream's and the server's budget.
   const auto may_start = [&](const ScoredBox&) {
     TargetPlaces::Full full{};
@@ -175,9 +213,10 @@ void UpdateStage::run_auto_targets(LiveStream& s, const FramePacket& p, FrameTra
     return places.has_value();
   };
   const AutoTargetFrame frame{p.frame.bgr, p.time, p.frame.media_s};
+  const std::vector<TargetResult> standing = standing_tracks(out, added);
   const AutoTargetRound round =
-      p.find_objects ? s.auto_targets->apply(tr, frame, results, p.objects, may_start)
-                     : s.auto_targets->end_departed(tr, frame, results);
+      p.find_objects ? s.auto_targets->apply(tr, frame, standing, p.objects, may_start)
+                     : s.auto_targets->end_departed(tr, frame, standing);
   for (const std::string& why : round.failed) {
     give_back_places(s.target_count, ctx_.total_targets);
     ctx_.faults.record("detector template", why);
@@ -191,30 +230,9 @@ void UpdateStage::run_auto_targets(LiveStream& s, const FramePacket& p, FrameTra
                                [id = id](const TrackRecord& r) { return r.id == id; }),
                 added.end());
   }
-  // A confirmation's score is the track's from this frame on.
-  for (const auto& [id, score] : round.confirmed) {
-    const auto tag = s.tags.find(id);
-    if (tag == s.tags.end())
-      continue;
-    tag->second.class_score = score;
-    for (TrackRecord& rec : out.tracks)
-      if (rec.id == id)
-        rec.class_score = score;
-  }
-  for (const StartedTarget& t : round.started) {
-    const auto& names = s.object_class_names;
-    TrackRecord rec;
-    rec.id = t.id;
-    rec.label = rec.object_class = t.class_id >= 0 && size_t(t.class_id) < names.size()
-                                       ? names[size_t(t.class_id)]
-                                       : std::string();
-    rec.class_score = t.score;
-    s.tags[t.id] = {rec.label, rec.object_class, rec.class_score};
-    rec.result.id = t.id;
-    rec.result.box = rec.result.predicted = t.box;
-    rec.result.confidence = 1;
-    added.push_back(rec);
-  }
+  take_confirmations(s, round, out);
+  for (const StartedTarget& t : round.started)
+    added.push_back(started_record(s, t));
 }
 
 void UpdateStage::count_faulty_frame(LiveStream& s, const FramePacket& p) {
