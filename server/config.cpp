@@ -491,13 +491,8 @@ void check_auto_target_classes(const ServerConfig& c) {
                           e.what() + ")");
       }
     }
-    for (const std::string& cls : s.auto_targets.classes)
-      if (std::find(names.begin(), names.end(), cls) == names.end())
-        throw ConfigError(s.auto_targets.classes_from + ": '" + cls +
-                          "' is not a class of the object detector (e.g. person, car, bicycle; "
-                          "the list: " +
-                          (fs::path(c.pipeline.object_detector.model_dir) / "coco.names").string() +
-                          ")");
+    if (const std::string why = unknown_class(names, s.auto_targets.classes); !why.empty())
+      throw ConfigError(s.auto_targets.classes_from + ": " + why);
   }
 }
 

@@ -379,7 +379,6 @@ private:
     mt::AutoTargetParams params;
     params.not_seen_s = 3.0 * o_.cadence / kNominalFps;
     params.correct = !o_.no_correction;
-    params.theta_d = mt::TrackerParams::variant(v, o_.tracker).theta_d;
     params.reacquire_s = o_.reacquire_s;
     if (o_.live) {
       // The server's path: the folder at 25 fps, the same rules.

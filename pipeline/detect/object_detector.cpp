@@ -201,6 +201,16 @@ std::vector<ObjectDetection> decode_yolox(const float* raw, size_t cells, size_t
   return kept;
 }
 
+std::string unknown_class(const std::vector<std::string>& known,
+                          const std::vector<std::string>& asked) {
+  for (const std::string& c : asked)
+    if (std::find(known.begin(), known.end(), c) == known.end())
+      return "'" + c.substr(0, 64) +
+             "' is not a class of the object detector (e.g. person, car, bicycle; the list: " +
+             kNamesFile + " beside its model)";
+  return {};
+}
+
 std::vector<std::string> read_class_names(const std::string& file) {
   std::error_code ec;
   const auto bytes = fs::file_size(file, ec);

@@ -93,6 +93,11 @@ private:
   std::vector<std::string> class_names_;
 };
 
+// Why `asked` cannot all be found among `known` ("'unicorn' is not a class
+// of the object detector ..."), naming the first that is not; "" when all are.
+std::string unknown_class(const std::vector<std::string>& known,
+                          const std::vector<std::string>& asked);
+
 // The class names of a model folder (coco.names: one per line, at most
 // 1000 of at most 64 printable characters). Throws naming file and line.
 std::vector<std::string> read_class_names(const std::string& file);

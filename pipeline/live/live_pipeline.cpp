@@ -203,13 +203,8 @@ struct LivePipeline::Impl : live::PipelineContext {
       return where + "classes: none given";
     if (at.every_frames < 1)
       return where + "every_frames: must be at least 1";
-    for (const std::string& c : at.classes)
-      if (std::find(object_class_names.begin(), object_class_names.end(), c) ==
-          object_class_names.end())
-        return (at.classes_from.empty() ? where + "classes" : at.classes_from) + ": '" +
-               c.substr(0, 64) +
-               "' is not a class of the object detector (e.g. person, car, bicycle; the list: " +
-               "coco.names beside its model)";
+    if (const std::string why = unknown_class(object_class_names, at.classes); !why.empty())
+      return (at.classes_from.empty() ? where + "classes" : at.classes_from) + ": " + why;
     return {};
   }
 
@@ -218,9 +213,7 @@ struct LivePipeline::Impl : live::PipelineContext {
     const AutoTargetConfig& at = s.params.auto_targets;
     if (!at.enabled)
       return;
-    AutoTargetParams rules = at.rules;
-    rules.theta_d = tracker_params.theta_d; // "found again" is the tracker's own test
-    s.auto_targets = std::make_unique<AutoTargets>(rules);
+    s.auto_targets = std::make_unique<AutoTargets>(at.rules);
     s.object_class_names = object_class_names;
     for (const std::string& c : at.classes)
       s.object_classes.push_back(

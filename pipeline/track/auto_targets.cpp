@@ -95,7 +95,7 @@ int AutoTargets::found_again(StreamTracker& tracker, const ScoredBox& d, double 
   q.prior = {d.box.w, d.box.h};
   q.crop_side = detector.standard_crop_side(q.prior);
   size_t best = remembered_.size();
-  double best_confidence = params_.theta_d;
+  double best_confidence = tracker.params().theta_d; // the tracker's own test of a detection
   for (size_t i = 0; i < remembered_.size(); ++i) {
     const Remembered& r = remembered_[i];
     const cv::Point2d gap = r.last_box.centre() - d.box.centre();

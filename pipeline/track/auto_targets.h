@@ -39,13 +39,12 @@ struct AutoTargetParams {
   // the tracks this ended in the last reacquire_s seconds (of its class,
   // last seen within reacquire_reach of their height from it); the one
   // whose appearance model answers on it best, with at least the
-  // detector's theta_d and a box overlapping it by reacquire_iou, starts
+  // tracker's theta_d and a box overlapping it by reacquire_iou, starts
   // again under its old id. 0: never (the default: on the crowd clips a
   // NanoTrack template answers on other people too; docs/configuration.md).
   double reacquire_s = 0;
   double reacquire_reach = 3;
   double reacquire_iou = 0.5;
-  double theta_d = 0.35;   // the tracker's θd (TrackerParams::theta_d)
   int max_remembered = 16; // ended tracks kept for finding again, the newest
   // Where a detection stands is the middle of its box's bottom edge (a
   // person's feet, a car's road contact), so that a zone drawn on the

@@ -248,6 +248,7 @@ public:
 
   const TargetTemplate& target_template(int id) const;
   const DetectorFrame& detector_frame() const { return frame_; }
+  const TrackerParams& params() const { return params_; }
   Detector& detector() { return *detector_; }
 
 private:
