@@ -124,7 +124,7 @@ target_link_libraries(test_wire_compat PRIVATE motiontrack_idl_before_class Cycl
   GTest::gtest GTest::gtest_main)
 target_include_directories(test_wire_compat PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(test_wire_compat PRIVATE
-  MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>")
+  MOTIONTRACK_SERVER_BIN="$<TARGET_FILE:motiontrack-server>" MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_wire_compat motiontrack-server)
 gtest_discover_tests(test_wire_compat DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "dds" RUN_SERIAL TRUE)
 

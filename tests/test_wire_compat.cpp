@@ -4,6 +4,7 @@
 // types are @appendable, so the members it does not know are skipped. The
 // server is the real motiontrack-server, in a process of its own.
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -31,6 +32,12 @@ TEST(WireCompat, AReaderBuiltBeforeTheAppendedMembersReadsTheServersFrames) {
                         "  wait_for_readers_s: 20\n"
                         "streams:\n  - id: old\n    uri: synthetic\n    realtime: false\n"
                         "    synthetic:\n      frames: 30\n";
+  // Loopback only, as every participant of the tests (the server's too:
+  // its dds.config default).
+  ::setenv("CYCLONEDDS_URI",
+           ("file://" + std::string(MOTIONTRACK_SOURCE_DIR) + "/configs/cyclonedds-loopback.xml")
+               .c_str(),
+           1);
   const dds_entity_t participant = dds_create_participant(domain, nullptr, nullptr);
   ASSERT_GT(participant, 0);
   const dds_entity_t topic = dds_create_topic(participant, &motiontrack_wire_FrameTracks_desc,
