@@ -10,6 +10,11 @@
 //     backbone, head, post-processing) on one thread, backend 0 = OpenCV
 //     DNN, 1 = XNNPACK; DetectorTemplate: one template (127 crop and
 //     backbone); DetectorLoad: a detector made (models read, converted);
+//   NanoTrackBackbone/<v>/<precision>: the backbone alone on a 255 search
+//     crop, 0 = fp32, 1 = 8 bits where XNNPACK has the operator (ranges
+//     from half the developer clips; counter feature_rel_rms on the other
+//     half); Int8ConvChain/<kind>/<precision>: six pointwise (0) or
+//     depthwise (1) convolutions in fp32 or 8 bits, nothing between them;
 //   SearchCrop/<kind>/<side>: one 255 px search crop of a square `side`
 //     frame pixels across (640x480 synthetic frame, cropped around its
 //     centre) as the detector's input: 0 = 8-bit warpAffine then conversion
@@ -70,6 +75,7 @@
 //     a box of that many pixels a side on a 854x480 frame (a disc on a
 //     texture: DAVIS's frame size; 48 px is a pedestrian of the crowd clip).
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -85,7 +91,11 @@
 #include "pipeline/detect/crop.h"
 #include "pipeline/detect/detector.h"
 #include "pipeline/detect/object_detector.h"
+#include "pipeline/detect/model_files.h"
 #include "pipeline/detect/onnx/clip_rewrite.h"
+#include "pipeline/detect/onnx/onnx_graph.h"
+#include "pipeline/detect/onnx/xnnpack_program.h"
+#include "pipeline/detect/search_region.h"
 #include "pipeline/eval/sequence.h"
 #include "pipeline/live/sources/ffmpeg_video.h"
 #include "pipeline/mask/mask_segmenter.h"
@@ -226,6 +236,167 @@ static void DetectorLoad(benchmark::State& state) {
   set_label(state);
 }
 BENCHMARK(DetectorLoad)->ArgsProduct({{2, 3}, {0, 1}})->Unit(benchmark::kMillisecond);
+
+namespace {
+
+// Crops a NanoTrack backbone sees, from developer clips: per clip 8 frames
+// spread over it, the template crop (127) and the search crop (255) around
+// the truth box. `half` 0 takes the clips of even index (sorted by name),
+// 1 those of odd index, so that ranges calibrated on one half are judged
+// on the other. The synthetic scene stands in without developer clips.
+std::vector<cv::Mat> backbone_crops(int half, int side) {
+  std::vector<cv::Mat> crops;
+  const std::string data = mt::resolve_data_dir("");
+  std::vector<std::string> dirs;
+  if (!data.empty())
+    for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(data) / "sequences"))
+      if (e.is_directory())
+        dirs.push_back(e.path().string());
+  std::sort(dirs.begin(), dirs.end());
+  for (size_t i = size_t(half); i < dirs.size(); i += 2) {
+    const mt::eval::Sequence seq = mt::eval::load_sequence(dirs[i]);
+    const auto& boxes = seq.truth.begin()->second;
+    for (size_t k = 0; k < 8; ++k) {
+      const size_t f = k * seq.frames.size() / 8;
+      if (!boxes[f])
+        continue;
+      const mt::Box b = *boxes[f];
+      const double context = mt::context_side(b.w, b.h);
+      cv::Mat crop(side, side, CV_32FC3);
+      mt::crop_square_float(seq.load_frame(f), b.centre(), context * side / 127.0, side,
+                            cv::Scalar::all(114), crop);
+      crops.push_back(crop);
+    }
+  }
+  if (crops.empty()) {
+    mt::SyntheticScene scene{mt::SyntheticSceneParams{}};
+    for (int f = 5 + half; f < 60; f += 10) {
+      const mt::Box b = scene.truth(f).front();
+      cv::Mat crop(side, side, CV_32FC3);
+      mt::crop_square_float(scene.frame(f), b.centre(), mt::context_side(b.w, b.h) * side / 127.0,
+                            side, cv::Scalar::all(114), crop);
+      crops.push_back(crop);
+    }
+  }
+  return crops;
+}
+
+void set_crop(mt::XnnpackProgram& p, const cv::Mat& crop) {
+  const auto in = p.input("input"); // NHWC: the crop's own order
+  std::copy_n(crop.ptr<float>(), in.size(), in.data);
+}
+
+mt::onnx::Graph backbone_graph(int version) {
+  return mt::onnx::read_graph(mt::read_model_file(std::filesystem::path(MOTIONTRACK_SOURCE_DIR) /
+                                                  "models" / ("nanotrack-v" + std::to_string(version)) /
+                                                  "backbone.onnx"));
+}
+
+// Every computed value's range over the calibration half's crops, at both
+// input sizes the tracker uses.
+mt::int8::Ranges backbone_ranges(const mt::onnx::Graph& g) {
+  mt::int8::Ranges ranges;
+  mt::XnnpackProgram::Options expose;
+  expose.expose_values = true;
+  for (int side : {127, 255}) {
+    mt::XnnpackProgram p(g, {{"input", {1, 3, size_t(side), size_t(side)}}}, expose);
+    for (const cv::Mat& crop : backbone_crops(0, side)) {
+      set_crop(p, crop);
+      p.run();
+      mt::widen_ranges(p, ranges);
+    }
+  }
+  return ranges;
+}
+
+double relative_rms(const mt::XnnpackProgram::Tensor& a, const mt::XnnpackProgram::Tensor& b) {
+  double num = 0, den = 0;
+  for (size_t i = 0; i < a.size(); ++i)
+    num += std::pow(a.data[i] - b.data[i], 2), den += std::pow(a.data[i], 2);
+  return std::sqrt(num / std::max(den, 1e-30));
+}
+
+} // namespace
+
+// NanoTrackBackbone/<v>/<precision>: the backbone on one 255 search crop,
+// one thread, precision 0 = fp32, 1 = 8 bits where XNNPACK has the
+// operator (ranges calibrated on half the developer clips); counters
+// feature_rel_rms (mean over the other half's crops, against fp32) and
+// int8_nodes.
+static void NanoTrackBackbone(benchmark::State& state) {
+  const mt::onnx::Graph g = backbone_graph(int(state.range(0)));
+  const mt::int8::Ranges ranges = state.range(1) == 1 ? backbone_ranges(g) : mt::int8::Ranges{};
+  mt::XnnpackProgram::Options options;
+  options.int8 = state.range(1) == 1 ? &ranges : nullptr;
+  const std::map<std::string, std::vector<size_t>> dims = {{"input", {1, 3, 255, 255}}};
+  mt::XnnpackProgram fp32(g, dims), program(g, dims, options);
+  const std::vector<cv::Mat> held_out = backbone_crops(1, 255);
+  double error = 0;
+  for (const cv::Mat& crop : held_out) {
+    set_crop(fp32, crop);
+    set_crop(program, crop);
+    fp32.run();
+    program.run();
+    error += relative_rms(fp32.output("output"), program.output("output")) / double(held_out.size());
+  }
+  set_crop(program, held_out.front());
+  for (auto _ : state)
+    program.run();
+  state.counters["feature_rel_rms"] = error;
+  state.counters["int8_nodes"] = program.int8_nodes();
+  state.SetLabel(state.range(1) == 1 ? "int8" : "fp32");
+}
+BENCHMARK(NanoTrackBackbone)->ArgsProduct({{2, 3}, {0, 1}})->Unit(benchmark::kMillisecond);
+
+// Int8ConvChain/<kind>/<precision>: XNNPACK's own 8-bit kernels with no
+// conversions between them, six convolutions + ReLU on [1, 96, 32, 32]:
+// kind 0 pointwise (96 -> 96), 1 depthwise 3x3; precision 0 fp32, 1 int8.
+// The ceiling of what 8 bits can gain with this XNNPACK on this CPU.
+static void Int8ConvChain(benchmark::State& state) {
+  const bool depthwise = state.range(0) == 1;
+  const int64_t C = 96, k = depthwise ? 3 : 1, group = depthwise ? C : 1;
+  mt::onnx::Graph g;
+  g.inputs.push_back({"x", {1, C, 32, 32}});
+  cv::RNG rng(1);
+  std::string previous = "x";
+  for (int l = 0; l < 6; ++l) {
+    const std::string id = std::to_string(l);
+    mt::onnx::Tensor w{{C, C / group, k, k}, std::vector<float>(size_t(C * C / group * k * k)), {}, true};
+    for (float& v : w.floats)
+      v = float(rng.gaussian(1.0 / std::sqrt(double(C / group * k * k))));
+    g.constants["w" + id] = w;
+    g.constants["b" + id] = mt::onnx::Tensor{{C}, std::vector<float>(size_t(C), 0.1f), {}, true};
+    mt::onnx::Node conv, relu;
+    conv.name = "conv" + id, conv.op_type = "Conv";
+    conv.inputs = {previous, "w" + id, "b" + id}, conv.outputs = {"y" + id};
+    conv.attributes["group"].i = group;
+    conv.attributes["pads"].ints = {k / 2, k / 2, k / 2, k / 2};
+    relu.name = "relu" + id, relu.op_type = "Relu", relu.inputs = {"y" + id}, relu.outputs = {"z" + id};
+    g.nodes.push_back(conv);
+    g.nodes.push_back(relu);
+    previous = "z" + id;
+  }
+  g.outputs.push_back({previous, {}});
+  mt::int8::Ranges ranges;
+  {
+    mt::XnnpackProgram::Options expose;
+    expose.expose_values = true;
+    mt::XnnpackProgram p(g, {}, expose);
+    const auto in = p.input("x");
+    for (size_t i = 0; i < in.size(); ++i)
+      in.data[i] = float(rng.uniform(0.0, 1.0));
+    p.run();
+    mt::widen_ranges(p, ranges);
+  }
+  mt::XnnpackProgram::Options options;
+  options.int8 = state.range(1) == 1 ? &ranges : nullptr;
+  mt::XnnpackProgram program(g, {}, options);
+  for (auto _ : state)
+    program.run();
+  state.SetLabel(std::string(depthwise ? "depthwise " : "pointwise ") +
+                 (state.range(1) == 1 ? "int8" : "fp32"));
+}
+BENCHMARK(Int8ConvChain)->ArgsProduct({{0, 1}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 static void CameraMotionEstimate(benchmark::State& state) {
   cv::setNumThreads(1);

@@ -13,6 +13,7 @@ add_library(motiontrack_detect
   score_window.cpp
   onnx/clip_rewrite.cpp
   onnx/host_ops.cpp
+  onnx/int8.cpp
   onnx/onnx_graph.cpp
   onnx/protobuf_wire.cpp
   onnx/xnnpack_program.cpp)

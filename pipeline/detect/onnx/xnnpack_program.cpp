@@ -5,6 +5,7 @@
 #include <deque>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <set>
 
 #include <xnnpack.h>
@@ -98,6 +99,7 @@ struct Planned {
   size_t axis = 0;
   size_t kernel_h = 0, kernel_w = 0; // MaxPool's window
   size_t scale = 1;                  // Resize's integer factor
+  bool int8 = false;                 // lowered in signed 8 bits
 };
 
 struct Value {
@@ -113,6 +115,12 @@ using Values = std::map<std::string, Value, std::less<>>;
 struct XnnpackProgram::Impl {
   std::vector<std::vector<float>> buffers;
   std::deque<std::vector<float>> statics; // XNNPACK reads these for the runtimes' life
+  std::deque<std::vector<int8_t>> statics8;
+  std::deque<std::vector<int32_t>> statics32;
+  bool expose = false;
+  std::optional<int8::Ranges> ranges;
+  std::map<std::string, int8::Quantisation, std::less<>> quant; // of values computed in 8 bits
+  int int8_node_count = 0;
   Values values;
   std::map<std::string, std::string, std::less<>> aliases;
   std::vector<std::function<void()>> steps;
@@ -181,6 +189,29 @@ struct XnnpackProgram::Impl {
     statics.push_back(std::move(d));
     return statics.back().data();
   }
+  template <typename T> const T* static_data(std::deque<std::vector<T>>& store, std::vector<T> d) {
+    d.resize(d.size() + XNN_EXTRA_BYTES / sizeof(T) + 1, T(0));
+    store.push_back(std::move(d));
+    return store.back().data();
+  }
+
+  // The 8-bit parameters of a value: those it was computed with, else
+  // those of its calibrated range; none without a range.
+  std::optional<int8::Quantisation> value_quant(const std::string& name) const {
+    const auto q = quant.find(name);
+    if (q != quant.end())
+      return q->second;
+    if (!ranges)
+      return std::nullopt;
+    const auto r = ranges->find(name);
+    if (r == ranges->end())
+      return std::nullopt;
+    return int8::quantise_range(r->second);
+  }
+  void choose_int8(std::vector<Planned>& planned,
+                   const std::map<std::string, std::set<size_t>>& consumers,
+                   const std::set<std::string>& graph_outputs);
+  bool int8_eligible(const Planned& p) const;
 
   class Subgraph;
   Planned plan_node(const onnx::Node& node);
@@ -875,7 +906,70 @@ std::vector<std::string> read_outside(const std::vector<Planned>& planned, size_
   return names;
 }
 
+// Ops whose 8-bit result has their input's parameters (XNNPACK requires
+// it: they only move or clamp values).
+bool passes_quantisation_through(const std::string& op) {
+  return op == "Relu" || op == "Clip" || op == "MaxPool" || op == "Reshape";
+}
+
+bool computes_in_int8(const std::string& op) {
+  return op == "Conv" || op == "Gemm" || op == "Add" || op == "Mul" ||
+         op == "GlobalAveragePool" || op == "HardSigmoid" || op == "Sigmoid";
+}
+
 } // namespace
+
+bool XnnpackProgram::Impl::int8_eligible(const Planned& p) const {
+  if (p.kind != Kind::Xnn)
+    return false;
+  const std::string& op = p.node->op_type;
+  // Where its input is fp32 a pass-through op stays fp32: converting first
+  // would cost more than it saves.
+  if (passes_quantisation_through(op))
+    return quant.count(p.inputs[0]) > 0;
+  if (!computes_in_int8(op))
+    return false;
+  for (size_t k = 0; k < xnn_tensor_inputs(p); ++k)
+    if (!values.at(p.inputs[k]).constant && !value_quant(p.inputs[k]))
+      return false;
+  return op == "Sigmoid" || ranges->count(p.node->outputs[0]) > 0;
+}
+
+void XnnpackProgram::Impl::choose_int8(std::vector<Planned>& planned,
+                                       const std::map<std::string, std::set<size_t>>& consumers,
+                                       const std::set<std::string>& graph_outputs) {
+  if (!ranges)
+    return;
+  for (Planned& p : planned) {
+    if (!int8_eligible(p))
+      continue;
+    p.int8 = true;
+    const std::string& op = p.node->op_type;
+    const std::string& out = p.node->outputs[0];
+    if (passes_quantisation_through(op)) {
+      quant[out] = quant.at(p.inputs[0]);
+      continue;
+    }
+    if (op == "Sigmoid") { // XNNPACK's 8-bit sigmoid writes exactly these
+      quant[out] = {1.0f / 256.0f, -128};
+      continue;
+    }
+    int8::Range r = ranges->at(out);
+    // Read only by a ReLU or Clip: quantise to what survives the clamp, so
+    // that all 256 levels hold values that matter and the clamp, which
+    // keeps its input's parameters, is exact (XNNPACK then fuses it).
+    const auto c = consumers.find(out);
+    if (c != consumers.end() && c->second.size() == 1 && !graph_outputs.count(out)) {
+      const Planned& next = planned[*c->second.begin()];
+      const std::string& next_op = next.node->op_type;
+      const auto next_range = ranges->find(next.node->outputs[0]);
+      if ((next_op == "Relu" || next_op == "Clip") && next.kind == Kind::Xnn &&
+          next_range != ranges->end())
+        r = next_range->second;
+    }
+    quant[out] = int8::quantise_range(r);
+  }
+}
 
 // One run of XNNPACK nodes as one XNNPACK subgraph: its external values
 // bound to the program's buffers, its nodes lowered in order, and the
@@ -929,11 +1023,43 @@ private:
     return id;
   }
 
-  uint32_t id_of(const std::string& name, const onnx::Node& n) const {
+  uint32_t define_int8(const Dims& logical, int8::Quantisation q, const onnx::Node& n) {
+    const Dims phys = physical(logical);
+    uint32_t id = 0;
+    check(xnn_define_quantized_tensor_value(subgraph_.get(), xnn_datatype_qint8, q.zero_point,
+                                            q.scale, phys.size(), phys.data(), nullptr,
+                                            XNN_INVALID_VALUE_ID, 0, &id),
+          &n, "define 8-bit tensor");
+    return id;
+  }
+
+  // A value as fp32, converted from its 8-bit form the first time an fp32
+  // node reads it.
+  uint32_t id_of(const std::string& name, const onnx::Node& n) {
     const auto it = ids_.find(name);
-    if (it == ids_.end())
+    if (it != ids_.end())
+      return it->second;
+    const auto q = qids_.find(name);
+    if (q == qids_.end())
       refuse(n, "input '" + name + "' is not available to XNNPACK");
-    return it->second;
+    const uint32_t id = define(m_.values.at(name).dims, XNN_INVALID_VALUE_ID, 0, &n);
+    check(xnn_define_convert(subgraph_.get(), q->second, id, 0), &n, "convert to fp32");
+    return ids_[name] = id;
+  }
+
+  // A value in 8 bits, converted from fp32 (with its calibrated range) the
+  // first time an 8-bit node reads it.
+  uint32_t int8_id_of(const std::string& name, const onnx::Node& n) {
+    const auto q = qids_.find(name);
+    if (q != qids_.end())
+      return q->second;
+    const auto it = ids_.find(name);
+    const auto quant = m_.value_quant(name);
+    if (it == ids_.end() || !quant)
+      refuse(n, "input '" + name + "' is not available to XNNPACK in 8 bits");
+    const uint32_t id = define_int8(m_.values.at(name).dims, *quant, n);
+    check(xnn_define_convert(subgraph_.get(), it->second, id, 0), &n, "convert to 8 bits");
+    return qids_[name] = id;
   }
 
   // A static tensor of these dims (already in XNNPACK's order).
@@ -956,6 +1082,41 @@ private:
     return constant_id(std::move(d), phys, *p.node);
   }
 
+  // A static 8-bit tensor holding these values, on their own range.
+  uint32_t int8_constant_id(const std::vector<float>& d, const Dims& phys, const onnx::Node& n) {
+    int8::Range r{d.empty() ? 0.0f : *std::min_element(d.begin(), d.end()),
+                  d.empty() ? 0.0f : *std::max_element(d.begin(), d.end())};
+    const int8::Quantisation q = int8::quantise_range(r);
+    std::vector<int8_t> values(d.size());
+    for (size_t i = 0; i < d.size(); ++i)
+      values[i] = int8_t(std::clamp(std::lround(d[i] / q.scale) + q.zero_point, -128L, 127L));
+    uint32_t id = 0;
+    check(xnn_define_quantized_tensor_value(subgraph_.get(), xnn_datatype_qint8, q.zero_point,
+                                            q.scale, phys.size(), phys.data(),
+                                            m_.static_data(m_.statics8, std::move(values)),
+                                            XNN_INVALID_VALUE_ID, 0, &id),
+          &n, "define 8-bit constant");
+    return id;
+  }
+
+  uint32_t int8_operand(const Planned& p, size_t k) {
+    const Value& v = m_.values.at(p.inputs[k]);
+    if (!v.constant)
+      return int8_id_of(p.inputs[k], *p.node);
+    Dims phys;
+    const std::vector<float> d = static_layout(*v.constant, p.out.size(), phys);
+    return int8_constant_id(d, phys, *p.node);
+  }
+
+  // Per-channel weights (channel = dimension 0 of `phys`) and their bias,
+  // as XNNPACK's qcint8 / qcint32 static tensors.
+  std::pair<uint32_t, uint32_t> int8_weights(const std::vector<float>& filter, const Dims& phys,
+                                             const std::vector<float>& bias, float input_scale,
+                                             const onnx::Node& n);
+
+  void lower_int8(const Planned& p);
+  void lower_hard_sigmoid_int8(const Planned& p, uint32_t y);
+
   void lower_conv(const Planned& p, uint32_t y);
   void lower_hard_sigmoid(const Planned& p, uint32_t y);
   void lower_gemm(const Planned& p, uint32_t y);
@@ -964,33 +1125,106 @@ private:
 
   Impl& m_;
   std::unique_ptr<xnn_subgraph, decltype(&xnn_delete_subgraph)> subgraph_;
-  std::map<std::string, uint32_t> ids_;
+  std::map<std::string, uint32_t> ids_;  // fp32 values
+  std::map<std::string, uint32_t> qids_; // their 8-bit forms
   std::vector<xnn_external_value> externals_;
 };
 
-void XnnpackProgram::Impl::Subgraph::lower_conv(const Planned& p, uint32_t y) {
-  const onnx::Node& n = *p.node;
-  const onnx::Tensor& w = *m_.values.at(p.inputs[1]).constant;
+namespace {
+
+// A Conv's weights as XNNPACK wants them (OIHW -> OHWI), its physical
+// dims, and its bias (zeros when it has none).
+struct ConvWeights {
+  std::vector<float> filter, bias;
+  Dims phys; // O, KH, KW, CG
+};
+
+ConvWeights conv_weights(const Planned& p, const Values& values) {
+  const onnx::Tensor& w = *values.at(p.inputs[1]).constant;
   const size_t O = size_t(w.dims[0]), CG = size_t(w.dims[1]), KH = size_t(w.dims[2]),
                KW = size_t(w.dims[3]);
-  std::vector<float> filter(w.floats.size()); // OIHW -> OHWI
+  ConvWeights cw;
+  cw.filter.resize(w.floats.size());
   for (size_t o = 0; o < O; ++o)
     for (size_t c = 0; c < CG; ++c)
       for (size_t k = 0; k < KH * KW; ++k)
-        filter[(o * KH * KW + k) * CG + c] = w.floats[(o * CG + c) * KH * KW + k];
-  std::vector<float> bias(O, 0.0f);
+        cw.filter[(o * KH * KW + k) * CG + c] = w.floats[(o * CG + c) * KH * KW + k];
+  cw.bias.assign(O, 0.0f);
   if (p.inputs.size() > 2 && !p.inputs[2].empty())
-    bias = m_.values.at(p.inputs[2]).constant->floats;
-  const uint32_t wid = constant_id(std::move(filter), {O, KH, KW, CG}, n);
-  const uint32_t bid = constant_id(std::move(bias), {O}, n);
+    cw.bias = values.at(p.inputs[2]).constant->floats;
+  cw.phys = {O, KH, KW, CG};
+  return cw;
+}
+
+// Gemm's filter [N, K] (B or Bᵀ scaled by alpha) and bias (C scaled by beta).
+ConvWeights gemm_weights(const Planned& p, const Values& values) {
+  const onnx::Node& n = *p.node;
+  const onnx::Tensor& b = *values.at(p.inputs[1]).constant;
+  const bool trans_b = n.attr_i("transB", 0) != 0;
+  const size_t N = p.out[1], K = values.at(p.inputs[0]).dims[1];
+  const float alpha = n.attr_f("alpha", 1.0f), beta = n.attr_f("beta", 1.0f);
+  ConvWeights gw;
+  gw.filter.resize(N * K);
+  for (size_t o = 0; o < N; ++o)
+    for (size_t k = 0; k < K; ++k)
+      gw.filter[o * K + k] = alpha * b.floats[trans_b ? o * K + k : k * N + o];
+  gw.bias.assign(N, 0.0f);
+  if (p.inputs.size() > 2 && !p.inputs[2].empty()) {
+    const auto& c = values.at(p.inputs[2]).constant->floats;
+    for (size_t o = 0; o < N; ++o)
+      gw.bias[o] = beta * c[o];
+  }
+  gw.phys = {N, K};
+  return gw;
+}
+
+void define_convolution(xnn_subgraph_t sg, const Planned& p, const Dims& w, uint32_t x,
+                        uint32_t wid, uint32_t bid, uint32_t y) {
   const host::ConvShape& s = p.conv;
-  check(xnn_define_convolution_2d(subgraph_.get(), uint32_t(s.pad_top), uint32_t(p.pad_right),
+  const size_t O = w[0], KH = w[1], KW = w[2], CG = w[3];
+  check(xnn_define_convolution_2d(sg, uint32_t(s.pad_top), uint32_t(p.pad_right),
                                   uint32_t(p.pad_bottom), uint32_t(s.pad_left), uint32_t(KH),
                                   uint32_t(KW), uint32_t(s.stride_h), uint32_t(s.stride_w),
                                   uint32_t(s.dilation_h), uint32_t(s.dilation_w),
-                                  uint32_t(s.groups), CG, O / s.groups, -kInf, kInf,
-                                  id_of(p.inputs[0], n), wid, bid, y, 0),
-        &n, "convolution");
+                                  uint32_t(s.groups), CG, O / s.groups, -kInf, kInf, x, wid, bid,
+                                  y, 0),
+        p.node, "convolution");
+}
+
+} // namespace
+
+void XnnpackProgram::Impl::Subgraph::lower_conv(const Planned& p, uint32_t y) {
+  const onnx::Node& n = *p.node;
+  ConvWeights cw = conv_weights(p, m_.values);
+  const uint32_t wid = constant_id(std::move(cw.filter), cw.phys, n);
+  const uint32_t bid = constant_id(std::move(cw.bias), {cw.phys[0]}, n);
+  define_convolution(subgraph_.get(), p, cw.phys, id_of(p.inputs[0], n), wid, bid, y);
+}
+
+std::pair<uint32_t, uint32_t>
+XnnpackProgram::Impl::Subgraph::int8_weights(const std::vector<float>& filter, const Dims& phys,
+                                             const std::vector<float>& bias, float input_scale,
+                                             const onnx::Node& n) {
+  const size_t channels = phys[0];
+  int8::ChannelWeights w = int8::quantise_per_channel(filter, channels);
+  std::vector<int32_t> b = int8::quantise_bias(bias, input_scale, w.scales);
+  std::vector<float> bias_scales(channels);
+  for (size_t c = 0; c < channels; ++c)
+    bias_scales[c] = input_scale * w.scales[c];
+  // XNNPACK keeps the scale pointers: they live as long as the weights.
+  const float* filter_scale = m_.static_data(std::move(w.scales));
+  const float* bias_scale = m_.static_data(std::move(bias_scales));
+  uint32_t wid = 0, bid = 0;
+  check(xnn_define_channelwise_quantized_tensor_value(
+            subgraph_.get(), xnn_datatype_qcint8, filter_scale, phys.size(), 0, phys.data(),
+            m_.static_data(m_.statics8, std::move(w.values)), XNN_INVALID_VALUE_ID, 0, &wid),
+        &n, "define 8-bit weights");
+  const size_t bias_dims[1] = {channels};
+  check(xnn_define_channelwise_quantized_tensor_value(
+            subgraph_.get(), xnn_datatype_qcint32, bias_scale, 1, 0, bias_dims,
+            m_.static_data(m_.statics32, std::move(b)), XNN_INVALID_VALUE_ID, 0, &bid),
+        &n, "define 32-bit bias");
+  return {wid, bid};
 }
 
 // clamp(alpha x + beta, 0, 1): a multiply, then an add that clamps.
@@ -1009,22 +1243,10 @@ void XnnpackProgram::Impl::Subgraph::lower_hard_sigmoid(const Planned& p, uint32
 // whose bias is C scaled by beta.
 void XnnpackProgram::Impl::Subgraph::lower_gemm(const Planned& p, uint32_t y) {
   const onnx::Node& n = *p.node;
-  const onnx::Tensor& b = *m_.values.at(p.inputs[1]).constant;
-  const bool trans_b = n.attr_i("transB", 0) != 0;
-  const size_t N = p.out[1], K = m_.values.at(p.inputs[0]).dims[1];
-  const float alpha = n.attr_f("alpha", 1.0f), beta = n.attr_f("beta", 1.0f);
-  std::vector<float> filter(N * K); // [N, K]
-  for (size_t o = 0; o < N; ++o)
-    for (size_t k = 0; k < K; ++k)
-      filter[o * K + k] = alpha * b.floats[trans_b ? o * K + k : k * N + o];
-  std::vector<float> bias(N, 0.0f);
-  if (p.inputs.size() > 2 && !p.inputs[2].empty()) {
-    const auto& c = m_.values.at(p.inputs[2]).constant->floats;
-    for (size_t o = 0; o < N; ++o)
-      bias[o] = beta * c[o];
-  }
-  const uint32_t wid = constant_id(std::move(filter), {N, K}, n);
-  const uint32_t bid = constant_id(std::move(bias), {N}, n);
+  ConvWeights gw = gemm_weights(p, m_.values);
+  const size_t N = gw.phys[0];
+  const uint32_t wid = constant_id(std::move(gw.filter), gw.phys, n);
+  const uint32_t bid = constant_id(std::move(gw.bias), {N}, n);
   check(xnn_define_fully_connected(subgraph_.get(), -kInf, kInf, id_of(p.inputs[0], n), wid, bid, y,
                                    0),
         &n, "fully connected");
@@ -1057,7 +1279,100 @@ void XnnpackProgram::Impl::Subgraph::lower_resize(const Planned& p, uint32_t y) 
         &n, "nearest-neighbour upsampling");
 }
 
+// alpha x + beta clamped to [0, 1], in 8 bits: the product's parameters
+// follow from the input's, the sum's are the output's.
+void XnnpackProgram::Impl::Subgraph::lower_hard_sigmoid_int8(const Planned& p, uint32_t y) {
+  const onnx::Node& n = *p.node;
+  const float alpha = n.attr_f("alpha", 0.2f), beta = n.attr_f("beta", 0.5f);
+  const int8::Quantisation in = m_.quant.count(p.inputs[0]) ? m_.quant.at(p.inputs[0])
+                                                            : *m_.value_quant(p.inputs[0]);
+  const float lo = (-128 - in.zero_point) * in.scale * alpha,
+              hi = (127 - in.zero_point) * in.scale * alpha;
+  const Dims ones(p.out.size(), 1);
+  const uint32_t a = int8_constant_id({alpha}, ones, n);
+  const uint32_t b = int8_constant_id({beta}, ones, n);
+  const uint32_t t =
+      define_int8(p.out, int8::quantise_range({std::min(lo, hi), std::max(lo, hi)}), n);
+  check(xnn_define_multiply2(subgraph_.get(), -kInf, kInf, int8_id_of(p.inputs[0], n), a, t, 0),
+        &n, "multiply");
+  check(xnn_define_add2(subgraph_.get(), 0.0f, 1.0f, t, b, y, 0), &n, "add");
+}
+
+void XnnpackProgram::Impl::Subgraph::lower_int8(const Planned& p) {
+  const onnx::Node& n = *p.node;
+  const std::string& op = n.op_type;
+  const std::string& out_name = n.outputs[0];
+  const uint32_t y = define_int8(p.out, m_.quant.at(out_name), n);
+  xnn_subgraph_t sg = subgraph_.get();
+  if (op == "Conv") {
+    const uint32_t x = int8_id_of(p.inputs[0], n);
+    const float input_scale = m_.value_quant(p.inputs[0])->scale;
+    const ConvWeights cw = conv_weights(p, m_.values);
+    const auto [wid, bid] = int8_weights(cw.filter, cw.phys, cw.bias, input_scale, n);
+    define_convolution(sg, p, cw.phys, x, wid, bid, y);
+  } else if (op == "Gemm") { // XNNPACK's 8-bit fully connected takes one weight scale
+    const uint32_t x = int8_id_of(p.inputs[0], n);
+    const float input_scale = m_.value_quant(p.inputs[0])->scale;
+    const ConvWeights gw = gemm_weights(p, m_.values);
+    int8::ChannelWeights w = int8::quantise_per_channel(gw.filter, 1);
+    const std::vector<float> scales(gw.phys[0], w.scales[0]);
+    std::vector<int32_t> b = int8::quantise_bias(gw.bias, input_scale, scales);
+    uint32_t wid = 0, bid = 0;
+    check(xnn_define_quantized_tensor_value(sg, xnn_datatype_qint8, 0, w.scales[0], 2,
+                                            gw.phys.data(),
+                                            m_.static_data(m_.statics8, std::move(w.values)),
+                                            XNN_INVALID_VALUE_ID, 0, &wid),
+          &n, "define 8-bit weights");
+    check(xnn_define_quantized_tensor_value(sg, xnn_datatype_qint32, 0, input_scale * scales[0], 1,
+                                            gw.phys.data(),
+                                            m_.static_data(m_.statics32, std::move(b)),
+                                            XNN_INVALID_VALUE_ID, 0, &bid),
+          &n, "define 32-bit bias");
+    check(xnn_define_fully_connected(sg, -kInf, kInf, x, wid, bid, y, 0), &n, "fully connected");
+  } else if (op == "Relu" || op == "Clip") {
+    check(xnn_define_clamp(sg, p.lo, p.hi, int8_id_of(p.inputs[0], n), y, 0), &n, "clamp");
+  } else if (op == "Add") {
+    check(xnn_define_add2(sg, -kInf, kInf, int8_operand(p, 0), int8_operand(p, 1), y, 0), &n,
+          "add");
+  } else if (op == "Mul") {
+    check(xnn_define_multiply2(sg, -kInf, kInf, int8_operand(p, 0), int8_operand(p, 1), y, 0), &n,
+          "multiply");
+  } else if (op == "GlobalAveragePool") {
+    check(xnn_define_global_average_pooling_2d(sg, -kInf, kInf, int8_id_of(p.inputs[0], n), y, 0),
+          &n, "global average pooling");
+  } else if (op == "MaxPool") {
+    const host::ConvShape& s = p.conv;
+    check(xnn_define_max_pooling_2d(
+              sg, uint32_t(s.pad_top), uint32_t(p.pad_right), uint32_t(p.pad_bottom),
+              uint32_t(s.pad_left), uint32_t(p.kernel_h), uint32_t(p.kernel_w),
+              uint32_t(s.stride_h), uint32_t(s.stride_w), uint32_t(s.dilation_h),
+              uint32_t(s.dilation_w), -kInf, kInf, int8_id_of(p.inputs[0], n), y, 0),
+          &n, "max pooling");
+  } else if (op == "Reshape") {
+    const Dims phys = physical(p.out);
+    check(xnn_define_static_reshape(sg, phys.size(), phys.data(), int8_id_of(p.inputs[0], n), y,
+                                    0),
+          &n, "reshape");
+  } else if (op == "HardSigmoid") {
+    lower_hard_sigmoid_int8(p, y);
+  } else if (op == "Sigmoid") {
+    check(xnn_define_sigmoid(sg, int8_id_of(p.inputs[0], n), y, 0), &n, "sigmoid");
+  } else {
+    refuse(n, "no 8-bit XNNPACK lowering");
+  }
+  qids_[out_name] = y;
+  const auto external = ids_.find(out_name); // read outside this run: hand it over in fp32
+  if (external != ids_.end())
+    check(xnn_define_convert(sg, y, external->second, 0), &n, "convert to fp32");
+  ++m_.xnn_node_count;
+  ++m_.int8_node_count;
+}
+
 void XnnpackProgram::Impl::Subgraph::lower(const Planned& p) {
+  if (p.int8) {
+    lower_int8(p);
+    return;
+  }
   const onnx::Node& n = *p.node;
   const std::string& op = n.op_type;
   const std::string& out_name = n.outputs[0];
@@ -1106,7 +1421,9 @@ void XnnpackProgram::Impl::emit_xnn(const std::vector<Planned>& planned, size_t 
   if (produced.empty())
     return; // only aliases and dropped nodes
   const std::vector<std::string> ins = read_from_outside(planned, from, to, produced, values);
-  const std::vector<std::string> outs = read_outside(planned, from, to, consumers, graph_outputs);
+  const std::vector<std::string> outs =
+      expose ? std::vector<std::string>(produced.begin(), produced.end())
+             : read_outside(planned, from, to, consumers, graph_outputs);
   Subgraph subgraph(*this, ins.size() + outs.size());
   for (const std::string& name : ins)
     subgraph.add_input(name);
@@ -1128,12 +1445,16 @@ bool xnnpack_available(std::string* why) {
 }
 
 XnnpackProgram::XnnpackProgram(const onnx::Graph& g,
-                               const std::map<std::string, std::vector<size_t>>& input_dims)
+                               const std::map<std::string, std::vector<size_t>>& input_dims,
+                               const Options& options)
     : impl_(std::make_unique<Impl>()) {
   std::string why;
   if (!xnnpack_available(&why))
     throw XnnpackError(why);
   Impl& m = *impl_;
+  m.expose = options.expose_values;
+  if (options.int8)
+    m.ranges = *options.int8;
   for (const auto& [name, t] : g.constants) {
     Value& v = m.values[name];
     v.constant = &t;
@@ -1183,6 +1504,7 @@ XnnpackProgram::XnnpackProgram(const onnx::Graph& g,
     if (planned[i].kind != Kind::Dead)
       for (const std::string& in : planned[i].inputs)
         consumers[in].insert(i);
+  m.choose_int8(planned, consumers, graph_outputs);
 
   for (size_t i = 0; i < planned.size();) {
     if (planned[i].kind == Kind::Alias || planned[i].kind == Kind::Dead) {
@@ -1231,9 +1553,46 @@ void XnnpackProgram::run() {
     step();
 }
 
+std::vector<std::string> XnnpackProgram::value_names() const {
+  std::vector<std::string> names;
+  for (const auto& [name, v] : impl_->values)
+    if (v.plain >= 0 || v.nhwc >= 0)
+      names.push_back(name);
+  return names;
+}
+
+XnnpackProgram::Tensor XnnpackProgram::value(std::string_view name) const {
+  const auto it = impl_->values.find(name);
+  if (it == impl_->values.end() || (it->second.plain < 0 && it->second.nhwc < 0))
+    return {};
+  const Value& v = it->second;
+  return {impl_->data(v.nhwc >= 0 ? v.nhwc : v.plain), v.dims};
+}
+
+void widen_ranges(const XnnpackProgram& exposed, int8::Ranges& ranges) {
+  for (const std::string& name : exposed.value_names()) {
+    const XnnpackProgram::Tensor t = exposed.value(name);
+    float lo = kInf, hi = -kInf;
+    for (size_t i = 0; i < t.size(); ++i)
+      if (std::isfinite(t.data[i]))
+        lo = std::min(lo, t.data[i]), hi = std::max(hi, t.data[i]);
+    if (lo > hi)
+      continue;
+    const auto [it, added] = ranges.emplace(name, int8::Range{lo, hi});
+    if (!added)
+      it->second = {std::min(it->second.lo, lo), std::max(it->second.hi, hi)};
+  }
+}
+
+int XnnpackProgram::int8_nodes() const {
+  return impl_->int8_node_count;
+}
+
 std::string XnnpackProgram::summary() const {
+  const std::string int8 =
+      impl_->int8_node_count > 0 ? " (" + std::to_string(impl_->int8_node_count) + " in 8 bits)" : "";
   return std::to_string(impl_->runtimes.size()) + " XNNPACK runtimes (" +
-         std::to_string(impl_->xnn_node_count) + " nodes), " +
+         std::to_string(impl_->xnn_node_count) + " nodes" + int8 + "), " +
          std::to_string(impl_->host_step_count) + " host steps, " +
          std::to_string((impl_->work + 500000) / 1000000) + " M multiply-adds";
 }
