@@ -3,7 +3,7 @@
 
 The real server (build/server/motiontrack-server, its default detector)
 tracks 3 RTSP streams, each from GStreamer's RTSP server
-(tests/tools/rtsp_server.py) playing a clip of the developer set forwards
+(scripts/rtsp_server.py) playing a clip of the developer set forwards
 and backwards (so the target never jumps), and 1 synthetic stream paced at
 25 fps. Each RTSP server is killed (SIGKILL, as a camera losing power) at
 random intervals and restarted after a random pause where its footage would
@@ -84,7 +84,7 @@ class Camera:
     def start(self):
         first = int((time.monotonic() - self.t0) * FPS) % self.frames + 1
         self.proc = subprocess.Popen(
-            ["/usr/bin/python3", os.path.join(ROOT, "tests", "tools", "rtsp_server.py"),
+            ["/usr/bin/python3", os.path.join(ROOT, "scripts", "rtsp_server.py"),
              "--port", str(self.port), "--images", self.images, "--fps", str(FPS), "--loop",
              "--start", str(first)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
         if self.proc.stdout.readline().strip() != "ready":

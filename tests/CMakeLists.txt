@@ -10,6 +10,7 @@ set(MOTIONTRACK_TESTS
   test_auto_targets
   test_byte_tracker
   test_camera_motion
+  test_channel_mean
   test_detector
   test_geometry
   test_kalman_filter
@@ -90,7 +91,7 @@ target_link_libraries(test_runtime_streams PRIVATE motiontrack_server_core GTest
   GTest::gtest_main)
 gtest_discover_tests(test_runtime_streams DISCOVERY_TIMEOUT 60)
 
-# RTSP through a real GStreamer RTSP server on 127.0.0.1 (tests/tools/rtsp_server.py).
+# RTSP through a real GStreamer RTSP server on 127.0.0.1 (scripts/rtsp_server.py).
 add_executable(test_rtsp_source test_rtsp_source.cpp own_network.cpp)
 target_link_libraries(test_rtsp_source PRIVATE motiontrack_live motiontrack_eval GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_rtsp_source PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

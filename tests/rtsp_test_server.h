@@ -1,97 +1,42 @@
-// Runs tests/tools/rtsp_server.py (GStreamer's RTSP server, from Debian) on
-// 127.0.0.1 as a child process for the RTSP tests: start() waits for it to
-// listen, kill() ends it abruptly (a camera that dies), the destructor
-// stops it.
+// The RTSP tests' camera: scripts/rtsp_server.py streaming a folder of
+// images on 127.0.0.1 (tools/rtsp_server_process.h runs it).
 #pragma once
 
-#include <csignal>
-#include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
-#include <netinet/in.h>
-#include <spawn.h>
-#include <sys/socket.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-extern char** environ;
+#include "tools/rtsp_server_process.h"
 
 namespace motiontrack::test {
 
-// A port nothing listens on now (the kernel's choice of a free one).
-inline int free_port() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t len = sizeof a;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
+using tools::free_port;
 
 class RtspTestServer {
 public:
   RtspTestServer(std::string images, int port) : images_(std::move(images)), port_(port) {}
-  ~RtspTestServer() { stop(SIGTERM); }
 
   std::string url() const { return "rtsp://127.0.0.1:" + std::to_string(port_) + "/stream"; }
 
   // Returns an empty string once the server listens, else what went wrong.
   std::string start(int first_image = 1, bool loop = false) {
-    int out[2];
-    if (::pipe(out) != 0)
-      return "pipe failed";
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_adddup2(&fa, out[1], STDOUT_FILENO);
-    posix_spawn_file_actions_addclose(&fa, out[0]);
-    const std::string script = std::string(MOTIONTRACK_SOURCE_DIR) + "/tests/tools/rtsp_server.py";
-    std::vector<std::string> args = {
-        "/usr/bin/python3", script,  "--port",  std::to_string(port_),
-        "--images",         images_, "--start", std::to_string(first_image)};
+    std::vector<std::string> source = {"--images", images_, "--start", std::to_string(first_image)};
     if (loop)
-      args.push_back("--loop");
-    std::vector<char*> argv;
-    for (auto& a : args)
-      argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const int rc = posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    ::close(out[1]);
-    if (rc != 0) {
-      ::close(out[0]);
-      pid_ = -1;
-      return "cannot run /usr/bin/python3 (scripts/install-deps.sh installs python3-gi)";
-    }
-    FILE* f = ::fdopen(out[0], "r");
-    char line[256] = {0};
-    const bool ready = std::fgets(line, sizeof line, f) && std::string(line).rfind("ready", 0) == 0;
-    std::fclose(f);
-    if (!ready) {
-      stop(SIGKILL);
-      return "rtsp_server.py did not start (is gir1.2-gst-rtsp-server-1.0 installed?)";
-    }
-    return {};
+      source.push_back("--loop");
+    process_ = std::make_unique<tools::RtspServerProcess>(
+        std::string(MOTIONTRACK_SOURCE_DIR) + "/scripts/rtsp_server.py", source, port_);
+    return process_->start();
   }
 
-  void kill() { stop(SIGKILL); }
+  void kill() {
+    if (process_)
+      process_->kill();
+  }
 
 private:
-  void stop(int sig) {
-    if (pid_ <= 0)
-      return;
-    ::kill(pid_, sig);
-    int status = 0;
-    ::waitpid(pid_, &status, 0);
-    pid_ = -1;
-  }
-
   std::string images_;
   int port_;
-  pid_t pid_ = -1;
+  std::unique_ptr<tools::RtspServerProcess> process_;
 };
 
 } // namespace motiontrack::test

@@ -5,7 +5,9 @@ target_link_libraries(motiontrack-eval PRIVATE motiontrack_eval CLI11::CLI11 spd
 
 add_executable(motiontrack-bench motiontrack_bench.cpp)
 target_link_libraries(motiontrack-bench PRIVATE motiontrack_live motiontrack_eval CLI11::CLI11
-  spdlog::spdlog nlohmann_json::nlohmann_json)
+  spdlog::spdlog nlohmann_json::nlohmann_json PkgConfig::FFMPEG)
+# --rtsp runs scripts/rtsp_server.py from the source tree.
+target_compile_definitions(motiontrack-bench PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 find_package(benchmark REQUIRED)
 add_executable(motiontrack-microbench motiontrack_microbench.cpp)

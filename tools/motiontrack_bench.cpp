@@ -24,7 +24,17 @@
 // The streams' frames are evenly spread over a frame period (--phases
 // spread, the default), as independent cameras' would be; --phases open
 // leaves them where the streams' opening times put them.
+//
+// --camera 480p|720p|1080p plays camera-like H.264 instead: the same clip
+// scaled to that size and encoded here by x264 (through GStreamer) as a
+// camera encodes, no B-frames, a key frame every 2 s, a constant 1, 2 or
+// 4 Mbit/s, 60 s long; --rtsp serves it from 127.0.0.1 over RTSP
+// (scripts/rtsp_server.py, without encoding it again), one session per
+// stream, as the server would read cameras. --curve M1,M2,... then finds,
+// for each number M of targets a stream, the most streams in real time.
+#include <spawn.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
 
 #include <algorithm>
 #include <chrono>
@@ -32,6 +42,8 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -44,8 +56,17 @@
 #include <spdlog/spdlog.h>
 
 #include "pipeline/common/data_paths.h"
+#include "pipeline/eval/plot.h"
 #include "pipeline/eval/sequence.h"
 #include "pipeline/live/live_pipeline.h"
+#include "pipeline/live/sources/ffmpeg_video.h"
+#include "pipeline/live/sources/frame_source.h"
+#include "tools/rtsp_server_process.h"
+
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+}
 
 namespace mt = motiontrack;
 namespace fs = std::filesystem;
@@ -140,6 +161,177 @@ Clip make_clip(const std::string& data, const std::string& work) {
   return c;
 }
 
+struct CameraFormat {
+  std::string name;
+  int width = 0, height = 0, kbits = 0;
+};
+
+CameraFormat camera_format(const std::string& name) {
+  if (name == "480p")
+    return {name, 640, 480, 1000};
+  if (name == "720p")
+    return {name, 1280, 720, 2000};
+  if (name == "1080p")
+    return {name, 1920, 1080, 4000};
+  throw std::runtime_error("--camera: '" + name + "' is not 480p, 720p or 1080p");
+}
+
+// Runs a program to its end; throws naming it when it cannot run or fails.
+void run_program(std::vector<std::string> args) {
+  std::vector<char*> argv;
+  for (auto& a : args)
+    argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  if (posix_spawnp(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0)
+    throw std::runtime_error("cannot run " + args[0] + " (scripts/install-deps.sh installs it)");
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error(args[0] + " failed making the camera clip");
+}
+
+// The crowd clip as a camera would send it (see the top of this file),
+// made once into the work folder; its people scaled to the new size.
+Clip make_camera_clip(const std::string& data, const std::string& work, const CameraFormat& f) {
+  const fs::path frames = fs::path(data) / "multi" / "tud_stadtmitte_a";
+  const auto seq = mt::eval::load_sequence(frames.string());
+  Clip c;
+  c.file = (fs::path(work) / ("camera-" + f.name + ".mp4")).string();
+  if (!fs::exists(c.file)) {
+    const std::string tmp = c.file + ".part.mp4";
+    spdlog::info("encoding {} ({}x{}, {} kbit/s, 60 s): about a minute", c.file, f.width, f.height,
+                 f.kbits);
+    run_program({"gst-launch-1.0",
+                 "-q",
+                 "multifilesrc",
+                 "location=" + (frames / "%08d.png").string(),
+                 "index=1",
+                 "loop=true",
+                 "num-buffers=1500",
+                 "caps=image/png,framerate=25/1",
+                 "!",
+                 "pngdec",
+                 "!",
+                 "videoconvert",
+                 "!",
+                 "videoscale",
+                 "!",
+                 "video/x-raw,format=I420,width=" + std::to_string(f.width) +
+                     ",height=" + std::to_string(f.height),
+                 "!",
+                 "x264enc",
+                 "tune=zerolatency",
+                 "speed-preset=veryfast",
+                 "key-int-max=50",
+                 "bitrate=" + std::to_string(f.kbits),
+                 "!",
+                 "h264parse",
+                 "!",
+                 "mp4mux",
+                 "!",
+                 "filesink",
+                 "location=" + tmp});
+    fs::rename(tmp, c.file);
+  }
+  const double sx = double(f.width) / seq.frame_size.width,
+               sy = double(f.height) / seq.frame_size.height;
+  for (const auto& [id, boxes] : seq.truth)
+    if (!boxes.empty() && boxes[0])
+      c.people.push_back({boxes[0]->x * sx, boxes[0]->y * sy, boxes[0]->w * sx, boxes[0]->h * sy});
+  return c;
+}
+
+// What `ffmpeg -threads 1 -i FILE -f null -` costs, without the ffmpeg
+// program (Debian's is not installed here): libavformat and libavcodec
+// alone, one decoder thread, frames dropped as they come out. The calling
+// thread's CPU milliseconds per frame over the first `limit` frames.
+double reference_decode_ms(const std::string& file, int limit) {
+  AVFormatContext* format = nullptr;
+  if (avformat_open_input(&format, file.c_str(), nullptr, nullptr) < 0 ||
+      avformat_find_stream_info(format, nullptr) < 0)
+    throw std::runtime_error("cannot open " + file);
+  const int stream = av_find_best_stream(format, AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0);
+  const AVCodec* codec = avcodec_find_decoder(format->streams[stream]->codecpar->codec_id);
+  AVCodecContext* ctx = avcodec_alloc_context3(codec);
+  avcodec_parameters_to_context(ctx, format->streams[stream]->codecpar);
+  ctx->thread_count = 1;
+  avcodec_open2(ctx, codec, nullptr);
+  AVPacket* packet = av_packet_alloc();
+  AVFrame* frame = av_frame_alloc();
+  int frames = 0;
+  const int64_t cpu0 = mt::thread_cpu_ns();
+  while (frames < limit && av_read_frame(format, packet) >= 0) {
+    if (packet->stream_index == stream && avcodec_send_packet(ctx, packet) >= 0)
+      while (avcodec_receive_frame(ctx, frame) == 0)
+        ++frames;
+    av_packet_unref(packet);
+  }
+  const double ms = 1e-6 * double(mt::thread_cpu_ns() - cpu0) / std::max(1, frames);
+  av_frame_free(&frame);
+  av_packet_free(&packet);
+  avcodec_free_context(&ctx);
+  avformat_close_input(&format);
+  return ms;
+}
+
+// The server's own reader on the same file: CPU ms per frame of the whole
+// read (demux, decode, conversion to BGR) and of the conversion alone.
+std::pair<double, double> server_decode_ms(const std::string& file, int limit) {
+  mt::FfmpegVideo video;
+  mt::FfmpegVideoOptions o;
+  o.uri = file;
+  std::string error;
+  if (!video.open(o, error))
+    throw std::runtime_error(error);
+  cv::Mat bgr;
+  int frames = 0;
+  const int64_t cpu0 = mt::thread_cpu_ns();
+  while (frames < limit && video.read(bgr, error) == mt::VideoRead::Frame)
+    ++frames;
+  const double n = std::max(1, frames);
+  return {1e-6 * double(mt::thread_cpu_ns() - cpu0) / n, 1e-6 * double(video.convert_cpu_ns()) / n};
+}
+
+// Both, alternated 5 times; the medians and their ratio.
+json decode_comparison(const std::string& file) {
+  constexpr int kFrames = 500;
+  std::vector<double> reference, ours, conversion;
+  for (int i = 0; i < 5; ++i) {
+    reference.push_back(reference_decode_ms(file, kFrames));
+    const auto [read, convert] = server_decode_ms(file, kFrames);
+    ours.push_back(read);
+    conversion.push_back(convert);
+  }
+  const double ref = quantile(reference, 0.5), read = quantile(ours, 0.5),
+               convert = quantile(conversion, 0.5);
+  spdlog::info("decoding {} ({} frames, one thread, CPU a frame): libavcodec alone {:.2f} ms; "
+               "the server's reader {:.2f} ms ({:.2f} ×), of which the conversion to BGR "
+               "{:.2f} ms, decoding alone {:.2f} ms ({:.2f} ×)",
+               file, kFrames, ref, read, read / ref, convert, read - convert,
+               (read - convert) / ref);
+  return {{"file", file},
+          {"frames", kFrames},
+          {"reference_ms", ref},
+          {"reader_ms", read},
+          {"reader_conversion_ms", convert},
+          {"ratio", read / ref},
+          {"ratio_without_conversion", (read - convert) / ref},
+          {"reference_runs_ms", reference},
+          {"reader_runs_ms", ours}};
+}
+
+// scripts/rtsp_server.py serving one file, each session from its start.
+std::unique_ptr<motiontrack::tools::RtspServerProcess> serve_over_rtsp(const std::string& file) {
+  auto server = std::make_unique<motiontrack::tools::RtspServerProcess>(
+      std::string(MOTIONTRACK_SOURCE_DIR) + "/scripts/rtsp_server.py",
+      std::vector<std::string>{"--file", file}, motiontrack::tools::free_port());
+  const std::string error = server->start();
+  if (!error.empty())
+    throw std::runtime_error(error);
+  return server;
+}
+
 // One NanoTrack detection's time on one thread, measured again around
 // every run. The network, the template and the decoded frames are set up
 // once: only the detections are timed, and the set-up is not repeated.
@@ -221,6 +413,15 @@ struct Result {
   // share of the CPU time the process spent.
   uint64_t object_runs = 0;
   double object_ms_p50 = 0, object_share = 0;
+  // Where the CPU time went, as shares of the process's CPU seconds: Decode
+  // and Detection the threads' own CPU time (the captures', conversion to
+  // BGR included, and the workers' on the targets; Conversion: that part
+  // alone); the other stages their time at work (wall, so a thread
+  // preempted mid-frame counts the wait). The capture's CPU time per frame,
+  // and the RTSP server's cores (--rtsp), which share the machine.
+  std::map<std::string, double> stage_share;
+  double read_cpu_ms = 0, convert_cpu_ms = 0;
+  double rtsp_server_cores = 0;
   bool realtime = false;
   double fps = 25;
   std::array<double, 2> detector_ms{}; // calibration before and after the run
@@ -248,6 +449,10 @@ struct Result {
             {"object_detector_runs", object_runs},
             {"object_detector_ms_p50", object_ms_p50},
             {"object_detector_cpu_share", object_share},
+            {"cpu_share", stage_share},
+            {"capture_cpu_ms_per_frame", read_cpu_ms},
+            {"conversion_cpu_ms_per_frame", convert_cpu_ms},
+            {"rtsp_server_cores", rtsp_server_cores},
             {"realtime", realtime},
             {"fps", fps},
             {"detector_ms_before_after", detector_ms},
@@ -282,6 +487,8 @@ struct RunSetup {
   // --auto-targets N: no targets given; the object detector looks every N
   // frames and starts up to M per stream itself (0: the M people given).
   int auto_every = 0;
+  // --rtsp: the server streams read the clip from (else the file, paced).
+  const motiontrack::tools::RtspServerProcess* rtsp = nullptr;
 };
 
 // n streams of the looped clip at `fps`, each tracking m of its people.
@@ -290,10 +497,14 @@ std::vector<mt::StreamParams> bench_streams(const RunSetup& setup, int n, int m,
   for (int i = 0; i < n; ++i) {
     mt::StreamParams s;
     s.id = "cam" + std::to_string(i);
-    s.source.uri = setup.clip.file;
-    s.source.realtime = true;
-    s.source.loop = true;
-    s.source.fps = fps;
+    if (setup.rtsp) {
+      s.source.uri = setup.rtsp->url(); // live: the server paces it
+    } else {
+      s.source.uri = setup.clip.file;
+      s.source.realtime = true;
+      s.source.loop = true;
+      s.source.fps = fps;
+    }
     if (setup.masks) {
       s.masks = true;
       s.mask_method = *setup.masks;
@@ -341,6 +552,46 @@ void fill_result(Result& r, LatencySink& sink, const std::vector<mt::StreamParam
   r.realtime = r.dropped == 0 && r.fps_min >= 0.99 * r.fps;
 }
 
+// Each stage's seconds so far over every stream, the captures' CPU seconds
+// and their conversion's, and the frames read.
+struct StageSeconds {
+  std::array<double, mt::kStageCount> stage{};
+  double read_cpu = 0, convert_cpu = 0, detect_cpu = 0;
+  uint64_t captured = 0;
+};
+
+StageSeconds stage_seconds(const mt::LivePipeline& p) {
+  StageSeconds t;
+  for (const auto& m : p.metrics()) {
+    for (int k = 0; k < mt::kStageCount; ++k)
+      t.stage[size_t(k)] += m.stage[size_t(k)]->sum_s();
+    t.read_cpu += m.status.read_cpu_s;
+    t.convert_cpu += m.status.convert_cpu_s;
+    t.detect_cpu += m.status.detect_cpu_s;
+    t.captured += m.status.captured;
+  }
+  return t;
+}
+
+void fill_shares(Result& r, const StageSeconds& a, const StageSeconds& b, double cpu) {
+  if (cpu <= 0)
+    return;
+  for (int k = 0; k < mt::kStageCount; ++k) {
+    const mt::Stage stage = mt::Stage(k);
+    const double seconds = stage == mt::Stage::Decode ? b.read_cpu - a.read_cpu
+                           : stage == mt::Stage::Detection
+                               ? b.detect_cpu - a.detect_cpu
+                               : b.stage[size_t(k)] - a.stage[size_t(k)];
+    r.stage_share[mt::to_string(stage)] = seconds / cpu;
+  }
+  r.stage_share["conversion"] = (b.convert_cpu - a.convert_cpu) / cpu;
+  const double frames = double(b.captured - a.captured);
+  if (frames > 0) {
+    r.read_cpu_ms = 1e3 * (b.read_cpu - a.read_cpu) / frames;
+    r.convert_cpu_ms = 1e3 * (b.convert_cpu - a.convert_cpu) / frames;
+  }
+}
+
 // The object detector's runs and seconds so far, over every stream.
 std::pair<uint64_t, double> object_detector_time(const mt::LivePipeline& p) {
   uint64_t runs = 0;
@@ -377,6 +628,8 @@ Result run(const RunSetup& setup, int n, int m, double fps = 25) {
   std::this_thread::sleep_for(std::chrono::duration<double>(setup.warmup_s));
   const auto before = p.status();
   const auto [objects_runs0, objects_s0] = object_detector_time(p);
+  const StageSeconds stages0 = stage_seconds(p);
+  const double server0 = setup.rtsp ? setup.rtsp->cpu_seconds() : 0;
   const double cpu0 = cpu_seconds();
   const auto t0 = std::chrono::steady_clock::now();
   sink->armed = true;
@@ -384,6 +637,8 @@ Result run(const RunSetup& setup, int n, int m, double fps = 25) {
   sink->armed = false;
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double cpu = cpu_seconds() - cpu0;
+  const double server_cpu = setup.rtsp ? setup.rtsp->cpu_seconds() - server0 : 0;
+  const StageSeconds stages1 = stage_seconds(p);
   const auto [objects_runs1, objects_s1] = object_detector_time(p);
   const auto after = p.status();
   double objects_p50_s = 0;
@@ -403,6 +658,8 @@ Result run(const RunSetup& setup, int n, int m, double fps = 25) {
   r.object_runs = objects_runs1 - objects_runs0;
   r.object_ms_p50 = objects_p50_s * 1e3;
   r.object_share = cpu > 0 ? (objects_s1 - objects_s0) / cpu : 0;
+  fill_shares(r, stages0, stages1, cpu);
+  r.rtsp_server_cores = server_cpu / wall;
   spdlog::info("{}x{} at {:.1f} fps: offered {:.0f} tf/s, sustained {:.1f} tf/s, fps min {:.1f}, "
                "dropped {} of {}, "
                "latency p50 {:.1f} ms p99 {:.1f} ms, CPU {:.2f} cores{}",
@@ -411,6 +668,12 @@ Result run(const RunSetup& setup, int n, int m, double fps = 25) {
   if (r.object_runs > 0)
     spdlog::info("  object detector: {} runs, p50 {:.1f} ms, {:.0f} % of the CPU time",
                  r.object_runs, r.object_ms_p50, 100 * r.object_share);
+  std::string shares;
+  for (const auto& [stage, share] : r.stage_share)
+    shares += fmt::format(" {} {:.0f} %,", stage, 100 * share);
+  spdlog::info("  CPU:{} capture {:.2f} ms a frame (conversion {:.2f}){}", shares, r.read_cpu_ms,
+               r.convert_cpu_ms,
+               setup.rtsp ? fmt::format(", RTSP server {:.2f} cores", r.rtsp_server_cores) : "");
   return r;
 }
 
@@ -422,6 +685,11 @@ struct BenchOptions {
   double seconds = 10, warmup = 3;
   int workers = 0, max_streams = 4, max_targets = 0;
   std::vector<std::string> only;
+  std::string camera; // "": the 640x480 clip as before; else 480p | 720p | 1080p
+  bool rtsp = false;
+  std::vector<int> curve;             // targets per stream of each capacity-curve row
+  std::string plot;                   // --plot: write the curves of --from here, run nothing
+  std::vector<std::string> plot_from; // JSON files of --curve runs
 };
 
 // "NxM" of --only: streams and targets per stream, 1..64 each.
@@ -445,18 +713,27 @@ public:
         people_(o.max_targets > 0 ? o.max_targets : int(setup_.clip.people.size())) {
     out_["masks"] = o.masks.empty() ? "off" : o.masks;
     out_["detector"] = o.detector;
+    out_["precision"] = "fp32";
     out_["backend"] = setup_.dp.backend;
     out_["cores"] = cores_;
     out_["seconds_per_run"] = o.seconds;
     out_["phases"] = o.phases;
     out_["auto_targets_every"] = o.auto_every;
+    out_["camera"] = o.camera.empty() ? "640x480 clip" : o.camera;
+    out_["source"] = o.rtsp ? "rtsp" : "file";
   }
 
   // --only: just these configurations at 25 fps.
   void only();
+  // --curve: for each M, the most streams of M targets in real time.
+  void curve();
   // The saturation, 70 % load and real-time sweep runs, each judged.
   void full();
   void write() const;
+  void set(const std::string& key, const json& value) {
+    if (!value.is_null())
+      out_[key] = value;
+  }
 
 private:
   Result steady_run(int n, int m, const std::function<double(double)>& fps_for_limit);
@@ -524,6 +801,25 @@ void Bench::only() {
                  r.p99_ms);
   }
   out_["only"] = runs;
+}
+
+void Bench::curve() {
+  json rows = json::array();
+  for (const int m : o_.curve) {
+    json runs = json::array();
+    int largest = 0;
+    for (int n = 1; n <= o_.max_streams; ++n) {
+      const Result r = steady_run_at_25(n, m);
+      runs.push_back(r.to_json());
+      if (!r.realtime)
+        break; // more streams will not be real time either
+      largest = n;
+    }
+    spdlog::info("{} targets a stream: at most {} streams in real time", m, largest);
+    rows.push_back(
+        {{"targets_per_stream", m}, {"largest_realtime_streams", largest}, {"runs", runs}});
+  }
+  out_["curve"] = rows;
 }
 
 // Enough streams of all the people to offer ≥ 1.5 × the limit.
@@ -667,9 +963,45 @@ void add_options(CLI::App& app, BenchOptions& o) {
   app.add_option("--only", o.only,
                  "run just these NxM configurations at 25 fps (e.g. 2x4), no saturation or sweep")
       ->delimiter(',');
+  app.add_option("--camera", o.camera,
+                 "play camera-like H.264 of this size instead of the clip: 480p | 720p | 1080p")
+      ->check(CLI::IsMember({"480p", "720p", "1080p"}));
+  app.add_flag("--rtsp", o.rtsp, "serve the clip over RTSP from 127.0.0.1 (one session a stream)");
+  app.add_option("--curve", o.curve,
+                 "for each of these targets-per-stream counts, the most streams in real time "
+                 "(up to --max-streams), no saturation or sweep")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 64));
+  app.add_option("--plot", o.plot, "write a PNG of the capacity curves in --from, run nothing");
+  app.add_option("--from", o.plot_from, "JSON files of --curve runs, for --plot")->delimiter(',');
+}
+
+// The PNG of capacity curves: one line per --curve JSON, a point per row
+// (the most streams in real time, and the targets they carry).
+void plot_curves(const BenchOptions& o) {
+  std::vector<mt::eval::CapacitySeries> series;
+  for (const std::string& file : o.plot_from) {
+    std::ifstream in(file);
+    const json j = json::parse(in, nullptr, false);
+    if (j.is_discarded() || !j.contains("curve"))
+      throw std::runtime_error(file + ": not the JSON of a --curve run");
+    mt::eval::CapacitySeries s;
+    s.name = j.value("camera", std::string("?")) + " " + j.value("precision", std::string("fp32"));
+    for (const json& row : j["curve"])
+      s.points.push_back(
+          {row.value("largest_realtime_streams", 0), row.value("targets_per_stream", 0)});
+    series.push_back(std::move(s));
+  }
+  mt::eval::write_capacity_plot(o.plot, "Targets tracked in real time (25 fps) on this machine",
+                                series);
+  spdlog::info("wrote {}", o.plot);
 }
 
 int bench(BenchOptions o) {
+  if (!o.plot.empty()) {
+    plot_curves(o);
+    return 0;
+  }
   cv::setNumThreads(1);
   o.models = mt::resolve_models_dir(o.models);
   o.data = mt::resolve_data_dir(o.data);
@@ -681,7 +1013,13 @@ int bench(BenchOptions o) {
   setup.dp.model_dir = (fs::path(o.models) / o.detector).string();
   setup.dp.backend = o.backend;
   setup.dp.backend = mt::resolve_detector_backend(setup.dp);
-  setup.clip = make_clip(o.data, o.work);
+  setup.clip = o.camera.empty() ? make_clip(o.data, o.work)
+                                : make_camera_clip(o.data, o.work, camera_format(o.camera));
+  std::unique_ptr<motiontrack::tools::RtspServerProcess> rtsp;
+  if (o.rtsp) {
+    rtsp = serve_over_rtsp(setup.clip.file);
+    setup.rtsp = rtsp.get();
+  }
   setup.warmup_s = o.warmup;
   setup.seconds = o.seconds;
   setup.workers = o.workers;
@@ -689,8 +1027,12 @@ int bench(BenchOptions o) {
     setup.masks = mt::parse_mask_method(o.masks);
   setup.phases_spread = o.phases == "spread";
   setup.auto_every = o.auto_every;
+  const json decode = o.camera.empty() ? json() : decode_comparison(setup.clip.file);
   Bench b(o, std::move(setup), o.data);
-  if (o.only.empty())
+  b.set("decode", decode);
+  if (!o.curve.empty())
+    b.curve();
+  else if (o.only.empty())
     b.full();
   else
     b.only();

@@ -15,6 +15,7 @@
 //     from half the developer clips; counter feature_rel_rms on the other
 //     half); Int8ConvChain/<kind>/<precision>: six pointwise (0) or
 //     depthwise (1) convolutions in fp32 or 8 bits, nothing between them;
+//   FrameMean/<height>/<impl>: a frame's mean colour, 0 cv::mean, 1 ours;
 //   SearchCrop/<kind>/<side>: one 255 px search crop of a square `side`
 //     frame pixels across (640x480 synthetic frame, cropped around its
 //     centre) as the detector's input: 0 = 8-bit warpAffine then conversion
@@ -86,12 +87,13 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "pipeline/common/channel_mean.h"
 #include "pipeline/common/data_paths.h"
 #include "pipeline/common/geometry.h"
 #include "pipeline/detect/crop.h"
 #include "pipeline/detect/detector.h"
-#include "pipeline/detect/object_detector.h"
 #include "pipeline/detect/model_files.h"
+#include "pipeline/detect/object_detector.h"
 #include "pipeline/detect/onnx/clip_rewrite.h"
 #include "pipeline/detect/onnx/onnx_graph.h"
 #include "pipeline/detect/onnx/xnnpack_program.h"
@@ -249,7 +251,8 @@ std::vector<cv::Mat> backbone_crops(int half, int side) {
   const std::string data = mt::resolve_data_dir("");
   std::vector<std::string> dirs;
   if (!data.empty())
-    for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(data) / "sequences"))
+    for (const auto& e :
+         std::filesystem::directory_iterator(std::filesystem::path(data) / "sequences"))
       if (e.is_directory())
         dirs.push_back(e.path().string());
   std::sort(dirs.begin(), dirs.end());
@@ -287,9 +290,9 @@ void set_crop(mt::XnnpackProgram& p, const cv::Mat& crop) {
 }
 
 mt::onnx::Graph backbone_graph(int version) {
-  return mt::onnx::read_graph(mt::read_model_file(std::filesystem::path(MOTIONTRACK_SOURCE_DIR) /
-                                                  "models" / ("nanotrack-v" + std::to_string(version)) /
-                                                  "backbone.onnx"));
+  return mt::onnx::read_graph(
+      mt::read_model_file(std::filesystem::path(MOTIONTRACK_SOURCE_DIR) / "models" /
+                          ("nanotrack-v" + std::to_string(version)) / "backbone.onnx"));
 }
 
 // Every computed value's range over the calibration half's crops, at both
@@ -337,7 +340,8 @@ static void NanoTrackBackbone(benchmark::State& state) {
     set_crop(program, crop);
     fp32.run();
     program.run();
-    error += relative_rms(fp32.output("output"), program.output("output")) / double(held_out.size());
+    error +=
+        relative_rms(fp32.output("output"), program.output("output")) / double(held_out.size());
   }
   set_crop(program, held_out.front());
   for (auto _ : state)
@@ -361,7 +365,8 @@ static void Int8ConvChain(benchmark::State& state) {
   std::string previous = "x";
   for (int l = 0; l < 6; ++l) {
     const std::string id = std::to_string(l);
-    mt::onnx::Tensor w{{C, C / group, k, k}, std::vector<float>(size_t(C * C / group * k * k)), {}, true};
+    mt::onnx::Tensor w{
+        {C, C / group, k, k}, std::vector<float>(size_t(C * C / group * k * k)), {}, true};
     for (float& v : w.floats)
       v = float(rng.gaussian(1.0 / std::sqrt(double(C / group * k * k))));
     g.constants["w" + id] = w;
@@ -371,7 +376,8 @@ static void Int8ConvChain(benchmark::State& state) {
     conv.inputs = {previous, "w" + id, "b" + id}, conv.outputs = {"y" + id};
     conv.attributes["group"].i = group;
     conv.attributes["pads"].ints = {k / 2, k / 2, k / 2, k / 2};
-    relu.name = "relu" + id, relu.op_type = "Relu", relu.inputs = {"y" + id}, relu.outputs = {"z" + id};
+    relu.name = "relu" + id, relu.op_type = "Relu", relu.inputs = {"y" + id},
+    relu.outputs = {"z" + id};
     g.nodes.push_back(conv);
     g.nodes.push_back(relu);
     previous = "z" + id;
@@ -397,6 +403,21 @@ static void Int8ConvChain(benchmark::State& state) {
                  (state.range(1) == 1 ? "int8" : "fp32"));
 }
 BENCHMARK(Int8ConvChain)->ArgsProduct({{0, 1}, {0, 1}})->Unit(benchmark::kMillisecond);
+
+// FrameMean/<height>/<impl>: a frame's mean colour (the detector's fill
+// for crops past the image), on a random 640x480, 1280x720 or 1920x1080
+// frame: 0 cv::mean, 1 bgr_mean (pipeline/common/channel_mean: the same
+// value to the bit).
+static void FrameMean(benchmark::State& state) {
+  const int h = int(state.range(0)), w = h == 480 ? 640 : h * 16 / 9;
+  cv::Mat frame(h, w, CV_8UC3);
+  cv::randu(frame, 0, 256);
+  const bool ours = state.range(1) == 1;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(ours ? mt::bgr_mean(frame) : cv::mean(frame));
+  state.SetLabel(std::to_string(w) + "x" + std::to_string(h) + (ours ? " bgr_mean" : " cv::mean"));
+}
+BENCHMARK(FrameMean)->ArgsProduct({{480, 720, 1080}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 static void CameraMotionEstimate(benchmark::State& state) {
   cv::setNumThreads(1);

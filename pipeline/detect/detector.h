@@ -14,6 +14,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "pipeline/common/channel_mean.h"
 #include "pipeline/common/geometry.h"
 
 namespace motiontrack {
@@ -23,7 +24,7 @@ namespace motiontrack {
 struct DetectorFrame {
   cv::Mat bgr;
   cv::Scalar fill;
-  static DetectorFrame from(const cv::Mat& bgr) { return {bgr, cv::mean(bgr)}; }
+  static DetectorFrame from(const cv::Mat& bgr) { return {bgr, bgr_mean(bgr)}; }
 };
 
 // Where to look. The crop is a square of side `crop_side` frame pixels around

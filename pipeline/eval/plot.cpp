@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <stdexcept>
 
 #include <opencv2/imgcodecs.hpp>
@@ -41,6 +42,60 @@ void write_error_plot(const std::string& file, const std::string& title,
   cv::putText(img, "frame", {W / 2, H - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45, axis);
   cv::putText(img, "predicted-centre error (px):  blue = motion model,  red = zero velocity",
               {left, H - 30}, cv::FONT_HERSHEY_SIMPLEX, 0.45, axis, 1, cv::LINE_AA);
+  if (!cv::imwrite(file, img))
+    throw std::runtime_error("cannot write plot " + file);
+}
+
+void write_capacity_plot(const std::string& file, const std::string& title,
+                         const std::vector<CapacitySeries>& series) {
+  const int W = 900, H = 520, left = 70, right = 170, top = 40, bottom = 60;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+  double xmax = 1, ymax = 1;
+  for (const auto& s : series)
+    for (const auto& p : s.points)
+      xmax = std::max(xmax, double(p.streams)),
+      ymax = std::max(ymax, double(p.streams * p.per_stream));
+  xmax = std::ceil(xmax / 2) * 2;
+  ymax = std::ceil(ymax / 10) * 10;
+  const auto X = [&](double x) { return int(left + x / xmax * (W - left - right)); };
+  const auto Y = [&](double y) { return int(H - bottom - y / ymax * (H - top - bottom)); };
+  const cv::Scalar axis(60, 60, 60), grid(225, 225, 225);
+  for (int i = 0; i <= 5; ++i) {
+    const double y = ymax * i / 5;
+    cv::line(img, {left, Y(y)}, {W - right, Y(y)}, grid);
+    cv::putText(img, std::to_string(int(y)), {left - 40, Y(y) + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                axis, 1, cv::LINE_AA);
+  }
+  for (int x = 0; x <= int(xmax); x += std::max(1, int(xmax) / 8)) {
+    cv::line(img, {X(x), top}, {X(x), H - bottom}, grid);
+    cv::putText(img, std::to_string(x), {X(x) - 5, H - bottom + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                axis, 1, cv::LINE_AA);
+  }
+  cv::rectangle(img, {left, top}, {W - right, H - bottom}, axis);
+  const cv::Scalar colours[] = {{200, 110, 20}, {40, 40, 220},  {40, 160, 40},
+                                {160, 40, 160}, {20, 160, 200}, {100, 100, 100}};
+  for (size_t k = 0; k < series.size(); ++k) {
+    const cv::Scalar c = colours[k % std::size(colours)];
+    const auto& pts = series[k].points;
+    const auto at = [&](const CapacityPoint& p) {
+      return cv::Point(X(p.streams), Y(p.streams * p.per_stream));
+    };
+    for (size_t i = 0; i < pts.size(); ++i) {
+      cv::circle(img, at(pts[i]), 4, c, cv::FILLED, cv::LINE_AA);
+      cv::putText(img, "x" + std::to_string(pts[i].per_stream), at(pts[i]) + cv::Point(6, -6),
+                  cv::FONT_HERSHEY_SIMPLEX, 0.4, c, 1, cv::LINE_AA);
+      if (i > 0)
+        cv::line(img, at(pts[i - 1]), at(pts[i]), c, 2, cv::LINE_AA);
+    }
+    const int ly = top + 20 + int(k) * 22;
+    cv::line(img, {W - right + 15, ly - 4}, {W - right + 40, ly - 4}, c, 2, cv::LINE_AA);
+    cv::putText(img, series[k].name, {W - right + 48, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.45, axis, 1,
+                cv::LINE_AA);
+  }
+  cv::putText(img, title, {left, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.55, axis, 1, cv::LINE_AA);
+  cv::putText(img, "streams (25 fps each) in real time;  xM: M targets a stream",
+              {left + 100, H - 15}, cv::FONT_HERSHEY_SIMPLEX, 0.5, axis, 1, cv::LINE_AA);
+  cv::putText(img, "targets", {8, top - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.5, axis, 1, cv::LINE_AA);
   if (!cv::imwrite(file, img))
     throw std::runtime_error("cannot write plot " + file);
 }

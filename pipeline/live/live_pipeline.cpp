@@ -128,6 +128,9 @@ struct LivePipeline::Impl : live::PipelineContext {
     st.processed = s.n_processed.load(std::memory_order_relaxed);
     st.dropped = s.n_dropped.load(std::memory_order_relaxed);
     st.skipped = s.n_skipped.load(std::memory_order_relaxed);
+    st.read_cpu_s = 1e-9 * double(s.read_cpu_ns.load(std::memory_order_relaxed));
+    st.convert_cpu_s = 1e-9 * double(s.convert_cpu_ns.load(std::memory_order_relaxed));
+    st.detect_cpu_s = 1e-9 * double(s.detect_cpu_ns.load(std::memory_order_relaxed));
     st.reconnects = s.capture ? s.capture->reconnects() : 0;
     st.targets = s.target_count.load(std::memory_order_relaxed);
     std::lock_guard lock(s.status_mu);

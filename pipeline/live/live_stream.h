@@ -130,6 +130,8 @@ struct LiveStream {
   std::atomic<int> frame_w{0}, frame_h{0};
 
   std::atomic<uint64_t> n_captured{0}, n_processed{0}, n_dropped{0}, n_skipped{0};
+  std::atomic<int64_t> read_cpu_ns{0}, convert_cpu_ns{0}; // the capture thread's, summed
+  std::atomic<int64_t> detect_cpu_ns{0};                  // the workers' on its targets
   std::array<LatencyHistogram, kStageCount> stage_time;
   LatencyHistogram capture_to_publish;
 

@@ -116,6 +116,10 @@ struct StreamStatus {
   bool live = false;
   StreamState state = StreamState::Connecting;
   uint64_t captured = 0, processed = 0, dropped = 0, skipped = 0, reconnects = 0;
+  // CPU seconds its capture has spent reading frames (demux, decode and the
+  // conversion to BGR) and converting alone, since the stream started.
+  double read_cpu_s = 0, convert_cpu_s = 0;
+  double detect_cpu_s = 0; // the detection workers' CPU seconds on its targets (and masks)
   int targets = 0;
   std::string last_error;
 };

@@ -913,8 +913,8 @@ bool passes_quantisation_through(const std::string& op) {
 }
 
 bool computes_in_int8(const std::string& op) {
-  return op == "Conv" || op == "Gemm" || op == "Add" || op == "Mul" ||
-         op == "GlobalAveragePool" || op == "HardSigmoid" || op == "Sigmoid";
+  return op == "Conv" || op == "Gemm" || op == "Add" || op == "Mul" || op == "GlobalAveragePool" ||
+         op == "HardSigmoid" || op == "Sigmoid";
 }
 
 } // namespace
@@ -1091,10 +1091,9 @@ private:
     for (size_t i = 0; i < d.size(); ++i)
       values[i] = int8_t(std::clamp(std::lround(d[i] / q.scale) + q.zero_point, -128L, 127L));
     uint32_t id = 0;
-    check(xnn_define_quantized_tensor_value(subgraph_.get(), xnn_datatype_qint8, q.zero_point,
-                                            q.scale, phys.size(), phys.data(),
-                                            m_.static_data(m_.statics8, std::move(values)),
-                                            XNN_INVALID_VALUE_ID, 0, &id),
+    check(xnn_define_quantized_tensor_value(
+              subgraph_.get(), xnn_datatype_qint8, q.zero_point, q.scale, phys.size(), phys.data(),
+              m_.static_data(m_.statics8, std::move(values)), XNN_INVALID_VALUE_ID, 0, &id),
           &n, "define 8-bit constant");
     return id;
   }
@@ -1182,12 +1181,11 @@ void define_convolution(xnn_subgraph_t sg, const Planned& p, const Dims& w, uint
                         uint32_t wid, uint32_t bid, uint32_t y) {
   const host::ConvShape& s = p.conv;
   const size_t O = w[0], KH = w[1], KW = w[2], CG = w[3];
-  check(xnn_define_convolution_2d(sg, uint32_t(s.pad_top), uint32_t(p.pad_right),
-                                  uint32_t(p.pad_bottom), uint32_t(s.pad_left), uint32_t(KH),
-                                  uint32_t(KW), uint32_t(s.stride_h), uint32_t(s.stride_w),
-                                  uint32_t(s.dilation_h), uint32_t(s.dilation_w),
-                                  uint32_t(s.groups), CG, O / s.groups, -kInf, kInf, x, wid, bid,
-                                  y, 0),
+  check(xnn_define_convolution_2d(
+            sg, uint32_t(s.pad_top), uint32_t(p.pad_right), uint32_t(p.pad_bottom),
+            uint32_t(s.pad_left), uint32_t(KH), uint32_t(KW), uint32_t(s.stride_h),
+            uint32_t(s.stride_w), uint32_t(s.dilation_h), uint32_t(s.dilation_w),
+            uint32_t(s.groups), CG, O / s.groups, -kInf, kInf, x, wid, bid, y, 0),
         p.node, "convolution");
 }
 
@@ -1284,8 +1282,8 @@ void XnnpackProgram::Impl::Subgraph::lower_resize(const Planned& p, uint32_t y) 
 void XnnpackProgram::Impl::Subgraph::lower_hard_sigmoid_int8(const Planned& p, uint32_t y) {
   const onnx::Node& n = *p.node;
   const float alpha = n.attr_f("alpha", 0.2f), beta = n.attr_f("beta", 0.5f);
-  const int8::Quantisation in = m_.quant.count(p.inputs[0]) ? m_.quant.at(p.inputs[0])
-                                                            : *m_.value_quant(p.inputs[0]);
+  const int8::Quantisation in =
+      m_.quant.count(p.inputs[0]) ? m_.quant.at(p.inputs[0]) : *m_.value_quant(p.inputs[0]);
   const float lo = (-128 - in.zero_point) * in.scale * alpha,
               hi = (127 - in.zero_point) * in.scale * alpha;
   const Dims ones(p.out.size(), 1);
@@ -1293,8 +1291,8 @@ void XnnpackProgram::Impl::Subgraph::lower_hard_sigmoid_int8(const Planned& p, u
   const uint32_t b = int8_constant_id({beta}, ones, n);
   const uint32_t t =
       define_int8(p.out, int8::quantise_range({std::min(lo, hi), std::max(lo, hi)}), n);
-  check(xnn_define_multiply2(subgraph_.get(), -kInf, kInf, int8_id_of(p.inputs[0], n), a, t, 0),
-        &n, "multiply");
+  check(xnn_define_multiply2(subgraph_.get(), -kInf, kInf, int8_id_of(p.inputs[0], n), a, t, 0), &n,
+        "multiply");
   check(xnn_define_add2(subgraph_.get(), 0.0f, 1.0f, t, b, y, 0), &n, "add");
 }
 
@@ -1318,15 +1316,13 @@ void XnnpackProgram::Impl::Subgraph::lower_int8(const Planned& p) {
     const std::vector<float> scales(gw.phys[0], w.scales[0]);
     std::vector<int32_t> b = int8::quantise_bias(gw.bias, input_scale, scales);
     uint32_t wid = 0, bid = 0;
-    check(xnn_define_quantized_tensor_value(sg, xnn_datatype_qint8, 0, w.scales[0], 2,
-                                            gw.phys.data(),
-                                            m_.static_data(m_.statics8, std::move(w.values)),
-                                            XNN_INVALID_VALUE_ID, 0, &wid),
+    check(xnn_define_quantized_tensor_value(
+              sg, xnn_datatype_qint8, 0, w.scales[0], 2, gw.phys.data(),
+              m_.static_data(m_.statics8, std::move(w.values)), XNN_INVALID_VALUE_ID, 0, &wid),
           &n, "define 8-bit weights");
-    check(xnn_define_quantized_tensor_value(sg, xnn_datatype_qint32, 0, input_scale * scales[0], 1,
-                                            gw.phys.data(),
-                                            m_.static_data(m_.statics32, std::move(b)),
-                                            XNN_INVALID_VALUE_ID, 0, &bid),
+    check(xnn_define_quantized_tensor_value(
+              sg, xnn_datatype_qint32, 0, input_scale * scales[0], 1, gw.phys.data(),
+              m_.static_data(m_.statics32, std::move(b)), XNN_INVALID_VALUE_ID, 0, &bid),
           &n, "define 32-bit bias");
     check(xnn_define_fully_connected(sg, -kInf, kInf, x, wid, bid, y, 0), &n, "fully connected");
   } else if (op == "Relu" || op == "Clip") {
@@ -1350,8 +1346,7 @@ void XnnpackProgram::Impl::Subgraph::lower_int8(const Planned& p) {
           &n, "max pooling");
   } else if (op == "Reshape") {
     const Dims phys = physical(p.out);
-    check(xnn_define_static_reshape(sg, phys.size(), phys.data(), int8_id_of(p.inputs[0], n), y,
-                                    0),
+    check(xnn_define_static_reshape(sg, phys.size(), phys.data(), int8_id_of(p.inputs[0], n), y, 0),
           &n, "reshape");
   } else if (op == "HardSigmoid") {
     lower_hard_sigmoid_int8(p, y);
@@ -1589,8 +1584,9 @@ int XnnpackProgram::int8_nodes() const {
 }
 
 std::string XnnpackProgram::summary() const {
-  const std::string int8 =
-      impl_->int8_node_count > 0 ? " (" + std::to_string(impl_->int8_node_count) + " in 8 bits)" : "";
+  const std::string int8 = impl_->int8_node_count > 0
+                               ? " (" + std::to_string(impl_->int8_node_count) + " in 8 bits)"
+                               : "";
   return std::to_string(impl_->runtimes.size()) + " XNNPACK runtimes (" +
          std::to_string(impl_->xnn_node_count) + " nodes" + int8 + "), " +
          std::to_string(impl_->host_step_count) + " host steps, " +

@@ -10,7 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include "pipeline/common/buffer_pool.h"
-#include "pipeline/live/sources/frame_source.h" // steady_now_ns
+#include "pipeline/live/sources/frame_source.h" // steady_now_ns, thread_cpu_ns
 
 extern "C" {
 #include <libavcodec/avcodec.h>
@@ -62,7 +62,7 @@ struct FfmpegVideo::State {
   cv::Size decoded; // the coded picture's size, before rotation
   int rotation = 0; // clockwise degrees: 0, 90, 180 or 270
   double fps = 0;
-  int64_t packets = 0, frames = 0;
+  int64_t packets = 0, frames = 0, convert_cpu_ns = 0;
   bool draining = false; // the demuxer is at its end; the decoder gives out what it holds
   cv::Mat rotated;       // the frame before rotation, when there is one
   cv::Mat aligned;       // the frame when the output cannot take it in place
@@ -85,7 +85,7 @@ struct FfmpegVideo::State {
     avformat_close_input(&format);
     stream = -1;
     draining = false;
-    packets = frames = 0;
+    packets = frames = convert_cpu_ns = 0;
   }
 
   // The display matrix's rotation, as OpenCV 4.6 reads and applies it (its
@@ -271,7 +271,9 @@ VideoRead FfmpegVideo::read(cv::Mat& bgr, std::string& error) {
   for (;;) {
     int r = avcodec_receive_frame(s.codec, s.frame);
     if (r == 0) {
+      const int64_t cpu0 = thread_cpu_ns();
       const bool ok = s.convert_frame(bgr, error);
+      s.convert_cpu_ns += thread_cpu_ns() - cpu0;
       av_frame_unref(s.frame);
       if (!ok)
         return VideoRead::Error;
@@ -346,6 +348,9 @@ int64_t FfmpegVideo::packets() const {
 }
 int64_t FfmpegVideo::frames() const {
   return s_->frames;
+}
+int64_t FfmpegVideo::convert_cpu_ns() const {
+  return s_->convert_cpu_ns;
 }
 
 } // namespace motiontrack

@@ -61,6 +61,8 @@ public:
   double fps() const;      // the stream's frame rate, 0 when it does not say
   int64_t packets() const; // video packets given to the decoder since open
   int64_t frames() const;  // frames handed out since open
+  // CPU time of the conversions to BGR since open (the reading thread's).
+  int64_t convert_cpu_ns() const;
 
 private:
   struct State;

@@ -25,6 +25,12 @@ int64_t steady_now_ns() {
       .count();
 }
 
+int64_t thread_cpu_ns() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return int64_t(t.tv_sec) * 1000000000 + t.tv_nsec;
+}
+
 const char* to_string(SourceKind k) {
   switch (k) {
   case SourceKind::Auto:
@@ -95,6 +101,8 @@ public:
   virtual cv::Size size() const = 0;
   virtual double fps() const = 0; // 0: the stream does not say
   virtual void close() = 0;
+  // CPU time the conversions to BGR have taken since open (0: not counted).
+  virtual int64_t convert_cpu_ns() const { return 0; }
 };
 
 // Files and RTSP: FFmpeg's libraries, one decoder thread (ffmpeg_video.h).
@@ -133,6 +141,7 @@ public:
   cv::Size size() const override { return video_.size(); }
   double fps() const override { return video_.fps(); }
   void close() override { video_.close(); }
+  int64_t convert_cpu_ns() const override { return video_.convert_cpu_ns(); }
 
 private:
   std::string kind_name() const { return options_.network ? "rtsp" : "file"; }
@@ -207,6 +216,8 @@ public:
     if (kind_ == SourceKind::File && p_.realtime)
       pacer_.wait_for(number_, info_.fps);
     read_start_ns_ = steady_now_ns();
+    read_start_cpu_ns_ = thread_cpu_ns();
+    convert_start_cpu_ns_ = reader_->convert_cpu_ns();
     const VideoRead r = reader_->read(out.bgr, error);
     if (r == VideoRead::Frame)
       return finish(out);
@@ -230,6 +241,8 @@ private:
   ReadStatus finish(CapturedFrame& out) {
     out.capture_ns = steady_now_ns();
     out.decode_ns = out.capture_ns - read_start_ns_;
+    out.read_cpu_ns = thread_cpu_ns() - read_start_cpu_ns_;
+    out.convert_cpu_ns = std::max<int64_t>(0, reader_->convert_cpu_ns() - convert_start_cpu_ns_);
     out.number = number_++;
     if (kind_ == SourceKind::File) {
       // Media time from the frame count: exact for constant-rate files.
@@ -249,6 +262,7 @@ private:
   std::unique_ptr<VideoReader> reader_;
   SourceInfo info_;
   int64_t number_ = 0, first_ns_ = -1, loop_start_ = 0, read_start_ns_ = 0;
+  int64_t read_start_cpu_ns_ = 0, convert_start_cpu_ns_ = 0;
   double loop_offset_s_ = 0;
   Pacer pacer_;
 };

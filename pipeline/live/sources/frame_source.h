@@ -48,6 +48,9 @@ struct CapturedFrame {
   double media_s = 0;     // the frame's time in the stream (s), for the motion model
   int64_t number = 0;     // frame number within the source (from 0)
   int64_t decode_ns = 0;  // time the read (demux and decode) took
+  // CPU time of the reading thread for this frame: the whole read (demux,
+  // decode, conversion to BGR; waiting costs none) and the conversion alone.
+  int64_t read_cpu_ns = 0, convert_cpu_ns = 0;
 };
 
 // Skipped: this frame could not be decoded but the source goes on (a
@@ -68,5 +71,7 @@ public:
 };
 
 int64_t steady_now_ns();
+// CPU time the calling thread has used.
+int64_t thread_cpu_ns();
 
 } // namespace motiontrack

@@ -5,6 +5,8 @@ namespace motiontrack::live {
 void CaptureHandover::deliver(LiveStream& s, CapturedFrame&& f) {
   s.n_captured.fetch_add(1, std::memory_order_relaxed);
   s.stage_time[int(Stage::Decode)].record_ns(f.decode_ns);
+  s.read_cpu_ns.fetch_add(f.read_cpu_ns, std::memory_order_relaxed);
+  s.convert_cpu_ns.fetch_add(f.convert_cpu_ns, std::memory_order_relaxed);
   auto p = std::make_unique<FramePacket>();
   p->frame = std::move(f);
   if (s.use_slot) {

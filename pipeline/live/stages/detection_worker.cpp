@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "pipeline/live/sources/frame_source.h" // thread_cpu_ns
 #include "pipeline/mask/mask_segmenter.h"
 
 namespace motiontrack::live {
@@ -40,10 +41,13 @@ void DetectionWorker::run() {
     ctx_.jobs.wait_dequeue(job);
     if (!job.stream)
       return;
-    if (job.slot == PipelineContext::kFindObjects)
+    if (job.slot == PipelineContext::kFindObjects) {
       find_objects(job);
-    else
+    } else {
+      const int64_t cpu0 = thread_cpu_ns();
       detect_target(job);
+      job.stream->detect_cpu_ns.fetch_add(thread_cpu_ns() - cpu0, std::memory_order_relaxed);
+    }
     // acq_rel: this slot's write is visible to whoever sees the count reach
     // 0, and the last worker sees every other slot.
     if (job.packet->pending.fetch_sub(1, std::memory_order_acq_rel) == 1) {
