@@ -74,6 +74,7 @@ gtest_discover_tests(test_xnnpack DISCOVERY_TIMEOUT 60)
 
 add_executable(test_xnnpack_int8 test_xnnpack_int8.cpp)
 target_link_libraries(test_xnnpack_int8 PRIVATE motiontrack_detect GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_xnnpack_int8 PRIVATE MOTIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(test_xnnpack_int8 DISCOVERY_TIMEOUT 60)
 # YOLOX-nano: decoding, the XNNPACK backend against OpenCV DNN, real people.
 add_executable(test_object_detector test_object_detector.cpp)

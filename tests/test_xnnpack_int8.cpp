@@ -3,6 +3,9 @@
 // them) run in 8 bits against the same block in fp32, on inputs drawn from
 // the distribution it was calibrated on.
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -189,3 +192,28 @@ TEST(XnnpackInt8, AValueWithoutARangeKeepsItsNodeInFp32) {
 }
 
 } // namespace
+
+// A model the fuzzer found: a fully connected layer whose weights are so
+// small beside its output's range that the rescaling factor fell below
+// XNNPACK's bound, on which it asserts (ending the process). Such a node
+// now stays fp32, and the rest of the model still runs in 8 bits.
+TEST(XnnpackInt8, ANodeWhoseRescalingXnnpackCannotTakeStaysFp32) {
+  std::ifstream in(std::filesystem::path(MOTIONTRACK_SOURCE_DIR) /
+                       "tests/fuzz/corpus/fuzz_onnx_program/crash-int8-rescale-below-xnnpack-bound",
+                   std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const onnx::Graph g = onnx::read_graph(bytes);
+  XnnpackProgram::Options expose;
+  expose.expose_values = true;
+  XnnpackProgram calibration(g, {}, expose);
+  calibration.run();
+  int8::Ranges ranges;
+  widen_ranges(calibration, ranges);
+  XnnpackProgram::Options options;
+  options.int8 = &ranges;
+  XnnpackProgram quantised(g, {}, options);
+  quantised.run();
+  // Of its 8 XNNPACK nodes, 3 run in 8 bits; the fully connected one does not.
+  EXPECT_EQ(quantised.summary(), "1 XNNPACK runtimes (8 nodes (3 in 8 bits)), 6 host steps, 0 M "
+                                 "multiply-adds");
+}

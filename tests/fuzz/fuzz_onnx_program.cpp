@@ -1,8 +1,9 @@
 // libFuzzer target: an ONNX model read (onnx_graph) and converted to an
-// XNNPACK program (xnnpack_program), then run once on zeros. Input is
-// converted or refused with a FormatError or an XnnpackError naming the
-// problem; nothing else may escape, and nothing may crash, hang or allocate
-// without bound.
+// XNNPACK program (xnnpack_program), then run once on zeros; then the same
+// model calibrated on that run (every value exposed) and converted again in
+// 8 bits, and run. Input is converted or refused with a FormatError or an
+// XnnpackError naming the problem; nothing else may escape, and nothing may
+// crash, hang or allocate without bound.
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
@@ -18,6 +19,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         onnx::read_graph(std::string_view(reinterpret_cast<const char*>(data), size));
     XnnpackProgram program(g);
     program.run();
+    XnnpackProgram::Options expose;
+    expose.expose_values = true;
+    XnnpackProgram calibration(g, {}, expose);
+    calibration.run();
+    int8::Ranges ranges;
+    widen_ranges(calibration, ranges);
+    XnnpackProgram::Options eight_bits;
+    eight_bits.int8 = &ranges;
+    XnnpackProgram quantised(g, {}, eight_bits);
+    quantised.run();
   } catch (const wire::FormatError&) {
   } catch (const XnnpackError&) {
   }

@@ -83,6 +83,28 @@ bool same_in_both_layouts(const Dims& d) {
   return d.size() != 4 || d[1] == 1 || d[2] * d[3] == 1;
 }
 
+// The 8-bit parameters of a constant operand: its own range.
+int8::Quantisation constant_quantisation(const std::vector<float>& d) {
+  if (d.empty())
+    return int8::quantise_range({0, 0});
+  return int8::quantise_range(
+      {*std::min_element(d.begin(), d.end()), *std::max_element(d.begin(), d.end())});
+}
+
+// Hard sigmoid's product alpha x in 8 bits: the input's range times alpha.
+int8::Quantisation hard_sigmoid_product(int8::Quantisation in, float alpha) {
+  const float lo = float(-128 - in.zero_point) * in.scale * alpha,
+              hi = float(127 - in.zero_point) * in.scale * alpha;
+  return int8::quantise_range({std::min(lo, hi), std::max(lo, hi)});
+}
+
+// A rescaling factor XNNPACK's 8-bit operators accept: the bounds its
+// operators check, narrowed by a factor of two (it asserts on some rather
+// than refusing them, which would end the process).
+bool rescale_fits(double r, double lo, double hi) {
+  return std::isfinite(r) && r >= 2 * lo && r < hi / 2;
+}
+
 enum class Kind { Xnn, Host, Alias, Dead };
 
 struct Planned {
@@ -212,6 +234,7 @@ struct XnnpackProgram::Impl {
                    const std::map<std::string, std::set<size_t>>& consumers,
                    const std::set<std::string>& graph_outputs);
   bool int8_eligible(const Planned& p) const;
+  bool int8_scales_fit(const Planned& p, int8::Quantisation out) const;
 
   class Subgraph;
   Planned plan_node(const onnx::Node& node);
@@ -968,6 +991,10 @@ void XnnpackProgram::Impl::choose_int8(std::vector<Planned>& planned,
         r = next_range->second;
     }
     quant[out] = int8::quantise_range(r);
+    if (!int8_scales_fit(p, quant[out])) {
+      p.int8 = false;
+      quant.erase(out);
+    }
   }
 }
 
@@ -1084,9 +1111,7 @@ private:
 
   // A static 8-bit tensor holding these values, on their own range.
   uint32_t int8_constant_id(const std::vector<float>& d, const Dims& phys, const onnx::Node& n) {
-    int8::Range r{d.empty() ? 0.0f : *std::min_element(d.begin(), d.end()),
-                  d.empty() ? 0.0f : *std::max_element(d.begin(), d.end())};
-    const int8::Quantisation q = int8::quantise_range(r);
+    const int8::Quantisation q = constant_quantisation(d);
     std::vector<int8_t> values(d.size());
     for (size_t i = 0; i < d.size(); ++i)
       values[i] = int8_t(std::clamp(std::lround(d[i] / q.scale) + q.zero_point, -128L, 127L));
@@ -1191,6 +1216,45 @@ void define_convolution(xnn_subgraph_t sg, const Planned& p, const Dims& w, uint
 
 } // namespace
 
+// XNNPACK's bounds on its 8-bit operators' rescaling factors (input scale
+// times weight scale over output scale, and the like): a node outside them
+// stays fp32.
+bool XnnpackProgram::Impl::int8_scales_fit(const Planned& p, int8::Quantisation out) const {
+  const std::string& op = p.node->op_type;
+  const auto in = [&](size_t k) {
+    const Value& v = values.at(p.inputs[k]);
+    return v.constant ? constant_quantisation(v.constant->floats) : *value_quant(p.inputs[k]);
+  };
+  if (op == "Conv" || op == "Gemm") {
+    const ConvWeights w = op == "Conv" ? conv_weights(p, values) : gemm_weights(p, values);
+    const int8::ChannelWeights q =
+        int8::quantise_per_channel(w.filter, op == "Conv" ? w.phys[0] : 1);
+    for (float scale : q.scales)
+      if (!rescale_fits(double(in(0).scale) * scale / out.scale, 0x1p-32, 0x1p8))
+        return false;
+    return true;
+  }
+  if (op == "Add")
+    return rescale_fits(double(in(0).scale) / out.scale, 0x1p-10, 0x1p8) &&
+           rescale_fits(double(in(1).scale) / out.scale, 0x1p-10, 0x1p8);
+  if (op == "Mul")
+    return rescale_fits(double(in(0).scale) * in(1).scale / out.scale, 0x1p-16, 0x1p8);
+  if (op == "GlobalAveragePool") {
+    const Dims& d = values.at(p.inputs[0]).dims;
+    const double r = double(in(0).scale) / out.scale;
+    return rescale_fits(r, 0x1p-8, 0x1p8) && rescale_fits(r / double(d[2] * d[3]), 0x1p-32, 0x1p8);
+  }
+  if (op == "HardSigmoid") {
+    const float alpha = p.node->attr_f("alpha", 0.2f), beta = p.node->attr_f("beta", 0.5f);
+    const int8::Quantisation t = hard_sigmoid_product(in(0), alpha);
+    const int8::Quantisation a = constant_quantisation({alpha}), b = constant_quantisation({beta});
+    return rescale_fits(double(in(0).scale) * a.scale / t.scale, 0x1p-16, 0x1p8) &&
+           rescale_fits(double(t.scale) / out.scale, 0x1p-10, 0x1p8) &&
+           rescale_fits(double(b.scale) / out.scale, 0x1p-10, 0x1p8);
+  }
+  return true;
+}
+
 void XnnpackProgram::Impl::Subgraph::lower_conv(const Planned& p, uint32_t y) {
   const onnx::Node& n = *p.node;
   ConvWeights cw = conv_weights(p, m_.values);
@@ -1282,15 +1346,11 @@ void XnnpackProgram::Impl::Subgraph::lower_resize(const Planned& p, uint32_t y) 
 void XnnpackProgram::Impl::Subgraph::lower_hard_sigmoid_int8(const Planned& p, uint32_t y) {
   const onnx::Node& n = *p.node;
   const float alpha = n.attr_f("alpha", 0.2f), beta = n.attr_f("beta", 0.5f);
-  const int8::Quantisation in =
-      m_.quant.count(p.inputs[0]) ? m_.quant.at(p.inputs[0]) : *m_.value_quant(p.inputs[0]);
-  const float lo = (-128 - in.zero_point) * in.scale * alpha,
-              hi = (127 - in.zero_point) * in.scale * alpha;
+  const int8::Quantisation in = *m_.value_quant(p.inputs[0]);
   const Dims ones(p.out.size(), 1);
   const uint32_t a = int8_constant_id({alpha}, ones, n);
   const uint32_t b = int8_constant_id({beta}, ones, n);
-  const uint32_t t =
-      define_int8(p.out, int8::quantise_range({std::min(lo, hi), std::max(lo, hi)}), n);
+  const uint32_t t = define_int8(p.out, hard_sigmoid_product(in, alpha), n);
   check(xnn_define_multiply2(subgraph_.get(), -kInf, kInf, int8_id_of(p.inputs[0], n), a, t, 0), &n,
         "multiply");
   check(xnn_define_add2(subgraph_.get(), 0.0f, 1.0f, t, b, y, 0), &n, "add");
