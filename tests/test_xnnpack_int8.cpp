@@ -122,16 +122,8 @@ private:
 };
 
 int8::Ranges calibrate(const Block& block, int runs) {
-  XnnpackProgram::Options expose;
-  expose.expose_values = true;
-  XnnpackProgram p(block.g, {}, expose);
-  int8::Ranges ranges;
-  for (int k = 0; k < runs; ++k) {
-    block.fill(p, 100 + k);
-    p.run();
-    widen_ranges(p, ranges);
-  }
-  return ranges;
+  return motiontrack::calibrate(
+      block.g, {}, runs, [&](XnnpackProgram& p, int k) { block.fill(p, 100 + unsigned(k)); });
 }
 
 double relative_rms(const XnnpackProgram::Tensor& a, const XnnpackProgram::Tensor& b) {
@@ -203,12 +195,7 @@ TEST(XnnpackInt8, ANodeWhoseRescalingXnnpackCannotTakeStaysFp32) {
                    std::ios::binary);
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const onnx::Graph g = onnx::read_graph(bytes);
-  XnnpackProgram::Options expose;
-  expose.expose_values = true;
-  XnnpackProgram calibration(g, {}, expose);
-  calibration.run();
-  int8::Ranges ranges;
-  widen_ranges(calibration, ranges);
+  const int8::Ranges ranges = motiontrack::calibrate(g, {}, 1, [](XnnpackProgram&, int) {});
   XnnpackProgram::Options options;
   options.int8 = &ranges;
   XnnpackProgram quantised(g, {}, options);

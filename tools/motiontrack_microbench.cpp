@@ -299,14 +299,15 @@ mt::onnx::Graph backbone_graph(int version) {
 // input sizes the tracker uses.
 mt::int8::Ranges backbone_ranges(const mt::onnx::Graph& g) {
   mt::int8::Ranges ranges;
-  mt::XnnpackProgram::Options expose;
-  expose.expose_values = true;
   for (int side : {127, 255}) {
-    mt::XnnpackProgram p(g, {{"input", {1, 3, size_t(side), size_t(side)}}}, expose);
-    for (const cv::Mat& crop : backbone_crops(0, side)) {
-      set_crop(p, crop);
-      p.run();
-      mt::widen_ranges(p, ranges);
+    const std::vector<cv::Mat> crops = backbone_crops(0, side);
+    const mt::int8::Ranges at_side =
+        mt::calibrate(g, {{"input", {1, 3, size_t(side), size_t(side)}}}, int(crops.size()),
+                      [&](mt::XnnpackProgram& p, int k) { set_crop(p, crops[size_t(k)]); });
+    for (const auto& [name, r] : at_side) {
+      const auto [it, added] = ranges.emplace(name, r);
+      if (!added)
+        it->second = {std::min(it->second.lo, r.lo), std::max(it->second.hi, r.hi)};
     }
   }
   return ranges;

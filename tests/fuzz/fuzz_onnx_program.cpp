@@ -19,12 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         onnx::read_graph(std::string_view(reinterpret_cast<const char*>(data), size));
     XnnpackProgram program(g);
     program.run();
-    XnnpackProgram::Options expose;
-    expose.expose_values = true;
-    XnnpackProgram calibration(g, {}, expose);
-    calibration.run();
-    int8::Ranges ranges;
-    widen_ranges(calibration, ranges);
+    const int8::Ranges ranges = calibrate(g, {}, 1, [](XnnpackProgram&, int) {});
     XnnpackProgram::Options eight_bits;
     eight_bits.int8 = &ranges;
     XnnpackProgram quantised(g, {}, eight_bits);

@@ -1639,6 +1639,21 @@ void widen_ranges(const XnnpackProgram& exposed, int8::Ranges& ranges) {
   }
 }
 
+int8::Ranges calibrate(const onnx::Graph& graph,
+                       const std::map<std::string, std::vector<size_t>>& input_dims, int runs,
+                       const std::function<void(XnnpackProgram&, int)>& fill) {
+  XnnpackProgram::Options expose;
+  expose.expose_values = true;
+  XnnpackProgram program(graph, input_dims, expose);
+  int8::Ranges ranges;
+  for (int k = 0; k < runs; ++k) {
+    fill(program, k);
+    program.run();
+    widen_ranges(program, ranges);
+  }
+  return ranges;
+}
+
 int XnnpackProgram::int8_nodes() const {
   return impl_->int8_node_count;
 }

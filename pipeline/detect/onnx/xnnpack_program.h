@@ -23,6 +23,7 @@
 // workers are the parallelism.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <stdexcept>
@@ -96,5 +97,11 @@ private:
 // Calibration: widen `ranges` to hold every value of the last run of a
 // program built with expose_values (non-finite values are skipped).
 void widen_ranges(const XnnpackProgram& exposed, int8::Ranges& ranges);
+
+// The ranges every value of the graph takes over `runs` runs, `fill(p, k)`
+// writing run k's inputs into p (inputs left as they are stay zeros).
+int8::Ranges calibrate(const onnx::Graph& graph,
+                       const std::map<std::string, std::vector<size_t>>& input_dims, int runs,
+                       const std::function<void(XnnpackProgram&, int)>& fill);
 
 } // namespace motiontrack
