@@ -146,8 +146,9 @@ TEST(XnnpackInt8, ExposedValuesAreTheGraphsOwn) {
 }
 
 // 8-bit activations through 13 quantised nodes: each rounding is at most
-// half a step of a 256-level range, and the block's error stays near 1 % of
-// the output's RMS (0.4 to 0.9 % on these seeds); 2 % is the bound.
+// half a step of a 256-level range, so the block's error stays a small
+// fraction of the output's RMS; the bound leaves room above what these
+// seeds give.
 TEST(XnnpackInt8, AMobileNetBlockInEightBitsAgreesWithFp32) {
   Block block(2);
   const int8::Ranges ranges = calibrate(block, 16);

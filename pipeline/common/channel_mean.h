@@ -1,7 +1,7 @@
 // The mean colour of a BGR frame, as cv::mean gives it (the same sums, the
 // same division) at a fraction of its cost: the tracker takes it on every
-// frame to fill the parts of a crop outside the image, and on a 1080p frame
-// cv::mean costs a quarter of the frame's decoding.
+// frame to fill the parts of a crop outside the image, and on a large frame
+// cv::mean costs a sizeable share of decoding it.
 #pragma once
 
 #include <opencv2/core.hpp>
